@@ -1,0 +1,1 @@
+"""Animation: tracks, samplers, clips, poses, the player, skinning and morphing."""

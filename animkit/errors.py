@@ -1,0 +1,55 @@
+"""Errors and warnings of animkit.
+
+Only :class:`AnimkitError` and its subclasses escape :func:`animkit.load`, whatever the input
+bytes.  glTF problems are :class:`GltfError` with a stable ``code`` (the glTF-Validator's names
+where one fits, e.g. ``ACCESSOR_ANIMATION_INPUT_NON_INCREASING``), the JSON ``pointer`` of the
+offending field (``/animations/0/samplers/1/input``) and a message saying what was expected and
+what was found.
+"""
+
+from __future__ import annotations
+
+__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "RenderError", "ExportError"]
+
+
+class AnimkitError(Exception):
+    """Base class of every error animkit raises on purpose."""
+
+
+class GltfError(AnimkitError):
+    """A glTF document that cannot be loaded.
+
+    Parameters
+    ----------
+    code : str
+        Stable machine-readable code, e.g. ``"INVALID_INDEX"``.
+    pointer : str
+        JSON pointer (RFC 6901) of the offending field, ``""`` for the whole document.
+    message : str
+        What was expected and what was found.
+    """
+
+    def __init__(self, code: str, pointer: str, message: str):
+        self.code = code
+        self.pointer = pointer
+        self.message = message
+        where = pointer if pointer else "/"
+        super().__init__(f"{code} at {where}: {message}")
+
+    def __reduce__(self):  # keep the three fields through pickling (process pools)
+        return (type(self), (self.code, self.pointer, self.message))
+
+
+class RenderError(AnimkitError):
+    """Invalid arguments to the rasterizer or the frame renderer."""
+
+
+class ExportError(AnimkitError):
+    """A frame sequence or animated image that cannot be written."""
+
+
+class AnimkitWarning(UserWarning):
+    """Something was repaired or ignored (non-unit quaternion keys, a missing image, ...).
+
+    Warnings raised while loading are also collected on ``asset.warnings``.
+    """
