@@ -1,0 +1,156 @@
+"""Clips: the tracks of one glTF animation, sampled into poses over a rest pose."""
+
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .pose import Pose
+from .rotation import check_method
+from .sampler import Sampler
+from .track import Track
+
+__all__ = ["Clip", "sample_clips"]
+
+
+class Clip:
+    """One animation: a set of tracks played over a rest pose.
+
+    Parameters
+    ----------
+    name : str
+        The glTF animation's name (the loader makes one up where the file has none).
+    tracks : list of Track
+        One per glTF channel that targets a node.
+    rest : Pose
+        The scene's rest pose (single, batch shape ``()``).  Kept as a private copy and never
+        written to: every sample starts from a fresh copy of it.
+
+    Attributes
+    ----------
+    start, end : float
+        Seconds: the earliest first key and the latest last key over all tracks (0 for a clip
+        without tracks).  glTF clips usually start at 0, but they need not (asset-generator's
+        Animation_NodeMisc_01 starts at 1 s).
+    duration : float
+        ``end - start``.
+    """
+
+    def __init__(self, name: str, tracks: Sequence[Track], rest: Pose):
+        self.name = name
+        self.tracks = list(tracks)
+        self.rest = rest.copy()
+        self.samplers = [Sampler(track) for track in self.tracks]
+        if self.tracks:
+            self.start = min(track.start for track in self.tracks)
+            self.end = max(track.end for track in self.tracks)
+        else:
+            self.start = self.end = 0.0
+
+    @property
+    def duration(self) -> float:
+        return self.end - self.start
+
+    def __repr__(self) -> str:
+        return (
+            f"Clip({self.name!r}, {len(self.tracks)} tracks, "
+            f"{self.start:g}..{self.end:g} s)"
+        )
+
+    def write(self, pose: Pose, t, method: str = "slerp") -> Pose:
+        """Write this clip's animated channels at times ``t`` over ``pose``, in place.
+
+        Parameters
+        ----------
+        pose : Pose
+            Writable pose whose batch shape equals ``np.shape(t)``.
+        t : float or ndarray, shape (...)
+            Seconds, clamped to ``[start, end]``.
+        method : str
+            Rotation method for LINEAR rotation tracks: ``"slerp"``, ``"nlerp"``,
+            ``"matrix-slerp"``, ``"euler"`` or ``"squad"``.
+
+        Returns
+        -------
+        Pose
+            ``pose`` itself.
+        """
+        check_method(method)
+        t = np.clip(np.asarray(t, dtype=np.float64), self.start, self.end)
+        for sampler in self.samplers:
+            track = sampler.track
+            value = sampler.sample(t, method)
+            if track.path == "weights":
+                pose.weights[track.node] = value
+            else:
+                getattr(pose, track.path)[..., track.node, :] = value
+        return pose
+
+    def sample(self, t: float, method: str = "slerp") -> Pose:
+        """The pose at ``t`` seconds: the rest pose with every animated channel written over it.
+
+        Parameters
+        ----------
+        t : float
+            Seconds, clamped to ``[start, end]``.
+        method : str
+            Rotation method for LINEAR rotation tracks (STEP and CUBICSPLINE follow the spec):
+            ``"slerp"`` (default), ``"nlerp"``, ``"matrix-slerp"``, ``"euler"``, ``"squad"``.
+
+        Returns
+        -------
+        Pose
+            Batch shape ``()``; rotations are unit quaternions (x, y, z, w).
+        """
+        return self.write(self.rest.copy(), float(t), method)
+
+    def sample_many(self, times, method: str = "slerp") -> Pose:
+        """Poses at many times in one call (one interval search per track over all times).
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Seconds, each clamped to ``[start, end]``.
+        method : str
+            As for :meth:`sample`.
+
+        Returns
+        -------
+        Pose
+            Batch shape ``(T,)``: ``translation (T, n_nodes, 3)``, ``rotation (T, n_nodes, 4)``,
+            ``scale (T, n_nodes, 3)``, ``weights[node] (T, n_targets)``.
+        """
+        times = np.asarray(times, dtype=np.float64)
+        return self.write(self.rest.broadcast_to(times.shape), times, method)
+
+
+def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp") -> Pose:
+    """Sample several clips into one pose; later clips override earlier ones per channel.
+
+    Parameters
+    ----------
+    items : iterable of (Clip, float)
+        Clips over the same scene and the time (seconds) to sample each at.  The first clip's
+        rest pose is the base.
+    method : str
+        Rotation method for LINEAR rotation tracks, as for :meth:`Clip.sample`.
+
+    Returns
+    -------
+    Pose
+        Batch shape ``()``.
+
+    Notes
+    -----
+    This is "last writer wins", for clips that animate different parts of a scene (glTF files
+    often split a character's animation into several).  Weighted blends and crossfades are
+    :class:`animkit.anim.player.Player`'s job.
+    """
+    items = list(items)
+    if not items:
+        raise ValueError("sample_clips needs at least one (clip, time) pair")
+    pose = items[0][0].rest.copy()
+    for clip, t in items:
+        clip.write(pose, float(t), method)
+    return pose
