@@ -1,0 +1,518 @@
+"""Unit quaternions as rotations, batched over leading axes.
+
+Conventions (see :mod:`animkit.conventions`): quaternions are ``(..., 4)`` float64 arrays in glTF
+order **(x, y, z, w)**, scalar last.  A unit quaternion ``(u sin φ, cos φ)`` rotates by ``2φ``
+about the unit axis ``u``; ``q`` and ``-q`` are the same rotation.  Vectors are column vectors
+(``p' = R @ p``), matrices are indexed ``M[row, col]``.  Every function broadcasts over the leading
+axes of its arguments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "mul",
+    "conj",
+    "inv",
+    "normalize",
+    "exp",
+    "log",
+    "pow",
+    "rotate",
+    "from_axis_angle",
+    "to_axis_angle",
+    "from_matrix",
+    "to_matrix",
+    "between",
+    "slerp",
+    "nlerp",
+    "angle",
+]
+
+# Below this |q·r| distance from 1 the slerp weights sin(tθ)/sin θ lose their precision to the
+# division, and the normalized lerp differs from slerp by O(θ³) < 1e-15 rad.
+_SLERP_NLERP_GAP = 1e-10
+
+# A vector shorter than this after the half-vector construction means s and t are antiparallel
+# to within rounding; the construction's output would be noise there.
+_ANTIPARALLEL_NORM = 1e-150
+
+
+def _f64(x):
+    return np.asarray(x, dtype=np.float64)
+
+
+def _norm(v):
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
+
+
+def _cross(a, b):
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+
+
+def mul(a, b):
+    """Hamilton product ``a ⊗ b``: the rotation ``b`` followed by ``a``.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 4)
+        Quaternions (x, y, z, w); leading axes broadcast.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``(a_w b_v + b_w a_v + a_v × b_v,  a_w b_w - a_v · b_v)``.  For unit inputs
+        ``to_matrix(mul(a, b)) == to_matrix(a) @ to_matrix(b)``.
+    """
+    a = _f64(a)
+    b = _f64(b)
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack(
+        [
+            aw * bx + bw * ax + ay * bz - az * by,
+            aw * by + bw * ay + az * bx - ax * bz,
+            aw * bz + bw * az + ax * by - ay * bx,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
+
+
+def conj(q):
+    """Conjugate ``(-x, -y, -z, w)``; the inverse rotation of a unit quaternion.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Quaternions (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+    """
+    q = _f64(q)
+    out = -q
+    out[..., 3] = q[..., 3]
+    return out
+
+
+def inv(q):
+    """Multiplicative inverse ``conj(q) / |q|²``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Non-zero quaternions (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``mul(q, inv(q)) == (0, 0, 0, 1)``.
+
+    Raises
+    ------
+    ValueError
+        If any quaternion is zero.
+    """
+    q = _f64(q)
+    n2 = np.einsum("...i,...i->...", q, q)
+    if np.any(n2 == 0.0):
+        raise ValueError("quat.inv: the zero quaternion has no inverse")
+    return conj(q) / n2[..., None]
+
+
+def normalize(q):
+    """Scale quaternions to unit length.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Non-zero quaternions (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``q / |q|``, the same rotation.
+
+    Raises
+    ------
+    ValueError
+        If any quaternion is zero (it is no rotation).
+    """
+    q = _f64(q)
+    n = _norm(q)
+    if np.any(n == 0.0):
+        raise ValueError("quat.normalize: the zero quaternion cannot be normalized")
+    return q / n[..., None]
+
+
+def exp(v):
+    """Exponential of a pure quaternion ``(v, 0)``: ``(u sin φ, cos φ)`` with ``v = φ u``.
+
+    Parameters
+    ----------
+    v : array_like, shape (..., 3)
+        Rotation "half" vectors ``φ u``: the quaternion rotates by ``2|v|`` about ``v / |v|``.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions (x, y, z, w); ``exp(0)`` is the identity.  Inverse of :func:`log`.
+    """
+    v = _f64(v)
+    phi = _norm(v)
+    # np.sinc(x) = sin(πx)/(πx) is exact and finite at 0, so small angles need no branch.
+    s = np.sinc(phi / np.pi)
+    return np.concatenate([v * s[..., None], np.cos(phi)[..., None]], axis=-1)
+
+
+def log(q):
+    """Logarithm of a unit quaternion: ``log((u sin φ, cos φ)) = φ u`` with ``φ`` in [0, π].
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Unit quaternions (x, y, z, w).  The norm is ignored: ``φ = atan2(|q_v|, q_w)`` and
+        ``u = q_v / |q_v|`` depend on the direction only.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``φ u``.  Where ``q_v = 0`` the axis is arbitrary: the identity gives ``0`` and
+        ``(0, 0, 0, -1)`` gives ``(π, 0, 0)``, so ``exp(log(q)) == q`` everywhere.
+    """
+    q = _f64(q)
+    vec = q[..., :3]
+    n = _norm(vec)
+    phi = np.arctan2(n, q[..., 3])
+    zero = n == 0.0
+    # |vec_i| <= n, so vec / n stays finite even for subnormal n.
+    axis = vec / np.where(zero, 1.0, n)[..., None]
+    axis[..., 0] = np.where(zero, 1.0, axis[..., 0])
+    return axis * phi[..., None]
+
+
+def pow(q, t):
+    """Power of a unit quaternion, ``q^t = exp(t log q)``: the rotation scaled to ``t`` times
+    its angle about the same axis.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Unit quaternions (x, y, z, w).
+    t : array_like, shape (...)
+        Exponents; broadcast against ``q.shape[:-1]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions.  ``q`` and ``-q`` give different powers (``log`` takes ``φ`` in
+        [0, π] of the quaternion as given, not of the shorter rotation).
+    """
+    t = _f64(t)
+    return exp(t[..., None] * log(q))
+
+
+def rotate(q, v):
+    """Rotate vectors by unit quaternions without building a matrix.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Unit quaternions (x, y, z, w).
+    v : array_like, shape (..., 3)
+        Vectors; leading axes broadcast with ``q``'s.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``v + 2w (u × v) + 2 u × (u × v)`` with ``u = q[..., :3]``, ``w = q[..., 3]``; equal to
+        ``to_matrix(q) @ v``.
+    """
+    q = _f64(q)
+    v = _f64(v)
+    u = q[..., :3]
+    uv = _cross(u, v)
+    return v + 2.0 * (q[..., 3:4] * uv + _cross(u, uv))
+
+
+def from_axis_angle(axis, angle):
+    """Quaternion of the rotation by ``angle`` (right-handed) about ``axis``.
+
+    Parameters
+    ----------
+    axis : array_like, shape (..., 3)
+        Rotation axes; normalized here, so any non-zero length will do.
+    angle : array_like, shape (...)
+        Angles in radians; broadcast against ``axis.shape[:-1]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``(u sin(angle/2), cos(angle/2))``.
+
+    Raises
+    ------
+    ValueError
+        If any axis has zero length.
+    """
+    axis = _f64(axis)
+    half = 0.5 * _f64(angle)
+    n = _norm(axis)
+    if np.any(n == 0.0):
+        raise ValueError("quat.from_axis_angle: the rotation axis has zero length")
+    u = axis / n[..., None]
+    u, half = np.broadcast_arrays(u, half[..., None])
+    return np.concatenate([u * np.sin(half), np.cos(half[..., :1])], axis=-1)
+
+
+def to_axis_angle(q):
+    """Axis and angle of the rotation of a quaternion.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Quaternions (x, y, z, w); only the direction matters.
+
+    Returns
+    -------
+    axis : ndarray, shape (..., 3)
+        Unit rotation axes; ``(1, 0, 0)`` for the identity, where any axis would do.
+    angle : ndarray, shape (...)
+        Angles in [0, π]: ``q`` is replaced by ``-q`` where ``w < 0`` so the shorter rotation
+        is reported.
+    """
+    q = _f64(q)
+    sign = np.where(q[..., 3] < 0.0, -1.0, 1.0)
+    vec = q[..., :3] * sign[..., None]
+    n = _norm(vec)
+    ang = 2.0 * np.arctan2(n, np.abs(q[..., 3]))
+    zero = n == 0.0
+    axis = vec / np.where(zero, 1.0, n)[..., None]
+    axis[..., 0] = np.where(zero, 1.0, axis[..., 0])
+    return axis, ang
+
+
+def from_matrix(m3):
+    """Quaternion of a rotation matrix, robust for every rotation including half turns.
+
+    The symmetric matrix ``K = 4 q qᵀ`` is assembled from sums and differences of the entries
+    (its diagonal is ``4x² = 1 + m00 - m11 - m22``, ..., ``4w² = 1 + tr``); the row with the
+    largest diagonal entry, i.e. the largest of the trace and the diagonal of ``m3``, is
+    ``4 q_i q`` with ``|q_i| >= 1/2`` and is normalized.  No square root of a cancelling
+    difference is taken, so a rotation by exactly π (trace = -1) is as exact as any other.
+
+    Parameters
+    ----------
+    m3 : array_like, shape (..., 3, 3)
+        Rotation matrices (column-vector convention, ``m3[row, col]``).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions (x, y, z, w) with ``w >= 0``.
+    """
+    m = _f64(m3)
+    m00, m01, m02 = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
+    m10, m11, m12 = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
+    m20, m21, m22 = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
+    tr = m00 + m11 + m22
+    k01, k02, k12 = m01 + m10, m02 + m20, m12 + m21
+    k03, k13, k23 = m21 - m12, m02 - m20, m10 - m01
+    rows = np.stack(
+        [
+            np.stack([1.0 + 2.0 * m00 - tr, k01, k02, k03], axis=-1),
+            np.stack([k01, 1.0 + 2.0 * m11 - tr, k12, k13], axis=-1),
+            np.stack([k02, k12, 1.0 + 2.0 * m22 - tr, k23], axis=-1),
+            np.stack([k03, k13, k23, 1.0 + tr], axis=-1),
+        ],
+        axis=-2,
+    )
+    best = np.argmax(np.stack([m00, m11, m22, tr], axis=-1), axis=-1)
+    q = np.take_along_axis(rows, best[..., None, None], axis=-2)[..., 0, :]
+    q = q / _norm(q)[..., None]
+    return q * np.where(q[..., 3] < 0.0, -1.0, 1.0)[..., None]
+
+
+def to_matrix(q):
+    """Rotation matrix of a unit quaternion (column vectors: ``p' = R @ p``).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Unit quaternions (x, y, z, w); normalize first, the formula assumes ``|q| = 1``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+        ``[[1-2(y²+z²), 2(xy-wz), 2(xz+wy)],
+        [2(xy+wz), 1-2(x²+z²), 2(yz-wx)],
+        [2(xz-wy), 2(yz+wx), 1-2(x²+y²)]]``.
+    """
+    q = _f64(q)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    x2, y2, z2 = 2.0 * x, 2.0 * y, 2.0 * z
+    xx, yy, zz = x * x2, y * y2, z * z2
+    xy, xz, yz = x * y2, x * z2, y * z2
+    wx, wy, wz = w * x2, w * y2, w * z2
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1.0 - (yy + zz)
+    out[..., 0, 1] = xy - wz
+    out[..., 0, 2] = xz + wy
+    out[..., 1, 0] = xy + wz
+    out[..., 1, 1] = 1.0 - (xx + zz)
+    out[..., 1, 2] = yz - wx
+    out[..., 2, 0] = xz - wy
+    out[..., 2, 1] = yz + wx
+    out[..., 2, 2] = 1.0 - (xx + yy)
+    return out
+
+
+def between(s, t):
+    """Shortest rotation taking direction ``s`` to direction ``t``, without trigonometry.
+
+    The course's closed form on ``ŝ = s/|s|``, ``t̂ = t/|t|``:
+    ``q = normalize(ŝ × t̂, 1 + ŝ · t̂)``.  It is evaluated as the half-vector form
+    ``(ŝ × h, |h|²/2)`` with ``h = ŝ + t̂`` — the same quaternion, since ``ŝ × ŝ = 0`` and
+    ``|ŝ + t̂|² = 2 + 2 ŝ·t̂`` for unit vectors — because near antiparallel inputs ``ŝ + t̂`` is
+    computed without cancellation while ``1 + ŝ·t̂`` and ``ŝ × t̂`` are not.
+
+    Parameters
+    ----------
+    s, t : array_like, shape (..., 3)
+        Directions, any non-zero lengths; leading axes broadcast.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions (x, y, z, w) with ``rotate(q, ŝ) == t̂``.  Parallel directions give the
+        identity; antiparallel ones a half turn about an axis perpendicular to ``s`` (``s``
+        crossed with the coordinate axis least aligned with it).
+
+    Raises
+    ------
+    ValueError
+        If ``s`` or ``t`` has zero length anywhere.
+    """
+    s = _f64(s)
+    t = _f64(t)
+    ns = _norm(s)
+    nt = _norm(t)
+    if np.any(ns == 0.0):
+        raise ValueError("quat.between: the source direction s has zero length")
+    if np.any(nt == 0.0):
+        raise ValueError("quat.between: the target direction t has zero length")
+    s = s / ns[..., None]
+    t = t / nt[..., None]
+    s, t = np.broadcast_arrays(s, t)
+    h = s + t
+    q = np.concatenate([_cross(s, h), 0.5 * np.einsum("...i,...i->...", h, h)[..., None]], axis=-1)
+    n = _norm(q)
+    anti = n < _ANTIPARALLEL_NORM
+    if np.any(anti):
+        sa = s[anti]
+        least = np.argmin(np.abs(sa), axis=-1)
+        e = np.zeros_like(sa)
+        e[np.arange(len(sa)), least] = 1.0
+        axis = _cross(sa, e)
+        q[anti] = 0.0
+        q[anti, :3] = axis / _norm(axis)[..., None]
+        n[anti] = 1.0
+    return q / n[..., None]
+
+
+def _shortest(q, r):
+    """``q``, ``r`` as float64 arrays and ``|q·r|`` with the sign that puts ``r`` on q's side."""
+    q = _f64(q)
+    r = _f64(r)
+    d = np.einsum("...i,...i->...", q, r)
+    # Plain `< 0`: keys 4e-8 on the far side must flip too (glTF viewers and three.js do).
+    sign = np.where(d < 0.0, -1.0, 1.0)
+    return q, r, d * sign, sign
+
+
+def slerp(q, r, t):
+    """Spherical linear interpolation along the shorter arc.
+
+    ``slerp(q, r, t) = q sin((1-t)θ)/sin θ + r' sin(tθ)/sin θ`` with ``r' = ±r`` chosen so that
+    ``q·r' >= 0`` (``r`` is negated when ``q·r < 0``) and ``cos θ = q·r'``.  Equal to
+    ``q ⊗ (q* ⊗ r')^t``; the rotation turns at constant angular velocity.
+
+    Parameters
+    ----------
+    q, r : array_like, shape (..., 4)
+        Unit quaternions (x, y, z, w); leading axes broadcast.
+    t : array_like, shape (...)
+        Interpolation parameters, broadcast against ``q.shape[:-1]`` and ``r.shape[:-1]``.
+        Values outside [0, 1] extrapolate along the same great circle.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions.  ``t = 0`` gives ``q`` and ``t = 1`` gives ``r'`` exactly.  Where
+        ``1 - |q·r| < 1e-10`` (angles below ~3e-5 rad) the normalized lerp is used instead; it
+        agrees with slerp to 1e-15 rad there and avoids dividing by ``sin θ ≈ 0``.
+    """
+    q, r, d, sign = _shortest(q, r)
+    t = _f64(t)
+    near = d > 1.0 - _SLERP_NLERP_GAP
+    theta = np.arccos(np.where(near, 0.0, d))
+    s = np.sin(np.stack(np.broadcast_arrays((1.0 - t) * theta, t * theta, theta)))
+    a = s[0] / s[2]
+    b = s[1] / s[2]
+    if np.any(near):
+        # |(1-t) q + t r'|² = 1 - 2t(1-t)(1 - q·r') for unit inputs: exactly 1 at t = 0 and 1,
+        # so the endpoints stay exact without a second pass over the quaternions.
+        one_t = 1.0 - t
+        inv_n = 1.0 / np.sqrt(1.0 - 2.0 * t * one_t * (1.0 - d))
+        a = np.where(near, one_t * inv_n, a)
+        b = np.where(near, t * inv_n, b)
+    return a[..., None] * q + (b * sign)[..., None] * r
+
+
+def nlerp(q, r, t):
+    """Normalized linear interpolation along the shorter arc.
+
+    ``normalize((1-t) q + t r')`` with ``r' = ±r`` chosen so that ``q·r' >= 0``.  Cheaper than
+    :func:`slerp`, same endpoints and path, but the angular velocity is not constant.
+
+    Parameters
+    ----------
+    q, r : array_like, shape (..., 4)
+        Unit quaternions (x, y, z, w); leading axes broadcast.
+    t : array_like, shape (...)
+        Blend parameters, broadcast against ``q.shape[:-1]`` and ``r.shape[:-1]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions.
+    """
+    q, r, _, sign = _shortest(q, r)
+    t = _f64(t)
+    out = (1.0 - t)[..., None] * q + (t * sign)[..., None] * r
+    return out / _norm(out)[..., None]
+
+
+def angle(q, r):
+    """Geodesic angle of the rotation taking ``q`` to ``r``.
+
+    Parameters
+    ----------
+    q, r : array_like, shape (..., 4)
+        Quaternions (x, y, z, w); only their directions matter.  Leading axes broadcast.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``2 atan2(|vec(q* ⊗ r)|, |w(q* ⊗ r)|)`` in [0, π]; the same for ``r`` and ``-r``.
+        Accurate for tiny and for near-π angles, unlike ``2 acos |q·r|``.
+    """
+    q = _f64(q)
+    r = _f64(r)
+    rel = mul(conj(q), r)
+    return 2.0 * np.arctan2(_norm(rel[..., :3]), np.abs(rel[..., 3]))
