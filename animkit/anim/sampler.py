@@ -67,8 +67,8 @@ class Sampler:
     Parameters
     ----------
     track : Track
-        Keys as glTF stores them.  Rotation keys are normalized once here (glTF allows
-        slightly non-unit quaternion keys, e.g. normalized integer components).
+        Keys as glTF stores them.  STEP and LINEAR rotation keys are normalized once here (glTF
+        allows slightly non-unit quaternion keys, e.g. normalized integer components).
 
     Notes
     -----
@@ -86,17 +86,18 @@ class Sampler:
         self.times = np.asarray(track.times, dtype=np.float64)
         values = np.asarray(track.values, dtype=np.float64)
         self.is_rotation = track.path == "rotation"
-        if self.is_rotation:
-            values = values / np.linalg.norm(values, axis=-1, keepdims=True)
         self.interpolation = track.interpolation
         dt = np.diff(self.times)
         if self.interpolation == "CUBICSPLINE":
-            self.keys = values[:, 1]
-            # Appendix C: the out-tangent of key k and the in-tangent of key k+1, times td.
-            self._m0 = values[:-1, 2] * dt[:, None]
-            self._m1 = values[1:, 0] * dt[:, None]
-        else:
-            self.keys = values
+            # Appendix C blends the stored values and tangents as they are and normalizes after.
+            self._v = values[:, 1]
+            self._m0 = values[:-1, 2] * dt[:, None]  # out-tangent of key k, times td
+            self._m1 = values[1:, 0] * dt[:, None]  # in-tangent of key k+1, times td
+            values = values[:, 1]
+        if self.is_rotation:
+            values = values / np.linalg.norm(values, axis=-1, keepdims=True)
+        #: Key values, ``(K, C)``; unit quaternions for rotation tracks.
+        self.keys = values
         self._rotation_kernels: dict[str, object] = {}
 
     @property
@@ -145,7 +146,7 @@ class Sampler:
         h10 = (u3 - 2.0 * u2 + u)[..., None]
         h01 = (-2.0 * u3 + 3.0 * u2)[..., None]
         h11 = (u3 - u2)[..., None]
-        p = h00 * self.keys[seg] + h10 * self._m0[seg] + h01 * self.keys[seg + 1] + h11 * self._m1[seg]
+        p = h00 * self._v[seg] + h10 * self._m0[seg] + h01 * self._v[seg + 1] + h11 * self._m1[seg]
         if self.is_rotation:
             p = p / np.linalg.norm(p, axis=-1, keepdims=True)
         return p
