@@ -23,6 +23,7 @@ import numpy as np
 
 __all__ = ["frustum", "perspective", "orthographic", "viewport", "depth_resolution"]
 
+# animkit.conventions.DEPTH_MODES, restated: spatial imports nothing else from animkit
 _DEPTH_MODES = ("gl", "dx", "reversed")
 
 
@@ -62,16 +63,18 @@ def _perspective_depth_row(n, far, depth):
     return a, b
 
 
-def _assemble(x_scale, x_off, y_scale, y_off, z_a, z_b, w_row):
+def _assemble(x_scale, x_off, y_scale, y_off, z_a, z_b, perspective):
+    """Build ``(..., 4, 4)`` from the per-row scale and offset entries.  A perspective matrix
+    keeps its x/y offsets in column 2 (they multiply z_eye, which the divide by
+    ``w = -z_eye`` turns into a constant shift) and has the last row ``[0, 0, -1, 0]``; an
+    affine one keeps them in column 3 with the last row ``[0, 0, 0, 1]``."""
     lead = np.broadcast_shapes(*(np.shape(v) for v in (x_scale, x_off, y_scale, y_off, z_a, z_b)))
     m = np.zeros(lead + (4, 4))
-    m[..., 0, 0], m[..., 0, 2 if w_row == "persp" else 3] = x_scale, x_off
-    m[..., 1, 1], m[..., 1, 2 if w_row == "persp" else 3] = y_scale, y_off
+    off = 2 if perspective else 3
+    m[..., 0, 0], m[..., 0, off] = x_scale, x_off
+    m[..., 1, 1], m[..., 1, off] = y_scale, y_off
     m[..., 2, 2], m[..., 2, 3] = z_a, z_b
-    if w_row == "persp":
-        m[..., 3, 2] = -1.0
-    else:
-        m[..., 3, 3] = 1.0
+    m[..., 3, 2 if perspective else 3] = -1.0 if perspective else 1.0
     return m
 
 
@@ -107,7 +110,7 @@ def frustum(l, r, b, t, n, f, depth="gl"):
     l, r, b, t, n = (np.asarray(v, dtype=np.float64) for v in (l, r, b, t, n))
     za, zb = _perspective_depth_row(n, f, depth)
     return _assemble(2.0 * n / (r - l), (r + l) / (r - l), 2.0 * n / (t - b), (t + b) / (t - b),
-                     za, zb, "persp")
+                     za, zb, perspective=True)
 
 
 def perspective(yfov, aspect, near, far=None, depth="gl"):
@@ -143,7 +146,7 @@ def perspective(yfov, aspect, near, far=None, depth="gl"):
     yfov, aspect, near = (np.asarray(v, dtype=np.float64) for v in (yfov, aspect, near))
     tan_half = np.tan(0.5 * yfov)
     za, zb = _perspective_depth_row(near, far, depth)
-    return _assemble(1.0 / (aspect * tan_half), 0.0, 1.0 / tan_half, 0.0, za, zb, "persp")
+    return _assemble(1.0 / (aspect * tan_half), 0.0, 1.0 / tan_half, 0.0, za, zb, perspective=True)
 
 
 def orthographic(l, r, b, t, n, f, depth="gl"):
@@ -188,7 +191,7 @@ def orthographic(l, r, b, t, n, f, depth="gl"):
     else:
         za, zb = 1.0 / d, f / d
     return _assemble(2.0 / (r - l), -(r + l) / (r - l), 2.0 / (t - b), -(t + b) / (t - b),
-                     za, zb, "ortho")
+                     za, zb, perspective=False)
 
 
 def viewport(x, y, w, h, near=0.0, far=1.0, depth="gl"):
@@ -225,7 +228,7 @@ def viewport(x, y, w, h, near=0.0, far=1.0, depth="gl"):
         za, zb = 0.5 * (far - near), 0.5 * (far + near)
     else:
         za, zb = far - near, near
-    return _assemble(0.5 * w, x + 0.5 * w, 0.5 * h, y + 0.5 * h, za, zb, "ortho")
+    return _assemble(0.5 * w, x + 0.5 * w, 0.5 * h, y + 0.5 * h, za, zb, perspective=False)
 
 
 def _window_depth(d, n, f, inf, depth):

@@ -15,7 +15,7 @@ __all__ = ["hat", "exp", "log", "slerp", "orthonormalize"]
 
 # Below this angle the closed forms sin(θ)/θ, (1 - cos θ)/θ² and θ/sin θ lose digits to
 # cancellation; their Taylor series, truncated after the θ⁴ term, are exact to float64
-# there (the next term is below θ⁶/5040 < 1e-22).
+# there (the dropped terms are below 3e-21).
 _SERIES_ANGLE = 1e-3
 
 

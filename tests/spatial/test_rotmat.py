@@ -48,7 +48,7 @@ def test_exp_near_zero_matches_first_order_and_scipy(angle):
     w = _unit(rng, 50) * angle
     r = rotmat.exp(w)
     np.testing.assert_allclose(r, Rotation.from_rotvec(w).as_matrix(), atol=4e-16, rtol=0)
-    # first-order Rodrigues I + K + K²/2 is exact to O(θ³)
+    # the second-order expansion I + K + K²/2 is exact to O(θ³)
     k = np.zeros((50, 3, 3))
     k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
     k = k - np.swapaxes(k, -1, -2)
