@@ -1,0 +1,248 @@
+"""Animated images (GIF, APNG, WebP) and MP4 video: all frames in one file.
+
+The frames are rendered (in parallel if asked), put back in index order, encoded in memory
+with Pillow and written with one atomic replace, so the final name never holds a partial file.
+MP4 goes through ffmpeg from the ``imageio-ffmpeg`` package (the ``video`` extra), writing to a
+temporary file beside the target that is renamed when ffmpeg has finished.
+
+Frame durations follow :func:`~animkit.export.timeline.frame_durations_ms`: whole ticks of the
+container (centiseconds for GIF, milliseconds for APNG and WebP) whose total matches
+``n / fps`` seconds.  All three containers loop forever (``loop=0``).  Pillow merges a frame
+identical to the one before it into that frame, adding the durations, so an animation that
+holds still may read back with fewer frames but the same total time.
+
+GIF has one 256-colour palette: animkit builds a single adaptive palette from the frames
+(shared, so colours do not flicker between frames), maps pixels to it without dithering (so
+unchanged areas stay byte-identical and compress as deltas), and reserves index 255 for pixels
+with alpha below 128 when there are any.  Each frame is cleared before the next (disposal 2).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from PIL import Image
+
+from ..errors import ExportError
+from .atomic import atomic_path, atomic_write_bytes, ensure_folder
+from .parallel import render_frames
+from .progress import Progress
+from .result import ExportResult
+from .timeline import frame_durations_ms
+
+__all__ = ["ANIMATED_FORMATS", "export_animated"]
+
+#: Single-file formats this module writes.
+ANIMATED_FORMATS = ("gif", "apng", "webp", "mp4")
+
+_GIF_TRANSPARENT = 255
+_GIF_ALPHA_CUTOFF = 128
+# Palette estimation looks at up to this many frames and pixels; more adds time, not colours.
+_PALETTE_FRAMES = 64
+_PALETTE_PIXELS = 1 << 20
+
+
+def _collect(source, times, *, workers, dask, progress) -> np.ndarray:
+    n = len(times)
+    frames: list[np.ndarray | None] = [None] * n
+    with Progress(n, enabled=progress) as bar:
+        for index, rgba in render_frames(source, times, range(n), kind="rgba", workers=workers, dask=dask):
+            frames[index] = rgba
+            bar.update()
+    shapes = {f.shape for f in frames}
+    if len(shapes) != 1:
+        raise ExportError(f"all frames of an animation must have one size, got {sorted(shapes)}")
+    return np.stack(frames)
+
+
+def _gif_palette(rgb: np.ndarray, opaque: np.ndarray, colors: int) -> list[int]:
+    step = max(1, len(rgb) // _PALETTE_FRAMES)
+    pixels = rgb[::step][opaque[::step]]
+    if len(pixels) == 0:
+        pixels = np.zeros((1, 3), np.uint8)
+    pixels = pixels[:: max(1, len(pixels) // _PALETTE_PIXELS)]
+    sample = Image.fromarray(np.ascontiguousarray(pixels[None]), "RGB")
+    palette = sample.quantize(colors=colors, method=Image.Quantize.MEDIANCUT).getpalette()
+    return palette[: 3 * colors]
+
+
+def _gif_frames(frames: np.ndarray) -> tuple[list[Image.Image], int | None]:
+    rgb, opaque = frames[..., :3], frames[..., 3] >= _GIF_ALPHA_CUTOFF
+    transparent = not bool(opaque.all())
+    palette = _gif_palette(rgb, opaque, 255 if transparent else 256)
+    used = len(palette) // 3
+    # Pad with copies of colour 0 so that a pixel mapped to a padding slot keeps a real colour;
+    # the lookup table then folds those slots back onto 0, freeing index 255.
+    padded = palette + palette[:3] * (256 - used)
+    target = Image.new("P", (1, 1))
+    target.putpalette(padded)
+    fold = np.arange(256, dtype=np.uint8)
+    fold[used:] = 0
+    images = []
+    for frame_rgb, frame_opaque in zip(rgb, opaque):
+        mapped = Image.fromarray(frame_rgb, "RGB").quantize(palette=target, dither=Image.Dither.NONE)
+        index = fold[np.asarray(mapped)]
+        if transparent:
+            index[~frame_opaque] = _GIF_TRANSPARENT
+        image = Image.fromarray(index, "P")
+        image.putpalette(padded)
+        images.append(image)
+    return images, _GIF_TRANSPARENT if transparent else None
+
+
+def _encode_gif(frames: np.ndarray, fps: float) -> bytes:
+    images, transparency = _gif_frames(frames)
+    extra = {} if transparency is None else {"transparency": transparency}
+    buf = io.BytesIO()
+    images[0].save(
+        buf,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=frame_durations_ms(len(images), fps, tick_ms=10).tolist(),
+        loop=0,
+        optimize=True,
+        disposal=2,
+        **extra,
+    )
+    return buf.getvalue()
+
+
+def _encode_apng(frames: np.ndarray, fps: float) -> bytes:
+    images = [Image.fromarray(f, "RGBA") for f in frames]
+    buf = io.BytesIO()
+    images[0].save(
+        buf,
+        format="PNG",
+        save_all=True,
+        append_images=images[1:],
+        duration=frame_durations_ms(len(images), fps).tolist(),
+        loop=0,
+        disposal=0,  # APNG_DISPOSE_OP_NONE: each frame region is replaced, not composited ...
+        blend=0,  # ... because APNG_BLEND_OP_SOURCE copies alpha too
+    )
+    return buf.getvalue()
+
+
+def _encode_webp(frames: np.ndarray, fps: float) -> bytes:
+    images = [Image.fromarray(f, "RGBA") for f in frames]
+    buf = io.BytesIO()
+    images[0].save(
+        buf,
+        format="WEBP",
+        save_all=True,
+        append_images=images[1:],
+        duration=frame_durations_ms(len(images), fps).tolist(),
+        loop=0,
+        lossless=True,
+    )
+    return buf.getvalue()
+
+
+_ENCODERS = {"gif": _encode_gif, "apng": _encode_apng, "webp": _encode_webp}
+
+
+def _video_rgb(frames: np.ndarray) -> np.ndarray:
+    # Video has no alpha: composite over black, as a player would show a transparent pixel.
+    alpha = frames[..., 3:4].astype(np.uint16)
+    rgb = ((frames[..., :3].astype(np.uint16) * alpha + 127) // 255).astype(np.uint8)
+    # yuv420p needs even sizes: repeat the last row/column rather than resample the image.
+    pad_h, pad_w = rgb.shape[1] % 2, rgb.shape[2] % 2
+    if pad_h or pad_w:
+        rgb = np.pad(rgb, ((0, 0), (0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+    return np.ascontiguousarray(rgb)
+
+
+def _imageio_ffmpeg():
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise ExportError("MP4 output needs imageio-ffmpeg: pip install 'animkit[video]'") from None
+    return imageio_ffmpeg
+
+
+def _write_mp4(imageio_ffmpeg, frames: np.ndarray, path: Path, fps: float) -> None:
+    rgb = _video_rgb(frames)
+    height, width = rgb.shape[1:3]
+    with atomic_path(path, suffix=".mp4") as tmp:
+        writer = imageio_ffmpeg.write_frames(
+            str(tmp),
+            (width, height),
+            fps=fps,
+            codec="libx264",
+            pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p",
+            macro_block_size=1,
+            ffmpeg_log_level="error",
+            output_params=["-f", "mp4"],
+        )
+        try:
+            writer.send(None)
+            for frame in rgb:
+                writer.send(frame)
+        except (OSError, RuntimeError) as err:
+            raise ExportError(f"cannot write {path}: ffmpeg failed ({err})") from err
+        finally:
+            writer.close()
+
+
+def export_animated(
+    source,
+    out: os.PathLike | str,
+    times: Sequence[float],
+    *,
+    format: str,
+    fps: float,
+    workers: int | None = None,
+    dask=None,
+    progress: bool = True,
+) -> ExportResult:
+    """Render ``times`` with ``source`` into one GIF, APNG, WebP or MP4 file ``out``.
+
+    Parameters
+    ----------
+    source : frame source
+        Picklable; ``render(t) -> PIL.Image``, every frame the same size.
+    out : path-like
+        Output file; its folder is created if needed.  An existing device (``/dev/stdout``)
+        is written directly for GIF, APNG and WebP.
+    times : sequence of float, shape (n,)
+        Frame times in seconds.
+    format : {"gif", "apng", "webp", "mp4"}
+    fps : float
+        Playback rate; sets the frame durations.
+    workers, dask
+        See :func:`~animkit.export.parallel.render_frames`.
+    progress : bool
+        Report rendering progress on standard error.
+
+    Returns
+    -------
+    ExportResult
+        ``paths == (out,)``, every frame rendered.
+
+    Raises
+    ------
+    ExportError
+        Unknown format, frames of different sizes, an unwritable ``out``, a full disk, or
+        imageio-ffmpeg missing for MP4.
+    """
+    if format not in ANIMATED_FORMATS:
+        raise ExportError(f"format must be one of {ANIMATED_FORMATS}, got {format!r}")
+    path = Path(out)
+    if path.is_dir():
+        raise ExportError(f"cannot write {path}: it is a folder, not a file")
+    ensure_folder(path.parent)
+    # A missing encoder or a too-high fps fails before anything is rendered.
+    ffmpeg = _imageio_ffmpeg() if format == "mp4" else None
+    frame_durations_ms(len(times), fps, tick_ms=10 if format == "gif" else 1)
+    frames = _collect(source, times, workers=workers, dask=dask, progress=progress)
+    if format == "mp4":
+        _write_mp4(ffmpeg, frames, path, fps)
+    else:
+        atomic_write_bytes(path, _ENCODERS[format](frames, fps))
+    return ExportResult(paths=(path,), rendered=len(times), skipped=0, removed_stale=())

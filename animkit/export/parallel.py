@@ -1,0 +1,174 @@
+"""Rendering frames in parallel: in this process, a local process pool, or a Dask cluster.
+
+A *frame source* is any picklable object with a ``render(t) -> PIL.Image`` method (for example
+:class:`animkit.export.FrameJob`).  Frames are rendered independently of each other, in chunks
+of consecutive indices, and every result carries its frame index, so the output does not depend
+on the number of workers or on the order in which chunks finish: one worker and sixteen write
+the same bytes.
+
+Workers are started with the ``spawn`` method: forking a process that already runs threads
+(numba, tqdm, a Dask client) can deadlock, and spawn behaves the same on every platform.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import get_context
+from typing import Iterable, Iterator, Sequence
+
+import numpy as np
+
+from ..errors import ExportError
+
+__all__ = ["KINDS", "check_workers", "render_chunk", "render_frames"]
+
+#: What a worker sends back per frame: ``"png"`` encoded PNG bytes, ``"rgba"`` a
+#: ``(height, width, 4)`` uint8 array.
+KINDS = ("png", "rgba")
+
+# Enough chunks per worker to balance uneven frames, few enough to keep the overhead small.
+_CHUNKS_PER_WORKER = 4
+_MAX_CHUNK = 16
+
+
+def check_workers(workers) -> int:
+    """Return the worker count: ``None`` means :func:`os.cpu_count`; otherwise an int >= 1."""
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ExportError(f"workers must be a whole number >= 1, got {workers!r}")
+    return int(workers)
+
+
+def _encode(image, kind: str):
+    if kind == "png":
+        buf = io.BytesIO()
+        # No metadata chunks: the bytes depend on the pixels only.
+        image.save(buf, format="PNG")
+        return buf.getvalue()
+    return np.asarray(image.convert("RGBA"), dtype=np.uint8)
+
+
+def render_chunk(source, items: Sequence[tuple[int, float]], kind: str) -> list[tuple[int, object]]:
+    """Render ``(index, t)`` pairs with ``source`` and return ``(index, payload)`` pairs.
+
+    Top-level so that process pools and Dask workers can import it by name.
+
+    Parameters
+    ----------
+    source : frame source
+        Object with ``render(t) -> PIL.Image``.
+    items : sequence of (int, float)
+        Frame indices and times in seconds.
+    kind : {"png", "rgba"}
+        Payload: PNG bytes or a ``(height, width, 4)`` uint8 array.
+    """
+    return [(index, _encode(source.render(t), kind)) for index, t in items]
+
+
+def _chunks(items: list[tuple[int, float]], slots: int) -> list[list[tuple[int, float]]]:
+    size = max(1, min(_MAX_CHUNK, math.ceil(len(items) / (slots * _CHUNKS_PER_WORKER))))
+    return [items[i : i + size] for i in range(0, len(items), size)]
+
+
+def render_frames(
+    source,
+    times: Sequence[float],
+    indices: Iterable[int],
+    *,
+    kind: str = "png",
+    workers: int | None = None,
+    dask=None,
+) -> Iterator[tuple[int, object]]:
+    """Render the frames ``indices`` of ``times`` and yield ``(index, payload)`` as they finish.
+
+    Parameters
+    ----------
+    source : frame source
+        Picklable object with ``render(t) -> PIL.Image``.
+    times : sequence of float, shape (n,)
+        Frame times in seconds.
+    indices : iterable of int
+        Which frames to render.
+    kind : {"png", "rgba"}
+        Payload per frame, see :data:`KINDS`.
+    workers : int, optional
+        Local processes; ``None`` is :func:`os.cpu_count`, 1 renders in this process.
+    dask : str or distributed.Client, optional
+        Scheduler address (``"tcp://host:8786"``) or a client; chunks are then submitted to
+        that cluster instead of a local pool.
+
+    Yields
+    ------
+    (int, bytes or ndarray)
+        Completion order, not index order.
+
+    Raises
+    ------
+    ExportError
+        Bad ``workers``, ``distributed`` missing, or a worker process that died.
+    """
+    if kind not in KINDS:
+        raise ExportError(f"kind must be one of {KINDS}, got {kind!r}")
+    workers = check_workers(workers)
+    items = [(int(i), float(times[i])) for i in indices]
+    if not items:
+        return
+    if dask is not None:
+        yield from _render_dask(source, items, kind, dask)
+    elif workers == 1 or len(items) == 1:
+        for item in items:
+            yield from render_chunk(source, [item], kind)
+    else:
+        yield from _render_pool(source, items, kind, workers)
+
+
+def _render_pool(source, items, kind, workers):
+    chunks = _chunks(items, workers)
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=get_context("spawn"))
+    try:
+        pending = {pool.submit(render_chunk, source, chunk, kind) for chunk in chunks}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                try:
+                    results = future.result()
+                except BrokenProcessPool as err:
+                    raise ExportError("a render worker process died before finishing its frames") from err
+                yield from results
+    finally:
+        # On an error or KeyboardInterrupt drop the queued chunks instead of rendering them.
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _render_dask(source, items, kind, address):
+    try:
+        import distributed
+    except ImportError:
+        raise ExportError(
+            "rendering on a Dask cluster needs the distributed package: "
+            "pip install 'animkit[distributed]'"
+        ) from None
+    own = not isinstance(address, distributed.Client)
+    try:
+        client = distributed.Client(address) if own else address
+    except (OSError, TimeoutError) as err:
+        raise ExportError(f"cannot connect to the Dask scheduler at {address!r}: {err}") from err
+    try:
+        slots = max(1, sum(client.nthreads().values()))
+        futures = [
+            client.submit(render_chunk, source, chunk, kind, pure=False)
+            for chunk in _chunks(items, slots)
+        ]
+        try:
+            for future in distributed.as_completed(futures):
+                yield from future.result()
+        finally:
+            client.cancel(futures)
+    finally:
+        if own:
+            client.close()
