@@ -1,0 +1,203 @@
+"""A loaded glTF asset and :func:`load`.
+
+>>> import animkit
+>>> asset = animkit.load("tests/data/BoxAnimated/glTF-Binary/BoxAnimated.glb")  # doctest: +SKIP
+>>> asset.scene.world_matrices().shape                                         # doctest: +SKIP
+(4, 4, 4)
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .anim.clip import Clip
+from .errors import AnimkitError, AnimkitWarning, GltfError
+from .io.accessors import Accessors
+from .io.animations import read_animations
+from .io.container import Budget, read_container
+from .io.materials import DEFAULT_MATERIAL, Material, read_images, read_materials, read_textures
+from .io.meshes import Mesh, read_meshes
+from .io.nodes import read_cameras, read_nodes, read_scenes, read_skins
+from .io.schema import get_list, get_obj, get_str
+from .scene.graph import Scene
+from .scene.skin import Skin
+
+__all__ = ["Asset", "load", "SUPPORTED_EXTENSIONS"]
+
+#: Extensions animkit implements; any other listed in ``extensionsRequired`` fails the load.
+SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit"})
+
+
+@dataclass
+class Asset:
+    """Everything :func:`load` decoded from one glTF file.
+
+    Attributes
+    ----------
+    path : str
+    scene : Scene
+        Scene graph over ALL glTF nodes, indexed by glTF node index.
+    scenes : list of ndarray of int64
+        Root nodes of each glTF scene (one made of all roots when the file has none).
+    default_scene : int
+        Index into ``scenes`` (glTF ``scene``, or the ``scene=`` argument of :func:`load`).
+    clips : list of Clip
+        One per glTF animation, in file order, over ``scene.rest_pose()``.
+    animations : list of (str, list of Track)
+        The raw tracks of each animation (what the clips are built from).
+    meshes : list of Mesh
+    materials : list of Material
+        ``default_material`` serves primitives whose ``material`` is None.
+    textures : list of Texture
+    images : list of ndarray, shape (h, w, 4), uint8
+    cameras : list of Camera
+    skins : list of Skin
+    extensions_used, extensions_ignored : list of str
+        ``extensionsUsed`` and the part of it animkit does not implement (ignored).
+    warnings : list of str
+        Every AnimkitWarning issued while loading.
+    """
+
+    path: str
+    scene: Scene
+    scenes: list
+    default_scene: int
+    clips: list
+    animations: list
+    meshes: list
+    materials: list
+    textures: list
+    images: list
+    cameras: list
+    skins: list
+    extensions_used: list
+    extensions_ignored: list
+    warnings: list = field(default_factory=list)
+    default_material: Material = DEFAULT_MATERIAL
+
+    def material(self, index: int | None) -> Material:
+        """``materials[index]``, or the default material for ``None``."""
+        return self.default_material if index is None else self.materials[index]
+
+    def scene_nodes(self, index: int | None = None) -> np.ndarray:
+        """Sorted node indices of glTF scene ``index`` (default: ``default_scene``), roots and descendants."""
+        return self.scene.descendants(self.scenes[self.default_scene if index is None else index])
+
+    def summary(self) -> dict:
+        """A JSON-ready description (what ``animkit info`` prints); see :mod:`animkit.io.summary`."""
+        from .io.summary import summarize
+
+        return summarize(self)
+
+
+def _check_asset_and_extensions(doc: dict) -> tuple[list[str], list[str]]:
+    info = get_obj(doc, "asset", "", None)
+    if info is None:
+        raise GltfError("UNDEFINED_PROPERTY", "/asset", "required property 'asset' is missing")
+    version = get_str(info, "version", "/asset")
+    if version.split(".")[0] != "2":
+        raise GltfError("UNKNOWN_ASSET_MAJOR_VERSION", "/asset/version", f"expected glTF 2.x, found {version!r}")
+    used = get_list(doc, "extensionsUsed", "")
+    for k, name in enumerate(used):
+        if not isinstance(name, str):
+            raise GltfError("TYPE_MISMATCH", f"/extensionsUsed/{k}", "expected a string")
+    for k, name in enumerate(get_list(doc, "extensionsRequired", "")):
+        if not isinstance(name, str):
+            raise GltfError("TYPE_MISMATCH", f"/extensionsRequired/{k}", "expected a string")
+        if name not in SUPPORTED_EXTENSIONS:
+            raise GltfError("UNSUPPORTED_EXTENSION", f"/extensionsRequired/{k}",
+                            f"required extension {name} is not supported (supported: {sorted(SUPPORTED_EXTENSIONS)})")
+    return list(used), [name for name in used if name not in SUPPORTED_EXTENSIONS]
+
+
+def _check_skinned_joints(scene: Scene, meshes: list[Mesh], skins: list[Skin]) -> None:
+    """JOINTS_0 values must index the skin the mesh is drawn with."""
+    for node in np.flatnonzero(scene.skin >= 0):
+        n_joints = skins[scene.skin[node]].joints.shape[0]
+        mesh = int(scene.mesh[node])
+        for j, prim in enumerate(meshes[mesh].primitives):
+            if prim.joints is not None and prim.joints.size and int(prim.joints.max()) >= n_joints:
+                raise GltfError("ACCESSOR_JOINTS_INDEX_OOB", f"/meshes/{mesh}/primitives/{j}/attributes/JOINTS_0",
+                                f"joint index {int(prim.joints.max())} >= {n_joints} joints of skin "
+                                f"{int(scene.skin[node])} (used by node {int(node)})")
+
+
+def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
+    budget = Budget(max_bytes)
+    container = read_container(path, budget)
+    doc = container.document
+    used, ignored = _check_asset_and_extensions(doc)
+    acc = Accessors(container, budget)
+    images = read_images(doc, acc, container.base_dir, budget, warn)
+    textures = read_textures(doc, images)
+    materials = read_materials(doc, len(textures))
+    meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used)
+    cameras = read_cameras(doc)
+    n_skins = len(get_list(doc, "skins", ""))
+    scene = read_nodes(doc, meshes, len(cameras), n_skins, warn)
+    skins = read_skins(doc, acc, scene.n_nodes)
+    _check_skinned_joints(scene, meshes, skins)
+    scenes, default_scene = read_scenes(doc, scene)
+    if scene_index is not None:
+        if not 0 <= scene_index < len(scenes):
+            raise GltfError("INVALID_INDEX", "/scenes", f"scene={scene_index} but the file has {len(scenes)} scene(s)")
+        default_scene = scene_index
+    animations = read_animations(doc, acc, scene, meshes, warn)
+    rest = scene.rest_pose()
+    clips = [Clip(name, tracks, rest) for name, tracks in animations]
+    return Asset(os.fspath(path), scene, scenes, default_scene, clips, animations, meshes, materials, textures,
+                 images, cameras, skins, used, ignored)
+
+
+def load(path, *, max_bytes: int = 2**31, scene: int | None = None) -> Asset:
+    """Load a glTF 2.0 file (``.gltf`` with external or embedded data, or binary ``.glb``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; GLB is recognised by its magic, not its extension.  External URIs must stay
+        inside the file's folder.
+    max_bytes : int, optional
+        Budget for file contents, buffers, decoded arrays and image pixels (default 2 GiB),
+        checked before anything is allocated.
+    scene : int, optional
+        Overrides the file's default scene (``asset.default_scene``).
+
+    Returns
+    -------
+    Asset
+
+    Raises
+    ------
+    GltfError
+        With a stable ``code`` (glTF-Validator names where one fits), the JSON ``pointer`` of
+        the offending field and a message.  Nothing but :class:`AnimkitError` escapes.
+
+    Warns
+    -----
+    AnimkitWarning
+        For repaired or ignored input; the messages are also in ``asset.warnings``.
+    """
+    collected: list[str] = []
+
+    def warn(message: str) -> None:
+        collected.append(message)
+        warnings.warn(message, AnimkitWarning, stacklevel=3)
+
+    try:
+        asset = _load(path, max_bytes, scene, warn)
+    except (AnimkitError, AnimkitWarning):  # a warning is raised when the caller turned warnings into errors
+        raise
+    except RecursionError:
+        raise GltfError("INVALID_JSON", "", "document nested too deeply") from None
+    except MemoryError:
+        raise GltfError("SIZE_LIMIT_EXCEEDED", "", "out of memory while loading") from None
+    except Exception as exc:  # the safety net: any slip in validation still surfaces as a GltfError
+        raise GltfError("INTERNAL", "", f"{type(exc).__name__}: {exc}") from exc
+    asset.warnings = collected
+    return asset
+

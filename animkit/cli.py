@@ -1,0 +1,64 @@
+"""The ``animkit`` command.
+
+``animkit --version``; ``animkit info FILE [--json]``.  Each subcommand is a function
+registered in :func:`build_parser`; errors are printed as one line on stderr (exit code 1 for
+a bad input file, 2 for bad usage), never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+
+from . import __version__
+from .errors import AnimkitError, AnimkitWarning
+
+__all__ = ["main", "build_parser"]
+
+
+def _cmd_info(args) -> int:
+    from .asset import load
+    from .io.summary import format_summary
+
+    with warnings.catch_warnings():
+        # Load warnings are part of the report (asset.warnings), not stderr noise.
+        warnings.simplefilter("ignore", AnimkitWarning)
+        asset = load(args.file)
+    info = asset.summary()
+    print(json.dumps(info, indent=2) if args.json else format_summary(info))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser; later subcommands add themselves to its subparsers."""
+    parser = argparse.ArgumentParser(prog="animkit", description="glTF 2.0 animation and keyframe engine")
+    parser.add_argument("--version", action="version", version=f"animkit {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    info = sub.add_parser("info", help="describe a glTF file: scenes, meshes, materials, animations ...")
+    info.add_argument("file", help=".gltf or .glb file")
+    info.add_argument("--json", action="store_true", help="print JSON instead of text")
+    info.set_defaults(func=_cmd_info)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status (0 ok, 1 error in the input, 2 usage)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_usage(sys.stderr)
+        return 2
+    try:
+        return args.func(args)
+    except AnimkitError as exc:
+        print(f"animkit {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except (OSError, ValueError) as exc:
+        print(f"animkit {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,262 @@
+"""glTF buffers, buffer views and accessors decoded into NumPy arrays.
+
+Every component type (5120 BYTE .. 5126 FLOAT) and element type (SCALAR .. MAT4) is read with a
+strided :class:`numpy.ndarray` view over the buffer bytes (interleaved ``byteStride`` views
+included, no per-element loop), including the column padding glTF requires for MAT2/MAT3 of 1-
+and 2-byte components.  Normalized integers use the spec's formulas::
+
+    BYTE   f = max(c / 127.0, -1.0)      UNSIGNED_BYTE  f = c / 255.0
+    SHORT  f = max(c / 32767.0, -1.0)    UNSIGNED_SHORT f = c / 65535.0
+
+Sparse accessors (with and without a base buffer view) are applied on top.  Offsets, lengths,
+strides and alignment are checked, and the output size charged to the budget, BEFORE any array
+is allocated.  Matrices are returned as ``(count, n, n)`` indexed ``M[row, col]``: glTF stores
+them column-major and this module transposes them (the loader's only other transpose is the
+node ``matrix``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import GltfError
+from .container import BUFFER_MIME_TYPES, Budget, Container, read_uri
+from .schema import MISSING, child, get_bool, get_enum, get_index, get_int, get_list, get_obj, get_str
+
+__all__ = ["COMPONENT_DTYPES", "TYPE_SHAPES", "NORMALIZED_DIVISORS", "Accessors"]
+
+#: glTF componentType -> little-endian NumPy dtype.
+COMPONENT_DTYPES = {
+    5120: np.dtype("<i1"),
+    5121: np.dtype("<u1"),
+    5122: np.dtype("<i2"),
+    5123: np.dtype("<u2"),
+    5125: np.dtype("<u4"),
+    5126: np.dtype("<f4"),
+}
+
+#: glTF accessor type -> element shape (rows, columns); vectors are one column.
+TYPE_SHAPES = {
+    "SCALAR": (1, 1),
+    "VEC2": (2, 1),
+    "VEC3": (3, 1),
+    "VEC4": (4, 1),
+    "MAT2": (2, 2),
+    "MAT3": (3, 3),
+    "MAT4": (4, 4),
+}
+
+#: Divisor of each normalizable componentType; signed ones are clamped at -1.
+NORMALIZED_DIVISORS = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
+
+_SPARSE_INDEX_TYPES = {5121, 5123, 5125}
+
+
+class Accessors:
+    """Decoder for the accessors of one document.
+
+    Buffers are read (and their URIs resolved) when the object is built; accessors are decoded
+    on demand and cached, because meshes share them.
+
+    Parameters
+    ----------
+    container : Container
+    budget : Budget
+    """
+
+    def __init__(self, container: Container, budget: Budget):
+        doc = container.document
+        self._budget = budget
+        self._doc_accessors = get_list(doc, "accessors", "")
+        self._buffers = self._read_buffers(container, budget)
+        self._views = self._check_views(get_list(doc, "bufferViews", ""))
+        self._cache: dict[int, np.ndarray] = {}
+        self._info: dict[int, dict] = {}
+
+    @property
+    def count(self) -> int:
+        """Number of accessors in the document."""
+        return len(self._doc_accessors)
+
+    @staticmethod
+    def _read_buffers(container: Container, budget: Budget) -> list[bytes]:
+        buffers = []
+        for i, buf in enumerate(get_list(container.document, "buffers", "")):
+            ptr = f"/buffers/{i}"
+            if not isinstance(buf, dict):
+                raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+            length = get_int(buf, "byteLength", ptr, minimum=1)
+            uri = get_str(buf, "uri", ptr, None)
+            if uri is None:
+                if i != 0 or container.glb_bin is None:
+                    raise GltfError("BUFFER_MISSING_GLB_DATA", ptr,
+                                    "a buffer without uri must be buffer 0 of a GLB with a BIN chunk")
+                data = container.glb_bin
+            else:
+                data, _ = read_uri(uri, container.base_dir, child(ptr, "uri"), BUFFER_MIME_TYPES, budget)
+            if len(data) < length:
+                raise GltfError("BUFFER_BYTE_LENGTH_MISMATCH", child(ptr, "byteLength"),
+                                f"declared {length} bytes, the data has only {len(data)}")
+            buffers.append(memoryview(data)[:length])
+        return buffers
+
+    def _check_views(self, views: list) -> list[tuple[memoryview, int | None, int]]:
+        out = []
+        for i, view in enumerate(views):
+            ptr = f"/bufferViews/{i}"
+            if not isinstance(view, dict):
+                raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+            b = get_index(view, "buffer", ptr, len(self._buffers), "buffers", default=MISSING)
+            offset = get_int(view, "byteOffset", ptr, 0, minimum=0)
+            length = get_int(view, "byteLength", ptr, minimum=1)
+            stride = get_int(view, "byteStride", ptr, None, minimum=4, maximum=252)
+            if stride is not None and stride % 4:
+                raise GltfError("BUFFER_VIEW_INVALID_BYTE_STRIDE", child(ptr, "byteStride"),
+                                f"expected a multiple of 4, found {stride}")
+            size = len(self._buffers[b])
+            if offset + length > size:
+                raise GltfError("BUFFER_VIEW_TOO_LONG", child(ptr, "byteLength"),
+                                f"view ends at byte {offset + length}, buffer {b} has {size} bytes")
+            out.append((self._buffers[b][offset:offset + length], stride, offset))
+        return out
+
+    def view_bytes(self, index: int) -> bytes:
+        """The bytes of buffer view ``index`` (for images stored in a buffer view)."""
+        return bytes(self._views[index][0])
+
+    @property
+    def n_views(self) -> int:
+        return len(self._views)
+
+    def info(self, index: int) -> dict:
+        """Validated properties of accessor ``index``.
+
+        Returns
+        -------
+        dict
+            ``componentType``, ``type``, ``count``, ``normalized`` and the raw ``min``/``max``
+            lists (``None`` when absent).
+        """
+        if index not in self._info:
+            ptr = f"/accessors/{index}"
+            acc = self._doc_accessors[index]
+            if not isinstance(acc, dict):
+                raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+            ctype = get_enum(acc, "componentType", ptr, COMPONENT_DTYPES)
+            atype = get_enum(acc, "type", ptr, TYPE_SHAPES)
+            normalized = get_bool(acc, "normalized", ptr, False)
+            if normalized and ctype not in NORMALIZED_DIVISORS:
+                raise GltfError("ACCESSOR_NORMALIZED_INVALID", child(ptr, "normalized"),
+                                f"only byte and short component types can be normalized, found {ctype}")
+            self._info[index] = {
+                "componentType": ctype,
+                "type": atype,
+                "count": get_int(acc, "count", ptr, minimum=1),
+                "normalized": normalized,
+                "min": acc.get("min"),
+                "max": acc.get("max"),
+            }
+        return self._info[index]
+
+    def _strided(self, view_index: int, byte_offset: int, count: int, ctype: int, atype: str,
+                 ptr: str, allow_stride: bool = True) -> np.ndarray:
+        """A copy of ``count`` elements read from a buffer view, as (count, cols, rows) raw values."""
+        dtype = COMPONENT_DTYPES[ctype]
+        csize = dtype.itemsize
+        rows, cols = TYPE_SHAPES[atype]
+        col_stride = rows * csize if cols == 1 else -(-rows * csize // 4) * 4
+        element = cols * col_stride if cols > 1 else rows * csize
+        data, stride, view_offset = self._views[view_index]
+        if stride is None or not allow_stride:
+            stride = element
+        if stride < element:
+            raise GltfError("ACCESSOR_TOO_LONG", child(ptr, "bufferView"),
+                            f"byteStride {stride} is smaller than the {element}-byte element")
+        if (view_offset + byte_offset) % csize or stride % csize:
+            raise GltfError("ACCESSOR_TOTAL_OFFSET_ALIGNMENT", child(ptr, "byteOffset"),
+                            f"offset {byte_offset} / stride {stride} not a multiple of the {csize}-byte component")
+        end = byte_offset + stride * (count - 1) + element
+        if end > len(data):
+            raise GltfError("ACCESSOR_TOO_LONG", ptr,
+                            f"needs {end} bytes of buffer view {view_index}, which has {len(data)}")
+        self._budget.charge(count * rows * cols * 8, ptr, "accessor data")
+        raw = np.ndarray((count, cols, rows), dtype=dtype, buffer=data, offset=byte_offset,
+                         strides=(stride, col_stride, csize))
+        return raw.copy()
+
+    def read(self, index: int, pointer: str = "") -> np.ndarray:
+        """Decode accessor ``index``.
+
+        Parameters
+        ----------
+        index : int
+            Accessor index (already range-checked by the caller).
+        pointer : str
+            Where the accessor is used, for messages (errors about the accessor itself point at
+            ``/accessors/index``).
+
+        Returns
+        -------
+        ndarray
+            ``(count,)`` for SCALAR, ``(count, n)`` for VECn, ``(count, n, n)`` for MATn indexed
+            ``M[row, col]``.  float64 for FLOAT and normalized accessors, the stored integer dtype
+            otherwise.  Read-only, shared between users.
+        """
+        if index in self._cache:
+            return self._cache[index]
+        info = self.info(index)
+        ptr = f"/accessors/{index}"
+        acc = self._doc_accessors[index]
+        ctype, atype, count = info["componentType"], info["type"], info["count"]
+        rows, cols = TYPE_SHAPES[atype]
+        view = get_index(acc, "bufferView", ptr, len(self._views), "bufferViews")
+        offset = get_int(acc, "byteOffset", ptr, 0, minimum=0)
+        if view is None:
+            if offset:
+                raise GltfError("UNSATISFIED_DEPENDENCY", child(ptr, "byteOffset"), "byteOffset needs a bufferView")
+            self._budget.charge(count * rows * cols * 8, ptr, "accessor data")
+            raw = np.zeros((count, cols, rows), dtype=COMPONENT_DTYPES[ctype])
+        else:
+            raw = self._strided(view, offset, count, ctype, atype, ptr)
+        sparse = get_obj(acc, "sparse", ptr, None)
+        if sparse is not None:
+            self._apply_sparse(raw, sparse, child(ptr, "sparse"), count, ctype, atype)
+        if info["normalized"]:
+            out = raw.astype(np.float64) / NORMALIZED_DIVISORS[ctype]
+            if ctype in (5120, 5122):
+                np.maximum(out, -1.0, out=out)
+        elif ctype == 5126:
+            out = raw.astype(np.float64)
+            if not np.all(np.isfinite(out)):
+                bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
+                raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
+        else:
+            out = raw
+        if cols == 1:
+            out = out.reshape(count) if rows == 1 else out.reshape(count, rows)
+        else:
+            out = out.transpose(0, 2, 1)  # stored column-major: raw[k, col, row]
+        out = np.ascontiguousarray(out)
+        out.flags.writeable = False
+        self._cache[index] = out
+        return out
+
+    def _apply_sparse(self, raw: np.ndarray, sparse: dict, ptr: str, count: int, ctype: int, atype: str):
+        n = get_int(sparse, "count", ptr, minimum=1, maximum=count)
+        idx_obj = get_obj(sparse, "indices", ptr, MISSING)
+        val_obj = get_obj(sparse, "values", ptr, MISSING)
+        iptr, vptr = child(ptr, "indices"), child(ptr, "values")
+        ictype = get_enum(idx_obj, "componentType", iptr, _SPARSE_INDEX_TYPES)
+        iview = get_index(idx_obj, "bufferView", iptr, len(self._views), "bufferViews", default=MISSING)
+        vview = get_index(val_obj, "bufferView", vptr, len(self._views), "bufferViews", default=MISSING)
+        ioffset = get_int(idx_obj, "byteOffset", iptr, 0, minimum=0)
+        voffset = get_int(val_obj, "byteOffset", vptr, 0, minimum=0)
+        indices = self._strided(iview, ioffset, n, ictype, "SCALAR", iptr, allow_stride=False).reshape(n)
+        values = self._strided(vview, voffset, n, ctype, atype, vptr, allow_stride=False)
+        indices = indices.astype(np.int64)
+        if n > 1 and np.any(np.diff(indices) <= 0):
+            raise GltfError("ACCESSOR_SPARSE_INDICES_NON_INCREASING", iptr, "sparse indices must strictly increase")
+        if indices[-1] >= count:
+            raise GltfError("ACCESSOR_SPARSE_INDEX_OOB", iptr,
+                            f"sparse index {int(indices[-1])} >= accessor count {count}")
+        raw[indices] = values

@@ -1,0 +1,154 @@
+"""glTF animations as :class:`~animkit.anim.track.Track` lists.
+
+Each channel with its sampler becomes one Track.  Checked: input times are SCALAR floats,
+finite, >= 0 and strictly increasing; the output count is ``K`` (``3K`` for CUBICSPLINE) times
+the component count (the morph-target count for weights); output formats per path (float, or
+normalized integers for rotations and weights, decoded by the spec's formulas); rotation keys
+must not be zero quaternions, and non-unit ones are renormalized with a warning (for
+CUBICSPLINE only the values, never the tangents).  Channels without ``target.node`` are skipped
+with a warning.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..anim.track import Track
+from ..conventions import INTERPOLATIONS, TARGET_PATHS
+from ..errors import GltfError
+from ..scene.graph import Scene
+from .accessors import Accessors
+from .nodes import UNIT_TOLERANCE
+from .schema import MISSING, child, get_enum, get_index, get_list, get_obj, get_str
+
+__all__ = ["read_animations", "PATH_FORMATS"]
+
+_FLOAT = {(5126, False)}
+_NORM = {(5120, True), (5121, True), (5122, True), (5123, True)}
+
+#: Allowed output (accessor type, (componentType, normalized)) per channel path.
+PATH_FORMATS = {
+    "translation": ("VEC3", _FLOAT),
+    "scale": ("VEC3", _FLOAT),
+    "rotation": ("VEC4", _FLOAT | _NORM),
+    "weights": ("SCALAR", _FLOAT | _NORM),
+}
+
+
+def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn) -> list[tuple[str, list[Track]]]:
+    """Decode ``doc["animations"]``.
+
+    Parameters
+    ----------
+    doc : dict
+    acc : Accessors
+    scene : Scene
+        For node checks (animated matrix nodes are an error) and morph-target counts.
+    meshes : list of Mesh
+    warn : callable
+        ``warn(message)`` for skipped channels and renormalized rotations.
+
+    Returns
+    -------
+    list of (name, list of Track)
+        In file order; unnamed animations are called ``"animation_<i>"``.
+    """
+    out = []
+    for a, anim in enumerate(get_list(doc, "animations", "")):
+        aptr = f"/animations/{a}"
+        if not isinstance(anim, dict):
+            raise GltfError("TYPE_MISMATCH", aptr, "expected an object")
+        samplers = get_list(anim, "samplers", aptr, MISSING, min_items=1)
+        decoded: dict[int, tuple] = {}
+        tracks = []
+        seen = {}
+        for c, channel in enumerate(get_list(anim, "channels", aptr, MISSING, min_items=1)):
+            cptr = f"{aptr}/channels/{c}"
+            if not isinstance(channel, dict):
+                raise GltfError("TYPE_MISMATCH", cptr, "expected an object")
+            s = get_index(channel, "sampler", cptr, len(samplers), "this animation's samplers", default=MISSING)
+            target = get_obj(channel, "target", cptr, MISSING)
+            tptr = child(cptr, "target")
+            path = get_enum(target, "path", tptr, set(TARGET_PATHS) | {"pointer"})
+            node = get_index(target, "node", tptr, scene.n_nodes, "nodes")
+            if node is None or path not in TARGET_PATHS:
+                warn(f"{cptr}: channel without target.node (or with an unsupported path) skipped")
+                continue
+            if (node, path) in seen:
+                raise GltfError("ANIMATION_DUPLICATE_TARGETS", cptr,
+                                f"node {node} {path} is already animated by channel {seen[node, path]}")
+            seen[node, path] = c
+            if path != "weights" and scene.has_matrix[node]:
+                raise GltfError("ANIMATION_CHANNEL_TARGET_NODE_MATRIX", child(tptr, "node"),
+                                f"node {node} has a matrix; only TRS nodes can be animated")
+            if path == "weights":
+                n_comp = meshes[scene.mesh[node]].n_targets if scene.mesh[node] >= 0 else 0
+                if n_comp == 0:
+                    raise GltfError("ANIMATION_CHANNEL_TARGET_NODE_WEIGHTS_NO_MORPHS", child(tptr, "node"),
+                                    f"node {node} has no mesh with morph targets")
+            else:
+                n_comp = 4 if path == "rotation" else 3
+            key = (s, path, n_comp)
+            if key not in decoded:
+                decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp, warn)
+            times, values, interpolation = decoded[key]
+            tracks.append(Track(node, path, times, values, interpolation, cptr))
+        out.append((get_str(anim, "name", aptr, "") or f"animation_{a}", tracks))
+    return out
+
+
+def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, warn):
+    if not isinstance(sampler, dict):
+        raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+    interpolation = get_enum(sampler, "interpolation", ptr, set(INTERPOLATIONS), "LINEAR")
+    iptr, optr = child(ptr, "input"), child(ptr, "output")
+    inp = get_index(sampler, "input", ptr, acc.count, "accessors", default=MISSING)
+    outp = get_index(sampler, "output", ptr, acc.count, "accessors", default=MISSING)
+    info = acc.info(inp)
+    if info["type"] != "SCALAR" or info["componentType"] != 5126 or info["normalized"]:
+        raise GltfError("ANIMATION_SAMPLER_INPUT_ACCESSOR_INVALID_FORMAT", iptr,
+                        f"expected SCALAR floats, found {info['type']} / {info['componentType']}")
+    times = acc.read(inp, iptr)
+    if times[0] < 0:
+        raise GltfError("ACCESSOR_ANIMATION_INPUT_NEGATIVE", iptr, f"key times must be >= 0, found {times[0]}")
+    steps = np.diff(times)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise GltfError("ACCESSOR_ANIMATION_INPUT_NON_INCREASING", iptr,
+                        f"key times must strictly increase: key {k} is {times[k]} after {times[k - 1]}")
+    oinfo = acc.info(outp)
+    otype, formats = PATH_FORMATS[path]
+    if oinfo["type"] != otype or (oinfo["componentType"], oinfo["normalized"]) not in formats:
+        raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_FORMAT", optr,
+                        f"{path} expects {otype} floats{' or normalized integers' if len(formats) > 1 else ''}, "
+                        f"found {oinfo['type']} / {oinfo['componentType']} normalized={oinfo['normalized']}")
+    k = times.shape[0]
+    per_key = 3 if interpolation == "CUBICSPLINE" else 1
+    per_key_elements = per_key * (n_comp if path == "weights" else 1)
+    if oinfo["count"] != k * per_key_elements:
+        raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_COUNT", optr,
+                        f"expected {k * per_key_elements} elements ({k} keys x {per_key_elements}), "
+                        f"found {oinfo['count']}")
+    values = np.asarray(acc.read(outp, optr), dtype=np.float64)
+    values = values.reshape((k, 3, n_comp) if per_key == 3 else (k, n_comp))
+    if path == "rotation":
+        values = _unit_rotations(values, optr, per_key == 3, warn)
+    values.flags.writeable = False
+    times = np.array(times)
+    times.flags.writeable = False
+    return times, values, interpolation
+
+
+def _unit_rotations(values: np.ndarray, ptr: str, cubic: bool, warn) -> np.ndarray:
+    values = values.copy()
+    keys = values[:, 1] if cubic else values
+    norms = np.linalg.norm(keys, axis=-1)
+    if np.any(norms == 0.0):
+        bad = int(np.flatnonzero(norms == 0.0)[0])
+        raise GltfError("ROTATION_ZERO_QUATERNION", ptr, f"key {bad} is the zero quaternion")
+    off = np.abs(norms - 1.0) > UNIT_TOLERANCE
+    if off.any():
+        warn(f"{ptr}: {int(off.sum())} rotation key(s) are not unit quaternions (max | |q| - 1 | = "
+             f"{np.max(np.abs(norms - 1.0)):.3g}); renormalized")
+    keys /= norms[:, None]
+    return values

@@ -1,0 +1,283 @@
+"""glTF materials, textures, samplers and images (decoded by Pillow, PNG and JPEG only).
+
+Images become ``(h, w, 4)`` uint8 RGBA arrays, top row first (as Pillow decodes them).  The
+pixel count is checked against a limit and the byte budget from the image header, before the
+pixels are decoded, so a decompression bomb is an error (``IMAGE_TOO_LARGE``), not an
+allocation.  A missing image file is a warning and a 1x1 white image, not a failed load.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from PIL import Image
+
+from ..errors import GltfError
+from .accessors import Accessors
+from .container import IMAGE_MIME_TYPES, Budget, read_uri
+from .schema import (MISSING, child, get_bool, get_enum, get_index, get_int, get_list, get_number,
+                     get_numbers, get_obj, get_str)
+
+__all__ = ["TextureTransform", "TextureRef", "Material", "Texture", "DEFAULT_MATERIAL",
+           "WRAP_MODES", "MAG_FILTERS", "MIN_FILTERS", "MAX_IMAGE_PIXELS",
+           "read_images", "read_textures", "read_materials"]
+
+#: glTF sampler wrap modes.
+WRAP_MODES = {10497: "REPEAT", 33071: "CLAMP_TO_EDGE", 33648: "MIRRORED_REPEAT"}
+#: glTF sampler magnification filters.
+MAG_FILTERS = {9728: "NEAREST", 9729: "LINEAR"}
+#: glTF sampler minification filters.
+MIN_FILTERS = {9728: "NEAREST", 9729: "LINEAR", 9984: "NEAREST_MIPMAP_NEAREST", 9985: "LINEAR_MIPMAP_NEAREST",
+               9986: "NEAREST_MIPMAP_LINEAR", 9987: "LINEAR_MIPMAP_LINEAR"}
+ALPHA_MODES = {"OPAQUE", "MASK", "BLEND"}
+
+#: Largest image accepted, in pixels (256 megapixels).
+MAX_IMAGE_PIXELS = 1 << 28
+
+
+@dataclass(frozen=True)
+class TextureTransform:
+    """KHR_texture_transform of a texture reference.
+
+    Attributes
+    ----------
+    offset : ndarray, shape (2,)
+    rotation : float
+        Radians, counter-clockwise in UV space.
+    scale : ndarray, shape (2,)
+    texcoord : int or None
+        Overrides the reference's ``texCoord`` when set.
+    """
+
+    offset: np.ndarray
+    rotation: float
+    scale: np.ndarray
+    texcoord: int | None
+
+    def matrix(self) -> np.ndarray:
+        """The (3, 3) UV matrix ``T @ R @ S`` of the extension: ``uv' = M @ [u, v, 1]``."""
+        c, s = math.cos(self.rotation), math.sin(self.rotation)
+        t = np.array([[1.0, 0.0, self.offset[0]], [0.0, 1.0, self.offset[1]], [0.0, 0.0, 1.0]])
+        r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+        return t @ r @ np.diag([self.scale[0], self.scale[1], 1.0])
+
+
+@dataclass(frozen=True)
+class TextureRef:
+    """A material's reference to a texture.
+
+    Attributes
+    ----------
+    index : int
+        Index into ``asset.textures``.
+    texcoord : int
+        Which TEXCOORD_n set to use (after ``transform.texcoord`` overrides).
+    transform : TextureTransform or None
+    """
+
+    index: int
+    texcoord: int
+    transform: TextureTransform | None
+
+
+@dataclass(frozen=True)
+class Material:
+    """The parts of a glTF material the renderer uses.
+
+    Attributes
+    ----------
+    name : str
+    base_color_factor : ndarray, shape (4,)
+        Linear RGBA.
+    base_color_texture : TextureRef or None
+    emissive_factor : ndarray, shape (3,)
+    alpha_mode : str
+        ``"OPAQUE"``, ``"MASK"`` or ``"BLEND"``.
+    alpha_cutoff : float
+        MASK threshold (0.5 by default).
+    double_sided : bool
+    unlit : bool
+        KHR_materials_unlit.
+    """
+
+    name: str
+    base_color_factor: np.ndarray
+    base_color_texture: TextureRef | None
+    emissive_factor: np.ndarray
+    alpha_mode: str
+    alpha_cutoff: float
+    double_sided: bool
+    unlit: bool
+
+
+#: The spec's default material, for primitives without one.
+DEFAULT_MATERIAL = Material("default", np.ones(4), None, np.zeros(3), "OPAQUE", 0.5, False, False)
+
+
+@dataclass(frozen=True)
+class Texture:
+    """A texture: an image and how to sample it.
+
+    Attributes
+    ----------
+    image : ndarray, shape (h, w, 4), uint8
+        RGBA, top row first.  Shared with ``asset.images`` and read-only.
+    wrap_s, wrap_t : int
+        glTF enums: 10497 REPEAT (default), 33071 CLAMP_TO_EDGE, 33648 MIRRORED_REPEAT.
+    mag_filter, min_filter : int or None
+        glTF filter enums (9728 NEAREST, 9729 LINEAR, 9984..9987 mipmapped); None when unset.
+    source : int
+        Index into ``asset.images``.
+    name : str
+    """
+
+    image: np.ndarray
+    wrap_s: int
+    wrap_t: int
+    mag_filter: int | None
+    min_filter: int | None
+    source: int
+    name: str = ""
+
+
+def _white() -> np.ndarray:
+    img = np.full((1, 1, 4), 255, dtype=np.uint8)
+    img.flags.writeable = False
+    return img
+
+
+def decode_image(data: bytes, pointer: str, budget: Budget) -> np.ndarray:
+    """Decode PNG or JPEG bytes into an ``(h, w, 4)`` uint8 RGBA array, top row first.
+
+    Raises
+    ------
+    GltfError
+        ``IMAGE_DATA_INVALID`` for undecodable data or another format, ``IMAGE_TOO_LARGE`` when
+        the header's size exceeds :data:`MAX_IMAGE_PIXELS` or the byte budget.
+    """
+    with warnings.catch_warnings():
+        # Our own pixel limit below replaces Pillow's bomb warning and error.
+        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+        try:
+            im = Image.open(io.BytesIO(data), formats=["PNG", "JPEG"])
+        except Image.DecompressionBombError as exc:
+            raise GltfError("IMAGE_TOO_LARGE", pointer, str(exc)) from None
+        except Exception as exc:
+            raise GltfError("IMAGE_DATA_INVALID", pointer, f"expected PNG or JPEG data: {exc}") from None
+        w, h = im.size
+        if w * h > MAX_IMAGE_PIXELS:
+            raise GltfError("IMAGE_TOO_LARGE", pointer, f"{w}x{h} pixels exceeds the limit of {MAX_IMAGE_PIXELS}")
+        budget.charge(w * h * 8, pointer, f"{w}x{h} image")
+        try:
+            rgba = np.asarray(im.convert("RGBA"))
+        except Exception as exc:
+            raise GltfError("IMAGE_DATA_INVALID", pointer, f"cannot decode image: {exc}") from None
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    rgba.flags.writeable = False
+    return rgba
+
+
+def read_images(doc: dict, acc: Accessors, base_dir: str, budget: Budget, warn) -> list[np.ndarray]:
+    """Decode ``doc["images"]`` (URI or bufferView + mimeType).
+
+    ``warn(message)`` is called for a missing image file, which becomes a 1x1 white image.
+    """
+    images = []
+    for i, image in enumerate(get_list(doc, "images", "")):
+        ptr = f"/images/{i}"
+        if not isinstance(image, dict):
+            raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+        uri = get_str(image, "uri", ptr, None)
+        if uri is not None:
+            if "bufferView" in image:
+                raise GltfError("IMAGE_BUFFER_VIEW_WITH_URI", ptr, "an image has either uri or bufferView")
+            try:
+                data, _ = read_uri(uri, base_dir, child(ptr, "uri"), IMAGE_MIME_TYPES, budget)
+            except GltfError as exc:
+                if exc.code != "FILE_NOT_FOUND":
+                    raise
+                warn(f"image {i} ({uri!r}) is missing; using a white texture")
+                images.append(_white())
+                continue
+        else:
+            view = get_index(image, "bufferView", ptr, acc.n_views, "bufferViews", default=MISSING)
+            get_enum(image, "mimeType", ptr, IMAGE_MIME_TYPES)
+            data = acc.view_bytes(view)
+        images.append(decode_image(data, ptr, budget))
+    return images
+
+
+def read_textures(doc: dict, images: list) -> list[Texture]:
+    """Resolve ``doc["textures"]`` against the decoded images and ``doc["samplers"]``."""
+    samplers = []
+    for i, sampler in enumerate(get_list(doc, "samplers", "")):
+        ptr = f"/samplers/{i}"
+        if not isinstance(sampler, dict):
+            raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+        samplers.append((
+            get_enum(sampler, "wrapS", ptr, WRAP_MODES, 10497),
+            get_enum(sampler, "wrapT", ptr, WRAP_MODES, 10497),
+            get_enum(sampler, "magFilter", ptr, MAG_FILTERS, None),
+            get_enum(sampler, "minFilter", ptr, MIN_FILTERS, None),
+        ))
+    textures = []
+    for i, tex in enumerate(get_list(doc, "textures", "")):
+        ptr = f"/textures/{i}"
+        if not isinstance(tex, dict):
+            raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+        source = get_index(tex, "source", ptr, len(images), "images")
+        s = get_index(tex, "sampler", ptr, len(samplers), "samplers")
+        wrap_s, wrap_t, mag, mn = samplers[s] if s is not None else (10497, 10497, None, None)
+        textures.append(Texture(images[source] if source is not None else _white(), wrap_s, wrap_t, mag, mn,
+                                -1 if source is None else source, get_str(tex, "name", ptr, "")))
+    return textures
+
+
+def _texture_ref(info, ptr: str, n_textures: int) -> TextureRef:
+    if not isinstance(info, dict):
+        raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+    index = get_index(info, "index", ptr, n_textures, "textures", default=MISSING)
+    texcoord = get_int(info, "texCoord", ptr, 0, minimum=0)
+    ext = get_obj(get_obj(info, "extensions", ptr, {}), "KHR_texture_transform", child(ptr, "extensions"), None)
+    transform = None
+    if ext is not None:
+        eptr = child(child(ptr, "extensions"), "KHR_texture_transform")
+        transform = TextureTransform(
+            get_numbers(ext, "offset", eptr, 2, (0.0, 0.0)),
+            get_number(ext, "rotation", eptr, 0.0),
+            get_numbers(ext, "scale", eptr, 2, (1.0, 1.0)),
+            get_int(ext, "texCoord", eptr, None, minimum=0),
+        )
+        if transform.texcoord is not None:
+            texcoord = transform.texcoord
+    return TextureRef(index, texcoord, transform)
+
+
+def read_materials(doc: dict, n_textures: int) -> list[Material]:
+    """Decode ``doc["materials"]`` (base colour, emissive, alpha, double-sided, unlit)."""
+    materials = []
+    for i, mat in enumerate(get_list(doc, "materials", "")):
+        ptr = f"/materials/{i}"
+        if not isinstance(mat, dict):
+            raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+        pbr = get_obj(mat, "pbrMetallicRoughness", ptr, {})
+        pptr = child(ptr, "pbrMetallicRoughness")
+        base_tex = pbr.get("baseColorTexture")
+        extensions = get_obj(mat, "extensions", ptr, {})
+        materials.append(Material(
+            name=get_str(mat, "name", ptr, ""),
+            base_color_factor=get_numbers(pbr, "baseColorFactor", pptr, 4, (1.0, 1.0, 1.0, 1.0), minimum=0.0,
+                                          maximum=1.0),
+            base_color_texture=None if base_tex is None else _texture_ref(base_tex, child(pptr, "baseColorTexture"),
+                                                                          n_textures),
+            emissive_factor=get_numbers(mat, "emissiveFactor", ptr, 3, (0.0, 0.0, 0.0), minimum=0.0, maximum=1.0),
+            alpha_mode=get_enum(mat, "alphaMode", ptr, ALPHA_MODES, "OPAQUE"),
+            alpha_cutoff=get_number(mat, "alphaCutoff", ptr, 0.5, minimum=0.0),
+            double_sided=get_bool(mat, "doubleSided", ptr, False),
+            unlit="KHR_materials_unlit" in extensions,
+        ))
+    return materials

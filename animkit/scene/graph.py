@@ -1,0 +1,211 @@
+"""The scene graph: parent-index arrays and world matrices composed one depth level at a time.
+
+Nodes are indexed by glTF node index.  ``parent[i]`` is the parent of node ``i`` (-1 for a
+root).  World matrices are ``W[i] = W[parent[i]] @ L[i]`` (column vectors, ``p_world = W @
+p_local``), evaluated as ONE batched matmul per depth level, so the cost is a Python loop over
+levels (not nodes) and a 100,000-deep chain needs no recursion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..anim.pose import Pose
+from ..spatial import mat4
+
+__all__ = ["Scene", "node_depths"]
+
+
+def node_depths(parent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Depth of every node of a parent-index forest, by pointer jumping (no recursion).
+
+    Parameters
+    ----------
+    parent : ndarray, shape (n,), int
+        Parent index per node, -1 for roots.
+
+    Returns
+    -------
+    depth : ndarray, shape (n,), int64
+        Number of ancestors (0 for roots).
+    on_cycle : ndarray, shape (n,), bool
+        Nodes whose ancestor chain never reaches a root (on or below a cycle); their depth is
+        meaningless.
+    """
+    parent = np.asarray(parent, dtype=np.int64)
+    n = parent.shape[0]
+    depth = (parent >= 0).astype(np.int64)
+    jump = parent.copy()
+    # Each round doubles the span of every node's jump, so ceil(log2 n) + 1 rounds reach the
+    # roots of any forest; whatever is still jumping after that is caught in a cycle.
+    for _ in range(max(n, 2).bit_length() + 1):
+        active = jump >= 0
+        if not active.any():
+            break
+        targets = jump[active]
+        depth[active] += depth[targets]
+        jump[active] = jump[targets]
+    return depth, jump >= 0
+
+
+class Scene:
+    """Every node of a glTF document, as flat arrays indexed by node index.
+
+    Parameters
+    ----------
+    parent : array_like, shape (n,), int
+        -1 for roots.  Must be a forest (the loader checks for cycles and two-parent nodes).
+    names : list of str
+    mesh, camera, skin : array_like, shape (n,), int
+        Index of the node's mesh / camera / skin, -1 for none.
+    translation : array_like, shape (n, 3)
+    rotation : array_like, shape (n, 4)
+        Unit quaternions (x, y, z, w).
+    scale : array_like, shape (n, 3)
+    matrix : array_like, shape (n, 4, 4)
+        Local matrix ``M[row, col]`` of nodes with a glTF ``matrix`` (identity elsewhere).
+    has_matrix : array_like, shape (n,), bool
+        Nodes whose local transform is ``matrix`` (their TRS is its decomposition, for
+        information only).
+    weights : dict[int, ndarray]
+        Default morph weights ``(n_targets,)`` of every node whose mesh has morph targets.
+
+    Attributes
+    ----------
+    n_nodes : int
+    levels : list of ndarray of int64
+        Node indices grouped by depth: ``levels[0]`` are the roots, ``levels[d]`` the nodes with
+        ``d`` ancestors (a topological order).
+    """
+
+    def __init__(self, parent, names, mesh, camera, skin, translation, rotation, scale, matrix,
+                 has_matrix, weights):
+        self.parent = _frozen(np.array(parent, dtype=np.int64))
+        self.n_nodes = int(self.parent.shape[0])
+        self.names = list(names)
+        self.mesh = _frozen(np.array(mesh, dtype=np.int64))
+        self.camera = _frozen(np.array(camera, dtype=np.int64))
+        self.skin = _frozen(np.array(skin, dtype=np.int64))
+        self.translation = _frozen(np.array(translation, dtype=np.float64).reshape(self.n_nodes, 3))
+        self.rotation = _frozen(np.array(rotation, dtype=np.float64).reshape(self.n_nodes, 4))
+        self.scale = _frozen(np.array(scale, dtype=np.float64).reshape(self.n_nodes, 3))
+        self.matrix = _frozen(np.array(matrix, dtype=np.float64).reshape(self.n_nodes, 4, 4))
+        self.has_matrix = _frozen(np.array(has_matrix, dtype=bool))
+        self.weights = {int(k): _frozen(np.array(v, dtype=np.float64)) for k, v in weights.items()}
+        depth, on_cycle = node_depths(self.parent)
+        if on_cycle.any():
+            raise ValueError(f"parent array has a cycle through node {int(np.flatnonzero(on_cycle)[0])}")
+        order = np.argsort(depth, kind="stable")
+        counts = np.bincount(depth, minlength=1) if self.n_nodes else np.zeros(0, dtype=np.int64)
+        self.depth = _frozen(depth)
+        self.levels = [_frozen(lvl) for lvl in np.split(order, np.cumsum(counts)[:-1])] if self.n_nodes else []
+        self._matrix_nodes = np.flatnonzero(self.has_matrix)
+        self._rest_local = None
+        self._rest_world = None
+
+    @property
+    def roots(self) -> np.ndarray:
+        """Indices of the nodes without a parent, ascending."""
+        return np.flatnonzero(self.parent < 0)
+
+    def children(self, node: int) -> np.ndarray:
+        """Indices of the children of ``node``, ascending."""
+        return np.flatnonzero(self.parent == node)
+
+    def rest_pose(self) -> Pose:
+        """The rest pose (the nodes' own TRS and default morph weights) as a fresh, writable Pose."""
+        return Pose(self.translation.copy(), self.rotation.copy(), self.scale.copy(),
+                    {k: v.copy() for k, v in self.weights.items()})
+
+    def local_matrices(self, pose: Pose | None = None) -> np.ndarray:
+        """Local matrices ``L = T(t) R(q) S(s)`` of every node (its ``matrix`` where it has one).
+
+        Parameters
+        ----------
+        pose : Pose, optional
+            Single (batch shape ``()``) or batched (``(T,)``); None means the rest pose.
+
+        Returns
+        -------
+        ndarray, shape (*pose.batch_shape, n_nodes, 4, 4)
+            Read-only (cached) for the rest pose, a fresh array otherwise.
+        """
+        if pose is None:
+            if self._rest_local is None:
+                self._rest_local = _frozen(self._compose_local(self.translation, self.rotation, self.scale))
+            return self._rest_local
+        self._check_pose(pose)
+        return self._compose_local(pose.translation, pose.rotation, pose.scale)
+
+    def _compose_local(self, t, q, s) -> np.ndarray:
+        local = mat4.trs(t, q, s)
+        if self._matrix_nodes.size:
+            local[..., self._matrix_nodes, :, :] = self.matrix[self._matrix_nodes]
+        return local
+
+    def _check_pose(self, pose: Pose) -> None:
+        if pose.n_nodes != self.n_nodes:
+            raise ValueError(f"pose has {pose.n_nodes} nodes, the scene has {self.n_nodes}")
+
+    def world_matrices(self, pose: Pose | None = None) -> np.ndarray:
+        """World matrices of every node: ``W[i] = W[parent[i]] @ L[i]``, roots ``W = L``.
+
+        One batched matmul per depth level.
+
+        Parameters
+        ----------
+        pose : Pose, optional
+            Single or batched; None means the rest pose.
+
+        Returns
+        -------
+        ndarray, shape (*pose.batch_shape, n_nodes, 4, 4)
+            ``p_world = W[i] @ p_local`` for a point of node ``i``.  Read-only (cached) for the
+            rest pose.
+        """
+        if pose is None and self._rest_world is not None:
+            return self._rest_world
+        local = self.local_matrices(pose)
+        world = local.copy() if pose is None else local
+        # Level 0 (roots) is already world = local; deeper levels read their parents' finished
+        # world matrices, so the in-place update is safe level by level.
+        for lvl in self.levels[1:]:
+            world[..., lvl, :, :] = world[..., self.parent[lvl], :, :] @ local[..., lvl, :, :]
+        if pose is None:
+            self._rest_world = _frozen(world)
+        return world
+
+    def view_matrix(self, camera_node: int, pose: Pose | None = None) -> np.ndarray:
+        """View matrix of a camera node: the rigid inverse of its world matrix, scale removed.
+
+        glTF camera nodes should be rigid; any scale in the hierarchy is divided out (and the
+        rotation orthonormalized) so the result is a pure rotation + translation.
+        ``ModelView = view @ world``.
+
+        Parameters
+        ----------
+        camera_node : int
+            Node index (any node works; it need not carry a camera).
+        pose : Pose, optional
+
+        Returns
+        -------
+        ndarray, shape (*pose.batch_shape, 4, 4)
+            ``p_eye = V @ p_world``; the camera looks down -Z of eye space.
+        """
+        world = self.world_matrices(pose)[..., camera_node, :, :]
+        t, q, _ = mat4.decompose(world)
+        return mat4.rigid_inverse(mat4.trs(t, q, np.ones(t.shape)))
+
+    def descendants(self, roots) -> np.ndarray:
+        """Sorted indices of ``roots`` and every node below them (e.g. the nodes of one glTF scene)."""
+        mark = np.zeros(self.n_nodes, dtype=bool)
+        mark[np.asarray(roots, dtype=np.int64)] = True
+        for lvl in self.levels[1:]:
+            mark[lvl] |= mark[self.parent[lvl]]
+        return np.flatnonzero(mark)
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr.flags.writeable = False
+    return arr
