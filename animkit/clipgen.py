@@ -480,7 +480,7 @@ def _robot_arm() -> bytes:
         f = b.node("finger_left" if side < 0 else "finger_right", hand, mesh=finger_mesh, translation=t[0])
         channels.append((f, "translation", times, t, "LINEAR"))
     b.animation("wave", channels)
-    b.framing_camera((0.0, 1.6, 0.0), 8.5)
+    b.framing_camera((0.0, 1.7, 0.0), 6.8)
     return b.to_glb()
 
 
@@ -511,7 +511,7 @@ def _gimbal() -> bytes:
         (inner, "rotation", times, qz, "LINEAR"),
         (twin, "rotation", times, composed, "LINEAR"),
     ])
-    b.framing_camera((0.0, 0.0, 0.0), 10.0, azimuth_deg=20.0, elevation_deg=20.0)
+    b.framing_camera((0.0, 0.0, 0.0), 7.8, azimuth_deg=20.0, elevation_deg=20.0)
     return b.to_glb()
 
 
@@ -533,7 +533,7 @@ def _tumbling_die() -> bytes:
     q = _qhemisphere(q)
     die = b.node("die", mesh=mesh, rotation=q[0])
     b.animation("tumble", [(die, "rotation", times, q, "LINEAR")])
-    b.framing_camera((0.0, 0.0, 0.0), 4.0)
+    b.framing_camera((0.0, 0.0, 0.0), 3.2)
     return b.to_glb()
 
 
@@ -605,7 +605,7 @@ def _interpolation_trio() -> bytes:
         else:
             channels += [(n, "translation", times, t, interp), (n, "rotation", times, rot, interp)]
     b.animation("trio", channels)
-    b.framing_camera((0.0, 0.8, 0.0), 9.0, azimuth_deg=25.0, elevation_deg=18.0)
+    b.framing_camera((0.0, 0.9, 0.0), 6.5, azimuth_deg=25.0, elevation_deg=18.0)
     return b.to_glb()
 
 
@@ -629,17 +629,17 @@ def _solar_system() -> bytes:
         return np.stack([g, g, g * 0.95], -1)
 
     loop = 6.0
-    sun = b.node("sun", mesh=b.mesh("sun", _sphere(1.0, sun_colors), mat))
+    sun = b.node("sun", mesh=b.mesh("sun", _sphere(1.2, sun_colors), mat))
     pulse_t = np.linspace(0.0, loop, 13)
     pulse = 1.0 + 0.12 * np.sin(2 * np.pi * pulse_t / 2.0)[:, None] * np.ones(3)
     orbit_t = np.linspace(0.0, loop, 7)  # 60° per key: a whole turn of the planet per loop
     orbit = b.node("planet_orbit")
     planet = b.node("planet", orbit, translation=(3.5, 0.0, 0.0),
-                    mesh=b.mesh("planet", _sphere(0.45, planet_colors), mat))
+                    mesh=b.mesh("planet", _sphere(0.6, planet_colors), mat))
     tilt = b.node("moon_tilt", planet, rotation=_qaxis((1, 0, 0), 15.0))
     moon_t = np.linspace(0.0, loop, 25)  # 60° per key: four turns of the moon per loop
     moon_orbit = b.node("moon_orbit", tilt)
-    b.node("moon", moon_orbit, translation=(0.9, 0.0, 0.0), mesh=b.mesh("moon", _sphere(0.15, moon_colors, 8, 16), mat))
+    b.node("moon", moon_orbit, translation=(1.1, 0.0, 0.0), mesh=b.mesh("moon", _sphere(0.22, moon_colors, 8, 16), mat))
     spin_t = np.linspace(0.0, loop, 13)  # the planet spins twice per loop about a tilted axis
     spin_axis = (np.sin(np.radians(23.0)), np.cos(np.radians(23.0)), 0.0)
     b.animation("orbits", [
@@ -648,7 +648,7 @@ def _solar_system() -> bytes:
         (planet, "rotation", spin_t, _qhemisphere(_qaxis(spin_axis, np.linspace(0, 720, 13))), "LINEAR"),
         (moon_orbit, "rotation", moon_t, _qhemisphere(_qaxis((0, 1, 0), np.linspace(0, 1440, 25))), "LINEAR"),
     ])
-    b.framing_camera((0.0, 0.0, 0.0), 13.0, azimuth_deg=30.0, elevation_deg=30.0)
+    b.framing_camera((0.0, -0.3, 0.0), 11.5, azimuth_deg=30.0, elevation_deg=30.0)
     return b.to_glb()
 
 
