@@ -1,0 +1,184 @@
+"""Clipping in homogeneous clip coordinates.
+
+Triangles are clipped against the near plane (``z >= -w``), the far plane (``z <= w``), a
+``w > 0`` plane and a guard band on x and y (``|x|, |y| <= g w``).  The guard band is wide
+(window coordinates stay within about +-2**16 pixels) so that almost every triangle that
+crosses the screen border is *not* clipped — its pixels are cut by the bounding-box scan
+instead, as in GPUs — yet the fixed-point edge functions can never overflow.  Triangles that
+cross a plane are cut with Sutherland–Hodgman; the new vertices' clip coordinates and
+attributes are interpolated linearly in clip space (where they are affine), and the polygon
+is fanned back into triangles that keep the parent's winding and submission position.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["clip_triangles", "guard_band"]
+
+#: Number of clip planes (near, far, w > 0, and four guard-band planes).
+N_PLANES = 7
+#: Smallest w kept; only matters for vertices exactly on the eye plane.
+W_MIN = 1e-30
+#: Largest |window coordinate| in pixels that the guard band lets through.
+GUARD_PIXELS = 65536.0
+
+
+def guard_band(width, height):
+    """Guard-band factor ``g``: the clip planes ``|x|, |y| <= g w`` for a viewport.
+
+    Parameters
+    ----------
+    width, height : int
+        Viewport size in pixels.
+
+    Returns
+    -------
+    float
+        ``g`` such that window coordinates inside the band lie within ``GUARD_PIXELS``.
+    """
+    return GUARD_PIXELS / (0.5 * max(width, height)) - 1.0
+
+
+@njit(cache=True, inline="always")
+def _plane_dist(c, k, g):
+    if k == 0:
+        return c[2] + c[3]
+    if k == 1:
+        return c[3] - c[2]
+    if k == 2:
+        return c[3] - W_MIN
+    if k == 3:
+        return g * c[3] + c[0]
+    if k == 4:
+        return g * c[3] - c[0]
+    if k == 5:
+        return g * c[3] + c[1]
+    return g * c[3] - c[1]
+
+
+@njit(cache=True)
+def _outcodes(clip, g):
+    n = clip.shape[0]
+    oc = np.zeros(n, np.int32)
+    for i in range(n):
+        code = 0
+        for k in range(N_PLANES):
+            if _plane_dist(clip[i], k, g) < 0.0:
+                code |= 1 << k
+        oc[i] = code
+    return oc
+
+
+@njit(cache=True)
+def _clip_kernel(clip, attrs, tris, g):
+    n_in = tris.shape[0]
+    n_attr = attrs.shape[1]
+    oc = _outcodes(clip, g)
+    n_cross = 0
+    for t in range(n_in):
+        o0, o1, o2 = oc[tris[t, 0]], oc[tris[t, 1]], oc[tris[t, 2]]
+        if (o0 | o1 | o2) != 0 and (o0 & o1 & o2) == 0:
+            n_cross += 1
+    max_poly = 3 + N_PLANES
+    new_clip = np.empty((n_cross * max_poly, 4))
+    new_attr = np.empty((n_cross * max_poly, n_attr))
+    out_tris = np.empty((n_in + n_cross * (max_poly - 3), 3), np.int64)
+    out_parent = np.empty(n_in + n_cross * (max_poly - 3), np.int64)
+    # Two ping-pong polygon buffers, each row = 4 clip coords followed by the attributes.
+    poly_a = np.empty((max_poly, 4 + n_attr))
+    poly_b = np.empty((max_poly, 4 + n_attr))
+    n_vert = clip.shape[0]
+    nv_new = 0
+    nt = 0
+    for t in range(n_in):
+        o0, o1, o2 = oc[tris[t, 0]], oc[tris[t, 1]], oc[tris[t, 2]]
+        if (o0 & o1 & o2) != 0:
+            continue
+        if (o0 | o1 | o2) == 0:
+            out_tris[nt, 0] = tris[t, 0]
+            out_tris[nt, 1] = tris[t, 1]
+            out_tris[nt, 2] = tris[t, 2]
+            out_parent[nt] = t
+            nt += 1
+            continue
+        for j in range(3):
+            v = tris[t, j]
+            poly_a[j, :4] = clip[v]
+            poly_a[j, 4:] = attrs[v]
+        cnt = 3
+        src, dst = poly_a, poly_b
+        mask = o0 | o1 | o2
+        for k in range(N_PLANES):
+            if cnt == 0:
+                break
+            if not (mask >> k) & 1:
+                continue
+            m = 0
+            for i in range(cnt):
+                a = src[i]
+                b = src[(i + 1) % cnt]
+                da = _plane_dist(a, k, g)
+                db = _plane_dist(b, k, g)
+                if da >= 0.0:
+                    dst[m] = a
+                    m += 1
+                if (da >= 0.0) != (db >= 0.0):
+                    # Interpolate from the inside vertex so an edge shared by two triangles
+                    # gets bit-identical new vertices whichever way it is walked.
+                    if da >= 0.0:
+                        s = da / (da - db)
+                        dst[m] = a + s * (b - a)
+                    else:
+                        s = db / (db - da)
+                        dst[m] = b + s * (a - b)
+                    m += 1
+            cnt = m
+            src, dst = dst, src
+        if cnt < 3:
+            continue
+        base = nv_new
+        for i in range(cnt):
+            new_clip[nv_new] = src[i, :4]
+            new_attr[nv_new] = src[i, 4:]
+            nv_new += 1
+        for i in range(1, cnt - 1):
+            out_tris[nt, 0] = n_vert + base
+            out_tris[nt, 1] = n_vert + base + i
+            out_tris[nt, 2] = n_vert + base + i + 1
+            out_parent[nt] = t
+            nt += 1
+    return new_clip[:nv_new], new_attr[:nv_new], out_tris[:nt], out_parent[:nt]
+
+
+def clip_triangles(clip, attrs, tris, width, height):
+    """Clip triangles to the view volume (near, far) and the guard band.
+
+    Parameters
+    ----------
+    clip : numpy.ndarray, shape (N, 4), float64
+        Clip coordinates of the vertices.
+    attrs : numpy.ndarray, shape (N, K), float64
+        Per-vertex attributes (varyings), interpolated linearly in clip space at new vertices.
+    tris : numpy.ndarray, shape (M, 3), int64
+        Vertex indices of the triangles.
+    width, height : int
+        Viewport size, for the guard band.
+
+    Returns
+    -------
+    clip : numpy.ndarray, shape (N', 4)
+        The input vertices followed by the vertices made by clipping.
+    attrs : numpy.ndarray, shape (N', K)
+    tris : numpy.ndarray, shape (M', 3), int64
+        Surviving triangles in submission order (pieces of a clipped triangle replace it).
+    parent : numpy.ndarray, shape (M',), int64
+        Index of the input triangle each output triangle comes from.
+    """
+    g = guard_band(width, height)
+    nc, na, out, parent = _clip_kernel(clip, attrs, tris, g)
+    if len(nc):
+        clip = np.concatenate([clip, nc])
+        attrs = np.concatenate([attrs, na])
+    return clip, attrs, out, parent

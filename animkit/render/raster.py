@@ -1,0 +1,301 @@
+"""The tile kernel: coverage, depth test, attribute interpolation, shading, framebuffer writes.
+
+One numba function, parallel over screen tiles.  Every tile is owned by exactly one thread
+and draws its bin's triangles in submission order, so the image does not depend on the number
+of threads.  Per triangle and tile row, the covered span is solved exactly from the integer
+edge functions (no per-pixel edge tests), then each covered pixel goes through the rest of the
+pipeline.  Everything happens in OpenGL window space (row 0 = bottom); the caller flips once.
+
+Options arrive as two small arrays (``iopt`` ints, ``fopt`` floats) so that one compiled
+specialization serves every combination.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .texture import sample
+
+__all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
+
+SHADING = {"unlit": 0, "flat": 1, "gouraud": 2, "lambert": 3, "phong": 4}
+INTERP = {"perspective": 0, "affine": 1, "span16": 2}
+DEPTH = {"z": 0, "w": 1, "reversed": 2}
+ALPHA = {None: 0, "OPAQUE": 1, "MASK": 2, "BLEND": 3}
+
+
+# Slots of the integer option array.
+I_SHADING, I_INTERP, I_DEPTH, I_ALPHA, I_FILTER, I_WRAP_S, I_WRAP_T = 0, 1, 2, 3, 4, 5, 6
+I_OFF_COLOR, I_OFF_UV, I_OFF_NORMAL, I_OFF_LIGHT = 7, 8, 9, 10
+I_HAS_TEX, I_WANT_UV, I_WANT_IDS, I_WANT_COUNT, I_TILES_X, I_TILE = 11, 12, 13, 14, 15, 16
+I_SIZE = 17
+# Slots of the float option array.
+F_BASE, F_LIGHT, F_AMBIENT, F_DIFFUSE, F_SPECULAR, F_SHININESS, F_HALF, F_CUTOFF = 0, 4, 7, 8, 9, 10, 11, 14
+F_SIZE = 15
+
+
+class I:
+    """Slots of the integer option array (names of the ``I_*`` constants)."""
+
+    SHADING, INTERP, DEPTH, ALPHA, FILTER, WRAP_S, WRAP_T = I_SHADING, I_INTERP, I_DEPTH, I_ALPHA, I_FILTER, I_WRAP_S, I_WRAP_T
+    OFF_COLOR, OFF_UV, OFF_NORMAL, OFF_LIGHT = I_OFF_COLOR, I_OFF_UV, I_OFF_NORMAL, I_OFF_LIGHT
+    HAS_TEX, WANT_UV, WANT_IDS, WANT_COUNT = I_HAS_TEX, I_WANT_UV, I_WANT_IDS, I_WANT_COUNT
+    TILES_X, TILE, SIZE = I_TILES_X, I_TILE, I_SIZE
+
+
+class F:
+    """Slots of the float option array (names of the ``F_*`` constants)."""
+
+    BASE, LIGHT, AMBIENT, DIFFUSE, SPECULAR = F_BASE, F_LIGHT, F_AMBIENT, F_DIFFUSE, F_SPECULAR
+    SHININESS, HALF, CUTOFF, SIZE = F_SHININESS, F_HALF, F_CUTOFF, F_SIZE
+
+
+_HALF = 128
+_ONE = 256
+_BIG = 1 << 40
+
+
+@njit(cache=True, inline="always")
+def _edge_row(xa, ya, xb, yb, py):
+    """Row constant and per-pixel step of the edge a->b at pixel row py (fill rule biased)."""
+    dx = xb - xa
+    dy = yb - ya
+    # Top-left rule in GL window space for a CCW triangle: left edges (dy < 0) and
+    # horizontal edges with the interior above them (dy == 0, dx > 0) own their centres.
+    bias = 0 if (dy < 0 or (dy == 0 and dx > 0)) else 1
+    c = dx * (_ONE * py + _HALF - ya) + dy * (xa - _HALF) - bias
+    return c, -_ONE * dy
+
+
+@njit(cache=True, inline="always")
+def _span(c, a, lo, hi):
+    """Narrow [lo, hi] to the pixels with c + a * px >= 0."""
+    if a > 0:
+        lo = max(lo, -(c // a))
+    elif a < 0:
+        hi = min(hi, c // (-a))
+    elif c < 0:
+        hi = lo - 1
+    return lo, hi
+
+
+@njit(cache=True, inline="always")
+def _persp(b1, b2, iw0, iw1, iw2):
+    iw = iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)
+    return b1 * iw1 / iw, b2 * iw2 / iw
+
+
+@njit(cache=True, parallel=True)
+def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
+                 fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, iopt, fopt,
+                 color, depth, zbuf, uvbuf, idbuf, countbuf, n_workers):
+    """Rasterize binned triangles into the framebuffer arrays (in place).
+
+    Parameters
+    ----------
+    tile_start, tile_tris, swap, bbox
+        From :func:`animkit.render.triangle.bin_triangles`.
+    tris : (M, 3) int64
+        Vertex indices.
+    parent : (M,) int64
+        Input triangle of each triangle (for ids and flat shading).
+    fx, fy : (N,) int64
+        Snapped window coordinates, 1/256 pixel.
+    wx, wy, wz, inv_w : (N,) float64
+        Unsnapped window x, y, window depth and ``1 / w_clip``.
+    dval : (N,) float64
+        Per-vertex value of the tested depth for plane depth modes (window z, or minus the
+        reversed depth); unused for the W-buffer, which interpolates ``1 / w``.
+    attrs : (N, K) float64
+        Varyings; the column offsets are in ``iopt``.
+    tri_light : (P, 2) float64
+        Flat shading: diffuse factor and specular term per input triangle.
+    tex : (h, w, 4) float32
+        Prepared texture (any array when ``iopt[I.HAS_TEX] == 0``).
+    iopt : (I.SIZE,) int64, fopt : (F.SIZE,) float64
+        Options.
+    color : (H, W, 4) float32
+        Linear RGBA, GL row order.
+    depth : (H, W) float32
+        The depth buffer tested with LESS.
+    zbuf : (H, W) float32
+        Window z of the visible fragment when the tested buffer is not window z.
+    uvbuf : (H, W, 2) float32
+        Interpolated uv of the visible fragment when ``iopt[I.WANT_UV]``.
+    idbuf : (H, W) uint32
+        Input triangle index + 1 of the visible fragment when ``iopt[I.WANT_IDS]``.
+    countbuf : (H, W) int32
+        Covered-fragment count (before the depth test) when ``iopt[I.WANT_COUNT]``.
+    n_workers : int
+        Work items the tiles are dealt to, round robin (the number of threads).
+    """
+    shading, interp, dmode, amode = iopt[I_SHADING], iopt[I_INTERP], iopt[I_DEPTH], iopt[I_ALPHA]
+    filt, wrap_s, wrap_t = iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
+    oc, ou, on, ol = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_OFF_LIGHT]
+    has_tex, want_uv, want_ids, want_count = iopt[I_HAS_TEX], iopt[I_WANT_UV], iopt[I_WANT_IDS], iopt[I_WANT_COUNT]
+    tiles_x, tile = iopt[I_TILES_X], iopt[I_TILE]
+    width = color.shape[1]
+    n_tiles = tile_start.shape[0] - 1
+    br, bg, bb, ba = fopt[F_BASE], fopt[F_BASE + 1], fopt[F_BASE + 2], fopt[F_BASE + 3]
+    lx, ly, lz = fopt[F_LIGHT], fopt[F_LIGHT + 1], fopt[F_LIGHT + 2]
+    hx, hy, hz = fopt[F_HALF], fopt[F_HALF + 1], fopt[F_HALF + 2]
+    ambient, diffuse, specular, shininess = fopt[F_AMBIENT], fopt[F_DIFFUSE], fopt[F_SPECULAR], fopt[F_SHININESS]
+    cutoff = fopt[F_CUTOFF]
+    write_depth = amode != 3
+    for worker in prange(n_workers):
+        # Round-robin tiles over workers: neighbouring tiles (similar load) go to different
+        # threads, and each tile still belongs to exactly one of them.
+        for k in range(worker, n_tiles, n_workers):
+            tx0 = (k % tiles_x) * tile
+            ty0 = (k // tiles_x) * tile
+            tx1 = min(tx0 + tile, width) - 1
+            ty1 = min(ty0 + tile, color.shape[0]) - 1
+            for s in range(tile_start[k], tile_start[k + 1]):
+                t = tile_tris[s]
+                v0 = tris[t, 0]
+                v1 = tris[t, 1]
+                v2 = tris[t, 2]
+                if swap[t]:
+                    v1, v2 = v2, v1
+                X0, Y0, X1, Y1, X2, Y2 = fx[v0], fy[v0], fx[v1], fy[v1], fx[v2], fy[v2]
+                x0, y0 = wx[v0], wy[v0]
+                ex1, ey1 = wx[v1] - x0, wy[v1] - y0
+                ex2, ey2 = wx[v2] - x0, wy[v2] - y0
+                det = ex1 * ey2 - ex2 * ey1
+                if det == 0.0:
+                    # Float positions collapsed although the snapped ones did not: use those.
+                    x0, y0 = X0 / _ONE, Y0 / _ONE
+                    ex1, ey1 = (X1 - X0) / _ONE, (Y1 - Y0) / _ONE
+                    ex2, ey2 = (X2 - X0) / _ONE, (Y2 - Y0) / _ONE
+                    det = ex1 * ey2 - ex2 * ey1
+                # Screen-space barycentrics of v1 and v2 as planes in (x - x0, y - y0).
+                b1x, b1y = ey2 / det, -ex2 / det
+                b2x, b2y = -ey1 / det, ex1 / det
+                d0 = dval[v0]
+                dd1, dd2 = dval[v1] - d0, dval[v2] - d0
+                z0 = wz[v0]
+                dz1, dz2 = wz[v1] - z0, wz[v2] - z0
+                iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
+                p = parent[t]
+                fl_d = tri_light[p, 0] if shading == 1 else 0.0
+                fl_s = tri_light[p, 1] if shading == 1 else 0.0
+                ya = max(int(bbox[t, 2]), ty0)
+                yb = min(int(bbox[t, 3]), ty1)
+                bx0 = max(int(bbox[t, 0]), 0)
+                bx1 = int(bbox[t, 1])
+                for py in range(ya, yb + 1):
+                    c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
+                    c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
+                    c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
+                    lo, hi = _span(c0, a0, bx0, bx1)
+                    lo, hi = _span(c1, a1, lo, hi)
+                    lo, hi = _span(c2, a2, lo, hi)
+                    if lo > hi:
+                        continue
+                    row_lo, row_hi = lo, hi
+                    lo = max(lo, tx0)
+                    hi = min(hi, tx1)
+                    fy_ = py + 0.5 - y0
+                    for px in range(lo, hi + 1):
+                        fx_ = px + 0.5 - x0
+                        b1 = b1x * fx_ + b1y * fy_
+                        b2 = b2x * fx_ + b2y * fy_
+                        if want_count:
+                            countbuf[py, px] += 1
+                        if dmode == 1:
+                            d = np.float32(1.0 / (iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)))
+                        else:
+                            d = np.float32(d0 + b1 * dd1 + b2 * dd2)
+                            if dmode == 0:
+                                d = min(max(d, np.float32(0.0)), np.float32(1.0))
+                            else:
+                                d = min(max(d, np.float32(-1.0)), np.float32(0.0))
+                        if not d < depth[py, px]:
+                            continue
+                        if interp == 0:
+                            q1, q2 = _persp(b1, b2, iw0, iw1, iw2)
+                        elif interp == 1:
+                            q1, q2 = b1, b2
+                        else:
+                            # Quake-style spans: exact at the row's ends and at every 16th
+                            # column, linear in between.
+                            sl = max(row_lo, px - px % 16)
+                            sr = min(row_hi, px - px % 16 + 16)
+                            fl = sl + 0.5 - x0
+                            l1, l2 = _persp(b1x * fl + b1y * fy_, b2x * fl + b2y * fy_, iw0, iw1, iw2)
+                            if sr == sl:
+                                q1, q2 = l1, l2
+                            else:
+                                fr = sr + 0.5 - x0
+                                r1, r2 = _persp(b1x * fr + b1y * fy_, b2x * fr + b2y * fy_, iw0, iw1, iw2)
+                                f = (px - sl) / (sr - sl)
+                                q1, q2 = l1 + f * (r1 - l1), l2 + f * (r2 - l2)
+                        cr, cg, cb, ca = br, bg, bb, ba
+                        if oc >= 0:
+                            cr *= attrs[v0, oc] + q1 * (attrs[v1, oc] - attrs[v0, oc]) + q2 * (attrs[v2, oc] - attrs[v0, oc])
+                            cg *= attrs[v0, oc + 1] + q1 * (attrs[v1, oc + 1] - attrs[v0, oc + 1]) + q2 * (attrs[v2, oc + 1] - attrs[v0, oc + 1])
+                            cb *= attrs[v0, oc + 2] + q1 * (attrs[v1, oc + 2] - attrs[v0, oc + 2]) + q2 * (attrs[v2, oc + 2] - attrs[v0, oc + 2])
+                            ca *= attrs[v0, oc + 3] + q1 * (attrs[v1, oc + 3] - attrs[v0, oc + 3]) + q2 * (attrs[v2, oc + 3] - attrs[v0, oc + 3])
+                        u = 0.0
+                        v = 0.0
+                        if ou >= 0:
+                            u = attrs[v0, ou] + q1 * (attrs[v1, ou] - attrs[v0, ou]) + q2 * (attrs[v2, ou] - attrs[v0, ou])
+                            v = attrs[v0, ou + 1] + q1 * (attrs[v1, ou + 1] - attrs[v0, ou + 1]) + q2 * (attrs[v2, ou + 1] - attrs[v0, ou + 1])
+                            if has_tex:
+                                sr_, sg_, sb_, sa_ = sample(tex, u, v, filt, wrap_s, wrap_t)
+                                cr *= sr_
+                                cg *= sg_
+                                cb *= sb_
+                                ca *= sa_
+                        if shading != 0:
+                            if shading == 1:
+                                dif, spec = fl_d, fl_s
+                            elif shading == 2:
+                                dif = attrs[v0, ol] + q1 * (attrs[v1, ol] - attrs[v0, ol]) + q2 * (attrs[v2, ol] - attrs[v0, ol])
+                                spec = attrs[v0, ol + 1] + q1 * (attrs[v1, ol + 1] - attrs[v0, ol + 1]) + q2 * (attrs[v2, ol + 1] - attrs[v0, ol + 1])
+                            else:
+                                nx = attrs[v0, on] + q1 * (attrs[v1, on] - attrs[v0, on]) + q2 * (attrs[v2, on] - attrs[v0, on])
+                                ny = attrs[v0, on + 1] + q1 * (attrs[v1, on + 1] - attrs[v0, on + 1]) + q2 * (attrs[v2, on + 1] - attrs[v0, on + 1])
+                                nz = attrs[v0, on + 2] + q1 * (attrs[v1, on + 2] - attrs[v0, on + 2]) + q2 * (attrs[v2, on + 2] - attrs[v0, on + 2])
+                                nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                                if nn > 0.0:
+                                    nx /= nn
+                                    ny /= nn
+                                    nz /= nn
+                                ndl = nx * lx + ny * ly + nz * lz
+                                dif = ambient + diffuse * max(ndl, 0.0)
+                                spec = 0.0
+                                if shading == 4 and ndl > 0.0:
+                                    spec = specular * max(nx * hx + ny * hy + nz * hz, 0.0) ** shininess
+                            cr = cr * dif + spec
+                            cg = cg * dif + spec
+                            cb = cb * dif + spec
+                        if amode == 2:
+                            if ca < cutoff:
+                                continue
+                            ca = 1.0
+                        elif amode == 1:
+                            ca = 1.0
+                        if amode == 3:
+                            k1 = 1.0 - ca
+                            color[py, px, 0] = cr * ca + color[py, px, 0] * k1
+                            color[py, px, 1] = cg * ca + color[py, px, 1] * k1
+                            color[py, px, 2] = cb * ca + color[py, px, 2] * k1
+                            color[py, px, 3] = ca + color[py, px, 3] * k1
+                        else:
+                            color[py, px, 0] = cr
+                            color[py, px, 1] = cg
+                            color[py, px, 2] = cb
+                            color[py, px, 3] = ca
+                        if write_depth:
+                            depth[py, px] = d
+                            if dmode != 0:
+                                zbuf[py, px] = min(max(np.float32(z0 + b1 * dz1 + b2 * dz2), np.float32(0.0)), np.float32(1.0))
+                        if want_uv:
+                            uvbuf[py, px, 0] = u
+                            uvbuf[py, px, 1] = v
+                        if want_ids:
+                            idbuf[py, px] = p + 1

@@ -1,0 +1,104 @@
+"""Triangle setup: face culling, pixel bounding boxes and binning to screen tiles.
+
+Works on the snapped window coordinates (1/256 pixel, OpenGL window space, origin lower
+left).  The signed snapped area decides both degeneracy (zero area: not drawn, as in GL) and
+winding: positive area is counter-clockwise.  Each kept triangle is recorded in the bin of
+every tile its pixel bounding box touches, in submission order, so that the tile kernel can
+draw a tile's triangles in the same order a sequential rasterizer would.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["TILE", "CULL_NONE", "CULL_BACK", "CULL_FRONT", "bin_triangles"]
+
+#: Tile edge in pixels.  A multiple of 16 so that "span16" anchors never straddle a tile.
+TILE = 64
+CULL_NONE, CULL_BACK, CULL_FRONT = 0, 1, 2
+
+_HALF = 128  # pixel centre offset in 1/256 pixel
+_ONE = 256
+
+
+@njit(cache=True)
+def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, tile):
+    n = tris.shape[0]
+    tiles_x = (width + tile - 1) // tile
+    tiles_y = (height + tile - 1) // tile
+    bbox = np.empty((n, 4), np.int32)
+    swap = np.zeros(n, np.uint8)
+    kept = np.zeros(n, np.bool_)
+    counts = np.zeros(tiles_x * tiles_y + 1, np.int64)
+    for t in range(n):
+        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        x0, y0, x1, y1, x2, y2 = fx[a], fy[a], fx[b], fy[b], fx[c], fy[c]
+        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        if area == 0:
+            continue
+        ccw = area > 0
+        front = ccw == front_ccw
+        if (cull == CULL_BACK and not front) or (cull == CULL_FRONT and front):
+            continue
+        # Pixel px is a candidate when its centre 256 px + 128 lies within [min, max].
+        px0 = max(-((_HALF - min(x0, x1, x2)) // _ONE), 0)
+        px1 = min((max(x0, x1, x2) - _HALF) // _ONE, width - 1)
+        py0 = max(-((_HALF - min(y0, y1, y2)) // _ONE), 0)
+        py1 = min((max(y0, y1, y2) - _HALF) // _ONE, height - 1)
+        if px0 > px1 or py0 > py1:
+            continue
+        bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = px0, px1, py0, py1
+        swap[t] = 0 if ccw else 1
+        kept[t] = True
+        for ty in range(py0 // tile, py1 // tile + 1):
+            for tx in range(px0 // tile, px1 // tile + 1):
+                counts[ty * tiles_x + tx + 1] += 1
+    for i in range(1, counts.shape[0]):
+        counts[i] += counts[i - 1]
+    fill = counts[:-1].copy()
+    tile_tris = np.empty(counts[-1], np.int32)
+    for t in range(n):
+        if not kept[t]:
+            continue
+        for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
+            for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
+                k = ty * tiles_x + tx
+                tile_tris[fill[k]] = t
+                fill[k] += 1
+    return counts, tile_tris, swap, bbox
+
+
+def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, tile=TILE):
+    """Cull triangles and bin the survivors to screen tiles.
+
+    Parameters
+    ----------
+    tris : numpy.ndarray, shape (M, 3), int64
+        Vertex indices.
+    fx, fy : numpy.ndarray, shape (N,), int64
+        Snapped window coordinates in 1/256 pixel (OpenGL window space, y up).
+    width, height : int
+        Framebuffer size.
+    cull : int
+        ``CULL_NONE``, ``CULL_BACK`` or ``CULL_FRONT``.
+    front_ccw : bool
+        True when counter-clockwise window-space triangles are front faces (glTF), False
+        for clockwise (``front_face="cw"`` or a model matrix with negative determinant).
+    tile : int
+        Tile edge in pixels.
+
+    Returns
+    -------
+    tile_start : numpy.ndarray, shape (n_tiles + 1,), int64
+        Bin ``k`` is ``tile_tris[tile_start[k]:tile_start[k + 1]]``; tiles are row-major from
+        the lower left.
+    tile_tris : numpy.ndarray, int32
+        Triangle indices, ascending (submission order) within each bin.
+    swap : numpy.ndarray, shape (M,), uint8
+        1 when vertices 1 and 2 must be swapped to make the triangle counter-clockwise.
+    bbox : numpy.ndarray, shape (M, 4), int32
+        Pixel bounding box ``(x0, x1, y0, y1)``, inclusive, clamped to the framebuffer
+        (only meaningful for binned triangles).
+    """
+    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), int(tile))

@@ -1,0 +1,39 @@
+"""Vertex stage: object-space positions to OpenGL clip coordinates.
+
+Column vectors (``clip = mvp @ [x, y, z, 1]``), OpenGL clip space (z in [-w, w]).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RenderError
+
+__all__ = ["clip_coords"]
+
+
+def clip_coords(positions, mvp):
+    """Transform positions to homogeneous clip coordinates.
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, 3)
+        Object-space vertex positions.
+    mvp : array_like, shape (4, 4)
+        Model-view-projection matrix, column-vector convention ``clip = mvp @ [x, y, z, 1]``,
+        indexed ``mvp[row, col]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 4), float64
+        Clip coordinates ``(x, y, z, w)``.
+    """
+    p = np.asarray(positions, dtype=np.float64)
+    m = np.asarray(mvp, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise RenderError(f"positions must have shape (N, 3), got {p.shape}")
+    if m.shape != (4, 4):
+        raise RenderError(f"mvp must have shape (4, 4), got {m.shape}")
+    if not np.all(np.isfinite(p)) or not np.all(np.isfinite(m)):
+        raise RenderError("positions and mvp must be finite")
+    return p @ m[:, :3].T + m[:, 3]

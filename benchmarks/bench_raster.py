@@ -1,0 +1,185 @@
+"""Benchmark animkit's rasterizer on glref's three scenes, against Mesa llvmpipe when present.
+
+    python benchmarks/bench_raster.py [--scenes DIR] [--frames 10] [--no-glref]
+
+Scenes (``/work/shared/tools/glref/scenes.py``, or $GLREF_DIR/scenes.py): a full-screen
+bilinear-textured quad at 1280x720, an 81,920-triangle icosphere with per-pixel Lambert at
+1280x720, and a 1,000,000-triangle wavy sheet at 1920x1080.  For each: JIT compile time (first
+call in a fresh process, with and without numba's on-disk cache), warm ms/frame with 1 thread
+and with all threads, peak Python-heap memory of one frame (tracemalloc, NumPy buffers
+included), pixel agreement with llvmpipe (identical coverage and colour within 1/255), and
+llvmpipe's draw+read colour+depth time with LP_NUM_THREADS=0 (one core) and default threads,
+measured in the same run, with ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+GLREF_DIR = os.environ.get("GLREF_DIR", "/work/shared/tools/glref")
+
+
+def load_scene(path):
+    """Read a glref scene .npz into a dict (0-d arrays become Python scalars/strings)."""
+    z = np.load(path, allow_pickle=False)
+    out = {}
+    for k in z.files:
+        v = z[k]
+        out[k] = v[()].item() if v.ndim == 0 and hasattr(v[()], "item") else (str(v[()]) if v.ndim == 0 else v)
+    return out
+
+
+def scene_kwargs(sc):
+    """Map a glref scene dict to ``rasterize`` arguments with glref's defaults."""
+    kw = dict(
+        positions=sc["positions"], indices=sc["indices"], mvp=sc.get("mvp", np.eye(4)),
+        width=int(sc.get("width", 256)), height=int(sc.get("height", 256)),
+        colors=sc.get("colors"), uv=sc.get("uv"), texture=sc.get("texture"),
+        filter=sc.get("filter", "linear"), wrap=sc.get("wrap", "repeat"),
+        cull=None if sc.get("cull", "none") == "none" else sc["cull"],
+        front_face=sc.get("front_face", "ccw"), shading=sc.get("shading", "unlit"),
+        interpolation=sc.get("interp", "perspective"),
+        background=sc.get("clear", (0.0, 0.0, 0.0, 0.0)), base_color=sc.get("base_color", (1, 1, 1, 1)),
+        light_dir=sc.get("light_dir", (0.0, 0.0, 1.0)), ambient=float(sc.get("ambient", 0.2)),
+        diffuse=float(sc.get("diffuse", 0.8)), normal_matrix=sc.get("normal_matrix"),
+    )
+    if kw["shading"] in ("gouraud", "lambert"):
+        kw["normals"] = sc["normals"]
+    return kw
+
+
+def agreement(ours, gl_rgba, gl_depth):
+    """Fraction of pixels with the same coverage and every channel within 1/255."""
+    cov_a = ours.depth < 1.0
+    cov_b = gl_depth < 1.0
+    close = np.all(np.abs(ours.color.astype(int) - gl_rgba.astype(int)) <= 1, axis=-1)
+    return float(np.mean((cov_a == cov_b) & close)), float(np.mean(cov_a == cov_b))
+
+
+def _child_compile(scene_path):
+    # Runs in a fresh interpreter: time of the first frame = imports + JIT (or cache load).
+    t0 = time.perf_counter()
+    from animkit.render import rasterize
+
+    kw = scene_kwargs(load_scene(scene_path))
+    rasterize(**kw)
+    print(json.dumps({"first_s": time.perf_counter() - t0}))
+
+
+def compile_time(scene_path, fresh_cache):
+    env = dict(os.environ)
+    if fresh_cache:
+        env["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="animkit-numba-")
+    out = subprocess.run([sys.executable, __file__, "--child-compile", scene_path],
+                         capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        sys.stderr.write(out.stderr)
+        return float("nan")
+    return json.loads(out.stdout.strip().splitlines()[-1])["first_s"]
+
+
+def time_frames(kw, frames, threads):
+    from animkit.render import rasterize
+
+    rasterize(**kw, threads=threads)
+    ts = []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        rasterize(**kw, threads=threads)
+        ts.append(time.perf_counter() - t0)
+    return 1e3 * float(np.median(ts))
+
+
+def peak_memory(kw):
+    from animkit.render import rasterize
+
+    tracemalloc.start()
+    rasterize(**kw)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak / 2**20
+
+
+def glref_bench(scene_path, frames):
+    out = subprocess.run([sys.executable, os.path.join(GLREF_DIR, "glref.py"), "bench", scene_path,
+                          "--frames", str(frames), "--threads", "0,default", "--json", "/dev/stdout"],
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        return None
+    text = out.stdout
+    res = json.loads(text[text.index("["):])
+    return {r["threads"]: r["draw_read_color_depth"]["median_ms"] for r in res}
+
+
+def glref_render(scene_path):
+    with tempfile.TemporaryDirectory() as d:
+        png, dep = os.path.join(d, "c.png"), os.path.join(d, "d.npy")
+        out = subprocess.run([sys.executable, os.path.join(GLREF_DIR, "glref.py"), "render", scene_path,
+                              "--png", png, "--depth", dep], capture_output=True, text=True)
+        if out.returncode != 0:
+            return None
+        from PIL import Image
+
+        return np.asarray(Image.open(png).convert("RGBA")), np.load(dep)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenes", default=None, help="folder with quad/sphere/sheet .npz (made if absent)")
+    ap.add_argument("--frames", type=int, default=10)
+    ap.add_argument("--no-glref", action="store_true")
+    ap.add_argument("--only", default="quad,sphere,sheet")
+    ap.add_argument("--child-compile", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child_compile:
+        _child_compile(a.child_compile)
+        return 0
+    import numba
+
+    scenes = a.scenes or tempfile.mkdtemp(prefix="animkit-scenes-")
+    if not all(os.path.exists(os.path.join(scenes, n + ".npz")) for n in a.only.split(",")):
+        subprocess.run([sys.executable, os.path.join(GLREF_DIR, "scenes.py"), "all", scenes], check=True)
+    have_glref = not a.no_glref and subprocess.run(
+        [sys.executable, os.path.join(GLREF_DIR, "glref.py"), "info"], capture_output=True).returncode == 0
+    nt = numba.config.NUMBA_NUM_THREADS
+    print(f"numba threads available: {nt}; glref: {'yes' if have_glref else 'no'}")
+    for name in a.only.split(","):
+        path = os.path.join(scenes, name + ".npz")
+        kw = scene_kwargs(load_scene(path))
+        jit_cold = compile_time(path, fresh_cache=True)
+        jit_warm = compile_time(path, fresh_cache=False)
+        t1 = time_frames(kw, a.frames, 1)
+        tn = time_frames(kw, a.frames, nt)
+        mem = peak_memory(kw)
+        line = (f"{name:7s} {len(kw['indices']):8d} tris {kw['width']}x{kw['height']}: "
+                f"1 thread {t1:8.2f} ms | {nt} threads {tn:8.2f} ms | first frame cold-JIT {jit_cold:5.1f} s, "
+                f"cached {jit_warm:5.2f} s | peak {mem:6.1f} MiB")
+        if have_glref:
+            g = glref_bench(path, a.frames)
+            ref = glref_render(path)
+            if g:
+                g0, gd = g.get("0"), g.get("default")
+                line += (f"\n        llvmpipe 1 core {g0:8.2f} ms (ours/llvmpipe {t1 / g0:5.2f}x) | "
+                         f"default threads {gd:8.2f} ms (ours {nt}t/llvmpipe {tn / gd:5.2f}x)")
+            if ref is not None:
+                from animkit.render import rasterize
+
+                ag, cov = agreement(rasterize(**kw), *ref)
+                line += f"\n        pixel agreement with llvmpipe {100 * ag:.3f}% (coverage {100 * cov:.3f}%)"
+        print(line, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
