@@ -413,16 +413,13 @@ def between(s, t):
     q = np.concatenate([_cross(s, h), 0.5 * np.einsum("...i,...i->...", h, h)[..., None]], axis=-1)
     n = _norm(q)
     anti = n < _ANTIPARALLEL_NORM
-    if np.any(anti):
-        sa = s[anti]
-        least = np.argmin(np.abs(sa), axis=-1)
-        e = np.zeros_like(sa)
-        e[np.arange(len(sa)), least] = 1.0
-        axis = _cross(sa, e)
-        q[anti] = 0.0
-        q[anti, :3] = axis / _norm(axis)[..., None]
-        n[anti] = 1.0
-    return q / n[..., None]
+    if not np.any(anti):
+        return q / n[..., None]
+    # s × e with e the coordinate axis least aligned with s is never shorter than sqrt(2/3).
+    least = np.argmin(np.abs(s), axis=-1)
+    axis = _cross(s, (np.arange(3) == least[..., None]).astype(np.float64))
+    half_turn = np.concatenate([axis / _norm(axis)[..., None], np.zeros(axis.shape[:-1] + (1,))], axis=-1)
+    return np.where(anti[..., None], half_turn, q / np.where(anti, 1.0, n)[..., None])
 
 
 def _shortest(q, r):
