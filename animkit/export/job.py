@@ -108,6 +108,31 @@ class FrameJob:
             options["background"] = self.background
         return render_frame(_load_cached(self.source), float(t), **options)
 
+    def time_range(self) -> tuple[float, float]:
+        """``(start, end)`` seconds of the chosen animation, for :func:`~animkit.export.frame_times`.
+
+        ``animation=None`` means the first animation; a file without animations gives
+        ``(0.0, 0.0)``, one frame of the rest pose.
+        """
+        clips = _load_cached(self.source).clips
+        if not clips:
+            return 0.0, 0.0
+        if self.animation is None:
+            clip = clips[0]
+        elif isinstance(self.animation, str):
+            named = [c for c in clips if c.name == self.animation]
+            if not named:
+                names = ", ".join(repr(c.name) for c in clips)
+                raise ExportError(f"{self.source} has no animation named {self.animation!r} (it has {names})")
+            clip = named[0]
+        elif 0 <= self.animation < len(clips):
+            clip = clips[self.animation]
+        else:
+            raise ExportError(
+                f"{self.source} has {len(clips)} animations, so animation {self.animation} does not exist"
+            )
+        return float(clip.start), float(clip.end)
+
     def source_hash(self) -> str:
         """sha256 (hex) of the glTF file and of the external buffers and images it names."""
         path = Path(self.source)
