@@ -238,3 +238,38 @@ def test_unknown_method_lists_valid_ones():
     clip = Clip("a", raw.tracks(0), raw.rest_pose())
     with pytest.raises(ValueError, match="slerp.*nlerp.*matrix-slerp.*euler.*squad"):
         clip.sample(0.5, method="bezier")
+
+
+# --- the loader's clips (animkit.load) sample like the raw tracks do ---
+
+LOADED = [INTERP] + [DATA / m / "glTF" / f"{m}.gltf" for m in (
+    "BoxAnimated", "AnimatedTriangle", "AnimatedCube", "AnimatedMorphCube", "SimpleMorph", "Fox")] + AG
+
+
+@pytest.mark.filterwarnings("ignore::animkit.AnimkitWarning")  # non-unit keys, channel without node
+@pytest.mark.parametrize("path", LOADED, ids=lambda p: str(p).rsplit("/", 1)[-1])
+def test_loaded_clips_match_spec(path):
+    import animkit
+
+    raw = Raw(path)
+    asset = animkit.load(path)
+    assert len(asset.clips) == len(raw.gltf.animations or [])
+    for a, clip in enumerate(asset.clips):
+        tracks = raw.tracks(a)
+        times = probe_times(tracks)
+        poses = clip.sample_many(times)
+        assert poses.batch_shape == times.shape
+        for tr in tracks:
+            expect = np.array([spec_sample(tr, float(np.clip(t, clip.start, clip.end))) for t in times])
+            if tr.path == "weights":
+                np.testing.assert_allclose(poses.weights[tr.node], expect, atol=1e-6)
+            elif tr.path == "rotation":
+                np.testing.assert_allclose(same_rotation(poses.rotation[:, tr.node], expect), 1.0, atol=1e-6)
+            else:
+                np.testing.assert_allclose(getattr(poses, tr.path)[:, tr.node], expect, atol=1e-6)
+        # Non-animated nodes keep the scene's rest values, and the scene is never mutated.
+        rest = asset.scene.rest_pose()
+        animated = {(tr.node, tr.path) for tr in tracks}
+        for n in range(asset.scene.n_nodes):
+            if (n, "translation") not in animated:
+                np.testing.assert_array_equal(poses.translation[:, n], np.broadcast_to(rest.translation[n], (times.size, 3)))
