@@ -9,8 +9,9 @@ it writes PNG textures with stored (uncompressed) deflate blocks instead of zlib
 (compressed bytes depend on the zlib build).
 
 Conventions: quaternions (x, y, z, w); right-handed, +Y up; cameras look down their node's -Z;
-angles in radians inside the code (key tables are written in degrees for reading); time in
-seconds; vertex colours COLOR_0 are linear RGB (glTF), textures are sRGB PNG.
+key tables and the rotation helpers take degrees (for reading), the files store radians where
+glTF wants angles (camera yfov); time in seconds; vertex colours COLOR_0 are linear RGB (glTF),
+textures are sRGB PNG.
 """
 
 from __future__ import annotations
@@ -66,41 +67,6 @@ def _qhemisphere(q) -> np.ndarray:
         if np.dot(q[k - 1], q[k]) < 0.0:
             q[k] = -q[k]
     return q
-
-
-def _qlook(eye, target, up=(0.0, 1.0, 0.0)) -> list[float]:
-    """Rotation of a camera node at ``eye`` whose -Z looks at ``target``, as (x, y, z, w)."""
-    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
-    z = eye - target
-    z /= np.linalg.norm(z)
-    x = np.cross(up, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m = np.stack([x, y, z], axis=1)  # columns are the camera axes in world space
-    # Shepperd's method on the largest diagonal combination keeps the division well conditioned.
-    tr = np.trace(m)
-    cands = [tr, m[0, 0], m[1, 1], m[2, 2]]
-    i = int(np.argmax(cands))
-    if i == 0:
-        w = np.sqrt(1.0 + tr) / 2.0
-        q = [(m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w), (m[1, 0] - m[0, 1]) / (4 * w), w]
-    else:
-        j, k = (i % 3), ((i + 1) % 3)
-        a = i - 1
-        s = np.sqrt(1.0 + 2.0 * m[a, a] - tr) * 2.0
-        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
-        q[a] = s / 4.0
-        q[j] = (m[j, a] + m[a, j]) / s
-        q[k] = (m[k, a] + m[a, k]) / s
-    q = np.asarray(q)
-    return [float(c) for c in np.float32(q / np.linalg.norm(q))]
-
-
-def _orbit_eye(target, distance, azimuth_deg, elevation_deg) -> np.ndarray:
-    """A point ``distance`` from ``target`` at the given azimuth (from +Z toward +X) and elevation."""
-    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
-    d = np.array([np.sin(az) * np.cos(el), np.sin(el), np.cos(az) * np.cos(el)])
-    return np.asarray(target, dtype=np.float64) + distance * d
 
 
 def _srgb_to_linear(c) -> np.ndarray:
@@ -417,9 +383,18 @@ class _Builder:
         return len(self.doc.cameras) - 1
 
     def framing_camera(self, target, distance, azimuth_deg=35.0, elevation_deg=25.0) -> int:
-        """A scene-root camera node looking at ``target`` from a three-quarter view."""
-        eye = _orbit_eye(target, distance, azimuth_deg, elevation_deg)
-        return self.node("camera", camera=self.camera("camera"), translation=eye, rotation=_qlook(eye, target))
+        """A scene-root camera node looking at ``target`` from a three-quarter view.
+
+        The eye sits ``distance`` from ``target`` at the given azimuth (from +Z toward +X) and
+        elevation; Ry(azimuth) Rx(-elevation) turns the camera's +Z onto that direction, so its
+        -Z looks at the target with no roll.
+        """
+        az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+        eye = np.asarray(target, dtype=np.float64) + distance * np.array(
+            [np.sin(az) * np.cos(el), np.sin(el), np.cos(az) * np.cos(el)]
+        )
+        rotation = _qmul(_qaxis((0, 1, 0), azimuth_deg), _qaxis((1, 0, 0), -elevation_deg))
+        return self.node("camera", camera=self.camera("camera"), translation=eye, rotation=rotation)
 
     def animation(self, name, channels) -> int:
         """``channels``: (node, path, times (K,), values, interpolation); times shared by identity."""

@@ -79,3 +79,17 @@ def test_every_bundled_clip_loads_and_its_pose_changes_over_time(info):
         ]
         assert any(moved), clip.name
         np.testing.assert_allclose(np.linalg.norm(later.rotation, axis=-1), 1.0, atol=1e-6)
+
+
+def test_loaded_gimbal_matches_its_twin_at_keys_and_parts_between():
+    asset = animkit.load(clip_path("gimbal"))
+    names = list(asset.scene.names)
+    payload, twin = names.index("gimbal_payload"), names.index("twin_slerp")
+
+    def apart(t):
+        world = asset.scene.world_matrices(asset.clips[0].sample(t))
+        rel = world[payload, :3, :3].T @ world[twin, :3, :3]  # both carry unit scale
+        return np.degrees(np.arccos(np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)))
+
+    assert all(apart(float(t)) < 1e-3 for t in range(7))
+    assert apart(4.5) > 10.0

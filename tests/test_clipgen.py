@@ -15,7 +15,8 @@ import numpy as np
 import pygltflib
 import pytest
 from PIL import Image
-from scipy.spatial.transform import Rotation
+from scipy import ndimage
+from scipy.spatial.transform import Rotation, Slerp
 
 from animkit.clipgen import CLIP_BUILDERS, build_clip, main, write_clips
 from animkit.errors import AnimkitError
@@ -267,6 +268,8 @@ def test_static_camera_frames_the_scene_at_every_common_key(name, parsed):
     tan_x = tan_y * persp["aspectRatio"]
     rows = channel_keys(doc, blob, doc["animations"][0])
     assert all(node != cams[0] for node, *_ in rows)
+    right = Rotation.from_quat(doc["nodes"][cams[0]]["rotation"]).apply([1.0, 0.0, 0.0])
+    assert abs(right[1]) < 1e-6  # no roll: the horizon stays level
     common = set(np.round(rows[0][2], 6))
     for row in rows[1:]:
         common &= set(np.round(row[2], 6))
@@ -338,6 +341,12 @@ def test_gimbal_rings_are_euler_and_the_twin_slerps_their_composition(parsed):
     expected = Rotation.from_euler("YXZ", ypr, degrees=True)  # intrinsic: Ry Rx Rz
     assert np.all((Rotation.from_quat(twin) * expected.inv()).magnitude() < 1e-6)
     assert doc["nodes"][idx["twin_slerp"]]["mesh"] == doc["nodes"][idx["gimbal_payload"]]["mesh"]
+    # Between keys the gimbal (ring angles lerped) and the twin (slerp) part visibly, except
+    # while locked (t = 2..3 s), where both turn about one world axis.
+    mid = times[:-1] + np.diff(times) / 2.0
+    euler = Rotation.from_euler("YXZ", np.stack([np.interp(mid, times, a) for a in ypr.T], -1), degrees=True)
+    apart = np.degrees((Slerp(times, Rotation.from_quat(twin))(mid) * euler.inv()).magnitude())
+    assert apart.max() > 10.0 and apart[2] < 1e-3
 
 
 def test_tumbling_die_has_large_keys_and_a_six_face_atlas(parsed):
@@ -346,12 +355,41 @@ def test_tumbling_die_has_large_keys_and_a_six_face_atlas(parsed):
     assert path == "rotation" and interp == "LINEAR"
     steps = key_angles(keys)
     assert np.all(steps >= 120.0 - 1e-4) and np.all(steps <= 170.0)
+    # A quarter into each step, nlerp lags slerp by degrees and Euler-angle lerp strays far.
+    quarter = times[:-1] + np.diff(times) / 4.0
+    slerp = Slerp(times, Rotation.from_quat(keys))(quarter)
+    lerp = 0.75 * keys[:-1] + 0.25 * keys[1:]
+    nlerp = Rotation.from_quat(lerp / np.linalg.norm(lerp, axis=1, keepdims=True))
+    xyz = Rotation.from_quat(keys).as_euler("XYZ")
+    euler = Rotation.from_euler("XYZ", 0.75 * xyz[:-1] + 0.25 * xyz[1:])
+    assert np.degrees((nlerp * slerp.inv()).magnitude()).max() > 4.0
+    assert np.degrees((euler * slerp.inv()).magnitude()).max() > 45.0
     prim = doc["meshes"][doc["nodes"][node]["mesh"]]["primitives"][0]
     assert "baseColorTexture" in doc["materials"][prim["material"]]["pbrMetallicRoughness"]
     uv = accessor(doc, blob, prim["attributes"]["TEXCOORD_0"]).reshape(6, 4, 2)
     assert uv.min() >= 0.0 and uv.max() <= 1.0
     rects = {tuple(np.round(np.r_[f.min(axis=0), f.max(axis=0)], 5)) for f in uv}
     assert len(rects) == 6  # every face shows its own atlas cell
+
+
+def test_die_faces_show_one_to_six_pips_and_opposite_faces_sum_to_seven(parsed):
+    doc, blob = parsed["tumbling_die"]
+    prim = doc["meshes"][0]["primitives"][0]
+    uv = accessor(doc, blob, prim["attributes"]["TEXCOORD_0"]).reshape(6, 4, 2)
+    normals = accessor(doc, blob, prim["attributes"]["NORMAL"]).reshape(6, 4, 3)[:, 0]
+    view = doc["bufferViews"][doc["images"][0]["bufferView"]]
+    png = blob[view["byteOffset"]:view["byteOffset"] + view["byteLength"]]
+    with Image.open(io.BytesIO(png)) as im:
+        texels = np.asarray(im.convert("L"), dtype=np.float64)
+    h, w = texels.shape
+    values = []
+    for face in uv:
+        (u0, v0), (u1, v1) = face.min(axis=0), face.max(axis=0)
+        cell = texels[int(round(v0 * h)) + 4:int(round(v1 * h)) - 4, int(round(u0 * w)) + 4:int(round(u1 * w)) - 4]
+        values.append(ndimage.label(cell < 128)[1])  # dark blobs inside the border: the pips
+    assert sorted(values) == [1, 2, 3, 4, 5, 6]
+    for i, j in zip(*np.nonzero(normals @ normals.T < -0.5)):
+        assert values[i] + values[j] == 7
 
 
 def test_checker_flyover_camera_skims_a_repeating_plane(parsed):
