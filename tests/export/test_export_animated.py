@@ -1,7 +1,6 @@
 """GIF, APNG, WebP and MP4: valid files whose frames and durations read back with Pillow."""
 
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,3 +142,15 @@ def test_mp4_without_imageio_ffmpeg(tmp_path, monkeypatch):
     with pytest.raises(ExportError, match=r"pip install 'animkit\[video\]'"):
         export(SRC, tmp_path / "a.mp4", times=TIMES, fps=30, workers=1, progress=False)
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("name,pil_format", [("a.gif", "GIF"), ("a.png", "PNG"), ("a.APNG", "PNG"), ("a.webp", "WEBP")])
+def test_format_is_inferred_from_the_file_name(tmp_path, name, pil_format):
+    export(SRC, tmp_path / name, times=TIMES[:3], fps=30, workers=1, progress=False)
+    kind, _, frames = _read(tmp_path / name)
+    assert kind == pil_format and len(frames) == 3
+
+
+def test_a_name_without_a_known_suffix_is_a_frame_folder(tmp_path):
+    export(SRC, tmp_path / "frames.v2", times=TIMES[:3], fps=30, workers=1, progress=False)
+    assert sorted(os.listdir(tmp_path / "frames.v2")) == ["frame_00000.png", "frame_00001.png", "frame_00002.png", "manifest.json"]

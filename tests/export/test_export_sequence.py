@@ -68,7 +68,7 @@ def test_resume_after_sigkill_redoes_only_missing_frames(tmp_path):
     script = (
         "from export_fakes import MovingRect\n"
         "from animkit.export import export, frame_times\n"
-        f"export(MovingRect(delay=0.1), {str(out)!r}, times=frame_times(0.0, 11 / 30, 30),"
+        f"export(MovingRect(delay=0.15), {str(out)!r}, times=frame_times(0.0, 11 / 30, 30),"
         " fps=30, workers=1, progress=False)\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(HERE)]))
