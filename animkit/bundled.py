@@ -62,7 +62,7 @@ _TABLE = (
      "Euler angles and gimbal lock versus quaternion slerp between the same key orientations.",
      _GENERATED),
     ("tumbling_die", "tumbling_die.glb",
-     "A die textured with a pip atlas (6 faces in a 3x2 uv atlas) tumbling through keys 120-165 "
+     "A die textured with a pip atlas (6 faces in a 4x2 uv atlas) tumbling through keys 120-165 "
      "degrees apart about changing axes; 5 s.",
      "Slerp versus nlerp versus Euler interpolation of large rotations.", _GENERATED),
     ("checker_flyover", "checker_flyover.glb",

@@ -258,17 +258,18 @@ _PIPS = {
     6: [(0.25, 0.2), (0.75, 0.2), (0.25, 0.5), (0.75, 0.5), (0.25, 0.8), (0.75, 0.8)],
 }
 _DIE_CELL = 64
-# Atlas of 3 x 2 cells holding faces 1..6 row by row; die faces +X..-Z show these values
-# (opposite faces sum to 7).
+_DIE_COLS = 4  # 4 x 2 cells of 64 px: a power-of-two atlas (mipmap friendly), two cells spare
+# The atlas holds faces 1..6 row by row; die faces +X..-Z show these values (opposite faces
+# sum to 7).
 _DIE_FACE_VALUES = (3, 4, 1, 6, 2, 5)
 
 
 def _die_texture() -> np.ndarray:
-    """The (128, 192, 3) pip atlas: ivory faces, dark pips (red for the one), a dark border."""
+    """The (128, 256, 3) pip atlas: ivory faces, dark pips (red for the one), a dark border."""
     c = _DIE_CELL
     yy, xx = np.mgrid[0:c, 0:c]
     u, v = (xx + 0.5) / c, (yy + 0.5) / c
-    img = np.zeros((2 * c, 3 * c, 3), dtype=np.uint8)
+    img = np.full((2 * c, _DIE_COLS * c, 3), 60, dtype=np.uint8)
     for value in range(1, 7):
         d = np.full((c, c), np.inf)
         for pu, pv in _PIPS[value]:
@@ -279,7 +280,7 @@ def _die_texture() -> np.ndarray:
         cell = _mix((245, 240, 225), ink, pip)
         edge = np.minimum(np.minimum(u, 1 - u), np.minimum(v, 1 - v)) * c
         cell = np.where((edge < 2.0)[..., None], np.uint8(60), cell)
-        r, col = divmod(value - 1, 3)
+        r, col = divmod(value - 1, _DIE_COLS)
         img[r * c:(r + 1) * c, col * c:(col + 1) * c] = cell
     return img
 
@@ -497,8 +498,8 @@ def _tumbling_die() -> bytes:
     mat = b.material("die", texture_png=png, wrap=_CLAMP, filt=_LINEAR)
     cells = []
     for value in _DIE_FACE_VALUES:
-        r, c = divmod(value - 1, 3)
-        cells.append((c / 3.0, r / 2.0, (c + 1) / 3.0, (r + 1) / 2.0))
+        r, c = divmod(value - 1, _DIE_COLS)
+        cells.append((c / _DIE_COLS, r / 2.0, (c + 1) / _DIE_COLS, (r + 1) / 2.0))
     mesh = b.mesh("die", _box((1.0, 1.0, 1.0), face_uv=cells), mat, colors=False, uv=True)
     times = np.linspace(0.0, 5.0, 6)
     steps = [((1, 1, 0), 150), ((0, 1, 1), 135), ((1, 0, -1), 165), ((1, -1, 1), 120), ((0, 1, -0.5), 160)]
