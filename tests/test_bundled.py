@@ -68,6 +68,7 @@ def test_khronos_samples_are_unmodified_copies_with_their_license(sample):
 @pytest.mark.parametrize("info", list_clips(), ids=lambda c: c.name)
 def test_every_bundled_clip_loads_and_its_pose_changes_over_time(info):
     asset = animkit.load(info.path)
+    assert asset.warnings == []  # nothing needed repairing
     assert asset.clips
     for clip in asset.clips:
         assert clip.duration > 0
