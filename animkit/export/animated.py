@@ -19,8 +19,10 @@ with alpha below 128 when there are any.  Each frame is cleared before the next 
 
 from __future__ import annotations
 
+import errno
 import io
 import os
+import subprocess
 from pathlib import Path
 from typing import Sequence
 
@@ -28,7 +30,7 @@ import numpy as np
 from PIL import Image
 
 from ..errors import ExportError
-from .atomic import atomic_path, atomic_write_bytes, ensure_folder
+from .atomic import atomic_path, atomic_write_bytes, ensure_folder, export_error
 from .parallel import render_frames
 from .progress import Progress
 from .result import ExportResult
@@ -166,28 +168,24 @@ def _imageio_ffmpeg():
 
 
 def _write_mp4(imageio_ffmpeg, frames: np.ndarray, path: Path, fps: float) -> None:
+    # ffmpeg is run directly rather than through imageio_ffmpeg.write_frames, which ignores
+    # ffmpeg's exit status: a full disk would otherwise leave a truncated video behind.
     rgb = _video_rgb(frames)
     height, width = rgb.shape[1:3]
     with atomic_path(path, suffix=".mp4") as tmp:
-        writer = imageio_ffmpeg.write_frames(
-            str(tmp),
-            (width, height),
-            fps=fps,
-            codec="libx264",
-            pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p",
-            macro_block_size=1,
-            ffmpeg_log_level="error",
-            output_params=["-f", "mp4"],
-        )
-        try:
-            writer.send(None)
-            for frame in rgb:
-                writer.send(frame)
-        except (OSError, RuntimeError) as err:
-            raise ExportError(f"cannot write {path}: ffmpeg failed ({err})") from err
-        finally:
-            writer.close()
+        command = [
+            imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-nostdin", "-loglevel", "error",
+            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", repr(fps),
+            "-i", "-",
+            "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", str(tmp),
+        ]
+        done = subprocess.run(command, input=rgb.tobytes(), capture_output=True)
+        if done.returncode != 0:
+            report = done.stderr.decode("utf-8", "replace").strip()
+            if "No space left on device" in report:
+                raise export_error(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)), path)
+            last = report.splitlines()[-1] if report else f"exit status {done.returncode}"
+            raise ExportError(f"cannot write {path}: ffmpeg failed ({last})")
 
 
 def export_animated(

@@ -154,3 +154,20 @@ def test_format_is_inferred_from_the_file_name(tmp_path, name, pil_format):
 def test_a_name_without_a_known_suffix_is_a_frame_folder(tmp_path):
     export(SRC, tmp_path / "frames.v2", times=TIMES[:3], fps=30, workers=1, progress=False)
     assert sorted(os.listdir(tmp_path / "frames.v2")) == ["frame_00000.png", "frame_00001.png", "frame_00002.png", "manifest.json"]
+
+
+@pytest.mark.parametrize("message,match", [("av_interleaved_write_frame(): No space left on device", "no space left"), ("Unknown encoder", "ffmpeg failed")])
+def test_mp4_ffmpeg_failure_leaves_no_file(tmp_path, monkeypatch, message, match):
+    ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    if os.name != "posix":
+        pytest.skip("the stand-in ffmpeg is a shell script")
+    # A stand-in ffmpeg that writes half a file to its output (the last argument) and fails.
+    fake = tmp_path / "bin" / "ffmpeg"
+    fake.parent.mkdir()
+    fake.write_text(f'#!/bin/sh\nfor last; do :; done\necho partial > "$last"\necho "{message}" >&2\nexit 1\n')
+    fake.chmod(0o755)
+    monkeypatch.setattr(ffmpeg, "get_ffmpeg_exe", lambda: str(fake))
+    out = tmp_path / "video" / "clip.mp4"
+    with pytest.raises(ExportError, match=match):
+        export(SRC, out, times=TIMES, fps=30, workers=1, progress=False)
+    assert os.listdir(out.parent) == []
