@@ -8,7 +8,7 @@ import numpy as np
 
 from .pose import Pose
 from .rotation import check_method
-from .sampler import Sampler
+from .sampler import Sampler, locate
 from .track import Track
 
 __all__ = ["Clip", "sample_clips"]
@@ -42,6 +42,12 @@ class Clip:
         self.tracks = list(tracks)
         self.rest = rest.copy()
         self.samplers = [Sampler(track) for track in self.tracks]
+        # Channels of one glTF sampler input share their key times: one search per distinct
+        # key-time array instead of one per track.
+        groups: dict[bytes, list[Sampler]] = {}
+        for sampler in self.samplers:
+            groups.setdefault(sampler.times.tobytes(), []).append(sampler)
+        self._groups = [(members[0].times, members) for members in groups.values()]
         if self.tracks:
             self.start = min(track.start for track in self.tracks)
             self.end = max(track.end for track in self.tracks)
@@ -78,13 +84,15 @@ class Clip:
         """
         check_method(method)
         t = np.clip(np.asarray(t, dtype=np.float64), self.start, self.end)
-        for sampler in self.samplers:
-            track = sampler.track
-            value = sampler.sample(t, method)
-            if track.path == "weights":
-                pose.weights[track.node] = value
-            else:
-                getattr(pose, track.path)[..., track.node, :] = value
+        for times, members in self._groups:
+            seg, u = locate(times, t)
+            for sampler in members:
+                track = sampler.track
+                value = sampler.evaluate(t, seg, u, method)
+                if track.path == "weights":
+                    pose.weights[track.node] = value
+                else:
+                    getattr(pose, track.path)[..., track.node, :] = value
         return pose
 
     def sample(self, t: float, method: str = "slerp") -> Pose:

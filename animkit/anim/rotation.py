@@ -35,8 +35,7 @@ from ..spatial import euler, quat, rotmat
 
 __all__ = ["check_method", "make_kernel", "Slerp", "Nlerp", "MatrixSlerp", "EulerLerp", "Squad"]
 
-# Below this segment angle (radians between the 4-vectors) sin θ is too small to divide by;
-# the slerp weights then equal the lerp weights to within θ² ≈ 1e-18.
+# Floor on the angle between the 4-vectors of a slerp segment (radians).
 _SMALL_ANGLE = 1e-9
 
 
@@ -71,21 +70,31 @@ class _SegmentSlerp:
         q1 = np.where((_dot(q0, q1) < 0)[:, None], -q1, q1)
         # 2·atan2(|q1 - q0|, |q1 + q0|) is the angle between the 4-vectors, accurate at 0 too.
         theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=-1), np.linalg.norm(q1 + q0, axis=-1))
-        small = theta < _SMALL_ANGLE
+        # Below _SMALL_ANGLE the slerp weights sin(uθ)/sin θ equal u to within θ², so a floor
+        # on θ removes the division by zero without a branch in the kernel.
+        theta = np.maximum(theta, _SMALL_ANGLE)
         self.q0 = q0
         self.q1 = q1
-        self.theta = theta
-        self.small = small
-        self.inv_sin = np.where(small, 0.0, 1.0 / np.where(small, 1.0, np.sin(theta)))
+        # θ and 1/sin θ side by side: one gather for both.
+        self.angle = np.stack([theta, 1.0 / np.sin(theta)], axis=-1)
 
     def __call__(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Interpolated quaternions, shape ``seg.shape + (4,)``."""
-        theta = self.theta[seg]
-        inv_sin = self.inv_sin[seg]
-        small = self.small[seg]
-        a = np.where(small, 1.0 - u, np.sin((1.0 - u) * theta) * inv_sin)
-        b = np.where(small, u, np.sin(u * theta) * inv_sin)
-        return a[..., None] * self.q0[seg] + b[..., None] * self.q1[seg]
+        # take() on contiguous tables and in-place arithmetic on the fresh gathers: this is
+        # the hot loop of clip sampling, and fancy indexing / temporaries cost more than sin.
+        q0 = self.q0.take(seg, axis=0)
+        q1 = self.q1.take(seg, axis=0)
+        angle = self.angle.take(seg, axis=0)
+        theta = angle[..., 0]
+        w = np.empty((2,) + theta.shape)
+        np.multiply(1.0 - u, theta, out=w[0, ...])
+        np.multiply(u, theta, out=w[1, ...])
+        np.sin(w, out=w)
+        w *= angle[..., 1]
+        q0 *= w[0, ..., None]
+        q1 *= w[1, ..., None]
+        q0 += q1
+        return q0
 
 
 class Slerp(_SegmentSlerp):

@@ -29,8 +29,8 @@ from .track import Track
 __all__ = ["Sampler", "locate"]
 
 
-def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Find the key interval of every requested time with one ``searchsorted``.
+def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
+    """Find the key segment of every requested time with one ``searchsorted``.
 
     Parameters
     ----------
@@ -41,24 +41,23 @@ def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Returns
     -------
-    key : ndarray of intp, shape (...)
-        Index of the last key at or before the clamped time, in ``[0, K - 1]`` (the STEP key).
     seg : ndarray of intp, shape (...)
         Segment index in ``[0, K - 2]`` (``0`` when ``K == 1``): the clamped time lies in
-        ``[times[seg], times[seg + 1]]``.
+        ``[times[seg], times[seg + 1]]``, and a time exactly on an interior key starts the
+        segment after it.
     u : ndarray of float64, shape (...)
         Normalized position in that segment, in ``[0, 1]``: exactly 0 on ``times[seg]`` and
-        exactly 1 on the last key.
+        exactly 1 on the last key (0 everywhere when ``K == 1``).
     """
     times = np.asarray(times, dtype=np.float64)
     tc = np.clip(np.asarray(t, dtype=np.float64), times[0], times[-1])
-    key = np.searchsorted(times, tc, side="right") - 1
     if times.shape[0] == 1:
-        return key, key, np.zeros(tc.shape)
-    seg = np.minimum(key, times.shape[0] - 2)
+        return np.zeros(tc.shape, dtype=np.intp), np.zeros(tc.shape)
+    # Searching the interior keys only gives the segment directly, already clamped to [0, K-2].
+    seg = np.searchsorted(times[1:-1], tc, side="right")
+    t0 = times.take(seg)
     # Division rather than a precomputed reciprocal so that u is exactly 1 on the last key.
-    u = (tc - times[seg]) / (times[seg + 1] - times[seg])
-    return key, seg, u
+    return seg, (tc - t0) / (times.take(seg + 1) - t0)
 
 
 class Sampler:
@@ -89,15 +88,20 @@ class Sampler:
         self.interpolation = track.interpolation
         dt = np.diff(self.times)
         if self.interpolation == "CUBICSPLINE":
-            # Appendix C blends the stored values and tangents as they are and normalizes after.
-            self._v = values[:, 1]
-            self._m0 = values[:-1, 2] * dt[:, None]  # out-tangent of key k, times td
-            self._m1 = values[1:, 0] * dt[:, None]  # in-tangent of key k+1, times td
-            values = values[:, 1]
+            # Appendix C blends the stored values and tangents as they are and normalizes after;
+            # per segment: v_k, td·b_k (out-tangent), v_{k+1}, td·a_{k+1} (in-tangent).
+            v = values[:, 1]
+            self._segments = np.concatenate(
+                [v[:-1], values[:-1, 2] * dt[:, None], v[1:], values[1:, 0] * dt[:, None]], axis=1
+            )
+            values = v
         if self.is_rotation:
             values = values / np.linalg.norm(values, axis=-1, keepdims=True)
-        #: Key values, ``(K, C)``; unit quaternions for rotation tracks.
+        #: Key values, ``(K, C)``; unit quaternions for STEP and LINEAR rotation tracks.
         self.keys = values
+        if self.interpolation == "LINEAR" and not self.is_rotation:
+            # One gather per sample: start value and difference side by side.
+            self._segments = np.concatenate([values[:-1], np.diff(values, axis=0)], axis=1)
         self._rotation_kernels: dict[str, object] = {}
 
     @property
@@ -129,24 +133,31 @@ class Sampler:
             the number of morph targets (weights).
         """
         check_method(method)
-        key, seg, u = locate(self.times, t)
-        if self.keys.shape[0] == 1 or self.interpolation == "STEP":
-            return self.keys[key]
-        if self.interpolation == "LINEAR":
-            if self.is_rotation:
-                return self._rotation_kernel(method)(seg, u)
-            v0 = self.keys[seg]
-            return v0 + u[..., None] * (self.keys[seg + 1] - v0)
-        return self._hermite(seg, u)
+        t = np.asarray(t, dtype=np.float64)
+        seg, u = locate(self.times, t)
+        return self.evaluate(t, seg, u, method)
 
-    def _hermite(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def evaluate(self, t: np.ndarray, seg: np.ndarray, u: np.ndarray, method: str = "slerp") -> np.ndarray:
+        """:meth:`sample` with the segment search already done: ``seg, u = locate(times, t)``.
+
+        Lets tracks that share key times (one glTF input accessor) share one search.
+        """
+        if self.keys.shape[0] == 1:
+            return self.keys.take(np.zeros(t.shape, dtype=np.intp), axis=0)
+        if self.interpolation == "STEP":
+            tc = np.clip(t, self.times[0], self.times[-1])
+            return self.keys.take(np.searchsorted(self.times, tc, side="right") - 1, axis=0)
+        if self.is_rotation and self.interpolation == "LINEAR":
+            return self._rotation_kernel(method)(seg, u)
+        c = self.keys.shape[-1]
+        row = self._segments.take(seg, axis=0)
+        u = u[..., None]
+        if self.interpolation == "LINEAR":
+            return row[..., :c] + u * row[..., c:]
         u2 = u * u
         u3 = u2 * u
-        h00 = (2.0 * u3 - 3.0 * u2 + 1.0)[..., None]
-        h10 = (u3 - 2.0 * u2 + u)[..., None]
-        h01 = (-2.0 * u3 + 3.0 * u2)[..., None]
-        h11 = (u3 - u2)[..., None]
-        p = h00 * self._v[seg] + h10 * self._m0[seg] + h01 * self._v[seg + 1] + h11 * self._m1[seg]
+        p = ((2.0 * u3 - 3.0 * u2 + 1.0) * row[..., :c] + (u3 - 2.0 * u2 + u) * row[..., c:2 * c]
+             + (3.0 * u2 - 2.0 * u3) * row[..., 2 * c:3 * c] + (u3 - u2) * row[..., 3 * c:])
         if self.is_rotation:
             p = p / np.linalg.norm(p, axis=-1, keepdims=True)
         return p

@@ -202,8 +202,7 @@ def test_step_holds_key_until_next_key_exactly():
 
 def test_locate_uses_keys_exactly():
     times = np.array([0.0, 0.1, 0.3, 0.7])
-    key, seg, u = locate(times, times)
-    np.testing.assert_array_equal(key, [0, 1, 2, 3])
+    seg, u = locate(times, times)
     np.testing.assert_array_equal(seg, [0, 1, 2, 2])
     np.testing.assert_array_equal(u, [0.0, 0.0, 0.0, 1.0])
 
