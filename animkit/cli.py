@@ -1,7 +1,8 @@
 """The ``animkit`` command.
 
-``animkit --version``; ``animkit info FILE [--json]``.  Each subcommand is a function
-registered in :func:`build_parser`; errors are printed as one line on stderr (exit code 1 for
+``animkit info | render | play | clips | demo | compare | compare-raster | depth-precision | lint``.
+Each subcommand lives in the module of its concept and is registered in :func:`build_parser`
+(``add_arguments(parser)`` + ``run(args)``); errors are printed as one line on stderr (exit code 1 for
 a bad input file, 2 for bad usage), never as a traceback.
 """
 
@@ -31,6 +32,16 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_clips(args) -> int:
+    from .bundled import list_clips
+
+    clips = list_clips()
+    width = max(len(info.name) for info in clips)
+    for info in clips:
+        print(f"{info.name:<{width}}  {info.idea}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser; later subcommands add themselves to its subparsers."""
     parser = argparse.ArgumentParser(prog="animkit", description="glTF 2.0 animation and keyframe engine")
@@ -40,6 +51,21 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("file", help=".gltf or .glb file")
     info.add_argument("--json", action="store_true", help="print JSON instead of text")
     info.set_defaults(func=_cmd_info)
+
+    from .export import command as render_command
+
+    render = sub.add_parser("render", help="export an animation as PNG frames, GIF, APNG, WebP or MP4")
+    render_command.add_arguments(render)
+    render.set_defaults(func=render_command.run)
+
+    clips = sub.add_parser("clips", help="list the bundled clips")
+    clips.set_defaults(func=_cmd_clips)
+
+    demo = sub.add_parser("demo", help="render every bundled clip to an animated image and a contact sheet")
+    from . import demo as demo_command
+
+    demo_command.add_arguments(demo)
+    demo.set_defaults(func=demo_command.run)
     return parser
 
 
