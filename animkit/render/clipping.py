@@ -13,7 +13,7 @@ is fanned back into triangles that keep the parent's winding and submission posi
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 __all__ = ["clip_triangles", "guard_band"]
 
@@ -58,11 +58,11 @@ def _plane_dist(c, k, g):
     return g * c[3] - c[1]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _outcodes(clip, g):
     n = clip.shape[0]
     oc = np.zeros(n, np.int32)
-    for i in range(n):
+    for i in prange(n):
         code = 0
         for k in range(N_PLANES):
             if _plane_dist(clip[i], k, g) < 0.0:
@@ -71,16 +71,24 @@ def _outcodes(clip, g):
     return oc
 
 
+@njit(cache=True, parallel=True)
+def _count_outside(oc, tris):
+    n_cross = 0
+    n_out = 0
+    for t in prange(tris.shape[0]):
+        o0, o1, o2 = oc[tris[t, 0]], oc[tris[t, 1]], oc[tris[t, 2]]
+        if (o0 | o1 | o2) != 0:
+            if (o0 & o1 & o2) == 0:
+                n_cross += 1
+            else:
+                n_out += 1
+    return n_cross, n_out
+
+
 @njit(cache=True)
-def _clip_kernel(clip, attrs, tris, g):
+def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
     n_in = tris.shape[0]
     n_attr = attrs.shape[1]
-    oc = _outcodes(clip, g)
-    n_cross = 0
-    for t in range(n_in):
-        o0, o1, o2 = oc[tris[t, 0]], oc[tris[t, 1]], oc[tris[t, 2]]
-        if (o0 | o1 | o2) != 0 and (o0 & o1 & o2) == 0:
-            n_cross += 1
     max_poly = 3 + N_PLANES
     new_clip = np.empty((n_cross * max_poly, 4))
     new_attr = np.empty((n_cross * max_poly, n_attr))
@@ -177,7 +185,11 @@ def clip_triangles(clip, attrs, tris, width, height):
         Index of the input triangle each output triangle comes from.
     """
     g = guard_band(width, height)
-    nc, na, out, parent = _clip_kernel(clip, attrs, tris, g)
+    oc = _outcodes(clip, g)
+    n_cross, n_out = _count_outside(oc, tris)
+    if n_cross == 0 and n_out == 0:
+        return clip, attrs, tris, np.arange(len(tris), dtype=np.int64)
+    nc, na, out, parent = _clip_kernel(clip, attrs, tris, oc, n_cross, g)
     if len(nc):
         clip = np.concatenate([clip, nc])
         attrs = np.concatenate([attrs, na])

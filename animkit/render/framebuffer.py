@@ -11,10 +11,10 @@ batches are drawn at once; BLEND batches are queued and drawn by :meth:`Framebuf
 after everything else, batches back to front (by mean clip-space w) and, within a batch,
 triangles back to front — with the depth test on and depth writes off.
 
-Colour is kept as float32 linear RGBA and quantized (round to nearest) only when a
-:class:`Frame` is made, like an OpenGL RGBA8 framebuffer without sRGB (``srgb_output=True``
-encodes with the sRGB curve first).  Blending therefore happens at float precision, where GL
-would re-read 8-bit values.
+Colour is stored as RGBA8 like an OpenGL unorm8 framebuffer: each write is clamped and
+rounded to nearest; blending reads the stored bytes back.  ``srgb_output=True`` behaves like a
+GL sRGB framebuffer: writes are sRGB-encoded, blending decodes the destination to linear first.
+All buffers are kept top row first.
 
 Depth buffers (``depth_buffer=``):
 
@@ -46,7 +46,7 @@ from ..errors import RenderError
 from .clipping import clip_triangles
 from .raster import ALPHA, DEPTH, INTERP, SHADING, F, I, raster_tiles
 from .shading import face_normals, half_vector, light_terms, transform_normals, unit
-from .texture import FILTERS, WRAPS, linear_to_srgb, prepare_texture
+from .texture import FILTERS, WRAPS, linear_to_srgb, prepare_texture, srgb_to_linear
 from .triangle import CULL_BACK, CULL_FRONT, CULL_NONE, TILE, bin_triangles
 from .vertex import clip_coords
 from .viewport import window_coords
@@ -148,8 +148,14 @@ class Framebuffer:
         bg = np.asarray(background, dtype=np.float32).reshape(-1)
         if bg.shape != (4,):
             raise RenderError(f"background must have 4 components, got {bg.shape}")
-        self.color = np.empty((height, width, 4), np.float32)
-        self.color[:] = bg
+        self.srgb_output = bool(srgb_output)
+        bg_enc = np.concatenate([linear_to_srgb(bg[:3]), bg[3:]]) if self.srgb_output else bg
+        self.color = np.empty((height, width, 4), np.uint8)
+        # Filling 32-bit words is much faster than broadcasting a 4-byte pattern.
+        pattern = np.floor(np.clip(bg_enc, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+        self.color.view(np.uint32).fill(pattern.view(np.uint32)[0])
+        levels = np.arange(256) / 255.0
+        self.out_lut = (srgb_to_linear(levels) if self.srgb_output else levels).astype(np.float32)
         clear = {0: 1.0, 1: np.inf, 2: 0.0}[self.depth_mode]
         self.depth = np.full((height, width), clear, np.float32)
         self.zbuf = np.full((height, width) if self.depth_mode else (1, 1), 1.0, np.float32)
@@ -157,7 +163,6 @@ class Framebuffer:
         self.ids = np.zeros((height, width) if return_ids else (1, 1), np.uint32)
         self.count = np.zeros((height, width) if count else (1, 1), np.int32)
         self.want_uv, self.want_ids, self.want_count = bool(return_uv), bool(return_ids), bool(count)
-        self.srgb_output = bool(srgb_output)
         self.threads = threads
         self._blend_queue = []
 
@@ -316,7 +321,10 @@ class Framebuffer:
         else:
             dval = wv.z
 
-        tex = prepare_texture(texture, srgb=srgb_texture) if has_tex else np.zeros((1, 1, 4), np.float32)
+        if has_tex:
+            tex, lut = prepare_texture(texture, srgb=srgb_texture)
+        else:
+            tex, lut = np.zeros((1, 1), np.uint32), np.zeros((2, 256), np.float32)
         iopt = np.zeros(I.SIZE, np.int64)
         iopt[I.SHADING], iopt[I.INTERP] = s_code, _pick(INTERP, interpolation, "interpolation")
         iopt[I.DEPTH], iopt[I.ALPHA] = self.depth_mode, amode
@@ -326,6 +334,7 @@ class Framebuffer:
         iopt[I.HAS_TEX], iopt[I.WANT_UV] = has_tex, self.want_uv
         iopt[I.WANT_IDS], iopt[I.WANT_COUNT] = self.want_ids, self.want_count
         iopt[I.TILES_X], iopt[I.TILE] = (W + TILE - 1) // TILE, TILE
+        iopt[I.SRGB_OUT] = self.srgb_output
         fopt = np.zeros(F.SIZE, np.float64)
         fopt[F.BASE:F.BASE + 4] = base
         fopt[F.LIGHT:F.LIGHT + 3] = L
@@ -336,8 +345,8 @@ class Framebuffer:
         with _threads(self.threads):
             raster_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y,
                          wv.z, wv.inv_w, np.ascontiguousarray(dval, np.float64), attrs2,
-                         np.ascontiguousarray(tri_light, np.float64), tex, iopt, fopt,
-                         self.color, self.depth, self.zbuf, self.uv, self.ids, self.count,
+                         np.ascontiguousarray(tri_light, np.float64), tex, lut, iopt, fopt,
+                         self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids, self.count,
                          numba.get_num_threads())
 
     def frame(self):
@@ -352,19 +361,15 @@ class Framebuffer:
         self._blend_queue = []
         for _, _, args, kw in queue:
             self._draw(*args, **kw)
-        c = self.color[::-1]
-        if self.srgb_output:
-            c = np.concatenate([linear_to_srgb(c[..., :3]), c[..., 3:]], axis=-1)
-        color = np.rint(np.clip(c, 0.0, 1.0) * 255.0).astype(np.uint8)
-        raw = self.depth[::-1]
+        raw = self.depth.copy()
         if self.depth_mode == DEPTH["reversed"]:
             raw = -raw + np.float32(0.0)
-        depth = raw if self.depth_mode == DEPTH["z"] else self.zbuf[::-1]
+        depth = raw if self.depth_mode == DEPTH["z"] else self.zbuf.copy()
         return Frame(
-            color=np.ascontiguousarray(color),
-            depth=np.ascontiguousarray(depth, np.float32),
-            depth_raw=np.ascontiguousarray(raw, np.float32),
-            uv=np.ascontiguousarray(self.uv[::-1]) if self.want_uv else None,
-            ids=np.ascontiguousarray(self.ids[::-1]) if self.want_ids else None,
-            count=np.ascontiguousarray(self.count[::-1]) if self.want_count else None,
+            color=self.color.copy(),
+            depth=depth,
+            depth_raw=raw,
+            uv=self.uv.copy() if self.want_uv else None,
+            ids=self.ids.copy() if self.want_ids else None,
+            count=self.count.copy() if self.want_count else None,
         )

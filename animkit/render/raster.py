@@ -4,7 +4,8 @@ One numba function, parallel over screen tiles.  Every tile is owned by exactly 
 and draws its bin's triangles in submission order, so the image does not depend on the number
 of threads.  Per triangle and tile row, the covered span is solved exactly from the integer
 edge functions (no per-pixel edge tests), then each covered pixel goes through the rest of the
-pipeline.  Everything happens in OpenGL window space (row 0 = bottom); the caller flips once.
+pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the buffers are stored top
+row first, so the one flip happens at the store (buffer row ``H - 1 - py``).
 
 Options arrive as two small arrays (``iopt`` ints, ``fopt`` floats) so that one compiled
 specialization serves every combination.
@@ -30,8 +31,8 @@ ALPHA = {None: 0, "OPAQUE": 1, "MASK": 2, "BLEND": 3}
 # Slots of the integer option array.
 I_SHADING, I_INTERP, I_DEPTH, I_ALPHA, I_FILTER, I_WRAP_S, I_WRAP_T = 0, 1, 2, 3, 4, 5, 6
 I_OFF_COLOR, I_OFF_UV, I_OFF_NORMAL, I_OFF_LIGHT = 7, 8, 9, 10
-I_HAS_TEX, I_WANT_UV, I_WANT_IDS, I_WANT_COUNT, I_TILES_X, I_TILE = 11, 12, 13, 14, 15, 16
-I_SIZE = 17
+I_HAS_TEX, I_WANT_UV, I_WANT_IDS, I_WANT_COUNT, I_TILES_X, I_TILE, I_SRGB_OUT = 11, 12, 13, 14, 15, 16, 17
+I_SIZE = 18
 # Slots of the float option array.
 F_BASE, F_LIGHT, F_AMBIENT, F_DIFFUSE, F_SPECULAR, F_SHININESS, F_HALF, F_CUTOFF = 0, 4, 7, 8, 9, 10, 11, 14
 F_SIZE = 15
@@ -43,7 +44,7 @@ class I:
     SHADING, INTERP, DEPTH, ALPHA, FILTER, WRAP_S, WRAP_T = I_SHADING, I_INTERP, I_DEPTH, I_ALPHA, I_FILTER, I_WRAP_S, I_WRAP_T
     OFF_COLOR, OFF_UV, OFF_NORMAL, OFF_LIGHT = I_OFF_COLOR, I_OFF_UV, I_OFF_NORMAL, I_OFF_LIGHT
     HAS_TEX, WANT_UV, WANT_IDS, WANT_COUNT = I_HAS_TEX, I_WANT_UV, I_WANT_IDS, I_WANT_COUNT
-    TILES_X, TILE, SIZE = I_TILES_X, I_TILE, I_SIZE
+    TILES_X, TILE, SRGB_OUT, SIZE = I_TILES_X, I_TILE, I_SRGB_OUT, I_SIZE
 
 
 class F:
@@ -72,14 +73,34 @@ def _edge_row(xa, ya, xb, yb, py):
 
 @njit(cache=True, inline="always")
 def _span(c, a, lo, hi):
-    """Narrow [lo, hi] to the pixels with c + a * px >= 0."""
+    """Narrow [lo, hi] to the pixels with c + a * px >= 0 (exact)."""
     if a > 0:
-        lo = max(lo, -(c // a))
+        # A float quotient is within one of the bound (|c| < 2**53); integers settle it.
+        x = int(math.ceil(-c / a))
+        while c + a * (x - 1) >= 0:
+            x -= 1
+        while c + a * x < 0:
+            x += 1
+        lo = max(lo, x)
     elif a < 0:
-        hi = min(hi, c // (-a))
+        x = int(math.floor(c / -a))
+        while c + a * (x + 1) >= 0:
+            x += 1
+        while c + a * x < 0:
+            x -= 1
+        hi = min(hi, x)
     elif c < 0:
         hi = lo - 1
     return lo, hi
+
+
+@njit(cache=True, inline="always")
+def _store(c, srgb):
+    """Quantize like a GL unorm8 store: clamp, optional sRGB encode, round to nearest."""
+    c = min(max(c, 0.0), 1.0)
+    if srgb:
+        c = c * 12.92 if c <= 0.0031308 else 1.055 * math.pow(c, 1.0 / 2.4) - 0.055
+    return np.uint8(math.floor(c * 255.0 + 0.5))
 
 
 @njit(cache=True, inline="always")
@@ -90,8 +111,8 @@ def _persp(b1, b2, iw0, iw1, iw2):
 
 @njit(cache=True, parallel=True)
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
-                 fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, iopt, fopt,
-                 color, depth, zbuf, uvbuf, idbuf, countbuf, n_workers):
+                 fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, lut, iopt, fopt,
+                 color, out_lut, depth, zbuf, uvbuf, idbuf, countbuf, n_workers):
     """Rasterize binned triangles into the framebuffer arrays (in place).
 
     Parameters
@@ -113,12 +134,15 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         Varyings; the column offsets are in ``iopt``.
     tri_light : (P, 2) float64
         Flat shading: diffuse factor and specular term per input triangle.
-    tex : (h, w, 4) float32
-        Prepared texture (any array when ``iopt[I.HAS_TEX] == 0``).
+    tex : (h, w) uint32, lut : (2, 256) float32
+        Prepared texture and decode table (any arrays when ``iopt[I.HAS_TEX] == 0``).
     iopt : (I.SIZE,) int64, fopt : (F.SIZE,) float64
         Options.
-    color : (H, W, 4) float32
-        Linear RGBA, GL row order.
+    color : (H, W, 4) uint8
+        RGBA8, like a GL unorm8 colour buffer: written as ``round(clamp(c) * 255)`` (sRGB
+        encoded first when ``iopt[I.SRGB_OUT]``).
+    out_lut : (256,) float32
+        Decodes stored colour bytes to linear values, for blending.
     depth : (H, W) float32
         The depth buffer tested with LESS.
     zbuf : (H, W) float32
@@ -136,7 +160,8 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
     filt, wrap_s, wrap_t = iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
     oc, ou, on, ol = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_OFF_LIGHT]
     has_tex, want_uv, want_ids, want_count = iopt[I_HAS_TEX], iopt[I_WANT_UV], iopt[I_WANT_IDS], iopt[I_WANT_COUNT]
-    tiles_x, tile = iopt[I_TILES_X], iopt[I_TILE]
+    tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT]
+    height = color.shape[0]
     width = color.shape[1]
     n_tiles = tile_start.shape[0] - 1
     br, bg, bb, ba = fopt[F_BASE], fopt[F_BASE + 1], fopt[F_BASE + 2], fopt[F_BASE + 3]
@@ -182,6 +207,27 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                 p = parent[t]
                 fl_d = tri_light[p, 0] if shading == 1 else 0.0
                 fl_s = tri_light[p, 1] if shading == 1 else 0.0
+                # Attribute values at v0 and differences to v1, v2, hoisted out of the pixels.
+                cr0 = cg0 = cb0 = ca0 = cr1 = cg1 = cb1 = ca1 = cr2 = cg2 = cb2 = ca2 = 0.0
+                u0 = u1 = u2 = t0 = t1 = t2 = 0.0
+                n0x = n0y = n0z = n1x = n1y = n1z = n2x = n2y = n2z = 0.0
+                g0d = g1d = g2d = g0s = g1s = g2s = 0.0
+                if oc >= 0:
+                    cr0, cg0, cb0, ca0 = attrs[v0, oc], attrs[v0, oc + 1], attrs[v0, oc + 2], attrs[v0, oc + 3]
+                    cr1, cg1, cb1, ca1 = attrs[v1, oc] - cr0, attrs[v1, oc + 1] - cg0, attrs[v1, oc + 2] - cb0, attrs[v1, oc + 3] - ca0
+                    cr2, cg2, cb2, ca2 = attrs[v2, oc] - cr0, attrs[v2, oc + 1] - cg0, attrs[v2, oc + 2] - cb0, attrs[v2, oc + 3] - ca0
+                if ou >= 0:
+                    u0, t0 = attrs[v0, ou], attrs[v0, ou + 1]
+                    u1, t1 = attrs[v1, ou] - u0, attrs[v1, ou + 1] - t0
+                    u2, t2 = attrs[v2, ou] - u0, attrs[v2, ou + 1] - t0
+                if on >= 0:
+                    n0x, n0y, n0z = attrs[v0, on], attrs[v0, on + 1], attrs[v0, on + 2]
+                    n1x, n1y, n1z = attrs[v1, on] - n0x, attrs[v1, on + 1] - n0y, attrs[v1, on + 2] - n0z
+                    n2x, n2y, n2z = attrs[v2, on] - n0x, attrs[v2, on + 1] - n0y, attrs[v2, on + 2] - n0z
+                if ol >= 0:
+                    g0d, g0s = attrs[v0, ol], attrs[v0, ol + 1]
+                    g1d, g1s = attrs[v1, ol] - g0d, attrs[v1, ol + 1] - g0s
+                    g2d, g2s = attrs[v2, ol] - g0d, attrs[v2, ol + 1] - g0s
                 ya = max(int(bbox[t, 2]), ty0)
                 yb = min(int(bbox[t, 3]), ty1)
                 bx0 = max(int(bbox[t, 0]), 0)
@@ -199,12 +245,13 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                     lo = max(lo, tx0)
                     hi = min(hi, tx1)
                     fy_ = py + 0.5 - y0
+                    row = height - 1 - py
                     for px in range(lo, hi + 1):
                         fx_ = px + 0.5 - x0
                         b1 = b1x * fx_ + b1y * fy_
                         b2 = b2x * fx_ + b2y * fy_
                         if want_count:
-                            countbuf[py, px] += 1
+                            countbuf[row, px] += 1
                         if dmode == 1:
                             d = np.float32(1.0 / (iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)))
                         else:
@@ -213,7 +260,7 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                                 d = min(max(d, np.float32(0.0)), np.float32(1.0))
                             else:
                                 d = min(max(d, np.float32(-1.0)), np.float32(0.0))
-                        if not d < depth[py, px]:
+                        if not d < depth[row, px]:
                             continue
                         if interp == 0:
                             q1, q2 = _persp(b1, b2, iw0, iw1, iw2)
@@ -235,41 +282,38 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                                 q1, q2 = l1 + f * (r1 - l1), l2 + f * (r2 - l2)
                         cr, cg, cb, ca = br, bg, bb, ba
                         if oc >= 0:
-                            cr *= attrs[v0, oc] + q1 * (attrs[v1, oc] - attrs[v0, oc]) + q2 * (attrs[v2, oc] - attrs[v0, oc])
-                            cg *= attrs[v0, oc + 1] + q1 * (attrs[v1, oc + 1] - attrs[v0, oc + 1]) + q2 * (attrs[v2, oc + 1] - attrs[v0, oc + 1])
-                            cb *= attrs[v0, oc + 2] + q1 * (attrs[v1, oc + 2] - attrs[v0, oc + 2]) + q2 * (attrs[v2, oc + 2] - attrs[v0, oc + 2])
-                            ca *= attrs[v0, oc + 3] + q1 * (attrs[v1, oc + 3] - attrs[v0, oc + 3]) + q2 * (attrs[v2, oc + 3] - attrs[v0, oc + 3])
-                        u = 0.0
-                        v = 0.0
-                        if ou >= 0:
-                            u = attrs[v0, ou] + q1 * (attrs[v1, ou] - attrs[v0, ou]) + q2 * (attrs[v2, ou] - attrs[v0, ou])
-                            v = attrs[v0, ou + 1] + q1 * (attrs[v1, ou + 1] - attrs[v0, ou + 1]) + q2 * (attrs[v2, ou + 1] - attrs[v0, ou + 1])
-                            if has_tex:
-                                sr_, sg_, sb_, sa_ = sample(tex, u, v, filt, wrap_s, wrap_t)
-                                cr *= sr_
-                                cg *= sg_
-                                cb *= sb_
-                                ca *= sa_
+                            cr *= cr0 + q1 * cr1 + q2 * cr2
+                            cg *= cg0 + q1 * cg1 + q2 * cg2
+                            cb *= cb0 + q1 * cb1 + q2 * cb2
+                            ca *= ca0 + q1 * ca1 + q2 * ca2
+                        u = u0 + q1 * u1 + q2 * u2
+                        v = t0 + q1 * t1 + q2 * t2
+                        if has_tex:
+                            sr_, sg_, sb_, sa_ = sample(tex, lut, u, v, filt, wrap_s, wrap_t)
+                            cr *= sr_
+                            cg *= sg_
+                            cb *= sb_
+                            ca *= sa_
                         if shading != 0:
                             if shading == 1:
                                 dif, spec = fl_d, fl_s
                             elif shading == 2:
-                                dif = attrs[v0, ol] + q1 * (attrs[v1, ol] - attrs[v0, ol]) + q2 * (attrs[v2, ol] - attrs[v0, ol])
-                                spec = attrs[v0, ol + 1] + q1 * (attrs[v1, ol + 1] - attrs[v0, ol + 1]) + q2 * (attrs[v2, ol + 1] - attrs[v0, ol + 1])
+                                dif = g0d + q1 * g1d + q2 * g2d
+                                spec = g0s + q1 * g1s + q2 * g2s
                             else:
-                                nx = attrs[v0, on] + q1 * (attrs[v1, on] - attrs[v0, on]) + q2 * (attrs[v2, on] - attrs[v0, on])
-                                ny = attrs[v0, on + 1] + q1 * (attrs[v1, on + 1] - attrs[v0, on + 1]) + q2 * (attrs[v2, on + 1] - attrs[v0, on + 1])
-                                nz = attrs[v0, on + 2] + q1 * (attrs[v1, on + 2] - attrs[v0, on + 2]) + q2 * (attrs[v2, on + 2] - attrs[v0, on + 2])
+                                nx = n0x + q1 * n1x + q2 * n2x
+                                ny = n0y + q1 * n1y + q2 * n2y
+                                nz = n0z + q1 * n1z + q2 * n2z
                                 nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                                ndl = 0.0
+                                ndh = 0.0
                                 if nn > 0.0:
-                                    nx /= nn
-                                    ny /= nn
-                                    nz /= nn
-                                ndl = nx * lx + ny * ly + nz * lz
+                                    ndl = (nx * lx + ny * ly + nz * lz) / nn
+                                    ndh = (nx * hx + ny * hy + nz * hz) / nn
                                 dif = ambient + diffuse * max(ndl, 0.0)
                                 spec = 0.0
                                 if shading == 4 and ndl > 0.0:
-                                    spec = specular * max(nx * hx + ny * hy + nz * hz, 0.0) ** shininess
+                                    spec = specular * max(ndh, 0.0) ** shininess
                             cr = cr * dif + spec
                             cg = cg * dif + spec
                             cb = cb * dif + spec
@@ -281,21 +325,20 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                             ca = 1.0
                         if amode == 3:
                             k1 = 1.0 - ca
-                            color[py, px, 0] = cr * ca + color[py, px, 0] * k1
-                            color[py, px, 1] = cg * ca + color[py, px, 1] * k1
-                            color[py, px, 2] = cb * ca + color[py, px, 2] * k1
-                            color[py, px, 3] = ca + color[py, px, 3] * k1
-                        else:
-                            color[py, px, 0] = cr
-                            color[py, px, 1] = cg
-                            color[py, px, 2] = cb
-                            color[py, px, 3] = ca
+                            cr = cr * ca + out_lut[color[row, px, 0]] * k1
+                            cg = cg * ca + out_lut[color[row, px, 1]] * k1
+                            cb = cb * ca + out_lut[color[row, px, 2]] * k1
+                            ca = ca + color[row, px, 3] * (1.0 / 255.0) * k1
+                        color[row, px, 0] = _store(cr, srgb_out)
+                        color[row, px, 1] = _store(cg, srgb_out)
+                        color[row, px, 2] = _store(cb, srgb_out)
+                        color[row, px, 3] = _store(ca, 0)
                         if write_depth:
-                            depth[py, px] = d
+                            depth[row, px] = d
                             if dmode != 0:
-                                zbuf[py, px] = min(max(np.float32(z0 + b1 * dz1 + b2 * dz2), np.float32(0.0)), np.float32(1.0))
+                                zbuf[row, px] = min(max(np.float32(z0 + b1 * dz1 + b2 * dz2), np.float32(0.0)), np.float32(1.0))
                         if want_uv:
-                            uvbuf[py, px, 0] = u
-                            uvbuf[py, px, 1] = v
+                            uvbuf[row, px, 0] = u
+                            uvbuf[row, px, 1] = v
                         if want_ids:
-                            idbuf[py, px] = p + 1
+                            idbuf[row, px] = p + 1

@@ -10,6 +10,7 @@ applied to texel indices, per axis.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 from numba import njit
@@ -68,21 +69,27 @@ def linear_to_srgb(c):
 
 
 def prepare_texture(texture, srgb=False):
-    """Turn a texture into the float32 RGBA array the kernels sample.
+    """Turn a texture into the RGBA8 array and decode table the kernels sample.
+
+    Texels stay 8-bit (as in an RGBA8 GL texture, and a quarter of the memory traffic of
+    floats); a 256-entry table per channel kind maps them to linear values when sampled.
 
     Parameters
     ----------
     texture : numpy.ndarray or PIL.Image.Image
-        ``(h, w)``, ``(h, w, 1|2|3|4)`` uint8 (or float in [0, 1]); a PIL image in any mode.
-        Row 0 is the top of the image.  Grey gives ``(g, g, g)``, grey+alpha ``(g, g, g, a)``,
-        missing alpha is 1.
+        ``(h, w)``, ``(h, w, 1|2|3|4)`` uint8 (float in [0, 1] is rounded to 8 bits); a PIL
+        image in any mode.  Row 0 is the top of the image.  Grey gives ``(g, g, g)``,
+        grey+alpha ``(g, g, g, a)``, missing alpha is 1.
     srgb : bool
         Decode the colour channels from sRGB to linear (alpha stays linear), for glTF
         base-colour textures.
 
     Returns
     -------
-    numpy.ndarray, shape (h, w, 4), float32, C-contiguous
+    texels : numpy.ndarray, shape (h, w), uint32
+        One RGBA8 texel per word, R in the low byte (one load per texel when sampling).
+    lut : numpy.ndarray, shape (2, 256), float32
+        Row 0 decodes colour channels, row 1 alpha.
     """
     if hasattr(texture, "convert") and hasattr(texture, "mode"):
         texture = np.asarray(texture.convert("RGBA"))
@@ -91,26 +98,32 @@ def prepare_texture(texture, srgb=False):
         t = t[:, :, None]
     if t.ndim != 3 or t.shape[2] not in (1, 2, 3, 4) or t.shape[0] == 0 or t.shape[1] == 0:
         raise RenderError(f"texture must have shape (h, w, 1|2|3|4), got {t.shape}")
-    if t.dtype == np.uint8:
-        f = t.astype(np.float32) / np.float32(255.0)
-    elif np.issubdtype(t.dtype, np.floating):
-        f = np.clip(t.astype(np.float32), 0.0, 1.0)
-    else:
+    if np.issubdtype(t.dtype, np.floating):
+        t = np.rint(np.clip(t, 0.0, 1.0) * 255.0).astype(np.uint8)
+    elif t.dtype != np.uint8:
         raise RenderError(f"texture must be uint8 or float, got {t.dtype}")
-    ch = f.shape[2]
-    if ch in (1, 2):
-        rgb = np.repeat(f[:, :, :1], 3, axis=2)
-        alpha = f[:, :, 1:2] if ch == 2 else np.ones_like(f[:, :, :1])
+    ch = t.shape[2]
+    if ch != 4:
+        opaque = np.full(t.shape[:2] + (1,), 255, np.uint8)
+        if ch in (1, 2):
+            t = np.concatenate([t[:, :, :1]] * 3 + [t[:, :, 1:2] if ch == 2 else opaque], axis=2)
+        else:
+            t = np.concatenate([t, opaque], axis=2)
+    levels = np.arange(256) / 255.0
+    lut = np.stack([srgb_to_linear(levels) if srgb else levels, levels]).astype(np.float32)
+    t = np.ascontiguousarray(t)
+    if sys.byteorder == "little":
+        packed = t.view(np.uint32)[:, :, 0]
     else:
-        rgb = f[:, :, :3]
-        alpha = f[:, :, 3:4] if ch == 4 else np.ones_like(f[:, :, :1])
-    if srgb:
-        rgb = srgb_to_linear(rgb).astype(np.float32)
-    return np.ascontiguousarray(np.concatenate([rgb, alpha], axis=2), dtype=np.float32)
+        t = t.astype(np.uint32)
+        packed = t[:, :, 0] | (t[:, :, 1] << 8) | (t[:, :, 2] << 16) | (t[:, :, 3] << 24)
+    return np.ascontiguousarray(packed), lut
 
 
 @njit(cache=True, inline="always")
 def _wrap(i, n, mode):
+    if 0 <= i < n:
+        return i
     if mode == 0:
         return i % n
     if mode == 1:
@@ -119,14 +132,20 @@ def _wrap(i, n, mode):
     return m if m < n else 2 * n - 1 - m
 
 
-@njit(cache=True)
-def sample(tex, u, v, filt, wrap_s, wrap_t):
+@njit(cache=True, inline="always")
+def _ch(p, c):
+    return (p >> np.uint32(8 * c)) & np.uint32(255)
+
+
+@njit(cache=True, inline="always")
+def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
     """Sample a prepared texture at one glTF texture coordinate.
 
     Parameters
     ----------
-    tex : numpy.ndarray, shape (h, w, 4), float32
-        From :func:`prepare_texture`.
+    tex : numpy.ndarray, shape (h, w), uint32
+    lut : numpy.ndarray, shape (2, 256), float32
+        Both from :func:`prepare_texture`.
     u, v : float
         Texture coordinates, (0, 0) = top-left corner of the image.
     filt : int
@@ -143,7 +162,8 @@ def sample(tex, u, v, filt, wrap_s, wrap_t):
     if filt == 0:
         i = _wrap(int(math.floor(u * w)), w, wrap_s)
         j = _wrap(int(math.floor(v * h)), h, wrap_t)
-        return tex[j, i, 0], tex[j, i, 1], tex[j, i, 2], tex[j, i, 3]
+        p = tex[j, i]
+        return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
     s = u * w - 0.5
     t = v * h - 0.5
     fs, ft = math.floor(s), math.floor(t)
@@ -152,9 +172,10 @@ def sample(tex, u, v, filt, wrap_s, wrap_t):
     i1 = _wrap(int(fs) + 1, w, wrap_s)
     j0 = _wrap(int(ft), h, wrap_t)
     j1 = _wrap(int(ft) + 1, h, wrap_t)
+    p00, p10, p01, p11 = tex[j0, i0], tex[j0, i1], tex[j1, i0], tex[j1, i1]
     w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
-    r = w00 * tex[j0, i0, 0] + w10 * tex[j0, i1, 0] + w01 * tex[j1, i0, 0] + w11 * tex[j1, i1, 0]
-    g = w00 * tex[j0, i0, 1] + w10 * tex[j0, i1, 1] + w01 * tex[j1, i0, 1] + w11 * tex[j1, i1, 1]
-    bl = w00 * tex[j0, i0, 2] + w10 * tex[j0, i1, 2] + w01 * tex[j1, i0, 2] + w11 * tex[j1, i1, 2]
-    al = w00 * tex[j0, i0, 3] + w10 * tex[j0, i1, 3] + w01 * tex[j1, i0, 3] + w11 * tex[j1, i1, 3]
-    return r, g, bl, al
+    out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
+    out1 = w00 * lut[0, _ch(p00, 1)] + w10 * lut[0, _ch(p10, 1)] + w01 * lut[0, _ch(p01, 1)] + w11 * lut[0, _ch(p11, 1)]
+    out2 = w00 * lut[0, _ch(p00, 2)] + w10 * lut[0, _ch(p10, 2)] + w01 * lut[0, _ch(p01, 2)] + w11 * lut[0, _ch(p11, 2)]
+    out3 = w00 * lut[1, _ch(p00, 3)] + w10 * lut[1, _ch(p10, 3)] + w01 * lut[1, _ch(p01, 3)] + w11 * lut[1, _ch(p11, 3)]
+    return out0, out1, out2, out3

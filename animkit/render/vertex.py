@@ -6,6 +6,7 @@ Column vectors (``clip = mvp @ [x, y, z, 1]``), OpenGL clip space (z in [-w, w])
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
 from ..errors import RenderError
 
@@ -36,4 +37,15 @@ def clip_coords(positions, mvp):
         raise RenderError(f"mvp must have shape (4, 4), got {m.shape}")
     if not np.all(np.isfinite(p)) or not np.all(np.isfinite(m)):
         raise RenderError("positions and mvp must be finite")
-    return p @ m[:, :3].T + m[:, 3]
+    return _transform(np.ascontiguousarray(p), np.ascontiguousarray(m))
+
+
+@njit(cache=True, parallel=True)
+def _transform(p, m):
+    n = p.shape[0]
+    out = np.empty((n, 4))
+    for i in prange(n):
+        x, y, z = p[i, 0], p[i, 1], p[i, 2]
+        for r in range(4):
+            out[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
+    return out

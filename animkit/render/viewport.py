@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, prange
 
 __all__ = ["SUBPIXEL_BITS", "WindowVertices", "window_coords"]
 
@@ -42,9 +43,37 @@ class WindowVertices:
     fy: np.ndarray
 
 
-def _fused(a32, scale, offset):
-    # float32 * float32 is exact in float64, so one rounding to float32 emulates an FMA.
-    return (a32.astype(np.float64) * scale + offset).astype(np.float32)
+@njit(cache=True, parallel=True)
+def _window_kernel(clip, width, height):
+    n = clip.shape[0]
+    xw = np.zeros(n)
+    yw = np.zeros(n)
+    zw = np.zeros(n)
+    inv_w = np.zeros(n)
+    fx = np.zeros(n, np.int64)
+    fy = np.zeros(n, np.int64)
+    sx, sy = 0.5 * width, 0.5 * height
+    one = float(1 << SUBPIXEL_BITS)
+    for i in prange(n):
+        w64 = clip[i, 3]
+        if not w64 > 0.0:
+            continue
+        w = np.float32(w64)
+        inv = np.float32(1.0) / w
+        nx = np.float32(clip[i, 0]) * inv
+        ny = np.float32(clip[i, 1]) * inv
+        nz = np.float32(clip[i, 2]) * inv
+        # float32 * float32 is exact in float64, so one rounding to float32 emulates an FMA.
+        x = np.float64(np.float32(np.float64(nx) * sx + sx))
+        y = np.float64(np.float32(np.float64(ny) * sy + sy))
+        z = np.float64(np.float32(np.float64(nz) * 0.5 + 0.5))
+        if not (abs(x) < 2.0**20 and abs(y) < 2.0**20 and abs(z) < 2.0**20):
+            continue
+        xw[i], yw[i], zw[i] = x, y, z
+        inv_w[i] = 1.0 / w64
+        fx[i] = np.int64(np.rint(x * one))
+        fy[i] = np.int64(np.rint(y * one))
+    return xw, yw, zw, inv_w, fx, fy
 
 
 def window_coords(clip, width, height):
@@ -53,8 +82,8 @@ def window_coords(clip, width, height):
     Parameters
     ----------
     clip : numpy.ndarray, shape (N, 4), float64
-        Clip coordinates.  Vertices with ``w <= 0`` or far outside the guard band give
-        meaningless (but finite) values; clipping guarantees no triangle uses them.
+        Clip coordinates.  Vertices with ``w <= 0`` or far outside the guard band get zeros;
+        clipping guarantees that no drawn triangle uses them.
     width, height : int
         Viewport size in pixels.
 
@@ -62,21 +91,4 @@ def window_coords(clip, width, height):
     -------
     WindowVertices
     """
-    c = clip.astype(np.float32)
-    w = c[:, 3]
-    with np.errstate(all="ignore"):
-        inv = np.float32(1.0) / w
-        nx, ny, nz = c[:, 0] * inv, c[:, 1] * inv, c[:, 2] * inv
-        xw = _fused(nx, 0.5 * width, 0.5 * width)
-        yw = _fused(ny, 0.5 * height, 0.5 * height)
-        zw = _fused(nz, 0.5, 0.5)
-        ok = np.isfinite(xw) & np.isfinite(yw) & np.isfinite(zw) & (clip[:, 3] > 0)
-        ok &= (np.abs(xw) < 2.0**20) & (np.abs(yw) < 2.0**20)
-        xw = np.where(ok, xw, 0.0).astype(np.float64)
-        yw = np.where(ok, yw, 0.0).astype(np.float64)
-        zw = np.where(ok, zw, 0.0).astype(np.float64)
-        inv_w = np.where(ok, 1.0 / np.where(ok, clip[:, 3], 1.0), 0.0)
-    one = float(1 << SUBPIXEL_BITS)
-    fx = np.rint(xw * one).astype(np.int64)
-    fy = np.rint(yw * one).astype(np.int64)
-    return WindowVertices(xw, yw, zw, inv_w, fx, fy)
+    return WindowVertices(*_window_kernel(np.ascontiguousarray(clip, np.float64), float(width), float(height)))
