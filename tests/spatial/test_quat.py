@@ -362,7 +362,8 @@ def test_slerp_is_q_times_relative_power():
 def test_slerp_matches_scipy_slerp():
     keys = random_quats(1000, 28)
     times = np.sort(rng(28).uniform(0.0, 10.0, 1000))
-    samples = rng(29).uniform(times[0], times[-1], 5000)
+    # 40,000 samples span several of slerp's internal blocks.
+    samples = rng(29).uniform(times[0], times[-1], 40_000)
     i = np.clip(np.searchsorted(times, samples, side="right") - 1, 0, len(times) - 2)
     u = (samples - times[i]) / (times[i + 1] - times[i])
     ours = quat.slerp(keys[i], keys[i + 1], u)
@@ -404,8 +405,9 @@ def test_slerp_nearly_parallel_keys():
 
 def test_nlerp_blend():
     g = rng(36)
-    q, r = random_quats(N, 36), random_quats(N, 37)
-    t = g.uniform(0, 1, N)
+    n = 40_000  # several of nlerp's internal blocks
+    q, r = random_quats(n, 36), random_quats(n, 37)
+    t = g.uniform(0, 1, n)
     r_short = r * np.where(np.sum(q * r, -1) < 0, -1.0, 1.0)[:, None]
     blend = (1 - t)[:, None] * q + t[:, None] * r_short
     np.testing.assert_allclose(quat.nlerp(q, r, t), unit(blend), atol=1e-15)
