@@ -1,1 +1,29 @@
-"""Animation: tracks, samplers, clips, poses, the player, skinning and morphing."""
+"""Animation: tracks, samplers, clips, poses, the player, skinning and morphing.
+
+Conventions: quaternions (x, y, z, w), column vectors, seconds (:mod:`animkit.conventions`).
+"""
+
+from .clip import Clip, sample_clips
+from .morph import morph
+from .player import Action, Player, wrap_time
+from .pose import Pose
+from .rotation import make_kernel
+from .sampler import Sampler, locate
+from .skinning import joint_matrices, skin_vertices
+from .track import Track
+
+__all__ = [
+    "Track",
+    "Pose",
+    "Sampler",
+    "locate",
+    "make_kernel",
+    "Clip",
+    "sample_clips",
+    "Player",
+    "Action",
+    "wrap_time",
+    "joint_matrices",
+    "skin_vertices",
+    "morph",
+]
