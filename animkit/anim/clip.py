@@ -64,7 +64,7 @@ class Clip:
             f"{self.start:g}..{self.end:g} s)"
         )
 
-    def write(self, pose: Pose, t, method: str = "slerp") -> Pose:
+    def write(self, pose: Pose, t, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
         """Write this clip's animated channels at times ``t`` over ``pose``, in place.
 
         Parameters
@@ -76,6 +76,8 @@ class Clip:
         method : str
             Rotation method for LINEAR rotation tracks: ``"slerp"``, ``"nlerp"``,
             ``"matrix-slerp"``, ``"euler"`` or ``"squad"``.
+        euler_seq : str
+            Euler sequence of the ``"euler"`` method (scipy notation, default intrinsic ``'XYZ'``).
 
         Returns
         -------
@@ -88,14 +90,14 @@ class Clip:
             seg, u = locate(times, t)
             for sampler in members:
                 track = sampler.track
-                value = sampler.evaluate(t, seg, u, method)
+                value = sampler.evaluate(t, seg, u, method, euler_seq=euler_seq)
                 if track.path == "weights":
                     pose.weights[track.node] = value
                 else:
                     getattr(pose, track.path)[..., track.node, :] = value
         return pose
 
-    def sample(self, t: float, method: str = "slerp") -> Pose:
+    def sample(self, t: float, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
         """The pose at ``t`` seconds: the rest pose with every animated channel written over it.
 
         Parameters
@@ -105,22 +107,24 @@ class Clip:
         method : str
             Rotation method for LINEAR rotation tracks (STEP and CUBICSPLINE follow the spec):
             ``"slerp"`` (default), ``"nlerp"``, ``"matrix-slerp"``, ``"euler"``, ``"squad"``.
+        euler_seq : str
+            Euler sequence of the ``"euler"`` method (scipy notation, default intrinsic ``'XYZ'``).
 
         Returns
         -------
         Pose
             Batch shape ``()``; rotations are unit quaternions (x, y, z, w).
         """
-        return self.write(self.rest.copy(), float(t), method)
+        return self.write(self.rest.copy(), float(t), method, euler_seq=euler_seq)
 
-    def sample_many(self, times, method: str = "slerp") -> Pose:
+    def sample_many(self, times, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
         """Poses at many times in one call (one interval search per track over all times).
 
         Parameters
         ----------
         times : array_like, shape (T,)
             Seconds, each clamped to ``[start, end]``.
-        method : str
+        method, euler_seq : str
             As for :meth:`sample`.
 
         Returns
@@ -130,10 +134,10 @@ class Clip:
             ``scale (T, n_nodes, 3)``, ``weights[node] (T, n_targets)``.
         """
         times = np.asarray(times, dtype=np.float64)
-        return self.write(self.rest.broadcast_to(times.shape), times, method)
+        return self.write(self.rest.broadcast_to(times.shape), times, method, euler_seq=euler_seq)
 
 
-def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp") -> Pose:
+def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
     """Sample several clips into one pose; later clips override earlier ones per channel.
 
     Parameters
@@ -141,8 +145,9 @@ def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp") -> 
     items : iterable of (Clip, float)
         Clips over the same scene and the time (seconds) to sample each at.  The first clip's
         rest pose is the base.
-    method : str
-        Rotation method for LINEAR rotation tracks, as for :meth:`Clip.sample`.
+    method, euler_seq : str
+        Rotation method for LINEAR rotation tracks and Euler sequence, as for
+        :meth:`Clip.sample`.
 
     Returns
     -------
@@ -160,5 +165,5 @@ def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp") -> 
         raise ValueError("sample_clips needs at least one (clip, time) pair")
     pose = items[0][0].rest.copy()
     for clip, t in items:
-        clip.write(pose, float(t), method)
+        clip.write(pose, float(t), method, euler_seq=euler_seq)
     return pose

@@ -168,15 +168,16 @@ class Player:
         a.fade_between(at, seconds, 1.0, 0.0)
         b.fade_between(at, seconds, 0.0, 1.0)
 
-    def pose(self, wall, method: str = "slerp") -> Pose:
+    def pose(self, wall, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
         """The blended pose at wall time(s) ``wall``.
 
         Parameters
         ----------
         wall : float or ndarray, shape (T,)
             Wall-clock seconds.
-        method : str
-            Rotation method for LINEAR rotation tracks (see :meth:`Clip.sample`).
+        method, euler_seq : str
+            Rotation method for LINEAR rotation tracks and Euler sequence (see
+            :meth:`Clip.sample`).
 
         Returns
         -------
@@ -188,20 +189,23 @@ class Player:
         shape = wall.shape
         base = self.rest.broadcast_to(shape)
         normal = [a for a in self.actions if not a.additive]
-        poses = [base] + [self._sample(a, wall, method) for a in normal]
+        poses = [base] + [self._sample(a, wall, method, euler_seq) for a in normal]
         weights = [np.asarray(a.effective_weight(wall)) for a in normal]
         total = sum(weights, np.zeros(shape))
         weights = [np.maximum(1.0 - total, 0.0)] + weights
         out = _blend(poses, np.stack(weights))
         for action in self.actions:
             if action.additive:
-                _add(out, self._sample(action, wall, method), action.reference, action.effective_weight(wall))
+                _add(out, self._sample(action, wall, method, euler_seq), action.reference,
+                     action.effective_weight(wall))
         return out
 
     @staticmethod
-    def _sample(action: Action, wall: np.ndarray, method: str) -> Pose:
+    def _sample(action: Action, wall: np.ndarray, method: str, euler_seq: str) -> Pose:
         t = action.clip_time(wall)
-        return action.clip.sample_many(t, method) if t.ndim else action.clip.sample(float(t), method)
+        if t.ndim:
+            return action.clip.sample_many(t, method, euler_seq=euler_seq)
+        return action.clip.sample(float(t), method, euler_seq=euler_seq)
 
 
 def _blend(poses: list[Pose], weights: np.ndarray) -> Pose:

@@ -237,12 +237,11 @@ _KERNELS = {
     "slerp": Slerp,
     "nlerp": Nlerp,
     "matrix-slerp": MatrixSlerp,
-    "euler": EulerLerp,
     "squad": Squad,
 }
 
 
-def make_kernel(method: str, times: np.ndarray, keys: np.ndarray):
+def make_kernel(method: str, times: np.ndarray, keys: np.ndarray, *, euler_seq: str = "XYZ"):
     """Build the kernel of ``method`` for one LINEAR rotation track.
 
     Parameters
@@ -252,6 +251,8 @@ def make_kernel(method: str, times: np.ndarray, keys: np.ndarray):
     times : ndarray, shape (K,), K >= 2
     keys : ndarray, shape (K, 4)
         Unit quaternions (x, y, z, w).
+    euler_seq : str
+        Euler sequence of the ``"euler"`` method (scipy notation, default intrinsic ``'XYZ'``).
 
     Returns
     -------
@@ -259,4 +260,6 @@ def make_kernel(method: str, times: np.ndarray, keys: np.ndarray):
         ``kernel(seg, u) -> (..., 4)`` for segment indices and positions of the same shape.
     """
     check_method(method)
+    if method == "euler":
+        return EulerLerp(times, keys, euler_seq)
     return _KERNELS[method](times, keys)

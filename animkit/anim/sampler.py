@@ -102,20 +102,21 @@ class Sampler:
         if self.interpolation == "LINEAR" and not self.is_rotation:
             # One gather per sample: start value and difference side by side.
             self._segments = np.concatenate([values[:-1], np.diff(values, axis=0)], axis=1)
-        self._rotation_kernels: dict[str, object] = {}
+        self._rotation_kernels: dict[tuple[str, str], object] = {}
 
     @property
     def n_components(self) -> int:
         return self.keys.shape[-1]
 
-    def _rotation_kernel(self, method: str):
-        kernel = self._rotation_kernels.get(method)
+    def _rotation_kernel(self, method: str, euler_seq: str):
+        key = (method, euler_seq if method == "euler" else "")
+        kernel = self._rotation_kernels.get(key)
         if kernel is None:
-            kernel = make_kernel(method, self.times, self.keys)
-            self._rotation_kernels[method] = kernel
+            kernel = make_kernel(method, self.times, self.keys, euler_seq=euler_seq)
+            self._rotation_kernels[key] = kernel
         return kernel
 
-    def sample(self, t, method: str = "slerp") -> np.ndarray:
+    def sample(self, t, method: str = "slerp", *, euler_seq: str = "XYZ") -> np.ndarray:
         """Values of the track at times ``t``.
 
         Parameters
@@ -125,6 +126,8 @@ class Sampler:
         method : str
             Rotation method of LINEAR rotation tracks (see :mod:`animkit.anim.rotation`);
             ignored by every other track.
+        euler_seq : str
+            Euler sequence of the ``"euler"`` method (scipy notation, default intrinsic ``'XYZ'``).
 
         Returns
         -------
@@ -135,9 +138,10 @@ class Sampler:
         check_method(method)
         t = np.asarray(t, dtype=np.float64)
         seg, u = locate(self.times, t)
-        return self.evaluate(t, seg, u, method)
+        return self.evaluate(t, seg, u, method, euler_seq=euler_seq)
 
-    def evaluate(self, t: np.ndarray, seg: np.ndarray, u: np.ndarray, method: str = "slerp") -> np.ndarray:
+    def evaluate(self, t: np.ndarray, seg: np.ndarray, u: np.ndarray, method: str = "slerp", *,
+                 euler_seq: str = "XYZ") -> np.ndarray:
         """:meth:`sample` with the segment search already done: ``seg, u = locate(times, t)``.
 
         Lets tracks that share key times (one glTF input accessor) share one search.
@@ -148,7 +152,7 @@ class Sampler:
             tc = np.clip(t, self.times[0], self.times[-1])
             return self.keys.take(np.searchsorted(self.times, tc, side="right") - 1, axis=0)
         if self.is_rotation and self.interpolation == "LINEAR":
-            return self._rotation_kernel(method)(seg, u)
+            return self._rotation_kernel(method, euler_seq)(seg, u)
         c = self.keys.shape[-1]
         row = self._segments.take(seg, axis=0)
         u = u[..., None]

@@ -179,3 +179,14 @@ def test_unknown_method_is_a_value_error_listing_methods(keys):
         sampler(TIMES, keys).sample(0.5, "cubic")
     for m in METHODS:
         assert repr(m) in str(info.value)
+
+
+@pytest.mark.parametrize("seq", ["ZYX", "xyz", "ZXZ"])
+def test_euler_sequence_parameter(seq, keys):
+    s = sampler(TIMES, keys)
+    angles = np.unwrap(Rotation.from_quat(keys).as_euler(seq), axis=0)
+    t = np.linspace(0.0, 3.0, 31)
+    expect = Rotation.from_euler(seq, np.stack([np.interp(t, TIMES, angles[:, i]) for i in range(3)], -1)).as_quat()
+    np.testing.assert_allclose(same_rotation(s.sample(t, "euler", euler_seq=seq), expect), 1.0, atol=1e-9)
+    # Different sequences give different in-between paths (the method's known weakness).
+    assert np.max(np.abs(s.sample(t, "euler", euler_seq=seq) - s.sample(t, "euler"))) > 1e-3

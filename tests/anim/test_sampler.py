@@ -272,3 +272,15 @@ def test_loaded_clips_match_spec(path):
         for n in range(asset.scene.n_nodes):
             if (n, "translation") not in animated:
                 np.testing.assert_array_equal(poses.translation[:, n], np.broadcast_to(rest.translation[n], (times.size, 3)))
+
+
+@pytest.mark.parametrize("method", ["nlerp", "matrix-slerp", "euler", "squad"])
+def test_clip_passes_method_and_euler_sequence_to_rotation_tracks(method):
+    raw = Raw(INTERP)
+    tracks = [tr for a in range(9) for tr in raw.tracks(a)]
+    clip = Clip("all", tracks, raw.rest_pose())
+    times = np.linspace(clip.start, clip.end, 17)
+    poses = clip.sample_many(times, method, euler_seq="ZXY")
+    for tr in tracks:
+        expect = Sampler(tr).sample(times, method, euler_seq="ZXY")
+        np.testing.assert_array_equal(getattr(poses, tr.path)[:, tr.node], expect)
