@@ -27,11 +27,14 @@ TARGET = 10.0
 
 
 def segments(times, samples):
-    """Segment index and local parameter in [0, 1] of each sample."""
-    i = np.searchsorted(times, samples, side="right") - 1
-    np.clip(i, 0, len(times) - 2, out=i)
-    t0 = times.take(i)
-    return i, (samples - t0) / (times.take(i + 1) - t0)
+    """Segment index ``i`` (keys ``i``, ``i + 1``) and local parameter in [0, 1] of each sample.
+
+    Searching the interior knots gives the clamped segment index in one pass.
+    """
+    i = np.searchsorted(times[1:-1], samples, side="right")
+    u = samples - times.take(i)
+    u *= (1.0 / np.diff(times)).take(i)
+    return i, u
 
 
 def best_of(routes, repeats):
@@ -64,13 +67,13 @@ def main(argv=None):
     def quat_route(kernel):
         def run():
             i, u = segments(times, samples)
-            return kernel(keys.take(i, axis=0), keys.take(i + 1, axis=0), u)
+            return kernel(keys.take(i, axis=0), keys[1:].take(i, axis=0), u)
 
         return run
 
     def matrix_slerp():
         i, u = segments(times, samples)
-        return rotmat.slerp(key_mats.take(i, axis=0), key_mats.take(i + 1, axis=0), u)
+        return rotmat.slerp(key_mats.take(i, axis=0), key_mats[1:].take(i, axis=0), u)
 
     routes = [
         ("animkit quat.slerp", "quat", quat_route(quat.slerp)),
