@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import animkit
 from animkit.anim.clip import Clip, sample_clips
 from animkit.anim.sampler import Sampler, locate
 from animkit.anim.track import Track
@@ -94,8 +95,10 @@ def test_animated_cube_spin_direction_follows_plain_sign_rule():
     q1, q2 = tr.values[0], tr.values[1]
     assert -1e-6 < np.dot(q1, q2) < 0  # the half-turn keys the sign rule decides
     clip = Clip("cube", [tr], raw.rest_pose())
-    q = clip.sample(0.5).rotation[0]
-    assert same_rotation(q, [0.0, -np.sqrt(0.5), 0.0, np.sqrt(0.5)]) == pytest.approx(1.0, abs=1e-7)
+    expect = [0.0, -np.sqrt(0.5), 0.0, np.sqrt(0.5)]
+    assert same_rotation(clip.sample(0.5).rotation[0], expect) == pytest.approx(1.0, abs=1e-7)
+    loaded = animkit.load(DATA / "AnimatedCube" / "glTF" / "AnimatedCube.gltf").clips[0]
+    assert same_rotation(loaded.sample(0.5).rotation[0], expect) == pytest.approx(1.0, abs=1e-7)
 
 
 def test_box_animated_clamps_before_first_and_after_last_key():
@@ -248,8 +251,6 @@ LOADED = [INTERP] + [DATA / m / "glTF" / f"{m}.gltf" for m in (
 @pytest.mark.filterwarnings("ignore::animkit.AnimkitWarning")  # non-unit keys, channel without node
 @pytest.mark.parametrize("path", LOADED, ids=lambda p: str(p).rsplit("/", 1)[-1])
 def test_loaded_clips_match_spec(path):
-    import animkit
-
     raw = Raw(path)
     asset = animkit.load(path)
     assert len(asset.clips) == len(raw.gltf.animations or [])
