@@ -53,7 +53,9 @@ class Asset:
     materials : list of Material
         ``default_material`` serves primitives whose ``material`` is None.
     textures : list of Texture
-    images : list of ndarray, shape (h, w, 4), uint8
+    images : Images
+        Sequence of ``(h, w, 4)`` uint8 RGBA arrays, top row first, decoded on first access
+        (headers, sizes and formats are checked by :func:`load`).
     cameras : list of Camera
     skins : list of Skin
     extensions_used, extensions_ignored : list of str

@@ -160,7 +160,7 @@ class Accessors:
 
     def _strided(self, view_index: int, byte_offset: int, count: int, ctype: int, atype: str,
                  ptr: str, allow_stride: bool = True) -> np.ndarray:
-        """A copy of ``count`` elements read from a buffer view, as (count, cols, rows) raw values."""
+        """``count`` elements of a buffer view as a strided (count, cols, rows) view of raw values."""
         dtype = COMPONENT_DTYPES[ctype]
         csize = dtype.itemsize
         rows, cols = TYPE_SHAPES[atype]
@@ -180,9 +180,8 @@ class Accessors:
             raise GltfError("ACCESSOR_TOO_LONG", ptr,
                             f"needs {end} bytes of buffer view {view_index}, which has {len(data)}")
         self._budget.charge(count * rows * cols * 8, ptr, "accessor data")
-        raw = np.ndarray((count, cols, rows), dtype=dtype, buffer=data, offset=byte_offset,
-                         strides=(stride, col_stride, csize))
-        return raw.copy()
+        return np.ndarray((count, cols, rows), dtype=dtype, buffer=data, offset=byte_offset,
+                          strides=(stride, col_stride, csize))
 
     def read(self, index: int, pointer: str = "") -> np.ndarray:
         """Decode accessor ``index``.
@@ -220,6 +219,7 @@ class Accessors:
             raw = self._strided(view, offset, count, ctype, atype, ptr)
         sparse = get_obj(acc, "sparse", ptr, None)
         if sparse is not None:
+            raw = raw.copy()  # the strided view is read-only buffer memory
             self._apply_sparse(raw, sparse, child(ptr, "sparse"), count, ctype, atype)
         if info["normalized"]:
             out = raw.astype(np.float64) / NORMALIZED_DIVISORS[ctype]
@@ -227,11 +227,11 @@ class Accessors:
                 np.maximum(out, -1.0, out=out)
         elif ctype == 5126:
             out = raw.astype(np.float64)
-            if not np.all(np.isfinite(out)):
+            if not np.isfinite(out).all():
                 bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
                 raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
         else:
-            out = raw
+            out = np.array(raw)
         if cols == 1:
             out = out.reshape(count) if rows == 1 else out.reshape(count, rows)
         else:

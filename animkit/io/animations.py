@@ -23,6 +23,8 @@ from .schema import MISSING, child, get_enum, get_index, get_list, get_obj, get_
 
 __all__ = ["read_animations", "PATH_FORMATS"]
 
+_INTERPOLATIONS = frozenset(INTERPOLATIONS)
+_PATHS = frozenset(TARGET_PATHS) | {"pointer"}  # "pointer": KHR_animation_pointer, skipped
 _FLOAT = {(5126, False)}
 _NORM = {(5120, True), (5121, True), (5122, True), (5123, True)}
 
@@ -59,6 +61,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
         if not isinstance(anim, dict):
             raise GltfError("TYPE_MISMATCH", aptr, "expected an object")
         samplers = get_list(anim, "samplers", aptr, MISSING, min_items=1)
+        times_of: dict[int, np.ndarray] = {}  # validated key times per input accessor
         decoded: dict[int, tuple] = {}
         tracks = []
         seen = {}
@@ -69,7 +72,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
             s = get_index(channel, "sampler", cptr, len(samplers), "this animation's samplers", default=MISSING)
             target = get_obj(channel, "target", cptr, MISSING)
             tptr = child(cptr, "target")
-            path = get_enum(target, "path", tptr, set(TARGET_PATHS) | {"pointer"})
+            path = get_enum(target, "path", tptr, _PATHS)
             node = get_index(target, "node", tptr, scene.n_nodes, "nodes")
             if node is None or path not in TARGET_PATHS:
                 warn(f"{cptr}: channel without target.node (or with an unsupported path) skipped")
@@ -90,32 +93,23 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
                 n_comp = 4 if path == "rotation" else 3
             key = (s, path, n_comp)
             if key not in decoded:
-                decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp, warn)
+                decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp, warn, times_of)
             times, values, interpolation = decoded[key]
             tracks.append(Track(node, path, times, values, interpolation, cptr))
         out.append((get_str(anim, "name", aptr, "") or f"animation_{a}", tracks))
     return out
 
 
-def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, warn):
+def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, warn, times_of: dict):
     if not isinstance(sampler, dict):
         raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
-    interpolation = get_enum(sampler, "interpolation", ptr, set(INTERPOLATIONS), "LINEAR")
+    interpolation = get_enum(sampler, "interpolation", ptr, _INTERPOLATIONS, "LINEAR")
     iptr, optr = child(ptr, "input"), child(ptr, "output")
     inp = get_index(sampler, "input", ptr, acc.count, "accessors", default=MISSING)
     outp = get_index(sampler, "output", ptr, acc.count, "accessors", default=MISSING)
-    info = acc.info(inp)
-    if info["type"] != "SCALAR" or info["componentType"] != 5126 or info["normalized"]:
-        raise GltfError("ANIMATION_SAMPLER_INPUT_ACCESSOR_INVALID_FORMAT", iptr,
-                        f"expected SCALAR floats, found {info['type']} / {info['componentType']}")
-    times = acc.read(inp, iptr)
-    if times[0] < 0:
-        raise GltfError("ACCESSOR_ANIMATION_INPUT_NEGATIVE", iptr, f"key times must be >= 0, found {times[0]}")
-    steps = np.diff(times)
-    if np.any(steps <= 0):
-        k = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise GltfError("ACCESSOR_ANIMATION_INPUT_NON_INCREASING", iptr,
-                        f"key times must strictly increase: key {k} is {times[k]} after {times[k - 1]}")
+    if inp not in times_of:
+        times_of[inp] = _read_times(acc, inp, iptr)
+    times = times_of[inp]
     oinfo = acc.info(outp)
     otype, formats = PATH_FORMATS[path]
     if oinfo["type"] != otype or (oinfo["componentType"], oinfo["normalized"]) not in formats:
@@ -134,16 +128,31 @@ def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, war
     if path == "rotation":
         values = _unit_rotations(values, optr, per_key == 3, warn)
     values.flags.writeable = False
-    times = np.array(times)
-    times.flags.writeable = False
     return times, values, interpolation
+
+
+def _read_times(acc: Accessors, index: int, ptr: str) -> np.ndarray:
+    """Key times: SCALAR floats, >= 0, strictly increasing (finite is checked by the accessor)."""
+    info = acc.info(index)
+    if info["type"] != "SCALAR" or info["componentType"] != 5126 or info["normalized"]:
+        raise GltfError("ANIMATION_SAMPLER_INPUT_ACCESSOR_INVALID_FORMAT", ptr,
+                        f"expected SCALAR floats, found {info['type']} / {info['componentType']}")
+    times = acc.read(index, ptr)
+    if times[0] < 0:
+        raise GltfError("ACCESSOR_ANIMATION_INPUT_NEGATIVE", ptr, f"key times must be >= 0, found {times[0]}")
+    bad = times[1:] <= times[:-1]
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0]) + 1
+        raise GltfError("ACCESSOR_ANIMATION_INPUT_NON_INCREASING", ptr,
+                        f"key times must strictly increase: key {k} is {times[k]} after {times[k - 1]}")
+    return times
 
 
 def _unit_rotations(values: np.ndarray, ptr: str, cubic: bool, warn) -> np.ndarray:
     values = values.copy()
     keys = values[:, 1] if cubic else values
-    norms = np.linalg.norm(keys, axis=-1)
-    if np.any(norms == 0.0):
+    norms = np.sqrt(np.einsum("ij,ij->i", keys, keys))
+    if (norms == 0.0).any():
         bad = int(np.flatnonzero(norms == 0.0)[0])
         raise GltfError("ROTATION_ZERO_QUATERNION", ptr, f"key {bad} is the zero quaternion")
     off = np.abs(norms - 1.0) > UNIT_TOLERANCE

@@ -1,9 +1,10 @@
 """glTF materials, textures, samplers and images (decoded by Pillow, PNG and JPEG only).
 
-Images become ``(h, w, 4)`` uint8 RGBA arrays, top row first (as Pillow decodes them).  The
-pixel count is checked against a limit and the byte budget from the image header, before the
-pixels are decoded, so a decompression bomb is an error (``IMAGE_TOO_LARGE``), not an
-allocation.  A missing image file is a warning and a 1x1 white image, not a failed load.
+Images become ``(h, w, 4)`` uint8 RGBA arrays, top row first (as Pillow decodes them).  At load
+time the header is parsed and the pixel count checked against a limit and the byte budget, so
+a decompression bomb is an error (``IMAGE_TOO_LARGE``), not an allocation; the pixels are
+decoded on first access (see :class:`Images`).  A missing image file is a warning and a 1x1
+white image, not a failed load.
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from __future__ import annotations
 import io
 import math
 import warnings
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 from PIL import Image
@@ -22,9 +24,9 @@ from .container import IMAGE_MIME_TYPES, Budget, read_uri
 from .schema import (MISSING, child, get_bool, get_enum, get_index, get_int, get_list, get_number,
                      get_numbers, get_obj, get_str)
 
-__all__ = ["TextureTransform", "TextureRef", "Material", "Texture", "DEFAULT_MATERIAL",
+__all__ = ["TextureTransform", "TextureRef", "Material", "Texture", "Images", "DEFAULT_MATERIAL",
            "WRAP_MODES", "MAG_FILTERS", "MIN_FILTERS", "MAX_IMAGE_PIXELS",
-           "read_images", "read_textures", "read_materials"]
+           "check_image", "read_images", "read_textures", "read_materials"]
 
 #: glTF sampler wrap modes.
 WRAP_MODES = {10497: "REPEAT", 33071: "CLAMP_TO_EDGE", 33648: "MIRRORED_REPEAT"}
@@ -118,6 +120,38 @@ class Material:
 DEFAULT_MATERIAL = Material("default", np.ones(4), None, np.zeros(3), "OPAQUE", 0.5, False, False)
 
 
+class Images(Sequence):
+    """The document's images, decoded on first access and then cached.
+
+    At load time every image's bytes are read and its header parsed by Pillow: the format
+    (PNG/JPEG only), the pixel limit and the byte budget are checked then.  The pixels are
+    decoded when an item is first read, so loading stays cheap for callers that never render
+    (``animkit info``, animation sampling).  Items are ``(h, w, 4)`` uint8 RGBA arrays, top row
+    first, read-only.
+
+    Raises
+    ------
+    GltfError
+        ``IMAGE_DATA_INVALID`` from ``images[i]`` when the pixel data turns out corrupt
+        (e.g. a truncated PNG whose header was fine).
+    """
+
+    def __init__(self, sources: list):
+        self._sources = sources  # (bytes or None for a missing image, pointer)
+        self._decoded: list = [None] * len(sources)
+
+    def __len__(self) -> int:
+        return len(self._sources)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        if self._decoded[index] is None:
+            data, pointer = self._sources[index]
+            self._decoded[index] = _white() if data is None else _decode_pixels(data, pointer)
+        return self._decoded[index]
+
+
 @dataclass(frozen=True)
 class Texture:
     """A texture: an image and how to sample it.
@@ -125,23 +159,28 @@ class Texture:
     Attributes
     ----------
     image : ndarray, shape (h, w, 4), uint8
-        RGBA, top row first.  Shared with ``asset.images`` and read-only.
+        RGBA, top row first, read-only (``asset.images[source]``, decoded on first access; a
+        texture without a source gets a 1x1 white image).
     wrap_s, wrap_t : int
         glTF enums: 10497 REPEAT (default), 33071 CLAMP_TO_EDGE, 33648 MIRRORED_REPEAT.
     mag_filter, min_filter : int or None
         glTF filter enums (9728 NEAREST, 9729 LINEAR, 9984..9987 mipmapped); None when unset.
     source : int
-        Index into ``asset.images``.
+        Index into ``asset.images`` (-1 for none).
     name : str
     """
 
-    image: np.ndarray
+    images: Images = field(repr=False)
     wrap_s: int
     wrap_t: int
     mag_filter: int | None
     min_filter: int | None
     source: int
     name: str = ""
+
+    @property
+    def image(self) -> np.ndarray:
+        return self.images[self.source] if self.source >= 0 else _white()
 
 
 def _white() -> np.ndarray:
@@ -150,28 +189,39 @@ def _white() -> np.ndarray:
     return img
 
 
-def decode_image(data: bytes, pointer: str, budget: Budget) -> np.ndarray:
-    """Decode PNG or JPEG bytes into an ``(h, w, 4)`` uint8 RGBA array, top row first.
-
-    Raises
-    ------
-    GltfError
-        ``IMAGE_DATA_INVALID`` for undecodable data or another format, ``IMAGE_TOO_LARGE`` when
-        the header's size exceeds :data:`MAX_IMAGE_PIXELS` or the byte budget.
-    """
+def _open(data: bytes, pointer: str):
     with warnings.catch_warnings():
-        # Our own pixel limit below replaces Pillow's bomb warning and error.
+        # Our own pixel limit (checked by the caller) replaces Pillow's bomb warning and error.
         warnings.simplefilter("ignore", Image.DecompressionBombWarning)
         try:
-            im = Image.open(io.BytesIO(data), formats=["PNG", "JPEG"])
+            return Image.open(io.BytesIO(data), formats=["PNG", "JPEG"])
         except Image.DecompressionBombError as exc:
             raise GltfError("IMAGE_TOO_LARGE", pointer, str(exc)) from None
         except Exception as exc:
             raise GltfError("IMAGE_DATA_INVALID", pointer, f"expected PNG or JPEG data: {exc}") from None
-        w, h = im.size
-        if w * h > MAX_IMAGE_PIXELS:
-            raise GltfError("IMAGE_TOO_LARGE", pointer, f"{w}x{h} pixels exceeds the limit of {MAX_IMAGE_PIXELS}")
-        budget.charge(w * h * 8, pointer, f"{w}x{h} image")
+
+
+def check_image(data: bytes, pointer: str, budget: Budget) -> tuple[int, int]:
+    """Parse an image header; return ``(width, height)`` once format, pixel limit and budget pass.
+
+    Raises
+    ------
+    GltfError
+        ``IMAGE_DATA_INVALID`` for data that is not PNG or JPEG, ``IMAGE_TOO_LARGE`` when the
+        header's size exceeds :data:`MAX_IMAGE_PIXELS`, ``SIZE_LIMIT_EXCEEDED`` past the budget.
+    """
+    w, h = _open(data, pointer).size
+    if w * h > MAX_IMAGE_PIXELS:
+        raise GltfError("IMAGE_TOO_LARGE", pointer, f"{w}x{h} pixels exceeds the limit of {MAX_IMAGE_PIXELS}")
+    budget.charge(w * h * 8, pointer, f"{w}x{h} image")  # the decoded image and its RGBA conversion
+    return w, h
+
+
+def _decode_pixels(data: bytes, pointer: str) -> np.ndarray:
+    """``(h, w, 4)`` uint8 RGBA pixels of data that :func:`check_image` accepted."""
+    im = _open(data, pointer)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
         try:
             rgba = np.asarray(im.convert("RGBA"))
         except Exception as exc:
@@ -181,12 +231,12 @@ def decode_image(data: bytes, pointer: str, budget: Budget) -> np.ndarray:
     return rgba
 
 
-def read_images(doc: dict, acc: Accessors, base_dir: str, budget: Budget, warn) -> list[np.ndarray]:
-    """Decode ``doc["images"]`` (URI or bufferView + mimeType).
+def read_images(doc: dict, acc: Accessors, base_dir: str, budget: Budget, warn) -> Images:
+    """Read and check ``doc["images"]`` (URI or bufferView + mimeType); pixels decode lazily.
 
     ``warn(message)`` is called for a missing image file, which becomes a 1x1 white image.
     """
-    images = []
+    sources = []
     for i, image in enumerate(get_list(doc, "images", "")):
         ptr = f"/images/{i}"
         if not isinstance(image, dict):
@@ -201,17 +251,18 @@ def read_images(doc: dict, acc: Accessors, base_dir: str, budget: Budget, warn) 
                 if exc.code != "FILE_NOT_FOUND":
                     raise
                 warn(f"image {i} ({uri!r}) is missing; using a white texture")
-                images.append(_white())
+                sources.append((None, ptr))
                 continue
         else:
             view = get_index(image, "bufferView", ptr, acc.n_views, "bufferViews", default=MISSING)
             get_enum(image, "mimeType", ptr, IMAGE_MIME_TYPES)
             data = acc.view_bytes(view)
-        images.append(decode_image(data, ptr, budget))
-    return images
+        check_image(data, ptr, budget)
+        sources.append((data, ptr))
+    return Images(sources)
 
 
-def read_textures(doc: dict, images: list) -> list[Texture]:
+def read_textures(doc: dict, images: Images) -> list[Texture]:
     """Resolve ``doc["textures"]`` against the decoded images and ``doc["samplers"]``."""
     samplers = []
     for i, sampler in enumerate(get_list(doc, "samplers", "")):
@@ -232,8 +283,8 @@ def read_textures(doc: dict, images: list) -> list[Texture]:
         source = get_index(tex, "source", ptr, len(images), "images")
         s = get_index(tex, "sampler", ptr, len(samplers), "samplers")
         wrap_s, wrap_t, mag, mn = samplers[s] if s is not None else (10497, 10497, None, None)
-        textures.append(Texture(images[source] if source is not None else _white(), wrap_s, wrap_t, mag, mn,
-                                -1 if source is None else source, get_str(tex, "name", ptr, "")))
+        textures.append(Texture(images, wrap_s, wrap_t, mag, mn, -1 if source is None else source,
+                                get_str(tex, "name", ptr, "")))
     return textures
 
 

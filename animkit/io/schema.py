@@ -42,7 +42,10 @@ _JSON_TYPE_NAMES = {dict: "object", list: "array", str: "string", bool: "boolean
 
 def child(pointer: str, key) -> str:
     """JSON pointer of ``key`` below ``pointer`` (RFC 6901 escaping of ``~`` and ``/``)."""
-    return f"{pointer}/{str(key).replace('~', '~0').replace('/', '~1')}"
+    key = str(key)
+    if "~" in key or "/" in key:
+        key = key.replace("~", "~0").replace("/", "~1")
+    return f"{pointer}/{key}"
 
 
 def _found(value) -> str:

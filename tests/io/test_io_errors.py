@@ -541,7 +541,10 @@ def test_truncated_png(tmp_path):
     Image.fromarray(np.random.default_rng(0).integers(0, 255, (64, 64, 3), dtype=np.uint8)).save(buf, "PNG")
     doc = embedded("BoxTextured")
     doc["images"][0]["uri"] = data_uri(buf.getvalue()[:200], "image/png")
-    check(tmp_path, doc, "IMAGE_DATA_INVALID", "/images/0")
+    asset = animkit.load(write_gltf(tmp_path, doc))  # the header is fine: pixels decode on first use
+    with pytest.raises(GltfError) as err:
+        asset.textures[0].image
+    assert (err.value.code, err.value.pointer) == ("IMAGE_DATA_INVALID", "/images/0")
 
 
 def test_missing_image_is_a_warning_and_white(tmp_path):

@@ -51,7 +51,9 @@ def must_not_crash(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            animkit.load(path, max_bytes=2**26)
+            asset = animkit.load(path, max_bytes=2**26)
+            for image in asset.images:  # decoded lazily: corrupt pixels surface here
+                assert image.ndim == 3
         except AnimkitError as exc:
             # INTERNAL is the safety net for a validation slip: a fuzz input must never reach it
             assert getattr(exc, "code", None) != "INTERNAL", str(exc)
