@@ -449,27 +449,39 @@ def _interpolate(kernel, q, r, t):
     return out.reshape(shape + (4,))
 
 
-def _flip_sign(q, r):
-    """``(|q·r|, ±1)``: -1 where ``r`` must be negated to lie on q's side of the sphere."""
-    d = np.einsum("ni,ni->n", q, r)
-    # Plain `< 0`: keys 4e-8 on the far side must flip too (glTF viewers and three.js do).
-    sign = 1.0 - 2.0 * (d < 0.0)
-    d *= sign
-    return d, sign
+def _dot4(q, r):
+    # Four column products beat einsum's length-4 reduction loop.
+    d = q[:, 0] * r[:, 0]
+    d += q[:, 1] * r[:, 1]
+    d += q[:, 2] * r[:, 2]
+    d += q[:, 3] * r[:, 3]
+    return d
 
 
 def _slerp_block(q, r, t, out):
-    d, sign = _flip_sign(q, r)
+    d = _dot4(q, r)
+    # Plain `< 0`: keys 4e-8 on the far side must flip too (glTF viewers and three.js do).
+    neg = d < 0.0
+    np.abs(d, out=d)
     near = d > 1.0 - _SLERP_NLERP_GAP
     # Clamping keeps sin θ away from 0 for the near pairs, whose weights are replaced below.
-    half = 0.5 * np.arccos(np.minimum(d, 1.0 - _SLERP_NLERP_GAP))
+    half = np.minimum(d, 1.0 - _SLERP_NLERP_GAP)
+    np.arccos(half, out=half)
+    half *= 0.5
     # sin x = 2τ/(1+τ²) with τ = tan(x/2): NumPy's float64 tan is vectorized, its sin is not
-    # (3-5x slower).  The three sines share one formula, so sin((1-t)θ)/sin θ is exactly 1 at
-    # t = 0 and sin(tθ)/sin θ exactly 1 at t = 1.
-    tau = np.tan(np.stack([(1.0 - t) * half, t * half, half]))
-    sines = tau / (1.0 + tau * tau)
-    a = sines[0] / sines[2]
-    b = sines[1] / sines[2]
+    # (3-5x slower).  tan(θ/2) comes from the two others by the addition formula, so at t = 0
+    # (t = 1) it is bitwise tan((1-t)θ/2) (tan(tθ/2)) and the weights are exactly 1 and 0.
+    tau = np.empty((2, len(t)))
+    np.multiply(t, half, out=tau[1])
+    np.subtract(half, tau[1], out=tau[0])
+    np.tan(tau, out=tau)
+    tau_sum = (tau[0] + tau[1]) / (1.0 - tau[0] * tau[1])
+    sin_full = tau_sum / (1.0 + tau_sum * tau_sum)
+    sines = tau * tau
+    sines += 1.0
+    np.divide(tau, sines, out=sines)
+    a = np.divide(sines[0], sin_full, out=sines[0])
+    b = np.divide(sines[1], sin_full, out=sines[1])
     if np.any(near):
         # |(1-t) q + t r'|² = 1 - 2t(1-t)(1 - q·r') for unit inputs: exactly 1 at t = 0 and 1,
         # so the endpoints stay exact without a second pass over the quaternions.
@@ -477,16 +489,16 @@ def _slerp_block(q, r, t, out):
         inv_n = 1.0 / np.sqrt(1.0 - 2.0 * tn * (1.0 - tn) * (1.0 - d[near]))
         a[near] = (1.0 - tn) * inv_n
         b[near] = tn * inv_n
-    b *= sign
+    np.negative(b, out=b, where=neg)
     np.multiply(q, a[:, None], out=out)
     out += r * b[:, None]
 
 
 def _nlerp_block(q, r, t, out):
-    _, sign = _flip_sign(q, r)
+    b = t * np.where(_dot4(q, r) < 0.0, -1.0, 1.0)
     np.multiply(q, (1.0 - t)[:, None], out=out)
-    out += r * (t * sign)[:, None]
-    out /= np.sqrt(np.einsum("ni,ni->n", out, out))[:, None]
+    out += r * b[:, None]
+    out /= np.sqrt(_dot4(out, out))[:, None]
 
 
 def slerp(q, r, t):
