@@ -32,8 +32,8 @@ __all__ = [
     "angle",
 ]
 
-# Below this |q·r| distance from 1 the slerp weights sin(tθ)/sin θ lose their precision to the
-# division, and the normalized lerp differs from slerp by O(θ³) < 1e-15 rad.
+# Where 1 - |q·r| is below this, sin θ heads to 0 (0/0 for equal keys) while the normalized
+# lerp differs from slerp by O(θ³) < 1e-15 rad, so slerp switches to it.
 _SLERP_NLERP_GAP = 1e-10
 
 # A vector shorter than this after the half-vector construction means s and t are antiparallel
