@@ -401,6 +401,8 @@ def test_slerp_nearly_parallel_keys():
         assert np.all(np.isfinite(out))
         np.testing.assert_allclose(np.linalg.norm(out, axis=-1), 1.0, atol=1e-15)
         np.testing.assert_allclose(quat.angle(q, out), t * small, atol=1e-15)
+        # -r is the same rotation: flipped onto q's side it takes the same near branch.
+        np.testing.assert_allclose(quat.slerp(q, -r, t), out, atol=1e-15)
 
 
 def test_nlerp_blend():
