@@ -8,7 +8,8 @@ interpolation, shading and writes (:mod:`.raster`).
 
 Many batches with different materials can be drawn into one framebuffer.  Opaque and MASK
 batches are drawn at once; BLEND batches are queued and drawn by :meth:`Framebuffer.frame`
-after everything else, batches back to front (by mean clip-space w) and, within a batch,
+after everything else, batches back to front (by mean ``z_clip + w_clip``, linear in eye
+depth) and, within a batch,
 triangles back to front — with the depth test on and depth writes off.
 
 Colour is stored as RGBA8 like an OpenGL unorm8 framebuffer: each write is clamped and
@@ -84,6 +85,12 @@ class Frame:
     uv: np.ndarray | None = None
     ids: np.ndarray | None = None
     count: np.ndarray | None = None
+
+
+def _depth_key(clip):
+    # z_clip + w_clip grows linearly with eye depth for perspective and orthographic OpenGL
+    # projections alike (it is the distance to the near plane, scaled), unlike w or z / w.
+    return clip[:, 2] + clip[:, 3]
 
 
 @contextmanager
@@ -224,7 +231,8 @@ class Framebuffer:
             Decode the texture's colour channels from sRGB to linear.
         """
         if alpha_mode is not None and str(alpha_mode).upper() == "BLEND":
-            depth_key = clip_coords(positions, mvp)[:, 3].mean() if len(np.asarray(positions)) else 0.0
+            clip = clip_coords(positions, mvp)
+            depth_key = _depth_key(clip).mean() if len(clip) else 0.0
             self._blend_queue.append((depth_key, len(self._blend_queue), (positions, indices, mvp), dict(
                 colors=colors, uv=uv, texture=texture, normals=normals, filter=filter, cull=cull,
                 interpolation=interpolation, wrap=wrap, shading=shading, normal_matrix=normal_matrix,
@@ -306,8 +314,8 @@ class Framebuffer:
 
         order = None
         if amode == ALPHA["BLEND"] and len(tris):
-            # Back to front by mean eye depth (w_clip); stable so ties keep submission order.
-            order = np.argsort(-clip[tris, 3].mean(axis=1), kind="stable")
+            # Back to front; stable so that ties keep submission order.
+            order = np.argsort(-_depth_key(clip)[tris].mean(axis=1), kind="stable")
             tris = tris[order]
         clip2, attrs2, tris2, parent = clip_triangles(clip, attrs, tris, W, H)
         if order is not None:
