@@ -86,3 +86,39 @@ def window_shift(mvp, dx_px, dy_px, width, height):
     m[0, 3] = 2 * dx_px / width
     m[1, 3] = 2 * dy_px / height
     return m @ mvp
+
+
+def checker_texture(n=32):
+    """Small RGBA test texture: checkerboard with colour ramps."""
+    y, x = np.mgrid[0:n, 0:n]
+    chk = ((x // 4 + y // 4) % 2).astype(float)
+    t = np.stack([0.2 + 0.6 * chk, x / (n - 1), y / (n - 1), np.ones_like(chk)], -1)
+    return np.clip(np.round(t * 255), 0, 255).astype(np.uint8)
+
+
+def golden_scenes():
+    """Small synthetic scenes in glref's .npz vocabulary (rendered once with llvmpipe)."""
+    quad_pos = np.array([[-1, 0, 1], [1, 0, 1], [1, 0, -1], [-1, 0, -1]], np.float32)
+    quad = dict(
+        positions=quad_pos, indices=np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
+        uv=np.array([[0, 2], [2, 2], [2, 0], [0, 0]], np.float32), texture=checker_texture(),
+        mvp=(perspective(np.radians(50), 96 / 64, 0.1, 20) @ look_at((0.3, 0.8, 1.6), (0, 0, -0.2))).astype(np.float32),
+        width=96, height=64, filter="linear", wrap="repeat", shading="unlit", cull="none",
+        clear=np.zeros(4, np.float32),
+    )
+    v, f = icosphere(3)
+    sphere = dict(
+        positions=v.astype(np.float32), normals=v.astype(np.float32), indices=f.astype(np.uint32),
+        colors=np.c_[0.5 + 0.5 * v, np.ones(len(v))].astype(np.float32),
+        mvp=(perspective(np.radians(45), 1.0, 0.1, 10) @ look_at((0.4, 0.5, 2.6), (0, 0, 0))).astype(np.float32),
+        width=96, height=96, shading="lambert", cull="back", light_dir=np.array([0.4, 0.6, 1.0], np.float32),
+        clear=np.zeros(4, np.float32),
+    )
+    g = np.array([[-4, 0, 3], [4, 0, 3], [4, 0, -30], [-4, 0, -30]], np.float32)
+    ground = dict(
+        positions=g, indices=np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
+        colors=np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0]], np.float32),
+        mvp=(perspective(np.radians(60), 80 / 60, 0.5, 25) @ look_at((0, 1, 0), (0, 0.5, -1))).astype(np.float32),
+        width=80, height=60, shading="unlit", cull="none", clear=np.zeros(4, np.float32),
+    )
+    return {"quad": quad, "sphere": sphere, "ground": ground}
