@@ -139,7 +139,7 @@ def propagation(asset, clip, methods=ROTATION_METHODS, n_times: int = 200, refer
 
     def sample(method):
         world = asset.scene.world_matrices(clip.sample_many(times, method))
-        return world[:, nodes, :3, 3], _mesh_positions(asset, world[vert_idx])
+        return world[:, nodes][..., :3, 3], _mesh_positions(asset, world[vert_idx])
 
     ref_origins, ref_verts = sample(reference)
     flat = ref_origins.reshape(-1, 3)
