@@ -63,7 +63,10 @@ def nice_ticks(lo: float, hi: float, n: int = 6) -> np.ndarray:
 
 
 def _log_ticks(lo: float, hi: float) -> np.ndarray:
-    return 10.0 ** np.arange(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+    """Powers of ten covering [lo, hi], every k-th decade so that at most 12 are labelled."""
+    a, b = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
+    k = max(1, -(-(b - a) // 11))
+    return 10.0 ** np.arange(a - (a % k), b + k, k)
 
 
 def _fmt(v: float) -> str:
