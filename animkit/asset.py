@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,7 +31,6 @@ __all__ = ["Asset", "load", "SUPPORTED_EXTENSIONS"]
 SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit"})
 
 
-@dataclass
 class Asset:
     """Everything :func:`load` decoded from one glTF file.
 
@@ -46,7 +44,9 @@ class Asset:
     default_scene : int
         Index into ``scenes`` (glTF ``scene``, or the ``scene=`` argument of :func:`load`).
     clips : list of Clip
-        One per glTF animation, in file order, over ``scene.rest_pose()``.
+        One per glTF animation, in file order, over ``scene.rest_pose()``.  Built from
+        ``animations`` on first access (the tracks are fully decoded and checked by
+        :func:`load`; only the samplers' set-up is deferred).
     animations : list of (str, list of Track)
         The raw tracks of each animation (what the clips are built from).
     meshes : list of Mesh
@@ -62,24 +62,44 @@ class Asset:
         ``extensionsUsed`` and the part of it animkit does not implement (ignored).
     warnings : list of str
         Every AnimkitWarning issued while loading.
+    default_material : Material
+        The spec's default material.
     """
 
-    path: str
-    scene: Scene
-    scenes: list
-    default_scene: int
-    clips: list
-    animations: list
-    meshes: list
-    materials: list
-    textures: list
-    images: list
-    cameras: list
-    skins: list
-    extensions_used: list
-    extensions_ignored: list
-    warnings: list = field(default_factory=list)
-    default_material: Material = DEFAULT_MATERIAL
+    def __init__(self, path: str, scene: Scene, scenes: list, default_scene: int, animations: list,
+                 meshes: list, materials: list, textures: list, images, cameras: list, skins: list,
+                 extensions_used: list, extensions_ignored: list, warnings: list | None = None):
+        self.path = path
+        self.scene = scene
+        self.scenes = scenes
+        self.default_scene = default_scene
+        self.animations = animations
+        self.meshes = meshes
+        self.materials = materials
+        self.textures = textures
+        self.images = images
+        self.cameras = cameras
+        self.skins = skins
+        self.extensions_used = extensions_used
+        self.extensions_ignored = extensions_ignored
+        self.warnings = [] if warnings is None else warnings
+        self.default_material = DEFAULT_MATERIAL
+        self._clips = None
+
+    @property
+    def clips(self) -> list:
+        if self._clips is None:
+            rest = self.scene.rest_pose()
+            self._clips = [Clip(name, tracks, rest) for name, tracks in self.animations]
+        return self._clips
+
+    @clips.setter
+    def clips(self, value: list) -> None:
+        self._clips = list(value)
+
+    def __repr__(self) -> str:
+        return (f"Asset({self.path!r}, {self.scene.n_nodes} nodes, {len(self.meshes)} meshes, "
+                f"{len(self.animations)} animations)")
 
     def material(self, index: int | None) -> Material:
         """``materials[index]``, or the default material for ``None``."""
@@ -149,10 +169,8 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
             raise GltfError("INVALID_INDEX", "/scenes", f"scene={scene_index} but the file has {len(scenes)} scene(s)")
         default_scene = scene_index
     animations = read_animations(doc, acc, scene, meshes, warn)
-    rest = scene.rest_pose()
-    clips = [Clip(name, tracks, rest) for name, tracks in animations]
-    return Asset(os.fspath(path), scene, scenes, default_scene, clips, animations, meshes, materials, textures,
-                 images, cameras, skins, used, ignored)
+    return Asset(os.fspath(path), scene, scenes, default_scene, animations, meshes, materials, textures, images,
+                 cameras, skins, used, ignored)
 
 
 def load(path, *, max_bytes: int = 2**31, scene: int | None = None) -> Asset:

@@ -2,9 +2,11 @@
 
     python3 benchmarks/bench_load.py [--repeat N]
 
-animkit decodes more than trimesh does here (all accessors, animations as tracks, skins,
-textures as RGBA arrays, the scene graph and clips); trimesh builds its Scene of meshes.
-Prints the median over repeats and the ratio animkit / trimesh (target <= 1.0).
+animkit decodes and checks more than trimesh does here (every accessor, animations as checked
+tracks, skins, cameras, the scene graph; image headers), trimesh builds its Scene of meshes.
+Both defer image pixel decoding (trimesh keeps lazy PIL images, animkit decodes on first
+access).  The "+clips" column also builds ``asset.clips`` (the samplers' set-up), which load
+defers to first access.  Prints medians over repeats and ratios animkit / trimesh (target <= 1).
 """
 
 from __future__ import annotations
@@ -20,15 +22,15 @@ import trimesh
 import animkit
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLES = [("CesiumMilkTruck", "glTF-Binary", ".glb"), ("Fox", "glTF-Binary", ".glb"),
-           ("CesiumMan", "glTF-Binary", ".glb"), ("MorphStressTest", "glTF-Binary", ".glb")]
+SAMPLES = ["CesiumMilkTruck", "Fox", "CesiumMan", "MorphStressTest"]
 FALLBACK_VARIANTS = ("glTF-Binary", "glTF", "glTF-Embedded")
 
 
 def find(name: str) -> Path | None:
-    for base in (ROOT / "tests" / "data", Path("/work/shared/gltf-samples")):
-        for variant in FALLBACK_VARIANTS:
-            ext = ".glb" if variant == "glTF-Binary" else ".gltf"
+    """The sample's GLB if any copy has one (tests/data first), else its .gltf."""
+    for variant in FALLBACK_VARIANTS:
+        ext = ".glb" if variant == "glTF-Binary" else ".gltf"
+        for base in (ROOT / "tests" / "data", Path("/work/shared/gltf-samples")):
             path = base / name / variant / f"{name}{ext}"
             if path.exists():
                 return path
@@ -47,23 +49,27 @@ def median_seconds(fn, repeat: int) -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    print(f"{'file':<44} {'animkit ms':>11} {'trimesh ms':>11} {'ratio':>7}")
-    ratios = []
-    for name, _, _ in SAMPLES:
+    print(f"{'file':<48} {'animkit ms':>10} {'+clips ms':>10} {'trimesh ms':>10} {'ratio':>6} {'+clips':>6}")
+    ratios, ratios_clips = [], []
+    for name in SAMPLES:
         path = find(name)
         if path is None:
-            print(f"{name:<44} {'missing':>11}")
+            print(f"{name:<48} {'missing':>10}")
             continue
         ours = median_seconds(lambda: animkit.load(path), args.repeat)
+        with_clips = median_seconds(lambda: animkit.load(path).clips, args.repeat)
         theirs = median_seconds(lambda: trimesh.load(str(path), force="scene"), args.repeat)
         ratios.append(ours / theirs)
+        ratios_clips.append(with_clips / theirs)
         label = str(path.relative_to(path.parents[2]))
-        print(f"{label:<44} {ours * 1e3:>11.2f} {theirs * 1e3:>11.2f} {ours / theirs:>7.2f}")
+        print(f"{label:<48} {ours * 1e3:>10.2f} {with_clips * 1e3:>10.2f} {theirs * 1e3:>10.2f} "
+              f"{ours / theirs:>6.2f} {with_clips / theirs:>6.2f}")
     if ratios:
-        print(f"{'geometric mean ratio':<44} {'':>11} {'':>11} {statistics.geometric_mean(ratios):>7.2f}")
+        print(f"{'geometric mean':<48} {'':>10} {'':>10} {'':>10} {statistics.geometric_mean(ratios):>6.2f} "
+              f"{statistics.geometric_mean(ratios_clips):>6.2f}")
     return 0
 
 

@@ -16,14 +16,17 @@ from ..scene.graph import Scene, node_depths
 from ..scene.skin import Skin
 from ..spatial import mat4
 from .accessors import Accessors
-from .schema import (MISSING, child, get_enum, get_index, get_indices, get_list, get_number, get_numbers, get_obj,
-                     get_str)
+from .schema import (MISSING, child, get_enum, get_index, get_index_list, get_indices, get_list, get_number,
+                     get_number_list, get_numbers, get_obj, get_str)
 
 __all__ = ["read_nodes", "read_scenes", "read_cameras", "read_skins", "UNIT_TOLERANCE"]
 
 #: Largest |‖q‖ - 1| accepted silently for a rotation; beyond it, renormalize and warn.
 UNIT_TOLERANCE = 1e-5
 _TRS_KEYS = ("translation", "rotation", "scale")
+_ZERO3 = [0.0, 0.0, 0.0]
+_ONE3 = [1.0, 1.0, 1.0]
+_IDENTITY_Q = [0.0, 0.0, 0.0, 1.0]
 
 
 def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> Scene:
@@ -41,15 +44,13 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
     """
     nodes = get_list(doc, "nodes", "")
     n = len(nodes)
-    translation = np.zeros((n, 3))
-    rotation = np.zeros((n, 4))
-    rotation[:, 3] = 1.0
-    scale = np.ones((n, 3))
-    matrix = np.tile(np.eye(4), (max(n, 0), 1, 1))
+    matrix = np.tile(np.eye(4), (n, 1, 1))
     has_matrix = np.zeros(n, dtype=bool)
     mesh = np.full(n, -1, dtype=np.int64)
     camera = np.full(n, -1, dtype=np.int64)
     skin = np.full(n, -1, dtype=np.int64)
+    # TRS as Python lists, converted once: per-node numpy calls would dominate for big scenes
+    t_list, r_list, s_list = [], [], []
     names = []
     weights = {}
     edge_parent, edge_child, edge_slot = [], [], []
@@ -58,10 +59,11 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
         if not isinstance(node, dict):
             raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
         names.append(get_str(node, "name", ptr, ""))
-        kids = get_indices(node, "children", ptr, n, "nodes")
-        edge_child.extend(kids.tolist())
-        edge_parent.extend([i] * len(kids))
-        edge_slot.extend(range(len(kids)))
+        if "children" in node:
+            kids = get_index_list(node, "children", ptr, n, "nodes")
+            edge_child.extend(kids)
+            edge_parent.extend([i] * len(kids))
+            edge_slot.extend(range(len(kids)))
         if "matrix" in node:
             if any(key in node for key in _TRS_KEYS):
                 raise GltfError("NODE_MATRIX_TRS", child(ptr, "matrix"),
@@ -72,14 +74,17 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
                                 f"expected an affine matrix (last row 0 0 0 1), found {m[3].tolist()}")
             matrix[i] = m
             has_matrix[i] = True
-        translation[i] = get_numbers(node, "translation", ptr, 3, translation[i])
-        rotation[i] = get_numbers(node, "rotation", ptr, 4, rotation[i], minimum=-1.0, maximum=1.0)
-        scale[i] = get_numbers(node, "scale", ptr, 3, scale[i])
-        mesh[i] = get_index(node, "mesh", ptr, len(meshes), "meshes", default=-1)
-        camera[i] = get_index(node, "camera", ptr, n_cameras, "cameras", default=-1)
-        skin[i] = get_index(node, "skin", ptr, n_skins, "skins", default=-1)
-        if skin[i] >= 0 and mesh[i] < 0:
-            raise GltfError("NODE_SKIN_NO_MESH", child(ptr, "skin"), "a node with a skin must have a mesh")
+        t_list.append(get_number_list(node, "translation", ptr, 3, _ZERO3))
+        r_list.append(get_number_list(node, "rotation", ptr, 4, _IDENTITY_Q, minimum=-1.0, maximum=1.0))
+        s_list.append(get_number_list(node, "scale", ptr, 3, _ONE3))
+        if "mesh" in node:
+            mesh[i] = get_index(node, "mesh", ptr, len(meshes), "meshes")
+        if "camera" in node:
+            camera[i] = get_index(node, "camera", ptr, n_cameras, "cameras")
+        if "skin" in node:
+            skin[i] = get_index(node, "skin", ptr, n_skins, "skins")
+            if mesh[i] < 0:
+                raise GltfError("NODE_SKIN_NO_MESH", child(ptr, "skin"), "a node with a skin must have a mesh")
         n_targets = meshes[mesh[i]].n_targets if mesh[i] >= 0 else 0
         if "weights" in node:
             w = get_list(node, "weights", ptr)
@@ -89,6 +94,9 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
             weights[i] = np.array(w, dtype=np.float64)
         elif n_targets:
             weights[i] = meshes[mesh[i]].weights.copy()
+    translation = np.array(t_list, dtype=np.float64).reshape(n, 3)
+    rotation = np.array(r_list, dtype=np.float64).reshape(n, 4)
+    scale = np.array(s_list, dtype=np.float64).reshape(n, 3)
 
     norms = np.linalg.norm(rotation, axis=1)
     if np.any(norms < 1e-12):

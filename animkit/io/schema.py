@@ -25,10 +25,12 @@ __all__ = [
     "get_int",
     "as_index",
     "get_index",
+    "get_index_list",
     "get_indices",
     "get_number",
     "get_str",
     "get_bool",
+    "get_number_list",
     "get_numbers",
     "get_enum",
 ]
@@ -122,11 +124,19 @@ def get_index(obj: dict, key: str, pointer: str, count: int, what: str, default=
     return as_index(_raw(obj, key, pointer, default), child(pointer, key), count, what)
 
 
+def get_index_list(obj: dict, key: str, pointer: str, count: int, what: str, default=(), *,
+                   min_items: int = 0) -> list:
+    """An array of indices into an array of ``count`` items, checked, as a list of int."""
+    items = get_list(obj, key, pointer, default, min_items=min_items)
+    if all(type(v) is int and 0 <= v < count for v in items):
+        return items
+    ptr = child(pointer, key)
+    return [as_index(v, child(ptr, k), count, what) for k, v in enumerate(items)]
+
+
 def get_indices(obj: dict, key: str, pointer: str, count: int, what: str, default=(), *, min_items: int = 0):
     """An array of indices into an array of ``count`` items, as an int64 array."""
-    items = get_list(obj, key, pointer, default, min_items=min_items)
-    ptr = child(pointer, key)
-    return np.array([as_index(v, child(ptr, k), count, what) for k, v in enumerate(items)], dtype=np.int64)
+    return np.array(get_index_list(obj, key, pointer, count, what, default, min_items=min_items), dtype=np.int64)
 
 
 def get_number(obj: dict, key: str, pointer: str, default=MISSING, *, minimum=None, maximum=None,
@@ -168,23 +178,34 @@ def get_bool(obj: dict, key: str, pointer: str, default=MISSING):
     return value
 
 
+def get_number_list(obj: dict, key: str, pointer: str, length: int, default=MISSING, *, minimum=None,
+                    maximum=None) -> list:
+    """A fixed-length array of finite numbers, checked, as the JSON list itself (or ``default``)."""
+    if key not in obj and default is not MISSING:
+        return default
+    value = _raw(obj, key, pointer, default)
+    # Plain Python checks: these arrays are short (3, 4 or 16 numbers) and numpy's per-call
+    # overhead would dominate.  type() (not isinstance) keeps booleans out.
+    if type(value) is not list or any(type(v) is not int and type(v) is not float for v in value):
+        raise GltfError("TYPE_MISMATCH", child(pointer, key),
+                        f"expected an array of {length} numbers, found {_found(value)}")
+    if len(value) != length:
+        raise GltfError("ARRAY_LENGTH_NOT_IN_LIST", child(pointer, key),
+                        f"expected {length} numbers, found {len(value)}")
+    for v in value:
+        if not math.isfinite(v):
+            raise GltfError("VALUE_NOT_IN_RANGE", child(pointer, key), "expected finite numbers")
+        if (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
+            raise GltfError("VALUE_NOT_IN_RANGE", child(pointer, key),
+                            f"expected numbers in [{minimum}, {maximum}], found {value}")
+    return value
+
+
 def get_numbers(obj: dict, key: str, pointer: str, length: int, default=MISSING, *, minimum=None,
                 maximum=None) -> np.ndarray:
     """A fixed-length array of finite numbers as a float64 array of shape ``(length,)``."""
-    if key not in obj and default is not MISSING:
-        return np.array(default, dtype=np.float64)
-    ptr = child(pointer, key)
-    value = _raw(obj, key, pointer, default)
-    if not isinstance(value, list) or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
-        raise GltfError("TYPE_MISMATCH", ptr, f"expected an array of {length} numbers, found {_found(value)}")
-    if len(value) != length:
-        raise GltfError("ARRAY_LENGTH_NOT_IN_LIST", ptr, f"expected {length} numbers, found {len(value)}")
-    arr = np.array(value, dtype=np.float64)
-    if not np.all(np.isfinite(arr)):
-        raise GltfError("VALUE_NOT_IN_RANGE", ptr, "expected finite numbers")
-    if (minimum is not None and np.any(arr < minimum)) or (maximum is not None and np.any(arr > maximum)):
-        raise GltfError("VALUE_NOT_IN_RANGE", ptr, f"expected numbers in [{minimum}, {maximum}], found {value}")
-    return arr
+    return np.array(get_number_list(obj, key, pointer, length, default, minimum=minimum, maximum=maximum),
+                    dtype=np.float64)
 
 
 def get_enum(obj: dict, key: str, pointer: str, allowed, default=MISSING):

@@ -96,9 +96,10 @@ class Scene:
         if on_cycle.any():
             raise ValueError(f"parent array has a cycle through node {int(np.flatnonzero(on_cycle)[0])}")
         order = np.argsort(depth, kind="stable")
-        counts = np.bincount(depth, minlength=1) if self.n_nodes else np.zeros(0, dtype=np.int64)
+        ends = np.cumsum(np.bincount(depth)).tolist() if self.n_nodes else []
         self.depth = _frozen(depth)
-        self.levels = [_frozen(lvl) for lvl in np.split(order, np.cumsum(counts)[:-1])] if self.n_nodes else []
+        order.flags.writeable = False
+        self.levels = [order[a:b] for a, b in zip([0] + ends[:-1], ends)]
         self._matrix_nodes = np.flatnonzero(self.has_matrix)
         self._rest_local = None
         self._rest_world = None
