@@ -4,8 +4,9 @@
 
 Scenes (``/work/shared/tools/glref/scenes.py``, or $GLREF_DIR/scenes.py): a full-screen
 bilinear-textured quad at 1280x720, an 81,920-triangle icosphere with per-pixel Lambert at
-1280x720, and a 1,000,000-triangle wavy sheet at 1920x1080.  For each: JIT compile time (first
-call in a fresh process, with and without numba's on-disk cache), warm ms/frame with 1 thread
+1280x720, and a 1,000,000-triangle wavy sheet at 1920x1080.  Once: JIT compile time (first call
+in a fresh process with an empty numba cache).  For each scene: the first frame in a fresh
+process with numba's on-disk cache, warm ms/frame (median) with 1 thread
 and with all threads, peak Python-heap memory of one frame (tracemalloc, NumPy buffers
 included), pixel agreement with llvmpipe (identical coverage and colour within 1/255), and
 llvmpipe's draw+read colour+depth time with LP_NUM_THREADS=0 (one core) and default threads,
@@ -154,17 +155,19 @@ def main():
         [sys.executable, os.path.join(GLREF_DIR, "glref.py"), "info"], capture_output=True).returncode == 0
     nt = numba.config.NUMBA_NUM_THREADS
     print(f"numba threads available: {nt}; glref: {'yes' if have_glref else 'no'}")
+    first = os.path.join(scenes, a.only.split(",")[0] + ".npz")
+    print(f"JIT compile, first frame in a fresh process with an empty numba cache: "
+          f"{compile_time(first, fresh_cache=True):.1f} s", flush=True)
     for name in a.only.split(","):
         path = os.path.join(scenes, name + ".npz")
         kw = scene_kwargs(load_scene(path))
-        jit_cold = compile_time(path, fresh_cache=True)
         jit_warm = compile_time(path, fresh_cache=False)
         t1 = time_frames(kw, a.frames, 1)
         tn = time_frames(kw, a.frames, nt)
         mem = peak_memory(kw)
         line = (f"{name:7s} {len(kw['indices']):8d} tris {kw['width']}x{kw['height']}: "
-                f"1 thread {t1:8.2f} ms | {nt} threads {tn:8.2f} ms | first frame cold-JIT {jit_cold:5.1f} s, "
-                f"cached {jit_warm:5.2f} s | peak {mem:6.1f} MiB")
+                f"1 thread {t1:8.2f} ms | {nt} threads {tn:8.2f} ms | first frame (cached JIT, with imports) "
+                f"{jit_warm:5.2f} s | peak {mem:6.1f} MiB")
         if have_glref:
             g = glref_bench(path, a.frames)
             ref = glref_render(path)

@@ -109,6 +109,193 @@ def _persp(b1, b2, iw0, iw1, iw2):
     return b1 * iw1 / iw, b2 * iw2 / iw
 
 
+@njit(cache=True)
+def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
+               attrs, tri_light, tex, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf, idbuf,
+               countbuf):
+    shading, interp, dmode, amode = iopt[I_SHADING], iopt[I_INTERP], iopt[I_DEPTH], iopt[I_ALPHA]
+    filt, wrap_s, wrap_t = iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
+    oc, ou, on, ol = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_OFF_LIGHT]
+    has_tex, want_uv, want_ids, want_count = iopt[I_HAS_TEX], iopt[I_WANT_UV], iopt[I_WANT_IDS], iopt[I_WANT_COUNT]
+    tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT]
+    height = color.shape[0]
+    width = color.shape[1]
+    br, bg, bb, ba = fopt[F_BASE], fopt[F_BASE + 1], fopt[F_BASE + 2], fopt[F_BASE + 3]
+    lx, ly, lz = fopt[F_LIGHT], fopt[F_LIGHT + 1], fopt[F_LIGHT + 2]
+    hx, hy, hz = fopt[F_HALF], fopt[F_HALF + 1], fopt[F_HALF + 2]
+    ambient, diffuse, specular, shininess = fopt[F_AMBIENT], fopt[F_DIFFUSE], fopt[F_SPECULAR], fopt[F_SHININESS]
+    cutoff = fopt[F_CUTOFF]
+    write_depth = amode != 3
+    tx0 = (k % tiles_x) * tile
+    ty0 = (k // tiles_x) * tile
+    tx1 = min(tx0 + tile, width) - 1
+    ty1 = min(ty0 + tile, color.shape[0]) - 1
+    for s in range(tile_start[k], tile_start[k + 1]):
+        t = tile_tris[s]
+        v0 = tris[t, 0]
+        v1 = tris[t, 1]
+        v2 = tris[t, 2]
+        if swap[t]:
+            v1, v2 = v2, v1
+        X0, Y0, X1, Y1, X2, Y2 = fx[v0], fy[v0], fx[v1], fy[v1], fx[v2], fy[v2]
+        x0, y0 = wx[v0], wy[v0]
+        ex1, ey1 = wx[v1] - x0, wy[v1] - y0
+        ex2, ey2 = wx[v2] - x0, wy[v2] - y0
+        det = ex1 * ey2 - ex2 * ey1
+        if det == 0.0:
+            # Float positions collapsed although the snapped ones did not: use those.
+            x0, y0 = X0 / _ONE, Y0 / _ONE
+            ex1, ey1 = (X1 - X0) / _ONE, (Y1 - Y0) / _ONE
+            ex2, ey2 = (X2 - X0) / _ONE, (Y2 - Y0) / _ONE
+            det = ex1 * ey2 - ex2 * ey1
+        # Screen-space barycentrics of v1 and v2 as planes in (x - x0, y - y0).
+        b1x, b1y = ey2 / det, -ex2 / det
+        b2x, b2y = -ey1 / det, ex1 / det
+        d0 = dval[v0]
+        dd1, dd2 = dval[v1] - d0, dval[v2] - d0
+        z0 = wz[v0]
+        dz1, dz2 = wz[v1] - z0, wz[v2] - z0
+        iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
+        p = parent[t]
+        fl_d = tri_light[p, 0] if shading == 1 else 0.0
+        fl_s = tri_light[p, 1] if shading == 1 else 0.0
+        # Attribute values at v0 and differences to v1, v2, hoisted out of the pixels.
+        cr0 = cg0 = cb0 = ca0 = cr1 = cg1 = cb1 = ca1 = cr2 = cg2 = cb2 = ca2 = 0.0
+        u0 = u1 = u2 = t0 = t1 = t2 = 0.0
+        n0x = n0y = n0z = n1x = n1y = n1z = n2x = n2y = n2z = 0.0
+        g0d = g1d = g2d = g0s = g1s = g2s = 0.0
+        if oc >= 0:
+            cr0, cg0, cb0, ca0 = attrs[v0, oc], attrs[v0, oc + 1], attrs[v0, oc + 2], attrs[v0, oc + 3]
+            cr1, cg1, cb1, ca1 = attrs[v1, oc] - cr0, attrs[v1, oc + 1] - cg0, attrs[v1, oc + 2] - cb0, attrs[v1, oc + 3] - ca0
+            cr2, cg2, cb2, ca2 = attrs[v2, oc] - cr0, attrs[v2, oc + 1] - cg0, attrs[v2, oc + 2] - cb0, attrs[v2, oc + 3] - ca0
+        if ou >= 0:
+            u0, t0 = attrs[v0, ou], attrs[v0, ou + 1]
+            u1, t1 = attrs[v1, ou] - u0, attrs[v1, ou + 1] - t0
+            u2, t2 = attrs[v2, ou] - u0, attrs[v2, ou + 1] - t0
+        if on >= 0:
+            n0x, n0y, n0z = attrs[v0, on], attrs[v0, on + 1], attrs[v0, on + 2]
+            n1x, n1y, n1z = attrs[v1, on] - n0x, attrs[v1, on + 1] - n0y, attrs[v1, on + 2] - n0z
+            n2x, n2y, n2z = attrs[v2, on] - n0x, attrs[v2, on + 1] - n0y, attrs[v2, on + 2] - n0z
+        if ol >= 0:
+            g0d, g0s = attrs[v0, ol], attrs[v0, ol + 1]
+            g1d, g1s = attrs[v1, ol] - g0d, attrs[v1, ol + 1] - g0s
+            g2d, g2s = attrs[v2, ol] - g0d, attrs[v2, ol + 1] - g0s
+        ya = max(int(bbox[t, 2]), ty0)
+        yb = min(int(bbox[t, 3]), ty1)
+        bx0 = max(int(bbox[t, 0]), 0)
+        bx1 = int(bbox[t, 1])
+        for py in range(ya, yb + 1):
+            c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
+            c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
+            c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
+            lo, hi = _span(c0, a0, bx0, bx1)
+            lo, hi = _span(c1, a1, lo, hi)
+            lo, hi = _span(c2, a2, lo, hi)
+            if lo > hi:
+                continue
+            row_lo, row_hi = lo, hi
+            lo = max(lo, tx0)
+            hi = min(hi, tx1)
+            fy_ = py + 0.5 - y0
+            row = height - 1 - py
+            for px in range(lo, hi + 1):
+                fx_ = px + 0.5 - x0
+                b1 = b1x * fx_ + b1y * fy_
+                b2 = b2x * fx_ + b2y * fy_
+                if want_count:
+                    countbuf[row, px] += 1
+                if dmode == 1:
+                    d = np.float32(1.0 / (iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)))
+                else:
+                    d = np.float32(d0 + b1 * dd1 + b2 * dd2)
+                    if dmode == 0:
+                        d = min(max(d, np.float32(0.0)), np.float32(1.0))
+                    else:
+                        d = min(max(d, np.float32(-1.0)), np.float32(0.0))
+                if not d < depth[row, px]:
+                    continue
+                if interp == 0:
+                    q1, q2 = _persp(b1, b2, iw0, iw1, iw2)
+                elif interp == 1:
+                    q1, q2 = b1, b2
+                else:
+                    # Quake-style spans: exact at the row's ends and at every 16th
+                    # column, linear in between.
+                    sl = max(row_lo, px - px % 16)
+                    sr = min(row_hi, px - px % 16 + 16)
+                    fl = sl + 0.5 - x0
+                    l1, l2 = _persp(b1x * fl + b1y * fy_, b2x * fl + b2y * fy_, iw0, iw1, iw2)
+                    if sr == sl:
+                        q1, q2 = l1, l2
+                    else:
+                        fr = sr + 0.5 - x0
+                        r1, r2 = _persp(b1x * fr + b1y * fy_, b2x * fr + b2y * fy_, iw0, iw1, iw2)
+                        f = (px - sl) / (sr - sl)
+                        q1, q2 = l1 + f * (r1 - l1), l2 + f * (r2 - l2)
+                cr, cg, cb, ca = br, bg, bb, ba
+                if oc >= 0:
+                    cr *= cr0 + q1 * cr1 + q2 * cr2
+                    cg *= cg0 + q1 * cg1 + q2 * cg2
+                    cb *= cb0 + q1 * cb1 + q2 * cb2
+                    ca *= ca0 + q1 * ca1 + q2 * ca2
+                u = u0 + q1 * u1 + q2 * u2
+                v = t0 + q1 * t1 + q2 * t2
+                if has_tex:
+                    sr_, sg_, sb_, sa_ = sample(tex, lut, u, v, filt, wrap_s, wrap_t)
+                    cr *= sr_
+                    cg *= sg_
+                    cb *= sb_
+                    ca *= sa_
+                if shading != 0:
+                    if shading == 1:
+                        dif, spec = fl_d, fl_s
+                    elif shading == 2:
+                        dif = g0d + q1 * g1d + q2 * g2d
+                        spec = g0s + q1 * g1s + q2 * g2s
+                    else:
+                        nx = n0x + q1 * n1x + q2 * n2x
+                        ny = n0y + q1 * n1y + q2 * n2y
+                        nz = n0z + q1 * n1z + q2 * n2z
+                        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                        ndl = 0.0
+                        ndh = 0.0
+                        if nn > 0.0:
+                            ndl = (nx * lx + ny * ly + nz * lz) / nn
+                            ndh = (nx * hx + ny * hy + nz * hz) / nn
+                        dif = ambient + diffuse * max(ndl, 0.0)
+                        spec = 0.0
+                        if shading == 4 and ndl > 0.0:
+                            spec = specular * max(ndh, 0.0) ** shininess
+                    cr = cr * dif + spec
+                    cg = cg * dif + spec
+                    cb = cb * dif + spec
+                if amode == 2:
+                    if ca < cutoff:
+                        continue
+                    ca = 1.0
+                elif amode == 1:
+                    ca = 1.0
+                if amode == 3:
+                    k1 = 1.0 - ca
+                    cr = cr * ca + out_lut[color[row, px, 0]] * k1
+                    cg = cg * ca + out_lut[color[row, px, 1]] * k1
+                    cb = cb * ca + out_lut[color[row, px, 2]] * k1
+                    ca = ca + color[row, px, 3] * (1.0 / 255.0) * k1
+                color[row, px, 0] = _store(cr, srgb_out)
+                color[row, px, 1] = _store(cg, srgb_out)
+                color[row, px, 2] = _store(cb, srgb_out)
+                color[row, px, 3] = _store(ca, 0)
+                if write_depth:
+                    depth[row, px] = d
+                    if dmode != 0:
+                        zbuf[row, px] = min(max(np.float32(z0 + b1 * dz1 + b2 * dz2), np.float32(0.0)), np.float32(1.0))
+                if want_uv:
+                    uvbuf[row, px, 0] = u
+                    uvbuf[row, px, 1] = v
+                if want_ids:
+                    idbuf[row, px] = p + 1
+
+
 @njit(cache=True, parallel=True)
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                  fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, lut, iopt, fopt,
@@ -156,189 +343,11 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
     n_workers : int
         Work items the tiles are dealt to, round robin (the number of threads).
     """
-    shading, interp, dmode, amode = iopt[I_SHADING], iopt[I_INTERP], iopt[I_DEPTH], iopt[I_ALPHA]
-    filt, wrap_s, wrap_t = iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
-    oc, ou, on, ol = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_OFF_LIGHT]
-    has_tex, want_uv, want_ids, want_count = iopt[I_HAS_TEX], iopt[I_WANT_UV], iopt[I_WANT_IDS], iopt[I_WANT_COUNT]
-    tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT]
-    height = color.shape[0]
-    width = color.shape[1]
     n_tiles = tile_start.shape[0] - 1
-    br, bg, bb, ba = fopt[F_BASE], fopt[F_BASE + 1], fopt[F_BASE + 2], fopt[F_BASE + 3]
-    lx, ly, lz = fopt[F_LIGHT], fopt[F_LIGHT + 1], fopt[F_LIGHT + 2]
-    hx, hy, hz = fopt[F_HALF], fopt[F_HALF + 1], fopt[F_HALF + 2]
-    ambient, diffuse, specular, shininess = fopt[F_AMBIENT], fopt[F_DIFFUSE], fopt[F_SPECULAR], fopt[F_SHININESS]
-    cutoff = fopt[F_CUTOFF]
-    write_depth = amode != 3
     for worker in prange(n_workers):
         # Round-robin tiles over workers: neighbouring tiles (similar load) go to different
         # threads, and each tile still belongs to exactly one of them.
         for k in range(worker, n_tiles, n_workers):
-            tx0 = (k % tiles_x) * tile
-            ty0 = (k // tiles_x) * tile
-            tx1 = min(tx0 + tile, width) - 1
-            ty1 = min(ty0 + tile, color.shape[0]) - 1
-            for s in range(tile_start[k], tile_start[k + 1]):
-                t = tile_tris[s]
-                v0 = tris[t, 0]
-                v1 = tris[t, 1]
-                v2 = tris[t, 2]
-                if swap[t]:
-                    v1, v2 = v2, v1
-                X0, Y0, X1, Y1, X2, Y2 = fx[v0], fy[v0], fx[v1], fy[v1], fx[v2], fy[v2]
-                x0, y0 = wx[v0], wy[v0]
-                ex1, ey1 = wx[v1] - x0, wy[v1] - y0
-                ex2, ey2 = wx[v2] - x0, wy[v2] - y0
-                det = ex1 * ey2 - ex2 * ey1
-                if det == 0.0:
-                    # Float positions collapsed although the snapped ones did not: use those.
-                    x0, y0 = X0 / _ONE, Y0 / _ONE
-                    ex1, ey1 = (X1 - X0) / _ONE, (Y1 - Y0) / _ONE
-                    ex2, ey2 = (X2 - X0) / _ONE, (Y2 - Y0) / _ONE
-                    det = ex1 * ey2 - ex2 * ey1
-                # Screen-space barycentrics of v1 and v2 as planes in (x - x0, y - y0).
-                b1x, b1y = ey2 / det, -ex2 / det
-                b2x, b2y = -ey1 / det, ex1 / det
-                d0 = dval[v0]
-                dd1, dd2 = dval[v1] - d0, dval[v2] - d0
-                z0 = wz[v0]
-                dz1, dz2 = wz[v1] - z0, wz[v2] - z0
-                iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
-                p = parent[t]
-                fl_d = tri_light[p, 0] if shading == 1 else 0.0
-                fl_s = tri_light[p, 1] if shading == 1 else 0.0
-                # Attribute values at v0 and differences to v1, v2, hoisted out of the pixels.
-                cr0 = cg0 = cb0 = ca0 = cr1 = cg1 = cb1 = ca1 = cr2 = cg2 = cb2 = ca2 = 0.0
-                u0 = u1 = u2 = t0 = t1 = t2 = 0.0
-                n0x = n0y = n0z = n1x = n1y = n1z = n2x = n2y = n2z = 0.0
-                g0d = g1d = g2d = g0s = g1s = g2s = 0.0
-                if oc >= 0:
-                    cr0, cg0, cb0, ca0 = attrs[v0, oc], attrs[v0, oc + 1], attrs[v0, oc + 2], attrs[v0, oc + 3]
-                    cr1, cg1, cb1, ca1 = attrs[v1, oc] - cr0, attrs[v1, oc + 1] - cg0, attrs[v1, oc + 2] - cb0, attrs[v1, oc + 3] - ca0
-                    cr2, cg2, cb2, ca2 = attrs[v2, oc] - cr0, attrs[v2, oc + 1] - cg0, attrs[v2, oc + 2] - cb0, attrs[v2, oc + 3] - ca0
-                if ou >= 0:
-                    u0, t0 = attrs[v0, ou], attrs[v0, ou + 1]
-                    u1, t1 = attrs[v1, ou] - u0, attrs[v1, ou + 1] - t0
-                    u2, t2 = attrs[v2, ou] - u0, attrs[v2, ou + 1] - t0
-                if on >= 0:
-                    n0x, n0y, n0z = attrs[v0, on], attrs[v0, on + 1], attrs[v0, on + 2]
-                    n1x, n1y, n1z = attrs[v1, on] - n0x, attrs[v1, on + 1] - n0y, attrs[v1, on + 2] - n0z
-                    n2x, n2y, n2z = attrs[v2, on] - n0x, attrs[v2, on + 1] - n0y, attrs[v2, on + 2] - n0z
-                if ol >= 0:
-                    g0d, g0s = attrs[v0, ol], attrs[v0, ol + 1]
-                    g1d, g1s = attrs[v1, ol] - g0d, attrs[v1, ol + 1] - g0s
-                    g2d, g2s = attrs[v2, ol] - g0d, attrs[v2, ol + 1] - g0s
-                ya = max(int(bbox[t, 2]), ty0)
-                yb = min(int(bbox[t, 3]), ty1)
-                bx0 = max(int(bbox[t, 0]), 0)
-                bx1 = int(bbox[t, 1])
-                for py in range(ya, yb + 1):
-                    c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
-                    c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
-                    c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
-                    lo, hi = _span(c0, a0, bx0, bx1)
-                    lo, hi = _span(c1, a1, lo, hi)
-                    lo, hi = _span(c2, a2, lo, hi)
-                    if lo > hi:
-                        continue
-                    row_lo, row_hi = lo, hi
-                    lo = max(lo, tx0)
-                    hi = min(hi, tx1)
-                    fy_ = py + 0.5 - y0
-                    row = height - 1 - py
-                    for px in range(lo, hi + 1):
-                        fx_ = px + 0.5 - x0
-                        b1 = b1x * fx_ + b1y * fy_
-                        b2 = b2x * fx_ + b2y * fy_
-                        if want_count:
-                            countbuf[row, px] += 1
-                        if dmode == 1:
-                            d = np.float32(1.0 / (iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)))
-                        else:
-                            d = np.float32(d0 + b1 * dd1 + b2 * dd2)
-                            if dmode == 0:
-                                d = min(max(d, np.float32(0.0)), np.float32(1.0))
-                            else:
-                                d = min(max(d, np.float32(-1.0)), np.float32(0.0))
-                        if not d < depth[row, px]:
-                            continue
-                        if interp == 0:
-                            q1, q2 = _persp(b1, b2, iw0, iw1, iw2)
-                        elif interp == 1:
-                            q1, q2 = b1, b2
-                        else:
-                            # Quake-style spans: exact at the row's ends and at every 16th
-                            # column, linear in between.
-                            sl = max(row_lo, px - px % 16)
-                            sr = min(row_hi, px - px % 16 + 16)
-                            fl = sl + 0.5 - x0
-                            l1, l2 = _persp(b1x * fl + b1y * fy_, b2x * fl + b2y * fy_, iw0, iw1, iw2)
-                            if sr == sl:
-                                q1, q2 = l1, l2
-                            else:
-                                fr = sr + 0.5 - x0
-                                r1, r2 = _persp(b1x * fr + b1y * fy_, b2x * fr + b2y * fy_, iw0, iw1, iw2)
-                                f = (px - sl) / (sr - sl)
-                                q1, q2 = l1 + f * (r1 - l1), l2 + f * (r2 - l2)
-                        cr, cg, cb, ca = br, bg, bb, ba
-                        if oc >= 0:
-                            cr *= cr0 + q1 * cr1 + q2 * cr2
-                            cg *= cg0 + q1 * cg1 + q2 * cg2
-                            cb *= cb0 + q1 * cb1 + q2 * cb2
-                            ca *= ca0 + q1 * ca1 + q2 * ca2
-                        u = u0 + q1 * u1 + q2 * u2
-                        v = t0 + q1 * t1 + q2 * t2
-                        if has_tex:
-                            sr_, sg_, sb_, sa_ = sample(tex, lut, u, v, filt, wrap_s, wrap_t)
-                            cr *= sr_
-                            cg *= sg_
-                            cb *= sb_
-                            ca *= sa_
-                        if shading != 0:
-                            if shading == 1:
-                                dif, spec = fl_d, fl_s
-                            elif shading == 2:
-                                dif = g0d + q1 * g1d + q2 * g2d
-                                spec = g0s + q1 * g1s + q2 * g2s
-                            else:
-                                nx = n0x + q1 * n1x + q2 * n2x
-                                ny = n0y + q1 * n1y + q2 * n2y
-                                nz = n0z + q1 * n1z + q2 * n2z
-                                nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-                                ndl = 0.0
-                                ndh = 0.0
-                                if nn > 0.0:
-                                    ndl = (nx * lx + ny * ly + nz * lz) / nn
-                                    ndh = (nx * hx + ny * hy + nz * hz) / nn
-                                dif = ambient + diffuse * max(ndl, 0.0)
-                                spec = 0.0
-                                if shading == 4 and ndl > 0.0:
-                                    spec = specular * max(ndh, 0.0) ** shininess
-                            cr = cr * dif + spec
-                            cg = cg * dif + spec
-                            cb = cb * dif + spec
-                        if amode == 2:
-                            if ca < cutoff:
-                                continue
-                            ca = 1.0
-                        elif amode == 1:
-                            ca = 1.0
-                        if amode == 3:
-                            k1 = 1.0 - ca
-                            cr = cr * ca + out_lut[color[row, px, 0]] * k1
-                            cg = cg * ca + out_lut[color[row, px, 1]] * k1
-                            cb = cb * ca + out_lut[color[row, px, 2]] * k1
-                            ca = ca + color[row, px, 3] * (1.0 / 255.0) * k1
-                        color[row, px, 0] = _store(cr, srgb_out)
-                        color[row, px, 1] = _store(cg, srgb_out)
-                        color[row, px, 2] = _store(cb, srgb_out)
-                        color[row, px, 3] = _store(ca, 0)
-                        if write_depth:
-                            depth[row, px] = d
-                            if dmode != 0:
-                                zbuf[row, px] = min(max(np.float32(z0 + b1 * dz1 + b2 * dz2), np.float32(0.0)), np.float32(1.0))
-                        if want_uv:
-                            uvbuf[row, px, 0] = u
-                            uvbuf[row, px, 1] = v
-                        if want_ids:
-                            idbuf[row, px] = p + 1
+            _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w,
+                       dval, attrs, tri_light, tex, lut, iopt, fopt, color, out_lut, depth, zbuf,
+                       uvbuf, idbuf, countbuf)

@@ -122,7 +122,8 @@ def prepare_texture(texture, srgb=False):
 
 @njit(cache=True, inline="always")
 def _wrap(i, n, mode):
-    if 0 <= i < n:
+    # Small helpers are inlined: a numba call costs more than the work here.
+    if i >= 0 and i < n:
         return i
     if mode == 0:
         return i % n
@@ -137,7 +138,7 @@ def _ch(p, c):
     return (p >> np.uint32(8 * c)) & np.uint32(255)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
     """Sample a prepared texture at one glTF texture coordinate.
 
