@@ -1,0 +1,358 @@
+"""``animkit lint``: quaternion hygiene of a glTF file's rotation keys, and ``--fix``.
+
+>>> animkit lint tests/data/AnimatedCube/glTF/AnimatedCube.gltf                 # doctest: +SKIP
+>>> animkit lint AnimatedCube.gltf --fix -o AnimatedCube_fixed.glb               # doctest: +SKIP
+
+The keys are read raw, as the accessors store them (:class:`animkit.io.accessors.Accessors`,
+normalized integers decoded by the spec's formulas), before the loader renormalizes anything.
+Findings, per rotation channel:
+
+``KEY_SIGN_FLIP``
+    Consecutive keys with ``q·r < 0``.  As stored they span ``2 acos(q·r) > 180°``; glTF's
+    shortest-arc slerp negates ``r`` and turns ``360°`` minus that, about the opposite axis.
+    The message gives both turns (angle and axis in the parent frame).
+``HALF_TURN_SPAN``
+    Consecutive keys whose shortest rotation is within :data:`HALF_TURN_TOLERANCE_DEG` of
+    180° (``|q·r| ≈ 0``): the direction of the turn is decided by rounding noise in the keys
+    (AnimatedCube's keys have ``q·r = -4.4e-8``); one more key in between makes it definite.
+``NON_UNIT_KEY``
+    ``| |q| - 1 |`` above the loader's tolerance (it renormalizes them with a warning).
+``TANGENT_OFF_SPHERE``
+    CUBICSPLINE in/out tangents with a component along their key, ``|q·a| / |a|`` above
+    :data:`TANGENT_TOLERANCE`: the derivative of a curve of unit quaternions is orthogonal to
+    it, so such tangents pull the Hermite curve off the sphere (the spec then renormalizes).
+
+``--fix -o OUT`` writes a corrected copy: the keys of every LINEAR and STEP rotation sampler
+with a sign flip are sign-aligned (each key's sign chosen against the previous one) and
+normalized.  Slerp, nlerp, squad and Euler all take the shortest arc, so the copy samples to
+the same poses up to quaternion sign.  CUBICSPLINE keys are reported, never changed (a sign
+change there moves the curve).  The copy is self-contained: all buffers are merged into one
+(the GLB BIN chunk for ``.glb``, a ``data:`` URI for ``.gltf``) and external images are
+embedded in buffer views; the fixed keys go to new float accessors.  It is written atomically
+(temporary file, then ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import base64
+import copy
+import json
+import os
+import struct
+import warnings
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import AnimkitWarning
+from ..io.accessors import Accessors
+from ..io.container import BUFFER_MIME_TYPES, IMAGE_MIME_TYPES, Budget, read_container, read_uri
+from ..io.nodes import UNIT_TOLERANCE
+from ..spatial import quat
+from . import resolve_file
+from .report import write_atomic
+
+__all__ = ["Finding", "RotationChannel", "lint", "fix", "add_arguments", "run",
+           "HALF_TURN_TOLERANCE_DEG", "TANGENT_TOLERANCE"]
+
+#: Shortest-arc spans this close to 180° (degrees) are reported as HALF_TURN_SPAN.
+HALF_TURN_TOLERANCE_DEG = 0.01
+#: Largest accepted ``|q·a| / |a|`` of a CUBICSPLINE tangent ``a`` at unit key ``q``.
+TANGENT_TOLERANCE = 1e-4
+_MAX_BYTES = 2**31
+
+
+@dataclass
+class Finding:
+    """One lint finding.
+
+    Attributes
+    ----------
+    code : str
+        ``KEY_SIGN_FLIP``, ``HALF_TURN_SPAN``, ``NON_UNIT_KEY`` or ``TANGENT_OFF_SPHERE``.
+    pointer : str
+        JSON pointer of the channel (``/animations/0/channels/1``).
+    node : int
+        Target node index.
+    key : int
+        Key index (the second key of a pair for span findings).
+    message : str
+    fixable : bool
+        Whether ``--fix`` corrects it (sign flips of LINEAR and STEP samplers).
+    """
+
+    code: str
+    pointer: str
+    node: int
+    key: int
+    message: str
+    fixable: bool = False
+
+
+@dataclass
+class RotationChannel:
+    """Raw keys of one rotation channel.
+
+    Attributes
+    ----------
+    pointer : str
+    node : int
+    sampler_pointer : str
+    output : int
+        Output accessor index.
+    interpolation : str
+    times : ndarray, shape (K,)
+    values : ndarray, shape (K, 4) or (K, 3, 4)
+        As stored (CUBICSPLINE: in-tangent, value, out-tangent per key), x y z w.
+    """
+
+    pointer: str
+    node: int
+    sampler_pointer: str
+    output: int
+    interpolation: str
+    times: np.ndarray
+    values: np.ndarray
+
+
+def _read(path):
+    budget = Budget(_MAX_BYTES)
+    container = read_container(os.fspath(path), budget)
+    return container, Accessors(container, budget), budget
+
+
+def rotation_channels(container, acc) -> list[RotationChannel]:
+    """Every rotation channel of the document with its raw key values."""
+    out = []
+    for a, anim in enumerate(container.document.get("animations", [])):
+        samplers = anim.get("samplers", [])
+        for c, channel in enumerate(anim.get("channels", [])):
+            target = channel.get("target", {})
+            if target.get("path") != "rotation" or "node" not in target:
+                continue
+            s = channel["sampler"]
+            sampler = samplers[s]
+            sptr = f"/animations/{a}/samplers/{s}"
+            interpolation = sampler.get("interpolation", "LINEAR")
+            times = np.asarray(acc.read(sampler["input"], f"{sptr}/input"), dtype=np.float64)
+            values = np.asarray(acc.read(sampler["output"], f"{sptr}/output"), dtype=np.float64)
+            values = values.reshape((-1, 3, 4) if interpolation == "CUBICSPLINE" else (-1, 4))
+            out.append(RotationChannel(f"/animations/{a}/channels/{c}", int(target["node"]), sptr,
+                                       int(sampler["output"]), interpolation, times, values))
+    return out
+
+
+def _turn_text(q) -> str:
+    """``angle° about (axis)`` of a relative rotation as stored: angle ``2 atan2(|v|, w)`` in [0°, 360°]."""
+    v = q[:3]
+    n = float(np.linalg.norm(v))
+    axis = v / n if n > 0 else np.array([1.0, 0.0, 0.0])
+    angle = np.degrees(2.0 * np.arctan2(n, q[3]))
+    # + 0.0 turns -0 into 0 in the printed axis.
+    return f"{angle:.9g}° about ({axis[0] + 0.0:.3g}, {axis[1] + 0.0:.3g}, {axis[2] + 0.0:.3g})"
+
+
+def _channel_findings(ch: RotationChannel) -> list[Finding]:
+    keys = ch.values[:, 1] if ch.interpolation == "CUBICSPLINE" else ch.values
+    where = f"{ch.pointer} (node {ch.node}, {ch.interpolation})"
+    found = []
+    norms = np.linalg.norm(keys, axis=-1)
+    for k in np.flatnonzero(np.abs(norms - 1.0) > UNIT_TOLERANCE):
+        found.append(Finding("NON_UNIT_KEY", ch.pointer, ch.node, int(k),
+                             f"{where}: key {k} has norm {norms[k]:.8g}; the loader renormalizes it",
+                             ch.interpolation != "CUBICSPLINE"))
+    unit = keys / np.where(norms > 0, norms, 1.0)[:, None]
+    q, r = unit[:-1], unit[1:]
+    dot = np.einsum("ij,ij->i", q, r)
+    # Shortest-arc angle of each span, accurate near 180° (where acos is not).
+    shortest = quat.angle(q, r)
+    half = np.abs(shortest - np.pi) <= np.radians(HALF_TURN_TOLERANCE_DEG)
+    for k in np.flatnonzero(dot < 0):
+        stored = quat.mul(quat.conj(q[k]), r[k])
+        taken = quat.mul(quat.conj(q[k]), -r[k])
+        effect = {"LINEAR": "shortest-arc slerp negates key " + str(k + 1),
+                  "STEP": "STEP holds each key (no visible effect), but blending or resampling negates it",
+                  "CUBICSPLINE": "the Hermite blend passes near the zero quaternion"}[ch.interpolation]
+        found.append(Finding(
+            "KEY_SIGN_FLIP", ch.pointer, ch.node, int(k + 1),
+            f"{where}: keys {k}→{k + 1} have q·r = {dot[k]:.3g} < 0: as stored they turn {_turn_text(stored)} "
+            f"(in key {k}'s frame); {effect} and turns the short way, {_turn_text(taken)}",
+            ch.interpolation != "CUBICSPLINE"))
+    for k in np.flatnonzero(half):
+        found.append(Finding(
+            "HALF_TURN_SPAN", ch.pointer, ch.node, int(k + 1),
+            f"{where}: keys {k}→{k + 1} are {np.degrees(shortest[k]):.6f}° apart, a half turn: which way "
+            f"slerp turns is decided by rounding (q·r = {dot[k]:.3g}); add a key in between"))
+    if ch.interpolation == "CUBICSPLINE":
+        for side, j in (("in", 0), ("out", 2)):
+            tangent = ch.values[:, j]
+            length = np.linalg.norm(tangent, axis=-1)
+            along = np.abs(np.einsum("ij,ij->i", unit, tangent))
+            bad = (length > 0) & (along > TANGENT_TOLERANCE * np.where(length > 0, length, 1.0))
+            for k in np.flatnonzero(bad):
+                found.append(Finding(
+                    "TANGENT_OFF_SPHERE", ch.pointer, ch.node, int(k),
+                    f"{where}: {side}-tangent of key {k} has |q·a|/|a| = {along[k] / length[k]:.3g}: it leaves "
+                    "the unit sphere (tangents must be orthogonal to their key)"))
+    return found
+
+
+def lint(path) -> tuple[list[RotationChannel], list[Finding]]:
+    """Check the rotation keys of a glTF file as stored.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        ``.gltf`` or ``.glb``.
+
+    Returns
+    -------
+    channels : list of RotationChannel
+    findings : list of Finding
+        Per channel: non-unit keys, sign flips, half turns, off-sphere tangents.
+    """
+    from ..asset import load
+
+    with warnings.catch_warnings():
+        # The full load validates the document (GltfError for anything malformed), so the raw
+        # reading below can trust indices and counts; its repair warnings are lint's findings.
+        warnings.simplefilter("ignore", AnimkitWarning)
+        load(path)
+    container, acc, _ = _read(path)
+    channels = rotation_channels(container, acc)
+    return channels, [f for ch in channels for f in _channel_findings(ch)]
+
+
+def _aligned(keys: np.ndarray) -> np.ndarray:
+    """Unit keys with each sign chosen so that consecutive dot products are >= 0."""
+    unit = keys / np.linalg.norm(keys, axis=-1, keepdims=True)
+    flips = np.concatenate([[False], np.einsum("ij,ij->i", unit[:-1], unit[1:]) < 0])
+    return unit * np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)[:, None]
+
+
+def _pad(data: bytes, align: int = 4, fill: bytes = b"\0") -> bytes:
+    return data + fill * (-len(data) % align)
+
+
+def _merged_document(container, budget, doc):
+    """Rewrite ``doc`` to one buffer holding every buffer and external image; return its bytes."""
+    blobs, base = [], []
+    size = 0
+    for i, buf in enumerate(doc.get("buffers", [])):
+        uri = buf.get("uri")
+        data = container.glb_bin if uri is None else read_uri(uri, container.base_dir, f"/buffers/{i}/uri",
+                                                             BUFFER_MIME_TYPES, budget)[0]
+        data = _pad(bytes(data[: buf["byteLength"]]))
+        base.append(size)
+        blobs.append(data)
+        size += len(data)
+    for view in doc.get("bufferViews", []):
+        view["byteOffset"] = view.get("byteOffset", 0) + base[view["buffer"]]
+        view["buffer"] = 0
+    for i, image in enumerate(doc.get("images", [])):
+        uri = image.get("uri")
+        if uri is None or uri.startswith("data:"):
+            continue
+        data, _ = read_uri(uri, container.base_dir, f"/images/{i}/uri", IMAGE_MIME_TYPES, budget)
+        image.pop("uri")
+        image["mimeType"] = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else "image/jpeg"
+        image["bufferView"] = len(doc.setdefault("bufferViews", []))
+        doc["bufferViews"].append({"buffer": 0, "byteOffset": size, "byteLength": len(data)})
+        data = _pad(data)
+        blobs.append(data)
+        size += len(data)
+    return blobs, size
+
+
+def fix(path, out) -> int:
+    """Write a copy of ``path`` with sign-aligned, normalized LINEAR/STEP rotation keys.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Input ``.gltf`` or ``.glb``.
+    out : str or PathLike
+        Output file; ``.glb`` writes a binary glTF, anything else a ``.gltf`` with the merged
+        buffer as a ``data:`` URI.
+
+    Returns
+    -------
+    int
+        Number of keys whose sign was flipped.
+    """
+    container, acc, budget = _read(path)
+    channels = rotation_channels(container, acc)
+    doc = copy.deepcopy(container.document)
+    blobs, size = _merged_document(container, budget, doc)
+    flipped = 0
+    done: dict[tuple[int, int], int] = {}
+    for ch in channels:
+        if ch.interpolation == "CUBICSPLINE":
+            continue
+        fixed = _aligned(ch.values)
+        n_flip = int(np.sum(np.einsum("ij,ij->i", fixed, ch.values) < 0))
+        if n_flip == 0 and np.all(np.abs(np.linalg.norm(ch.values, axis=-1) - 1.0) <= UNIT_TOLERANCE):
+            continue
+        a, s = (int(p) for p in ch.sampler_pointer.split("/")[2::2])
+        if (a, s) in done:
+            continue
+        data = fixed.astype("<f4").tobytes()
+        views = doc.setdefault("bufferViews", [])
+        accessors = doc.setdefault("accessors", [])
+        views.append({"buffer": 0, "byteOffset": size, "byteLength": len(data)})
+        accessors.append({"bufferView": len(views) - 1, "componentType": 5126, "count": int(fixed.shape[0]),
+                          "type": "VEC4"})
+        blobs.append(_pad(data))
+        size += len(blobs[-1])
+        doc["animations"][a]["samplers"][s]["output"] = len(accessors) - 1
+        done[a, s] = n_flip
+        flipped += n_flip
+    binary = b"".join(blobs)
+    out = os.fspath(out)
+    if out.lower().endswith(".glb"):
+        doc["buffers"] = [{"byteLength": len(binary)}] if binary else []
+        body = _pad(json.dumps(doc, separators=(",", ":")).encode("utf-8"), 4, b" ")
+        chunks = struct.pack("<II", len(body), 0x4E4F534A) + body
+        if binary:
+            chunks += struct.pack("<II", len(binary), 0x004E4942) + binary
+        write_atomic(out, struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks)
+    else:
+        if binary:
+            doc["buffers"] = [{"byteLength": len(binary),
+                               "uri": "data:application/octet-stream;base64," + base64.b64encode(binary).decode("ascii")}]
+        else:
+            doc.pop("buffers", None)
+        write_atomic(out, json.dumps(doc, indent=1))
+    return flipped
+
+
+def add_arguments(parser) -> None:
+    """Add ``animkit lint``'s arguments to an argparse (sub)parser."""
+    parser.add_argument("file", help=".gltf/.glb file or a bundled clip name")
+    parser.add_argument("--fix", action="store_true", help="write a corrected copy (sign-aligned keys) to -o")
+    parser.add_argument("-o", "--output", default=None, help="output file of --fix (.glb or .gltf)")
+    parser.add_argument("--json", action="store_true", help="print the findings as JSON")
+
+
+def run(args) -> int:
+    """Run ``animkit lint``: 0 when clean (or fixed), 1 when findings remain."""
+    path = resolve_file(args.file)
+    if args.fix and not args.output:
+        raise ValueError("--fix needs -o OUT (the input is never modified)")
+    if args.fix and os.path.abspath(args.output) == os.path.abspath(path):
+        raise ValueError("-o must name a new file: the input is never modified")
+    channels, findings = lint(path)
+    if args.json:
+        print(json.dumps({"file": path, "rotation_channels": len(channels),
+                          "findings": [asdict(f) for f in findings]}, indent=1))
+    else:
+        for f in findings:
+            print(f"{f.code}: {f.message}")
+        print(f"{path}: {len(channels)} rotation channel(s), {len(findings)} finding(s)")
+    if args.fix:
+        flipped = fix(path, args.output)
+        print(f"wrote {args.output}: {flipped} key sign(s) flipped")
+        remaining = [f for f in findings if not f.fixable and f.code != "HALF_TURN_SPAN"]
+        return 1 if remaining else 0
+    return 1 if findings else 0
+
