@@ -201,8 +201,16 @@ class Accessors:
             ``M[row, col]``.  float64 for FLOAT and normalized accessors, the stored integer dtype
             otherwise.  Read-only, shared between users.
         """
-        if index in self._cache:
-            return self._cache[index]
+        if index not in self._cache:
+            try:
+                self._cache[index] = self._decode(index)
+            except GltfError as exc:
+                if not pointer:
+                    raise
+                raise GltfError(exc.code, exc.pointer, f"{exc.message} (accessor used at {pointer})") from None
+        return self._cache[index]
+
+    def _decode(self, index: int) -> np.ndarray:
         info = self.info(index)
         ptr = f"/accessors/{index}"
         acc = self._doc_accessors[index]
@@ -238,7 +246,6 @@ class Accessors:
             out = out.transpose(0, 2, 1)  # stored column-major: raw[k, col, row]
         out = np.ascontiguousarray(out)
         out.flags.writeable = False
-        self._cache[index] = out
         return out
 
     def _apply_sparse(self, raw: np.ndarray, sparse: dict, ptr: str, count: int, ctype: int, atype: str):

@@ -56,6 +56,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
         In file order; unnamed animations are called ``"animation_<i>"``.
     """
     out = []
+    rotations: list[tuple[np.ndarray, str, bool]] = []  # normalized together at the end
     for a, anim in enumerate(get_list(doc, "animations", "")):
         aptr = f"/animations/{a}"
         if not isinstance(anim, dict):
@@ -71,7 +72,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
                 raise GltfError("TYPE_MISMATCH", cptr, "expected an object")
             s = get_index(channel, "sampler", cptr, len(samplers), "this animation's samplers", default=MISSING)
             target = get_obj(channel, "target", cptr, MISSING)
-            tptr = child(cptr, "target")
+            tptr = f"{cptr}/target"
             path = get_enum(target, "path", tptr, _PATHS)
             node = get_index(target, "node", tptr, scene.n_nodes, "nodes")
             if node is None or path not in TARGET_PATHS:
@@ -93,18 +94,23 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
                 n_comp = 4 if path == "rotation" else 3
             key = (s, path, n_comp)
             if key not in decoded:
-                decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp, warn, times_of)
+                decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp, times_of)
+                if path == "rotation":
+                    rotations.append((decoded[key][1], f"{aptr}/samplers/{s}/output",
+                                      decoded[key][2] == "CUBICSPLINE"))
             times, values, interpolation = decoded[key]
             tracks.append(Track(node, path, times, values, interpolation, cptr))
         out.append((get_str(anim, "name", aptr, "") or f"animation_{a}", tracks))
+    _unit_rotations(rotations, warn)
     return out
 
 
-def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, warn, times_of: dict):
+def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict):
+    """(times, values, interpolation) of one sampler; rotation values are a writable copy."""
     if not isinstance(sampler, dict):
         raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
     interpolation = get_enum(sampler, "interpolation", ptr, _INTERPOLATIONS, "LINEAR")
-    iptr, optr = child(ptr, "input"), child(ptr, "output")
+    iptr, optr = f"{ptr}/input", f"{ptr}/output"
     inp = get_index(sampler, "input", ptr, acc.count, "accessors", default=MISSING)
     outp = get_index(sampler, "output", ptr, acc.count, "accessors", default=MISSING)
     if inp not in times_of:
@@ -126,7 +132,7 @@ def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, war
     values = np.asarray(acc.read(outp, optr), dtype=np.float64)
     values = values.reshape((k, 3, n_comp) if per_key == 3 else (k, n_comp))
     if path == "rotation":
-        values = _unit_rotations(values, optr, per_key == 3, warn)
+        return times, values.copy(), interpolation
     values.flags.writeable = False
     return times, values, interpolation
 
@@ -148,16 +154,34 @@ def _read_times(acc: Accessors, index: int, ptr: str) -> np.ndarray:
     return times
 
 
-def _unit_rotations(values: np.ndarray, ptr: str, cubic: bool, warn) -> np.ndarray:
-    values = values.copy()
-    keys = values[:, 1] if cubic else values
-    norms = np.sqrt(np.einsum("ij,ij->i", keys, keys))
-    if (norms == 0.0).any():
-        bad = int(np.flatnonzero(norms == 0.0)[0])
-        raise GltfError("ROTATION_ZERO_QUATERNION", ptr, f"key {bad} is the zero quaternion")
-    off = np.abs(norms - 1.0) > UNIT_TOLERANCE
+def _unit_rotations(rotations: list, warn) -> None:
+    """Check and renormalize every rotation sampler's key values in place, in one batch.
+
+    ``rotations`` holds ``(values, pointer, cubic)``; for CUBICSPLINE only ``values[:, 1]`` (the
+    key values, not the tangents) is touched.  Zero quaternions raise, non-unit ones warn once
+    per sampler.  The arrays are made read-only afterwards.
+    """
+    if not rotations:
+        return
+    keys = [v[:, 1] if cubic else v for v, _, cubic in rotations]
+    lengths = np.array([k.shape[0] for k in keys])
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    flat = np.concatenate(keys)
+    norms = np.sqrt(np.einsum("ij,ij->i", flat, flat))
+    if not norms.all():
+        first = int(np.flatnonzero(norms == 0.0)[0])
+        which = int(np.searchsorted(starts, first, side="right")) - 1
+        raise GltfError("ROTATION_ZERO_QUATERNION", rotations[which][1],
+                        f"key {first - starts[which]} is the zero quaternion")
+    deviation = np.abs(norms - 1.0)
+    off = deviation > UNIT_TOLERANCE
     if off.any():
-        warn(f"{ptr}: {int(off.sum())} rotation key(s) are not unit quaternions (max | |q| - 1 | = "
-             f"{np.max(np.abs(norms - 1.0)):.3g}); renormalized")
-    keys /= norms[:, None]
-    return values
+        counts = np.add.reduceat(off, starts)
+        worst = np.maximum.reduceat(deviation, starts)
+        for which in np.flatnonzero(counts):
+            warn(f"{rotations[which][1]}: {int(counts[which])} rotation key(s) are not unit quaternions "
+                 f"(max | |q| - 1 | = {worst[which]:.3g}); renormalized")
+    flat /= norms[:, None]
+    for (values, _, cubic), key, a in zip(rotations, keys, starts):
+        key[...] = flat[a:a + key.shape[0]]
+        values.flags.writeable = False

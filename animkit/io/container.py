@@ -65,7 +65,7 @@ class Container:
     ----------
     document : dict
         The JSON document.
-    glb_bin : bytes or None
+    glb_bin : bytes-like or None
         The GLB ``BIN`` chunk, ``None`` for ``.gltf`` files and GLBs without one.
     base_dir : str
         Real path of the folder external URIs resolve against.
@@ -73,7 +73,7 @@ class Container:
     """
 
     document: dict
-    glb_bin: bytes | None
+    glb_bin: memoryview | None
     base_dir: str
     is_glb: bool
 
@@ -101,7 +101,7 @@ def parse_json(data: bytes) -> dict:
     return document
 
 
-def _parse_glb(data: bytes) -> tuple[dict, bytes | None]:
+def _parse_glb(data: bytes) -> tuple[dict, memoryview | None]:
     if len(data) < GLB_HEADER.size:
         raise GltfError("GLB_UNEXPECTED_END_OF_HEADER", "", f"GLB header needs 12 bytes, found {len(data)}")
     _, version, length = GLB_HEADER.unpack_from(data, 0)
@@ -120,13 +120,13 @@ def _parse_glb(data: bytes) -> tuple[dict, bytes | None]:
         if start + chunk_length > length:
             raise GltfError("GLB_CHUNK_TOO_BIG", "",
                             f"chunk at byte {offset} declares {chunk_length} bytes, only {length - start} remain")
-        chunks.append((chunk_type, data[start:start + chunk_length]))
+        chunks.append((chunk_type, memoryview(data)[start:start + chunk_length]))  # no copy of the BIN chunk
         # Chunks start on 4-byte boundaries; a sloppy writer's unpadded length still parses.
         offset = start + chunk_length + (-chunk_length % 4)
     if not chunks or chunks[0][0] != CHUNK_JSON:
         raise GltfError("GLB_UNEXPECTED_FIRST_CHUNK", "", "expected the JSON chunk first")
     binary = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN else None
-    return parse_json(chunks[0][1]), binary
+    return parse_json(bytes(chunks[0][1])), binary
 
 
 def read_container(path: str, budget: Budget) -> Container:

@@ -58,6 +58,8 @@ class Primitive:
     targets : list of dict
         Morph targets, each ``{"POSITION": (N, 3), "NORMAL": (N, 3)}`` deltas (keys present only
         when the target has them).
+
+    The arrays are read-only: primitives that share an accessor share its decoded array.
     """
 
     mode: int

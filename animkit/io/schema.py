@@ -99,10 +99,15 @@ def _as_int(value, pointer: str) -> int:
 
 def get_int(obj: dict, key: str, pointer: str, default=MISSING, *, minimum=None, maximum=None):
     """An integer field (``1.0`` is accepted as ``1``), checked against ``[minimum, maximum]``."""
-    if key not in obj and default is not MISSING:
-        return default
+    if key not in obj:
+        if default is not MISSING:
+            return default
+        _raw(obj, key, pointer, default)
+    value = obj[key]
+    if type(value) is int and (minimum is None or value >= minimum) and (maximum is None or value <= maximum):
+        return value
     ptr = child(pointer, key)
-    value = _as_int(_raw(obj, key, pointer, default), ptr)
+    value = _as_int(value, ptr)
     if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
         raise GltfError("VALUE_NOT_IN_RANGE", ptr,
                         f"expected an integer in [{minimum}, {maximum}], found {value}")
@@ -119,9 +124,14 @@ def as_index(value, pointer: str, count: int, what: str) -> int:
 
 def get_index(obj: dict, key: str, pointer: str, count: int, what: str, default=None):
     """An index field into a top-level array of ``count`` items (``what`` names it for messages)."""
-    if key not in obj and default is not MISSING:
-        return default
-    return as_index(_raw(obj, key, pointer, default), child(pointer, key), count, what)
+    if key not in obj:
+        if default is not MISSING:
+            return default
+        _raw(obj, key, pointer, default)
+    value = obj[key]
+    if type(value) is int and 0 <= value < count:  # the common case, without building a pointer
+        return value
+    return as_index(value, child(pointer, key), count, what)
 
 
 def get_index_list(obj: dict, key: str, pointer: str, count: int, what: str, default=(), *,
@@ -210,10 +220,11 @@ def get_numbers(obj: dict, key: str, pointer: str, length: int, default=MISSING,
 
 def get_enum(obj: dict, key: str, pointer: str, allowed, default=MISSING):
     """A field whose value must be one of ``allowed`` (strings or integers)."""
-    if key not in obj and default is not MISSING:
-        return default
-    ptr = child(pointer, key)
-    value = _raw(obj, key, pointer, default)
-    if isinstance(value, bool) or not isinstance(value, (str, int)) or value not in allowed:
-        raise GltfError("VALUE_NOT_IN_LIST", ptr, f"expected one of {sorted(allowed)}, found {value!r}")
-    return value
+    if key not in obj:
+        if default is not MISSING:
+            return default
+        _raw(obj, key, pointer, default)
+    value = obj[key]
+    if (type(value) is str or type(value) is int) and value in allowed:
+        return value
+    raise GltfError("VALUE_NOT_IN_LIST", child(pointer, key), f"expected one of {sorted(allowed)}, found {value!r}")
