@@ -554,3 +554,11 @@ def test_missing_image_is_a_warning_and_white(tmp_path):
         asset = animkit.load(write_gltf(tmp_path, doc))
     np.testing.assert_array_equal(asset.textures[0].image, np.full((1, 1, 4), 255))
     assert any("missing" in w for w in asset.warnings)
+
+
+def test_non_unit_node_rotation_renormalized_with_warning(tmp_path):
+    doc = embedded("Box")
+    doc["nodes"][1]["rotation"] = [0, 0.6, 0, 0.6]
+    with pytest.warns(AnimkitWarning, match="renormalized"):
+        asset = animkit.load(write_gltf(tmp_path, doc))
+    np.testing.assert_allclose(asset.scene.rotation[1], [0, np.sqrt(0.5), 0, np.sqrt(0.5)], rtol=1e-12)

@@ -213,3 +213,14 @@ def test_100000_deep_chain(tmp_path):
         np.testing.assert_allclose(w[k, :3, 3], [np.cos(j).sum(), np.sin(j).sum(), 0], atol=1e-6)
         b = (k + 1) * a
         np.testing.assert_allclose(w[k, :2, :2], [[np.cos(b), -np.sin(b)], [np.sin(b), np.cos(b)]], atol=1e-9)
+
+
+def test_batched_view_matrix():
+    scene = load(DATA / "Cameras/glTF/Cameras.gltf").scene
+    rest = scene.rest_pose()
+    pose = rest.broadcast_to((3,))
+    pose.translation[:, 1] = [[0, 0, 1], [0, 0, 2], [0, 0, 3]]
+    views = scene.view_matrix(1, pose)
+    assert views.shape == (3, 4, 4)
+    for k in range(3):
+        np.testing.assert_allclose(views[k] @ [0, 0, k + 1, 1], [0, 0, 0, 1], atol=1e-12)
