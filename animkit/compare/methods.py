@@ -134,12 +134,16 @@ class MethodMetrics:
             "ns_per_sample": self.ns_per_sample,
         }
 
-    def to_dict(self) -> dict:
-        """All metrics and series as plain Python floats and lists (JSON-ready)."""
-        out = self.summary()
-        out["velocity"] = self.velocity.tolist()
-        out["deviation_deg"] = self.deviation_deg.tolist()
+    def to_dict(self, series: bool = True) -> dict:
+        """Metrics as plain Python floats and lists (JSON-ready: NaN is None).
+
+        ``series=False`` leaves out the per-sample ``velocity`` and ``deviation_deg`` lists.
+        """
+        out = {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in self.summary().items()}
         out["velocity_jumps"] = self.velocity_jumps.tolist()
+        if series:
+            out["velocity"] = self.velocity.tolist()
+            out["deviation_deg"] = self.deviation_deg.tolist()
         return out
 
 
@@ -180,18 +184,20 @@ class ChannelMetrics:
         """``name (node i)``, for tables and plot titles."""
         return f"{self.node_name} (node {self.node})" if self.node_name else f"node {self.node}"
 
-    def to_dict(self) -> dict:
-        """JSON-ready dict with every series."""
-        return {
+    def to_dict(self, series: bool = True) -> dict:
+        """JSON-ready dict; ``series=False`` leaves out the per-sample lists."""
+        out = {
             "node": self.node,
             "node_name": self.node_name,
             "pointer": self.pointer,
             "key_times": self.key_times.tolist(),
             "geodesic_length": self.geodesic_length,
-            "sample_times": self.sample_times.tolist(),
-            "velocity_times": self.velocity_times.tolist(),
-            "methods": {name: m.to_dict() for name, m in self.methods.items()},
+            "methods": {name: m.to_dict(series) for name, m in self.methods.items()},
         }
+        if series:
+            out["sample_times"] = self.sample_times.tolist()
+            out["velocity_times"] = self.velocity_times.tolist()
+        return out
 
 
 @dataclass
@@ -220,13 +226,17 @@ class RotationMethodsTable:
             for ch in self.channels for m in ch.methods.values()
         ]
 
-    def to_dict(self) -> dict:
-        """Everything as plain dicts, lists and floats (JSON-ready, no pandas needed)."""
+    def to_dict(self, series: bool = True) -> dict:
+        """Everything as plain dicts, lists and floats (JSON-ready, no pandas needed).
+
+        ``series=False`` keeps the scalar metrics and per-key velocity jumps and leaves out the
+        per-sample velocity and deviation curves (what ``metrics.json`` holds).
+        """
         return {
             "clip": self.clip,
             "methods": list(self.methods),
             "samples_per_segment": self.samples_per_segment,
-            "channels": [ch.to_dict() for ch in self.channels],
+            "channels": [ch.to_dict(series) for ch in self.channels],
         }
 
 

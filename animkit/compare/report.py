@@ -5,8 +5,10 @@
 The output folder gets:
 
 ``metrics.json``
-    ``{"file", "clip", "rotation_methods": RotationMethodsTable.to_dict(),
+    ``{"file", "clip", "rotation_methods": RotationMethodsTable.to_dict(series=False),
     "propagation": Propagation.to_dict()}`` — exactly the API's data.
+``series.json``
+    ``RotationMethodsTable.to_dict()`` with the per-sample curves (compact JSON).
 ``velocity_<i>.png``, ``deviation_<i>.png``
     Per rotation channel ``i``: angular speed (rad/s) and angle from slerp (degrees) over time
     for every method, key times dashed.
@@ -168,9 +170,12 @@ def write_report(asset, clip, out_dir, *, methods=ROTATION_METHODS, nodes=None, 
     methods = tuple(methods)
     table = rotation_methods(clip, methods, samples_per_segment, nodes=nodes, names=asset.scene.names)
     prop = propagation(asset, clip, methods)
-    metrics = {"file": os.fspath(source), "clip": clip.name, "rotation_methods": table.to_dict(),
+    metrics = {"file": os.fspath(source), "clip": clip.name, "rotation_methods": table.to_dict(series=False),
                "propagation": prop.to_dict()}
-    write_atomic(os.path.join(out_dir, "metrics.json"), json.dumps(metrics, indent=1, allow_nan=True))
+    write_atomic(os.path.join(out_dir, "metrics.json"), json.dumps(metrics, indent=1, allow_nan=False))
+    # The per-sample curves behind the plots, compact: they are most of the data.
+    write_atomic(os.path.join(out_dir, "series.json"),
+                 json.dumps(table.to_dict(series=True), separators=(",", ":"), allow_nan=False))
 
     images = []  # (caption, path)
     for i, ch in enumerate(table.channels):

@@ -61,7 +61,7 @@ def die_report(tmp_path_factory):
 
 
 def test_outputs_exist(die_report):
-    for name in ("report.html", "report.md", "metrics.json", "velocity_0.png", "deviation_0.png",
+    for name in ("report.html", "report.md", "metrics.json", "series.json", "velocity_0.png", "deviation_0.png",
                  "cost.png", "displacement.png", "filmstrip.png"):
         assert (die_report / name).stat().st_size > 0, name
 
@@ -87,7 +87,9 @@ def test_metrics_json_matches_the_api(die_report):
     clip = asset.clips[0]
     methods = ("slerp", "nlerp", "euler", "squad")
     table = rotation_methods(clip, methods, 12, names=asset.scene.names, timing=False)
-    assert drop_timing(metrics["rotation_methods"]) == drop_timing(json.loads(json.dumps(table.to_dict())))
+    assert drop_timing(metrics["rotation_methods"]) == drop_timing(json.loads(json.dumps(table.to_dict(series=False))))
+    series = json.loads((die_report / "series.json").read_text())
+    assert drop_timing(series) == drop_timing(json.loads(json.dumps(table.to_dict())))
     for ch in metrics["rotation_methods"]["channels"]:
         for m in ch["methods"].values():
             assert m["ns_per_sample"] > 0
