@@ -87,10 +87,12 @@ def render_variant(asset, clip, t, size, camera=None, *, interpolation="perspect
         (width, height) of the base-colour texture of the primitive seen at each pixel, NaN
         where it has none.
     """
-    from ..render.frame import DEFAULT_BACKGROUND, LIGHT_DIR, _deformed, _texture_inputs, camera_matrices
+    # Imported here: the renderer pulls in numba, which the other compare commands do not need.
+    # The private helpers are render_frame's own, so both draw the same primitives the same way.
+    from ..render.frame import (_AMBIENT, _DIFFUSE, DEFAULT_BACKGROUND, LIGHT_DIR, _deformed,
+                                _texture_inputs, camera_matrices)
     from ..render.framebuffer import Framebuffer
     from ..render.texture import srgb_to_linear
-    from ..render.frame import _AMBIENT, _DIFFUSE
     from ..spatial import mat4
 
     width, height = (int(v) for v in size)

@@ -11,7 +11,7 @@ The output folder gets:
     ``RotationMethodsTable.to_dict()`` with the per-sample curves (compact JSON).
 ``velocity_<i>.png``, ``deviation_<i>.png``
     Per rotation channel ``i``: angular speed (rad/s) and angle from slerp (degrees) over time
-    for every method, key times dashed.
+    for every method, key times dashed (up to 40 keys).
 ``cost.png``, ``displacement.png``
     ns/sample per method; largest node-origin displacement from slerp over time.
 ``filmstrip.png``
@@ -40,6 +40,8 @@ from .methods import rotation_methods
 from .propagation import propagation
 
 __all__ = ["add_arguments", "run", "write_report", "write_atomic"]
+
+_MAX_KEY_LINES = 40
 
 
 def write_atomic(path, data) -> None:
@@ -177,18 +179,20 @@ def write_report(asset, clip, out_dir, *, methods=ROTATION_METHODS, nodes=None, 
     write_atomic(os.path.join(out_dir, "series.json"),
                  json.dumps(table.to_dict(series=True), separators=(",", ":"), allow_nan=False))
 
-    images = []  # (caption, path)
+    images = []  # (channel, velocity plot, deviation plot)
     for i, ch in enumerate(table.channels):
+        # Key lines help until they crowd the plot (Fox has 80 keys per channel).
+        keylines = ch.key_times if ch.key_times.size <= _MAX_KEY_LINES else ()
         vel = plots.line_plot(
             os.path.join(out_dir, f"velocity_{i}.png"),
             [(m.method, ch.velocity_times, m.velocity) for m in ch.methods.values()],
             title=f"Angular velocity, {ch.label}", xlabel="time (s)", ylabel="angular velocity (rad/s)",
-            vlines=ch.key_times)
+            vlines=keylines)
         dev = plots.line_plot(
             os.path.join(out_dir, f"deviation_{i}.png"),
             [(m.method, ch.sample_times, m.deviation_deg) for m in ch.methods.values()],
             title=f"Deviation from slerp, {ch.label}", xlabel="time (s)", ylabel="angle from slerp (degrees)",
-            vlines=ch.key_times)
+            vlines=keylines)
         images.append((ch, vel, dev))
     cost = None
     if table.channels:
