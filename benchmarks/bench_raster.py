@@ -91,15 +91,17 @@ def compile_time(scene_path, fresh_cache):
 
 
 def time_frames(kw, frames, threads):
+    """Median wall ms/frame and median process CPU ms/frame (robust to a busy machine)."""
     from animkit.render import rasterize
 
     rasterize(**kw, threads=threads)
-    ts = []
+    ts, cs = [], []
     for _ in range(frames):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         rasterize(**kw, threads=threads)
         ts.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(ts))
+        cs.append(time.process_time() - c0)
+    return 1e3 * float(np.median(ts)), 1e3 * float(np.median(cs))
 
 
 def peak_memory(kw):
@@ -154,7 +156,8 @@ def main():
     have_glref = not a.no_glref and subprocess.run(
         [sys.executable, os.path.join(GLREF_DIR, "glref.py"), "info"], capture_output=True).returncode == 0
     nt = numba.config.NUMBA_NUM_THREADS
-    print(f"numba threads available: {nt}; glref: {'yes' if have_glref else 'no'}")
+    print(f"numba threads available: {nt}; glref: {'yes' if have_glref else 'no'}; "
+          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     first = os.path.join(scenes, a.only.split(",")[0] + ".npz")
     print(f"JIT compile, first frame in a fresh process with an empty numba cache: "
           f"{compile_time(first, fresh_cache=True):.1f} s", flush=True)
@@ -162,11 +165,11 @@ def main():
         path = os.path.join(scenes, name + ".npz")
         kw = scene_kwargs(load_scene(path))
         jit_warm = compile_time(path, fresh_cache=False)
-        t1 = time_frames(kw, a.frames, 1)
-        tn = time_frames(kw, a.frames, nt)
+        t1, c1 = time_frames(kw, a.frames, 1)
+        tn, _ = time_frames(kw, a.frames, nt)
         mem = peak_memory(kw)
         line = (f"{name:7s} {len(kw['indices']):8d} tris {kw['width']}x{kw['height']}: "
-                f"1 thread {t1:8.2f} ms | {nt} threads {tn:8.2f} ms | first frame (cached JIT, with imports) "
+                f"1 thread {t1:8.2f} ms (CPU {c1:7.2f} ms) | {nt} threads {tn:8.2f} ms | first frame (cached JIT, with imports) "
                 f"{jit_warm:5.2f} s | peak {mem:6.1f} MiB")
         if have_glref:
             g = glref_bench(path, a.frames)

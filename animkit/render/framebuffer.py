@@ -241,13 +241,14 @@ class Framebuffer:
                 alpha_cutoff=alpha_cutoff, front_face=front_face,
                 model_det_negative=model_det_negative, srgb_texture=srgb_texture)))
             return
-        self._draw(positions, indices, mvp, colors=colors, uv=uv, texture=texture, normals=normals,
-                   filter=filter, cull=cull, interpolation=interpolation, wrap=wrap,
-                   shading=shading, normal_matrix=normal_matrix, light_dir=light_dir,
-                   ambient=ambient, diffuse=diffuse, specular=specular, shininess=shininess,
-                   base_color=base_color, alpha_mode=alpha_mode, alpha_cutoff=alpha_cutoff,
-                   front_face=front_face, model_det_negative=model_det_negative,
-                   srgb_texture=srgb_texture)
+        with _threads(self.threads):
+            self._draw(positions, indices, mvp, colors=colors, uv=uv, texture=texture,
+                       normals=normals, filter=filter, cull=cull, interpolation=interpolation,
+                       wrap=wrap, shading=shading, normal_matrix=normal_matrix,
+                       light_dir=light_dir, ambient=ambient, diffuse=diffuse, specular=specular,
+                       shininess=shininess, base_color=base_color, alpha_mode=alpha_mode,
+                       alpha_cutoff=alpha_cutoff, front_face=front_face,
+                       model_det_negative=model_det_negative, srgb_texture=srgb_texture)
 
     def _draw(self, positions, indices, mvp, *, colors, uv, texture, normals, filter, cull,
               interpolation, wrap, shading, normal_matrix, light_dir, ambient, diffuse, specular,
@@ -350,12 +351,11 @@ class Framebuffer:
         fopt[F.SPECULAR], fopt[F.SHININESS] = specular, shininess
         fopt[F.HALF:F.HALF + 3] = half_vector(L)
         fopt[F.CUTOFF] = alpha_cutoff
-        with _threads(self.threads):
-            raster_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y,
-                         wv.z, wv.inv_w, np.ascontiguousarray(dval, np.float64), attrs2,
-                         np.ascontiguousarray(tri_light, np.float64), tex, lut, iopt, fopt,
-                         self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids, self.count,
-                         numba.get_num_threads())
+        raster_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y,
+                     wv.z, wv.inv_w, np.ascontiguousarray(dval, np.float64), attrs2,
+                     np.ascontiguousarray(tri_light, np.float64), tex, lut, iopt, fopt,
+                     self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids, self.count,
+                     numba.get_num_threads())
 
     def frame(self):
         """Draw the queued BLEND batches and resolve the buffers into a :class:`Frame`.
@@ -367,8 +367,9 @@ class Framebuffer:
         """
         queue = sorted(self._blend_queue, key=lambda e: (-e[0], e[1]))
         self._blend_queue = []
-        for _, _, args, kw in queue:
-            self._draw(*args, **kw)
+        with _threads(self.threads):
+            for _, _, args, kw in queue:
+                self._draw(*args, **kw)
         raw = self.depth.copy()
         if self.depth_mode == DEPTH["reversed"]:
             raw = -raw + np.float32(0.0)

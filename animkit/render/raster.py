@@ -1,11 +1,11 @@
 """The tile kernel: coverage, depth test, attribute interpolation, shading, framebuffer writes.
 
-One numba function, parallel over screen tiles.  Every tile is owned by exactly one thread
-and draws its bin's triangles in submission order, so the image does not depend on the number
-of threads.  Per triangle and tile row, the covered span is solved exactly from the integer
+``raster_tiles`` deals screen tiles to threads (numba ``prange``); ``_draw_tile`` draws one
+tile.  Every tile is owned by exactly one thread and draws its bin's triangles in submission
+order, so the image does not depend on the number of threads.  Per triangle and tile row, the covered span is solved exactly from the integer
 edge functions (no per-pixel edge tests), then each covered pixel goes through the rest of the
-pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the buffers are stored top
-row first, so the one flip happens at the store (buffer row ``H - 1 - py``).
+pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the buffers are
+stored top row first, so the one flip happens at the store (buffer row ``H - 1 - py``).
 
 Options arrive as two small arrays (``iopt`` ints, ``fopt`` floats) so that one compiled
 specialization serves every combination.
@@ -56,7 +56,6 @@ class F:
 
 _HALF = 128
 _ONE = 256
-_BIG = 1 << 40
 
 
 @njit(cache=True, inline="always")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from animkit.render import Framebuffer, rasterize
-from raster_scenes import look_at, perspective, pixel_rays
+from raster_scenes import perspective, pixel_rays
 
 W, H = 64, 48
 
