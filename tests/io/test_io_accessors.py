@@ -40,13 +40,12 @@ def random_values(rng, ctype: int, n: int) -> list:
     return [int(v) for v in rng.integers(lo, hi, size=n, endpoint=True)]
 
 
-@pytest.mark.parametrize("ctype", sorted(FORMATS))
+# only 8- and 16-bit integers can be normalized
+@pytest.mark.parametrize("ctype, normalized", [(c, False) for c in sorted(FORMATS)]
+                         + [(c, True) for c in (5120, 5121, 5122, 5123)])
 @pytest.mark.parametrize("atype", sorted(N_COMPONENTS))
 @pytest.mark.parametrize("padding", [0, 4])
-@pytest.mark.parametrize("normalized", [False, True])
 def test_vector_accessors_match_struct(ctype, atype, padding, normalized):
-    if normalized and ctype in (5125, 5126):
-        pytest.skip("only 8/16-bit integers can be normalized")
     rng = np.random.default_rng(ctype * 7 + padding + normalized)
     ncomp, csize, count = N_COMPONENTS[atype], SIZES[ctype], 7
     element = ncomp * csize
