@@ -13,6 +13,7 @@ import pytest
 import animkit
 from animkit.bundled import clip_path
 from animkit.compare import propagation, report, rotation_methods
+from animkit.spatial import mat4
 
 
 class _Collector(HTMLParser):
@@ -113,6 +114,25 @@ def test_propagation_lever_arm(tmp_path):
     assert np.all(prop.max_origin_displacement["slerp"] == 0)
     assert prop.max_origin_displacement["matrix-slerp"].max() < 1e-9
     assert prop.max_origin_displacement["nlerp"].max() > 1e-3
+    # Second route: one pose at a time, world origins by chaining parent @ local TRS here.
+    scene, clip = asset.scene, asset.clips[0]
+
+    def origins(t, method):
+        pose = clip.sample(float(t), method)
+        local = np.array([mat4.trs(pose.translation[i], pose.rotation[i], pose.scale[i])
+                          for i in range(scene.n_nodes)])
+        world = {}
+
+        def chain(i):
+            if i not in world:
+                p = scene.parent[i]
+                world[i] = local[i] if p < 0 else chain(p) @ local[i]
+            return world[i]
+
+        return np.array([chain(i)[:3, 3] for i in prop.nodes])
+
+    expected = np.max([np.linalg.norm(origins(t, "nlerp") - origins(t, "slerp"), axis=-1) for t in prop.times], axis=0)
+    np.testing.assert_allclose(prop.max_origin_displacement["nlerp"], expected, rtol=1e-9, atol=1e-12)
 
 
 def test_no_filmstrip_and_node_filter(tmp_path):
