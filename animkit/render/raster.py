@@ -71,18 +71,18 @@ def _edge_row(xa, ya, xb, yb, py):
 
 
 @njit(cache=True, inline="always")
-def _span(c, a, lo, hi):
-    """Narrow [lo, hi] to the pixels with c + a * px >= 0 (exact)."""
+def _span(c, a, inv_a, lo, hi):
+    """Narrow [lo, hi] to the pixels with c + a * px >= 0 (exact); inv_a = 1 / a."""
     if a > 0:
         # A float quotient is within one of the bound (|c| < 2**53); integers settle it.
-        x = int(math.ceil(-c / a))
+        x = int(math.ceil(-c * inv_a))
         while c + a * (x - 1) >= 0:
             x -= 1
         while c + a * x < 0:
             x += 1
         lo = max(lo, x)
     elif a < 0:
-        x = int(math.floor(c / -a))
+        x = int(math.floor(-c * inv_a))
         while c + a * (x + 1) >= 0:
             x += 1
         while c + a * x < 0:
@@ -148,8 +148,9 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
             ex2, ey2 = (X2 - X0) / _ONE, (Y2 - Y0) / _ONE
             det = ex1 * ey2 - ex2 * ey1
         # Screen-space barycentrics of v1 and v2 as planes in (x - x0, y - y0).
-        b1x, b1y = ey2 / det, -ex2 / det
-        b2x, b2y = -ey1 / det, ex1 / det
+        inv_det = 1.0 / det
+        b1x, b1y = ey2 * inv_det, -ex2 * inv_det
+        b2x, b2y = -ey1 * inv_det, ex1 * inv_det
         d0 = dval[v0]
         dd1, dd2 = dval[v1] - d0, dval[v2] - d0
         z0 = wz[v0]
@@ -183,13 +184,18 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
         yb = min(int(bbox[t, 3]), ty1)
         bx0 = max(int(bbox[t, 0]), 0)
         bx1 = int(bbox[t, 1])
+        # The per-pixel step of each edge is the same on every row: invert it once.
+        a0, a1, a2 = _ONE * (Y1 - Y2), _ONE * (Y2 - Y0), _ONE * (Y0 - Y1)
+        ia0 = 1.0 / a0 if a0 != 0 else 0.0
+        ia1 = 1.0 / a1 if a1 != 0 else 0.0
+        ia2 = 1.0 / a2 if a2 != 0 else 0.0
         for py in range(ya, yb + 1):
             c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
             c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
             c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
-            lo, hi = _span(c0, a0, bx0, bx1)
-            lo, hi = _span(c1, a1, lo, hi)
-            lo, hi = _span(c2, a2, lo, hi)
+            lo, hi = _span(c0, a0, ia0, bx0, bx1)
+            lo, hi = _span(c1, a1, ia1, lo, hi)
+            lo, hi = _span(c2, a2, ia2, lo, hi)
             if lo > hi:
                 continue
             row_lo, row_hi = lo, hi

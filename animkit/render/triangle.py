@@ -24,7 +24,9 @@ _ONE = 256
 
 
 @njit(cache=True, parallel=True)
-def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, tile, n_chunks):
+def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, n_chunks):
+    # TILE is a compile-time power of two: the tile divisions become shifts.
+    tile = TILE
     n = tris.shape[0]
     tiles_x = (width + tile - 1) // tile
     tiles_y = (height + tile - 1) // tile
@@ -82,7 +84,7 @@ def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, tile, n_chunks):
     return tile_start, tile_tris, swap, bbox
 
 
-def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, tile=TILE):
+def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True):
     """Cull triangles and bin the survivors to screen tiles.
 
     Parameters
@@ -98,9 +100,6 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, t
     front_ccw : bool
         True when counter-clockwise window-space triangles are front faces (glTF), False
         for clockwise (``front_face="cw"`` or a model matrix with negative determinant).
-    tile : int
-        Tile edge in pixels.
-
     Returns
     -------
     tile_start : numpy.ndarray, shape (n_tiles + 1,), int64
@@ -115,4 +114,4 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, t
         (only meaningful for binned triangles).
     """
     n_chunks = max(1, min(numba.get_num_threads(), len(tris)))
-    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), int(tile), n_chunks)
+    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), n_chunks)
