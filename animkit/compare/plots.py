@@ -322,8 +322,7 @@ def heatmap(path, data, *, title, unit, vmax=None, scale=2):
     if plt is not None:
         h, w = data.shape
         fig, ax = plt.subplots(figsize=(max(4.0, w * scale / _DPI + 1.6), max(3.0, h * scale / _DPI + 0.8)), dpi=_DPI)
-        cmap = plt.get_cmap("viridis").copy()
-        cmap.set_bad("#808080")
+        cmap = plt.get_cmap("viridis").with_extremes(bad="#808080")
         im = ax.imshow(np.ma.masked_invalid(data), cmap=cmap, vmin=0.0, vmax=top, interpolation="nearest")
         fig.colorbar(im, ax=ax, label=unit)
         ax.set(title=title, xlabel="x (pixels)", ylabel="y (pixels)")
