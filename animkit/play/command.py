@@ -1,0 +1,174 @@
+"""The ``play`` command: arguments, FILE or bundled clip, mode choice, the frame cache."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+from pathlib import Path
+
+from ..anim.player import LOOP_MODES
+from ..conventions import ROTATION_METHODS
+from ..errors import AnimkitError, AnimkitWarning
+from .state import PlaybackState
+from .terminal import play_terminal
+from .window import open_tk, play_tk
+
+__all__ = ["MODES", "resolve_file", "add_arguments", "run", "main"]
+
+#: Playback modes of ``--mode``.
+MODES = ("auto", "tk", "terminal")
+
+
+def resolve_file(name: str) -> Path:
+    """The glTF path for FILE: an existing path, else the bundled clip of that name.
+
+    Raises
+    ------
+    AnimkitError
+        Neither a file nor a bundled clip (the message lists the bundled names).
+    """
+    path = Path(name)
+    if path.exists():
+        return path
+    from ..bundled import clip_path, list_clips
+
+    if any(info.name == name for info in list_clips()):
+        return clip_path(name)
+    known = ", ".join(info.name for info in list_clips())
+    raise AnimkitError(f"{name!r} is neither a file nor a bundled clip (bundled: {known})")
+
+
+def _size(text: str):
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must be WxH, e.g. 320x180, got {text!r}") from None
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+    return w, h
+
+
+def _positive(kind):
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+        return value
+    return parse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``play`` options to ``parser`` (an argparse subparser) and set ``func=run``."""
+    parser.add_argument("file", help=".gltf/.glb file or a bundled clip name (e.g. robot_arm)")
+    parser.add_argument("--animation", metavar="NAME|INDEX", help="which animation (default: the first)")
+    parser.add_argument("--method", choices=ROTATION_METHODS, default="slerp",
+                        help="rotation interpolation of LINEAR rotation channels (default slerp)")
+    parser.add_argument("--fps", type=_positive(float), default=30.0, help="target frame rate (default 30)")
+    parser.add_argument("--size", type=_size, metavar="WxH",
+                        help="image size in pixels (default: 640x360 in a window, the terminal's size)")
+    parser.add_argument("--loop", choices=LOOP_MODES, default="repeat", help="loop mode (default repeat)")
+    parser.add_argument("--mode", choices=MODES, default="auto",
+                        help="tk window, terminal, or auto: a window when a display is available")
+    parser.add_argument("--frames", type=_positive(int), metavar="N", help="render exactly N frames, then exit")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def _animation_arg(asset, value):
+    """``--animation`` as select_clip wants it: a clip name if one matches, else an index."""
+    if value is None or any(clip.name == value for clip in asset.clips):
+        return value
+    return int(value) if value.lstrip("-").isdigit() else value
+
+
+class FrameCache:
+    """``render(state, size)``: :func:`animkit.render_frame` with the last image kept.
+
+    A paused frame (same clip time, method and size) is not rendered again.
+
+    Parameters
+    ----------
+    asset : Asset
+    animation : int or str or None
+        Passed on to ``render_frame(animation=...)``.
+    """
+
+    def __init__(self, asset, animation):
+        from ..render.frame import render_frame
+
+        self._render = render_frame
+        self.asset, self.animation = asset, animation
+        self._key, self._image = None, None
+
+    def __call__(self, state: PlaybackState, size):
+        """RGB ``PIL.Image`` of ``size`` (width, height) at ``state.clip_time``, ``state.method``."""
+        key = (state.clip_time, state.method, tuple(size))
+        if key != self._key:
+            self._image = self._render(self.asset, state.clip_time, size=size, method=state.method,
+                                       animation=self.animation).convert("RGB")
+            self._key = key
+        return self._image
+
+
+def run(args) -> int:
+    """Execute ``animkit play`` with parsed ``args`` (see :func:`add_arguments`); returns 0.
+
+    Raises
+    ------
+    AnimkitError
+        Unknown file or clip, an unreadable glTF, a bad ``--animation``, or ``--mode tk``
+        without a display.
+    """
+    from ..asset import load
+    from ..render.frame import select_clip
+
+    path = resolve_file(args.file)
+    with warnings.catch_warnings():
+        # Repairs are recorded on asset.warnings; they would scribble over the picture.
+        warnings.simplefilter("ignore", AnimkitWarning)
+        asset = load(path)
+    animation = _animation_arg(asset, args.animation)
+    clip = select_clip(asset, animation)
+    state = PlaybackState(0.0 if clip is None else clip.duration, start=0.0 if clip is None else clip.start,
+                          fps=args.fps, method=args.method, loop=args.loop)
+    root = None if args.mode == "terminal" else open_tk()
+    if args.mode == "tk" and root is None:
+        raise AnimkitError("--mode tk needs a display: DISPLAY is unset, tkinter is missing or Tk "
+                           "could not open a window; use --mode terminal")
+    render = FrameCache(asset, animation)
+    try:
+        if root is not None:
+            play_tk(root, render, state, args.size, args.frames, title=Path(path).name)
+        else:
+            play_terminal(render, state, args.size, args.frames)
+    except KeyboardInterrupt:
+        return 0  # Ctrl-C is a way to quit; the terminal was restored on the way out
+    except BrokenPipeError:
+        # The reader of a pipe (``| head``) went away: stop quietly, and point stdout at
+        # /dev/null so the interpreter's final flush does not fail again.
+        _silence_stdout()
+    return 0
+
+
+def _silence_stdout() -> None:
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        return  # stdout has no file descriptor (captured): nothing will flush to the pipe
+
+
+def main(argv=None) -> int:
+    """``python -m animkit.play ...``: parse ``argv``, run, print errors as one line (exit 1)."""
+    parser = add_arguments(argparse.ArgumentParser(
+        prog="animkit play", description="Play a glTF animation in a Tk window or the terminal."))
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except (AnimkitError, OSError, ValueError) as exc:
+        print(f"animkit play: error: {exc}", file=sys.stderr)
+        return 1
