@@ -64,10 +64,14 @@ class _SegmentSlerp:
     q0, q1 : ndarray, shape (S, 4)
         Unit quaternions at the start and end of each segment.  ``q1`` is negated where
         ``q0 · q1 < 0`` (plain test, no epsilon).
+    shortest : bool
+        False keeps ``q1`` as given: squad's inner path between control points must not flip,
+        or its end would sit on the far hemisphere from the key it blends into.
     """
 
-    def __init__(self, q0: np.ndarray, q1: np.ndarray):
-        q1 = np.where((_dot(q0, q1) < 0)[:, None], -q1, q1)
+    def __init__(self, q0: np.ndarray, q1: np.ndarray, shortest: bool = True):
+        if shortest:
+            q1 = np.where((_dot(q0, q1) < 0)[:, None], -q1, q1)
         # 2·atan2(|q1 - q0|, |q1 + q0|) is the angle between the 4-vectors, accurate at 0 too.
         theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=-1), np.linalg.norm(q1 + q0, axis=-1))
         # Below _SMALL_ANGLE the slerp weights sin(uθ)/sin θ equal u to within θ², so a floor
@@ -226,11 +230,28 @@ class Squad:
             s_out[1:-1] = quat.mul(qi, quat.exp((d_next * tangent - l_next) / 2.0))
             s_in[1:-1] = quat.mul(qi, quat.exp(-(d_prev * tangent + l_prev) / 2.0))
         self.outer = _SegmentSlerp(q[:-1], q[1:])
-        self.inner = _SegmentSlerp(s_out[:-1], s_in[1:])
+        self.inner = _SegmentSlerp(s_out[:-1], s_in[1:], shortest=False)
 
     def __call__(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Interpolated unit quaternions, shape ``seg.shape + (4,)``."""
-        return quat.slerp(self.outer(seg, u), self.inner(seg, u), 2.0 * u * (1.0 - u))
+        return _arc_blend(self.outer(seg, u), self.inner(seg, u), 2.0 * u * (1.0 - u))
+
+
+def _arc_blend(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Slerp along the arc through ``a`` and ``b`` as given, without the shortest-arc flip.
+
+    Squad's outer blend must not flip: with keys 120° or more apart, its two paths can drift
+    more than 90° apart on S³ mid-segment, and a flip there would turn the rotation by almost a
+    full turn within one sample.  Both paths are continuous in ``u``, so the blend is too.
+    """
+    theta = np.arccos(np.clip(_dot(a, b), -1.0, 1.0))
+    sin_theta = np.sin(theta)
+    small = sin_theta < _SMALL_ANGLE
+    safe = np.where(small, 1.0, sin_theta)
+    wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
+    wb = np.where(small, t, np.sin(t * theta) / safe)
+    out = wa[..., None] * a + wb[..., None] * b
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
 _KERNELS = {

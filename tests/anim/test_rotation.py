@@ -164,6 +164,23 @@ def test_squad_is_c1_at_interior_keys_and_slerp_is_not(seed):
         assert np.linalg.norm(sl - sr) > 0.05
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_squad_stays_smooth_for_keys_far_apart(seed):
+    # Keys 115-166 degrees apart (like the tumbling_die clip): the control-point paths drift
+    # more than 90 degrees apart on S3, where a shortest-arc flip inside squad would spin the
+    # body by nearly a full turn within one sample.
+    rng = np.random.default_rng(seed)
+    keys = random_keys(rng, TIMES.size, max_step=2.9)
+    s = sampler(TIMES, keys)
+    for t in TIMES[1:-1]:
+        wl, wr = angular_velocity(s, t, "squad", "left"), angular_velocity(s, t, "squad", "right")
+        assert np.linalg.norm(wl - wr) < 1e-4 * max(1.0, np.linalg.norm(wl))
+    ts = np.linspace(TIMES[0], TIMES[-1], 6001)
+    q = np.array([s.sample(t, "squad") for t in ts])
+    speed = np.array([geodesic(a, b) for a, b in zip(q[:-1], q[1:])]) / np.diff(ts)
+    assert np.abs(np.diff(speed)).max() < 0.05 * speed.max()
+
+
 @pytest.mark.parametrize("interpolation", ["STEP", "CUBICSPLINE"])
 def test_step_and_cubic_ignore_method(interpolation, keys):
     values = keys if interpolation == "STEP" else np.stack([keys * 0.1, keys, -keys * 0.2], axis=1)
