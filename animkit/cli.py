@@ -66,6 +66,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo_command.add_arguments(demo)
     demo.set_defaults(func=demo_command.run)
+
+    from .compare import depth, lint, raster, report
+
+    for name, module, text in (
+        ("compare", report, "compare rotation interpolation methods: report.html, plots, metrics.json"),
+        ("compare-raster", raster, "perspective/affine/span16 and z/w/reversed renders with uv error"),
+        ("depth-precision", depth, "resolvable depth vs distance for each depth buffer"),
+        ("lint", lint, "quaternion key hygiene; --fix -o OUT writes a sign-aligned copy"),
+    ):
+        command = sub.add_parser(name, help=text)
+        module.add_arguments(command)
+        command.set_defaults(func=module.run)
     return parser
 
 
