@@ -357,8 +357,14 @@ class Framebuffer:
                      self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids, self.count,
                      numba.get_num_threads())
 
-    def frame(self):
+    def frame(self, copy=True):
         """Draw the queued BLEND batches and resolve the buffers into a :class:`Frame`.
+
+        Parameters
+        ----------
+        copy : bool
+            Give the Frame copies (the default), so that later draws do not change it; False
+            hands over the buffers themselves (for a framebuffer that is not drawn into again).
 
         Returns
         -------
@@ -370,15 +376,16 @@ class Framebuffer:
         with _threads(self.threads):
             for _, _, args, kw in queue:
                 self._draw(*args, **kw)
-        raw = self.depth.copy()
+        own = np.copy if copy else np.asarray
+        raw = own(self.depth)
         if self.depth_mode == DEPTH["reversed"]:
             raw = -raw + np.float32(0.0)
-        depth = raw if self.depth_mode == DEPTH["z"] else self.zbuf.copy()
+        depth = raw if self.depth_mode == DEPTH["z"] else own(self.zbuf)
         return Frame(
-            color=self.color.copy(),
+            color=own(self.color),
             depth=depth,
             depth_raw=raw,
-            uv=self.uv.copy() if self.want_uv else None,
-            ids=self.ids.copy() if self.want_ids else None,
-            count=self.count.copy() if self.want_count else None,
+            uv=own(self.uv) if self.want_uv else None,
+            ids=own(self.ids) if self.want_ids else None,
+            count=own(self.count) if self.want_count else None,
         )

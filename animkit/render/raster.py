@@ -261,12 +261,13 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                         nx = n0x + q1 * n1x + q2 * n2x
                         ny = n0y + q1 * n1y + q2 * n2y
                         nz = n0z + q1 * n1z + q2 * n2z
-                        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                        nn = nx * nx + ny * ny + nz * nz
                         ndl = 0.0
                         ndh = 0.0
                         if nn > 0.0:
-                            ndl = (nx * lx + ny * ly + nz * lz) / nn
-                            ndh = (nx * hx + ny * hy + nz * hz) / nn
+                            inn = 1.0 / math.sqrt(nn)
+                            ndl = (nx * lx + ny * ly + nz * lz) * inn
+                            ndh = (nx * hx + ny * hy + nz * hz) * inn
                         dif = ambient + diffuse * max(ndl, 0.0)
                         spec = 0.0
                         if shading == 4 and ndl > 0.0:

@@ -65,4 +65,4 @@ def rasterize(positions, indices, mvp, width, height, *, colors=None, uv=None, t
                      srgb_output=srgb_output, threads=threads)
     fb.draw(positions, indices, mvp, colors=colors, uv=uv, texture=texture, normals=normals,
             filter=filter, cull=cull, interpolation=interpolation, **material)
-    return fb.frame()
+    return fb.frame(copy=False)

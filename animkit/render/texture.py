@@ -3,8 +3,8 @@
 Texture coordinates follow glTF: ``(u, v) = (0, 0)`` is the top-left corner of the image,
 ``texture[0]`` is its top row, so texel row ``floor(v * h)`` is read directly.  Sampling is
 OpenGL's without mipmaps: NEAREST reads texel ``floor(u w)``; LINEAR blends the four texels
-around ``(u w - 0.5, v h - 0.5)``.  Wrap modes REPEAT, CLAMP_TO_EDGE and MIRRORED_REPEAT are
-applied to texel indices, per axis.
+around ``(u w - 0.5, v h - 0.5)``.  Wrap modes REPEAT, CLAMP_TO_EDGE and MIRRORED_REPEAT, per
+axis, select the same texels as OpenGL's wrapping of texel indices.
 """
 
 from __future__ import annotations
@@ -121,16 +121,27 @@ def prepare_texture(texture, srgb=False):
 
 
 @njit(cache=True, inline="always")
-def _wrap(i, n, mode):
-    # Small helpers are inlined: a numba call costs more than the work here.
-    if i >= 0 and i < n:
-        return i
+def _fold(u, mode):
+    # Wrap the coordinate itself into [0, 1] (float ops only: an integer modulo in the texel
+    # path costs more than the whole nearest lookup).  Folding first and fixing the two
+    # neighbour indices afterwards selects the same texels and weights as OpenGL's wrap of
+    # integer texel indices.
     if mode == 0:
-        return i % n
+        return u - math.floor(u)
     if mode == 1:
-        return min(max(i, 0), n - 1)
-    m = i % (2 * n)
-    return m if m < n else 2 * n - 1 - m
+        return min(max(u, 0.0), 1.0)
+    t = u - 2.0 * math.floor(0.5 * u)
+    return 2.0 - t if t > 1.0 else t
+
+
+@njit(cache=True, inline="always")
+def _fix(i, n, mode):
+    # i is in [-1, n] after folding: one step past either edge.
+    if i < 0:
+        return n - 1 if mode == 0 else 0
+    if i >= n:
+        return 0 if mode == 0 else n - 1
+    return i
 
 
 @njit(cache=True, inline="always")
@@ -138,7 +149,7 @@ def _ch(p, c):
     return (p >> np.uint32(8 * c)) & np.uint32(255)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
     """Sample a prepared texture at one glTF texture coordinate.
 
@@ -160,19 +171,21 @@ def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
         Filtered RGBA.
     """
     h, w = tex.shape[0], tex.shape[1]
+    fu = _fold(u, wrap_s)
+    fv = _fold(v, wrap_t)
     if filt == 0:
-        i = _wrap(int(math.floor(u * w)), w, wrap_s)
-        j = _wrap(int(math.floor(v * h)), h, wrap_t)
+        i = _fix(int(fu * w), w, wrap_s)
+        j = _fix(int(fv * h), h, wrap_t)
         p = tex[j, i]
         return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
-    s = u * w - 0.5
-    t = v * h - 0.5
+    s = fu * w - 0.5
+    t = fv * h - 0.5
     fs, ft = math.floor(s), math.floor(t)
     a, b = s - fs, t - ft
-    i0 = _wrap(int(fs), w, wrap_s)
-    i1 = _wrap(int(fs) + 1, w, wrap_s)
-    j0 = _wrap(int(ft), h, wrap_t)
-    j1 = _wrap(int(ft) + 1, h, wrap_t)
+    i0 = _fix(int(fs), w, wrap_s)
+    i1 = _fix(int(fs) + 1, w, wrap_s)
+    j0 = _fix(int(ft), h, wrap_t)
+    j1 = _fix(int(ft) + 1, h, wrap_t)
     p00, p10, p01, p11 = tex[j0, i0], tex[j0, i1], tex[j1, i0], tex[j1, i1]
     w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
     out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
