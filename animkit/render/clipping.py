@@ -13,7 +13,7 @@ is fanned back into triangles that keep the parent's winding and submission posi
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 __all__ = ["clip_triangles", "guard_band"]
 
@@ -58,11 +58,11 @@ def _plane_dist(c, k, g):
     return g * c[3] - c[1]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _outcodes(clip, g):
     n = clip.shape[0]
     oc = np.zeros(n, np.int32)
-    for i in prange(n):
+    for i in range(n):
         code = 0
         for k in range(N_PLANES):
             if _plane_dist(clip[i], k, g) < 0.0:
@@ -71,11 +71,11 @@ def _outcodes(clip, g):
     return oc
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _count_outside(oc, tris):
     n_cross = 0
     n_out = 0
-    for t in prange(tris.shape[0]):
+    for t in range(tris.shape[0]):
         o0, o1, o2 = oc[tris[t, 0]], oc[tris[t, 1]], oc[tris[t, 2]]
         if (o0 | o1 | o2) != 0:
             if (o0 & o1 & o2) == 0:

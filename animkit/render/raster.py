@@ -305,7 +305,7 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
 @njit(cache=True, parallel=True)
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                  fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, lut, iopt, fopt,
-                 color, out_lut, depth, zbuf, uvbuf, idbuf, countbuf, n_workers):
+                 color, out_lut, depth, zbuf, uvbuf, idbuf, countbuf, order):
     """Rasterize binned triangles into the framebuffer arrays (in place).
 
     Parameters
@@ -346,14 +346,11 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         Input triangle index + 1 of the visible fragment when ``iopt[I.WANT_IDS]``.
     countbuf : (H, W) int32
         Covered-fragment count (before the depth test) when ``iopt[I.WANT_COUNT]``.
-    n_workers : int
-        Work items the tiles are dealt to, round robin (the number of threads).
+    order : (n_tiles,) int64
+        The order tiles are handed out in (a permutation; with dynamic scheduling, one tile at
+        a time, neighbouring tiles of similar cost go to different threads).
     """
-    n_tiles = tile_start.shape[0] - 1
-    for worker in prange(n_workers):
-        # Round-robin tiles over workers: neighbouring tiles (similar load) go to different
-        # threads, and each tile still belongs to exactly one of them.
-        for k in range(worker, n_tiles, n_workers):
-            _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w,
-                       dval, attrs, tri_light, tex, lut, iopt, fopt, color, out_lut, depth, zbuf,
-                       uvbuf, idbuf, countbuf)
+    for k in prange(tile_start.shape[0] - 1):
+        _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
+                   inv_w, dval, attrs, tri_light, tex, lut, iopt, fopt, color, out_lut, depth, zbuf,
+                   uvbuf, idbuf, countbuf)

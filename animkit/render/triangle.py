@@ -9,9 +9,8 @@ draw a tile's triangles in the same order a sequential rasterizer would.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 __all__ = ["TILE", "CULL_NONE", "CULL_BACK", "CULL_FRONT", "bin_triangles"]
 
@@ -23,64 +22,53 @@ _HALF = 128  # pixel centre offset in 1/256 pixel
 _ONE = 256
 
 
-@njit(cache=True, parallel=True)
-def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, n_chunks):
-    # TILE is a compile-time power of two: the tile divisions become shifts.
+@njit(cache=True)
+def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height):
+    # TILE is a compile-time power of two: the tile divisions become shifts.  Serial on
+    # purpose: it is cheap, and on a busy machine waking threads costs more than it saves.
     tile = TILE
     n = tris.shape[0]
     tiles_x = (width + tile - 1) // tile
     tiles_y = (height + tile - 1) // tile
-    n_tiles = tiles_x * tiles_y
     bbox = np.zeros((n, 4), np.int32)
     swap = np.zeros(n, np.uint8)
     kept = np.zeros(n, np.bool_)
-    # Each chunk of consecutive triangles counts and fills its own slice of every bin; the
-    # slices are laid out chunk after chunk, so bins stay in submission order.
-    counts = np.zeros((n_chunks, n_tiles), np.int64)
-    per = (n + n_chunks - 1) // n_chunks
-    for ch in prange(n_chunks):
-        for t in range(ch * per, min(n, (ch + 1) * per)):
-            a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-            x0, y0, x1, y1, x2, y2 = fx[a], fy[a], fx[b], fy[b], fx[c], fy[c]
-            area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-            if area == 0:
-                continue
-            ccw = area > 0
-            front = ccw == front_ccw
-            if (cull == CULL_BACK and not front) or (cull == CULL_FRONT and front):
-                continue
-            # Pixel px is a candidate when its centre 256 px + 128 lies within [min, max].
-            px0 = max(-((_HALF - min(x0, x1, x2)) // _ONE), 0)
-            px1 = min((max(x0, x1, x2) - _HALF) // _ONE, width - 1)
-            py0 = max(-((_HALF - min(y0, y1, y2)) // _ONE), 0)
-            py1 = min((max(y0, y1, y2) - _HALF) // _ONE, height - 1)
-            if px0 > px1 or py0 > py1:
-                continue
-            bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = px0, px1, py0, py1
-            swap[t] = 0 if ccw else 1
-            kept[t] = True
-            for ty in range(py0 // tile, py1 // tile + 1):
-                for tx in range(px0 // tile, px1 // tile + 1):
-                    counts[ch, ty * tiles_x + tx] += 1
-    tile_start = np.zeros(n_tiles + 1, np.int64)
-    fill = np.zeros((n_chunks, n_tiles), np.int64)
-    acc = 0
-    for k in range(n_tiles):
-        tile_start[k] = acc
-        for ch in range(n_chunks):
-            fill[ch, k] = acc
-            acc += counts[ch, k]
-    tile_start[n_tiles] = acc
-    tile_tris = np.empty(acc, np.int32)
-    for ch in prange(n_chunks):
-        for t in range(ch * per, min(n, (ch + 1) * per)):
-            if not kept[t]:
-                continue
-            for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
-                for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
-                    k = ty * tiles_x + tx
-                    tile_tris[fill[ch, k]] = t
-                    fill[ch, k] += 1
+    tile_start = np.zeros(tiles_x * tiles_y + 1, np.int64)
+    for t in range(n):
+        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        x0, y0, x1, y1, x2, y2 = fx[a], fy[a], fx[b], fy[b], fx[c], fy[c]
+        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        if area == 0:
+            continue
+        ccw = area > 0
+        front = ccw == front_ccw
+        if (cull == CULL_BACK and not front) or (cull == CULL_FRONT and front):
+            continue
+        # Pixel px is a candidate when its centre 256 px + 128 lies within [min, max].
+        px0 = max(-((_HALF - min(x0, x1, x2)) // _ONE), 0)
+        px1 = min((max(x0, x1, x2) - _HALF) // _ONE, width - 1)
+        py0 = max(-((_HALF - min(y0, y1, y2)) // _ONE), 0)
+        py1 = min((max(y0, y1, y2) - _HALF) // _ONE, height - 1)
+        if px0 > px1 or py0 > py1:
+            continue
+        bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = px0, px1, py0, py1
+        swap[t] = 0 if ccw else 1
+        kept[t] = True
+        for ty in range(py0 // tile, py1 // tile + 1):
+            for tx in range(px0 // tile, px1 // tile + 1):
+                tile_start[ty * tiles_x + tx + 1] += 1
+    for k in range(1, tile_start.shape[0]):
+        tile_start[k] += tile_start[k - 1]
+    fill = tile_start[:-1].copy()
+    tile_tris = np.empty(tile_start[-1], np.int32)
+    for t in range(n):
+        if not kept[t]:
+            continue
+        for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
+            for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
+                k = ty * tiles_x + tx
+                tile_tris[fill[k]] = t
+                fill[k] += 1
     return tile_start, tile_tris, swap, bbox
 
 
@@ -113,5 +101,4 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True):
         Pixel bounding box ``(x0, x1, y0, y1)``, inclusive, clamped to the framebuffer
         (only meaningful for binned triangles).
     """
-    n_chunks = max(1, min(numba.get_num_threads(), len(tris)))
-    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), n_chunks)
+    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height))

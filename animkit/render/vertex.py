@@ -6,7 +6,7 @@ Column vectors (``clip = mvp @ [x, y, z, 1]``), OpenGL clip space (z in [-w, w])
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..errors import RenderError
 
@@ -40,11 +40,11 @@ def clip_coords(positions, mvp):
     return _transform(np.ascontiguousarray(p), np.ascontiguousarray(m))
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _transform(p, m):
     n = p.shape[0]
     out = np.empty((n, 4))
-    for i in prange(n):
+    for i in range(n):
         x, y, z = p[i, 0], p[i, 1], p[i, 2]
         for r in range(4):
             out[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]

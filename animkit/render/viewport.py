@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 __all__ = ["SUBPIXEL_BITS", "WindowVertices", "window_coords"]
 
@@ -43,7 +43,7 @@ class WindowVertices:
     fy: np.ndarray
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _window_kernel(clip, width, height):
     n = clip.shape[0]
     xw = np.zeros(n)
@@ -54,7 +54,7 @@ def _window_kernel(clip, width, height):
     fy = np.zeros(n, np.int64)
     sx, sy = 0.5 * width, 0.5 * height
     one = float(1 << SUBPIXEL_BITS)
-    for i in prange(n):
+    for i in range(n):
         w64 = clip[i, 3]
         if not w64 > 0.0:
             continue
