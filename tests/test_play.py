@@ -421,36 +421,73 @@ def test_keys_from_a_tty_in_cbreak_mode_and_settings_restored(capsys, monkeypatc
     assert out.endswith("\x1b[?25h")
 
 
-def _start_xvfb():
-    """An Xvfb server on a free display number, or None; returns (process, ':N')."""
+@pytest.fixture(scope="module")
+def xvfb_display():
+    """The display of a private Xvfb server (skips where Xvfb or tkinter is missing)."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed")
+    pytest.importorskip("tkinter")
     read, write = os.pipe()
-    proc = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "320x240x24", "-nolisten", "tcp"],
-                            pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "320x240x24",
+                               "-nolisten", "tcp"], pass_fds=(write,),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(write)
     with os.fdopen(read) as pipe:
-        number = pipe.readline().strip()
+        number = pipe.readline().strip()  # Xvfb writes the display number it picked
     if not number:
-        proc.kill()
-        proc.wait()
-        return None, None
-    return proc, f":{number}"
-
-
-@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed")
-def test_tk_window_under_xvfb():
-    pytest.importorskip("tkinter")
-    server, display = _start_xvfb()
-    if server is None:
-        pytest.skip("Xvfb did not start")
-    try:
-        proc = subprocess.run(
-            [sys.executable, "-m", "animkit.play", "robot_arm", "--mode", "tk", "--frames", "3",
-             "--size", "64x48"],
-            cwd=ROOT, stdin=subprocess.DEVNULL, capture_output=True, timeout=120,
-            env={**os.environ, "DISPLAY": display},
-        )
-    finally:
         server.kill()
         server.wait()
+        pytest.skip("Xvfb did not start")
+    yield f":{number}"
+    server.kill()
+    server.wait()
+
+
+def test_tk_window_under_xvfb(xvfb_display):
+    proc = subprocess.run(
+        [sys.executable, "-m", "animkit.play", "robot_arm", "--mode", "tk", "--frames", "3",
+         "--size", "64x48"],
+        cwd=ROOT, stdin=subprocess.DEVNULL, capture_output=True, timeout=120,
+        env={**os.environ, "DISPLAY": xvfb_display},
+    )
     assert proc.returncode == 0, proc.stderr.decode()
     assert HOME not in proc.stdout.decode()  # it played in the window, not the terminal
+
+
+def test_tk_keys_status_line_and_pixels(xvfb_display, monkeypatch):
+    import tkinter
+
+    from PIL import Image
+
+    from animkit.play import open_tk, play_tk
+
+    monkeypatch.setenv("DISPLAY", xvfb_display)
+    root = open_tk()
+    assert root is not None
+    state = PlaybackState(4.0, fps=30)
+    seen = {}
+
+    def render(state, size):
+        return Image.new("RGB", size, (200, 10, 30))
+
+    def press(*keys):
+        root.focus_force()  # no window manager under Xvfb gives the window focus
+        for key in keys:
+            root.event_generate(f"<KeyPress-{key}>", when="tail")
+
+    def look_then_quit():
+        labels = [w for w in root.winfo_children() if isinstance(w, tkinter.Label)]
+        seen["texts"] = [w.cget("text") for w in labels]
+        photo = next(w.cget("image") for w in labels if w.cget("image"))
+        seen["pixel"] = root.tk.call(photo, "get", 5, 7)
+        seen["size"] = (root.tk.call("image", "width", photo), root.tk.call("image", "height", photo))
+        press("Escape")
+
+    root.after(150, press, "space", "m", "M", "L")
+    root.after(500, look_then_quit)
+    # --frames only bounds the test should the keys never arrive.
+    assert 1 < play_tk(root, render, state, size=(32, 24), frames=300) < 300
+    assert state.quit and state.paused and state.method == "matrix-slerp" and state.loop == "pingpong"
+    assert tuple(int(v) for v in seen["pixel"]) == (200, 10, 30)
+    assert tuple(int(v) for v in seen["size"]) == (32, 24)
+    assert any(re.search(r"matrix-slerp +pingpong .*fps +paused", t) for t in seen["texts"])
