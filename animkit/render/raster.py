@@ -9,6 +9,9 @@ stored top row first, so the one flip happens at the store (buffer row ``H - 1 -
 
 Options arrive as two small arrays (``iopt`` ints, ``fopt`` floats) so that one compiled
 specialization serves every combination.
+
+numba's on-disk cache (``cache=True``) is keyed on this file only: after editing the inlined
+helpers in :mod:`animkit.render.texture` alone, delete ``animkit/render/__pycache__/*.nb?``.
 """
 
 from __future__ import annotations
