@@ -193,11 +193,16 @@ def play_terminal(render, state: PlaybackState, size=None, frames=None) -> int:
         playback stops after its last frame.
     """
     stdout = sys.stdout
-    with TerminalSession(sys.stdin, stdout, clear=_isatty(stdout) and frames is None) as term:
+    clear = _isatty(stdout) and frames is None
+    shown_size = [size or terminal_frame_size(*shutil.get_terminal_size())]
+    with TerminalSession(sys.stdin, stdout, clear=clear) as term:
         def show(state, fps):
             frame_size = size or terminal_frame_size(*shutil.get_terminal_size())
             text = encode_halfblocks(render(state, frame_size))
-            stdout.write(_HOME + text + status_line(state, fps) + "\x1b[K\n")
+            # A smaller frame after a resize would leave the old one's edges on screen.
+            wipe = _CLEAR if clear and frame_size != shown_size[0] else ""
+            shown_size[0] = frame_size
+            stdout.write(wipe + _HOME + text + status_line(state, fps) + "\x1b[K\n")
             stdout.flush()
 
         return play_loop(state, show, lambda seconds: term.wait(state, seconds), frames=frames,
