@@ -58,6 +58,10 @@ def build_parser() -> argparse.ArgumentParser:
     render_command.add_arguments(render)
     render.set_defaults(func=render_command.run)
 
+    from .play import command as play_command
+
+    play_command.add_arguments(sub.add_parser("play", help="play an animation live in a window or the terminal"))
+
     clips = sub.add_parser("clips", help="list the bundled clips")
     clips.set_defaults(func=_cmd_clips)
 
