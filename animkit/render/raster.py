@@ -102,7 +102,8 @@ def _store(c, srgb):
     c = min(max(c, 0.0), 1.0)
     if srgb:
         c = c * 12.92 if c <= 0.0031308 else 1.055 * math.pow(c, 1.0 / 2.4) - 0.055
-    return np.uint8(math.floor(c * 255.0 + 0.5))
+    # c >= 0 here, so truncation is the floor.
+    return np.uint8(c * 255.0 + 0.5)
 
 
 @njit(cache=True, inline="always")
