@@ -88,45 +88,26 @@ def render_variant(asset, clip, t, size, camera=None, *, interpolation="perspect
         where it has none.
     """
     # Imported here: the renderer pulls in numba, which the other compare commands do not need.
-    # The private helpers are render_frame's own, so both draw the same primitives the same way.
-    from ..render.frame import (_AMBIENT, _DIFFUSE, DEFAULT_BACKGROUND, LIGHT_DIR, _deformed,
-                                _texture_inputs, camera_matrices)
+    from ..render.frame import camera_matrices, draw_calls, linear_background
     from ..render.framebuffer import Framebuffer
-    from ..render.texture import srgb_to_linear
-    from ..spatial import mat4
 
     width, height = (int(v) for v in size)
     pose = asset.scene.rest_pose() if clip is None else clip.sample(float(t))
-    world = asset.scene.world_matrices(pose)
     view, proj = camera_matrices(asset, pose, width / height, camera, clip)
-    bg = np.asarray(DEFAULT_BACKGROUND, dtype=np.float64)
-    bg = np.concatenate([srgb_to_linear(bg[:3]), bg[3:]])
-    fb = Framebuffer(width, height, background=bg, depth_buffer=depth_buffer, srgb_output=True, return_uv=True)
+    fb = Framebuffer(width, height, background=linear_background(), depth_buffer=depth_buffer,
+                     srgb_output=True, return_uv=True)
     texel = np.full((height, width, 2), np.nan)
-    scene = asset.scene
-    nodes = asset.scene_nodes()
-    for node in nodes[scene.mesh[nodes] >= 0]:
-        for prim in asset.meshes[scene.mesh[node]].primitives:
-            if len(prim.indices) == 0:
-                continue
-            material = asset.material(prim.material)
-            positions, normals, model = _deformed(asset, node, prim, pose, world)
-            modelview = view @ model
-            texture, uv, filt, wrap = _texture_inputs(asset, material, prim)
-            shading = "unlit" if material.unlit else ("lambert" if normals is not None else "flat")
-            before = fb.uv.copy()
-            fb.draw(positions, prim.indices, proj @ modelview, colors=prim.colors, uv=uv, texture=texture,
-                    normals=normals if shading == "lambert" else None, filter=filt, wrap=wrap,
-                    cull=None if material.double_sided else "back", interpolation=interpolation,
-                    shading=shading, normal_matrix=mat4.normal_matrix(modelview), light_dir=LIGHT_DIR,
-                    ambient=_AMBIENT, diffuse=_DIFFUSE, base_color=material.base_color_factor,
-                    alpha_mode="OPAQUE" if material.alpha_mode == "BLEND" else material.alpha_mode,
-                    alpha_cutoff=material.alpha_cutoff,
-                    model_det_negative=bool(np.linalg.det(modelview[:3, :3]) < 0), srgb_texture=True)
-            # The pixels this primitive won are those whose uv changed.
-            written = ~np.all((fb.uv == before) | (np.isnan(fb.uv) & np.isnan(before)), axis=-1)
-            tex_hw = np.asarray(texture).shape[:2] if texture is not None and uv is not None else None
-            texel[written] = np.nan if tex_hw is None else (tex_hw[1], tex_hw[0])
+    for call in draw_calls(asset, pose, view, proj, interpolation=interpolation):
+        # Blending would mix the uv of two primitives in one pixel: draw everything opaque.
+        if call["alpha_mode"] == "BLEND":
+            call["alpha_mode"] = "OPAQUE"
+        before = fb.uv.copy()
+        fb.draw(**call)
+        # The pixels this primitive won are those whose uv changed.
+        written = ~np.all((fb.uv == before) | (np.isnan(fb.uv) & np.isnan(before)), axis=-1)
+        texture, uv = call["texture"], call["uv"]
+        tex_hw = np.asarray(texture).shape[:2] if texture is not None and uv is not None else None
+        texel[written] = np.nan if tex_hw is None else (tex_hw[1], tex_hw[0])
     return fb.frame(), texel
 
 

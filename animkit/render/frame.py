@@ -23,7 +23,8 @@ from .framebuffer import Framebuffer
 from .framing import auto_camera, scene_bounds
 from .texture import srgb_to_linear
 
-__all__ = ["render_frame", "select_clip", "camera_matrices", "DEFAULT_BACKGROUND", "LIGHT_DIR"]
+__all__ = ["render_frame", "draw_calls", "select_clip", "camera_matrices", "linear_background",
+           "DEFAULT_BACKGROUND", "LIGHT_DIR"]
 
 #: Background colour (sRGB, RGBA in [0, 1]).
 DEFAULT_BACKGROUND = (0.11, 0.12, 0.15, 1.0)
@@ -148,6 +149,61 @@ def _deformed(asset, node, prim, pose, world):
     return positions, normals, world[node]
 
 
+def draw_calls(asset, pose, view, proj, *, interpolation="perspective"):
+    """The :meth:`Framebuffer.draw` arguments of every primitive of the default scene.
+
+    Morphed and skinned, with its material's colour, texture, filter, wrap, culling and alpha
+    mode, lit by the default light in eye space.
+
+    Parameters
+    ----------
+    asset : Asset
+    pose : Pose
+        Single pose.
+    view, proj : ndarray, shape (4, 4)
+        From :func:`camera_matrices`.
+    interpolation : {"perspective", "affine", "span16"}
+
+    Yields
+    ------
+    dict
+        Keyword arguments for ``Framebuffer.draw`` (``positions``, ``indices``, ``mvp``, ...).
+    """
+    scene = asset.scene
+    world = scene.world_matrices(pose)
+    nodes = asset.scene_nodes()
+    for node in nodes[scene.mesh[nodes] >= 0]:
+        for prim in asset.meshes[scene.mesh[node]].primitives:
+            if len(prim.indices) == 0:
+                continue
+            material = asset.material(prim.material)
+            positions, normals, model = _deformed(asset, node, prim, pose, world)
+            modelview = view @ model
+            texture, uv, filt, wrap = _texture_inputs(asset, material, prim)
+            shading = "unlit" if material.unlit else ("lambert" if normals is not None else "flat")
+            yield dict(positions=positions, indices=prim.indices, mvp=proj @ modelview,
+                       colors=prim.colors, uv=uv, texture=texture,
+                       normals=normals if shading == "lambert" else None, filter=filt, wrap=wrap,
+                       cull=None if material.double_sided else "back", interpolation=interpolation,
+                       shading=shading, normal_matrix=mat4.normal_matrix(modelview),
+                       light_dir=LIGHT_DIR, ambient=_AMBIENT, diffuse=_DIFFUSE,
+                       base_color=material.base_color_factor, alpha_mode=material.alpha_mode,
+                       alpha_cutoff=material.alpha_cutoff,
+                       model_det_negative=bool(np.linalg.det(modelview[:3, :3]) < 0),
+                       srgb_texture=True)
+
+
+def linear_background(background=None):
+    """An sRGB background colour (3 or 4 components in [0, 1]) as the linear RGBA the
+    framebuffer clears to; None gives :data:`DEFAULT_BACKGROUND`."""
+    bg = np.asarray(DEFAULT_BACKGROUND if background is None else background, dtype=np.float64).reshape(-1)
+    if bg.shape == (3,):
+        bg = np.append(bg, 1.0)
+    if bg.shape != (4,):
+        raise RenderError(f"background must have 3 or 4 components, got {bg.shape}")
+    return np.concatenate([srgb_to_linear(bg[:3]), bg[3:]])
+
+
 def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, animation=None,
                  background=None, interpolation="perspective", depth_buffer="z", threads=None):
     """Render an animated asset at time ``t``.
@@ -185,35 +241,9 @@ def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, anim
         raise RenderError(f"size must be two positive integers, got {size!r}")
     clip = select_clip(asset, animation)
     pose = asset.scene.rest_pose() if clip is None else clip.sample(float(t), method=method)
-    world = asset.scene.world_matrices(pose)
     view, proj = camera_matrices(asset, pose, width / height, camera, clip)
-
-    bg = np.asarray(DEFAULT_BACKGROUND if background is None else background, dtype=np.float64).reshape(-1)
-    if bg.shape == (3,):
-        bg = np.append(bg, 1.0)
-    if bg.shape != (4,):
-        raise RenderError(f"background must have 3 or 4 components, got {bg.shape}")
-    bg = np.concatenate([srgb_to_linear(bg[:3]), bg[3:]])
-    fb = Framebuffer(width, height, background=bg, depth_buffer=depth_buffer, srgb_output=True,
-                     threads=threads)
-    scene = asset.scene
-    nodes = asset.scene_nodes()
-    for node in nodes[scene.mesh[nodes] >= 0]:
-        for prim in asset.meshes[scene.mesh[node]].primitives:
-            if len(prim.indices) == 0:
-                continue
-            material = asset.material(prim.material)
-            positions, normals, model = _deformed(asset, node, prim, pose, world)
-            modelview = view @ model
-            texture, uv, filt, wrap = _texture_inputs(asset, material, prim)
-            shading = "unlit" if material.unlit else ("lambert" if normals is not None else "flat")
-            fb.draw(positions, prim.indices, proj @ modelview, colors=prim.colors, uv=uv,
-                    texture=texture, normals=normals if shading == "lambert" else None,
-                    filter=filt, wrap=wrap, cull=None if material.double_sided else "back",
-                    interpolation=interpolation, shading=shading,
-                    normal_matrix=mat4.normal_matrix(modelview), light_dir=LIGHT_DIR,
-                    ambient=_AMBIENT, diffuse=_DIFFUSE, base_color=material.base_color_factor,
-                    alpha_mode=material.alpha_mode, alpha_cutoff=material.alpha_cutoff,
-                    model_det_negative=bool(np.linalg.det(modelview[:3, :3]) < 0),
-                    srgb_texture=True)
+    fb = Framebuffer(width, height, background=linear_background(background),
+                     depth_buffer=depth_buffer, srgb_output=True, threads=threads)
+    for call in draw_calls(asset, pose, view, proj, interpolation=interpolation):
+        fb.draw(**call)
     return Image.fromarray(fb.frame().color, "RGBA")
