@@ -16,7 +16,7 @@ from pathlib import Path
 from urllib.parse import unquote
 
 from ..conventions import ROTATION_METHODS
-from ..errors import ExportError
+from ..errors import ExportError, RenderError
 
 __all__ = ["FrameJob"]
 
@@ -114,23 +114,14 @@ class FrameJob:
         ``animation=None`` means the first animation; a file without animations gives
         ``(0.0, 0.0)``, one frame of the rest pose.
         """
-        clips = _load_cached(self.source).clips
-        if not clips:
+        from ..render.frame import select_clip
+
+        try:
+            clip = select_clip(_load_cached(self.source), self.animation)
+        except RenderError as err:
+            raise ExportError(f"{self.source}: {err}") from None
+        if clip is None:
             return 0.0, 0.0
-        if self.animation is None:
-            clip = clips[0]
-        elif isinstance(self.animation, str):
-            named = [c for c in clips if c.name == self.animation]
-            if not named:
-                names = ", ".join(repr(c.name) for c in clips)
-                raise ExportError(f"{self.source} has no animation named {self.animation!r} (it has {names})")
-            clip = named[0]
-        elif 0 <= self.animation < len(clips):
-            clip = clips[self.animation]
-        else:
-            raise ExportError(
-                f"{self.source} has {len(clips)} animations, so animation {self.animation} does not exist"
-            )
         return float(clip.start), float(clip.end)
 
     def source_hash(self) -> str:

@@ -49,7 +49,7 @@ def select_clip(asset, animation=None):
         return asset.clips[0] if asset.clips else None
     if isinstance(animation, (int, np.integer)):
         if not 0 <= animation < len(asset.clips):
-            raise RenderError(f"animation index {animation} out of range: the file has "
+            raise RenderError(f"animation {animation} does not exist: the file has "
                               f"{len(asset.clips)} animation(s)")
         return asset.clips[int(animation)]
     for clip in asset.clips:
