@@ -178,14 +178,15 @@ def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
         j = _fix(int(fv * h), h, wrap_t)
         p = tex[j, i]
         return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
-    s = fu * w - 0.5
-    t = fv * h - 0.5
-    fs, ft = math.floor(s), math.floor(t)
+    # After folding s, t >= -0.5, so truncating s + 1 is the floor (cheaper than floor()).
+    s = fu * w + 0.5
+    t = fv * h + 0.5
+    fs, ft = int(s), int(t)
     a, b = s - fs, t - ft
-    i0 = _fix(int(fs), w, wrap_s)
-    i1 = _fix(int(fs) + 1, w, wrap_s)
-    j0 = _fix(int(ft), h, wrap_t)
-    j1 = _fix(int(ft) + 1, h, wrap_t)
+    i0 = _fix(fs - 1, w, wrap_s)
+    i1 = _fix(fs, w, wrap_s)
+    j0 = _fix(ft - 1, h, wrap_t)
+    j1 = _fix(ft, h, wrap_t)
     p00, p10, p01, p11 = tex[j0, i0], tex[j0, i1], tex[j1, i0], tex[j1, i1]
     w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
     out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
