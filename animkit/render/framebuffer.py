@@ -215,8 +215,8 @@ class Framebuffer:
             Base-colour texture, uint8 (or float in [0, 1]); row 0 is the image top.
         normals : array_like, shape (N, 3), optional
             Vertex normals; with them the default shading is "lambert", without "unlit".
-        filter : {"nearest", "linear"}
-            Texture filter (no mipmaps).
+        filter : {"nearest", "linear", "trilinear"}
+            Texture filter; "trilinear" builds mipmaps and blends the two nearest levels.
         cull : {None, "none", "back", "front"}
             Face culling.
         interpolation : {"perspective", "affine", "span16"}
@@ -348,14 +348,16 @@ class Framebuffer:
         else:
             dval = wv.z
 
+        f_code = _pick(FILTERS, filter, "filter")
         if has_tex:
-            tex, lut = prepare_texture(texture, srgb=srgb_texture)
+            tex, levels, lut = prepare_texture(texture, srgb=srgb_texture, mipmaps=f_code == FILTERS["trilinear"])
         else:
-            tex, lut = np.zeros((1, 1), np.uint32), np.zeros((2, 256), np.float32)
+            tex, levels = np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64)
+            lut = np.zeros((2, 256), np.float32)
         iopt = np.zeros(I.SIZE, np.int64)
         iopt[I.SHADING], iopt[I.INTERP] = s_code, _pick(INTERP, interpolation, "interpolation")
         iopt[I.DEPTH], iopt[I.ALPHA] = self.depth_mode, amode
-        iopt[I.FILTER], iopt[I.WRAP_S], iopt[I.WRAP_T] = _pick(FILTERS, filter, "filter"), wrap_s, wrap_t
+        iopt[I.FILTER], iopt[I.WRAP_S], iopt[I.WRAP_T] = f_code, wrap_s, wrap_t
         iopt[I.OFF_COLOR], iopt[I.OFF_UV] = off["color"], off["uv"]
         iopt[I.OFF_NORMAL], iopt[I.OFF_LIGHT] = off["normal"], off["light"]
         iopt[I.HAS_TEX], iopt[I.WANT_UV] = has_tex, self.want_uv
@@ -372,7 +374,7 @@ class Framebuffer:
         with _one_tile_at_a_time():
             raster_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x,
                          wv.y, wv.z, wv.inv_w, np.ascontiguousarray(dval, np.float64), attrs2,
-                         np.ascontiguousarray(tri_light, np.float64), tex, lut, iopt, fopt,
+                         np.ascontiguousarray(tri_light, np.float64), tex, levels, lut, iopt, fopt,
                          self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids,
                          self.count, _tile_order(len(tile_start) - 1))
 

@@ -114,7 +114,7 @@ def _persp(b1, b2, iw0, iw1, iw2):
 
 @njit(cache=True)
 def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
-               attrs, tri_light, tex, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf, idbuf,
+               attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf, idbuf,
                countbuf):
     shading, interp, dmode, amode = iopt[I_SHADING], iopt[I_INTERP], iopt[I_DEPTH], iopt[I_ALPHA]
     filt, wrap_s, wrap_t = iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
@@ -250,7 +250,23 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                 u = u0 + q1 * u1 + q2 * u2
                 v = t0 + q1 * t1 + q2 * t2
                 if has_tex:
-                    sr_, sg_, sb_, sa_ = sample(tex, lut, u, v, filt, wrap_s, wrap_t)
+                    lod = 0.0
+                    if filt == 2:
+                        # Screen-space derivatives of uv from the neighbours' barycentrics.
+                        if interp == 1:
+                            x1, x2, y1, y2 = b1 + b1x, b2 + b2x, b1 + b1y, b2 + b2y
+                        else:
+                            x1, x2 = _persp(b1 + b1x, b2 + b2x, iw0, iw1, iw2)
+                            y1, y2 = _persp(b1 + b1y, b2 + b2y, iw0, iw1, iw2)
+                        tw, th = levels[0, 1], levels[0, 2]
+                        dux = (u0 + x1 * u1 + x2 * u2 - u) * tw
+                        dvx = (t0 + x1 * t1 + x2 * t2 - v) * th
+                        duy = (u0 + y1 * u1 + y2 * u2 - u) * tw
+                        dvy = (t0 + y1 * t1 + y2 * t2 - v) * th
+                        rho2 = max(dux * dux + dvx * dvx, duy * duy + dvy * dvy)
+                        if rho2 > 0.0:
+                            lod = 0.5 * math.log2(rho2)
+                    sr_, sg_, sb_, sa_ = sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t)
                     cr *= sr_
                     cg *= sg_
                     cb *= sb_
@@ -308,7 +324,7 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
 
 @njit(cache=True, parallel=True)
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
-                 fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, lut, iopt, fopt,
+                 fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt,
                  color, out_lut, depth, zbuf, uvbuf, idbuf, countbuf, order):
     """Rasterize binned triangles into the framebuffer arrays (in place).
 
@@ -331,8 +347,8 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         Varyings; the column offsets are in ``iopt``.
     tri_light : (P, 2) float64
         Flat shading: diffuse factor and specular term per input triangle.
-    tex : (h, w) uint32, lut : (2, 256) float32
-        Prepared texture and decode table (any arrays when ``iopt[I.HAS_TEX] == 0``).
+    tex : (n,) uint32, levels : (L, 3) int64, lut : (2, 256) float32
+        Prepared texture levels and decode table (any arrays when ``iopt[I.HAS_TEX] == 0``).
     iopt : (I.SIZE,) int64, fopt : (F.SIZE,) float64
         Options.
     color : (H, W, 4) uint8
@@ -356,5 +372,5 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
     """
     for k in prange(tile_start.shape[0] - 1):
         _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
-                   inv_w, dval, attrs, tri_light, tex, lut, iopt, fopt, color, out_lut, depth, zbuf,
+                   inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf,
                    uvbuf, idbuf, countbuf)

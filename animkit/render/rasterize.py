@@ -35,7 +35,7 @@ def rasterize(positions, indices, mvp, width, height, *, colors=None, uv=None, t
         uint8 (or float in [0, 1]) texture; row 0 is the top.
     normals : array_like, shape (N, 3), optional
         Vertex normals; none means unlit (colour = base_color x vertex colour x texture).
-    filter : {"nearest", "linear"}
+    filter : {"nearest", "linear", "trilinear"}
     cull : {None, "back", "front"}
     interpolation : {"perspective", "affine", "span16"}
     depth_buffer : {"z", "w", "reversed"}

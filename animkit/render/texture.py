@@ -2,8 +2,10 @@
 
 Texture coordinates follow glTF: ``(u, v) = (0, 0)`` is the top-left corner of the image,
 ``texture[0]`` is its top row, so texel row ``floor(v * h)`` is read directly.  Sampling is
-OpenGL's without mipmaps: NEAREST reads texel ``floor(u w)``; LINEAR blends the four texels
-around ``(u w - 0.5, v h - 0.5)``.  Wrap modes REPEAT, CLAMP_TO_EDGE and MIRRORED_REPEAT, per
+OpenGL's: NEAREST reads texel ``floor(u w)``; LINEAR blends the four texels around
+``(u w - 0.5, v h - 0.5)``; trilinear (LINEAR_MIPMAP_LINEAR) blends LINEAR samples of the two
+mip levels around ``lod = log2(rho)``, ``rho`` the larger screen-space derivative length of
+``(u w, v h)`` (OpenGL 4.6, 8.14).  Wrap modes REPEAT, CLAMP_TO_EDGE and MIRRORED_REPEAT, per
 axis, select the same texels as OpenGL's wrapping of texel indices.
 """
 
@@ -27,7 +29,7 @@ __all__ = [
 ]
 
 #: Filter names accepted by ``filter=`` and their kernel codes.
-FILTERS = {"nearest": 0, "linear": 1, "bilinear": 1}
+FILTERS = {"nearest": 0, "linear": 1, "bilinear": 1, "trilinear": 2, "linear_mipmap_linear": 2}
 #: Wrap names (glTF sampler names and short forms) and their kernel codes.
 WRAPS = {
     "repeat": 0, "REPEAT": 0, 10497: 0,
@@ -68,8 +70,37 @@ def linear_to_srgb(c):
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055)
 
 
-def prepare_texture(texture, srgb=False):
-    """Turn a texture into the RGBA8 array and decode table the kernels sample.
+def _pack(t):
+    # (h, w, 4) uint8 -> (h * w,) uint32 with R in the low byte.
+    t = np.ascontiguousarray(t)
+    if sys.byteorder == "little":
+        return t.view(np.uint32)[:, :, 0].reshape(-1)
+    t = t.astype(np.uint32)
+    return (t[:, :, 0] | (t[:, :, 1] << 8) | (t[:, :, 2] << 16) | (t[:, :, 3] << 24)).reshape(-1)
+
+
+def _mip_chain(t, srgb):
+    # 2x2 box filter down to 1x1 (an odd last row/column folds into its neighbour), averaged
+    # in linear light for sRGB colour channels, rounded back to 8 bits.
+    out = [t]
+    lin = t.astype(np.float64) / 255.0
+    if srgb:
+        lin[..., :3] = srgb_to_linear(lin[..., :3])
+    while lin.shape[0] > 1 or lin.shape[1] > 1:
+        h, w = lin.shape[:2]
+        h2, w2 = max(h // 2, 1), max(w // 2, 1)
+        ys = np.minimum(np.arange(2 * h2), h - 1)
+        xs = np.minimum(np.arange(2 * w2), w - 1)
+        lin = lin[ys][:, xs].reshape(h2, 2, w2, 2, 4).mean(axis=(1, 3))
+        enc = lin.copy()
+        if srgb:
+            enc[..., :3] = linear_to_srgb(enc[..., :3])
+        out.append(np.rint(enc * 255.0).astype(np.uint8))
+    return out
+
+
+def prepare_texture(texture, srgb=False, mipmaps=False):
+    """Turn a texture into the packed RGBA8 levels and decode table the kernels sample.
 
     Texels stay 8-bit (as in an RGBA8 GL texture, and a quarter of the memory traffic of
     floats); a 256-entry table per channel kind maps them to linear values when sampled.
@@ -83,11 +114,15 @@ def prepare_texture(texture, srgb=False):
     srgb : bool
         Decode the colour channels from sRGB to linear (alpha stays linear), for glTF
         base-colour textures.
+    mipmaps : bool
+        Also build the mipmap chain (2x2 box filter down to 1x1).
 
     Returns
     -------
-    texels : numpy.ndarray, shape (h, w), uint32
-        One RGBA8 texel per word, R in the low byte (one load per texel when sampling).
+    texels : numpy.ndarray, shape (n,), uint32
+        Every level row-major, one RGBA8 texel per word, R in the low byte.
+    levels : numpy.ndarray, shape (L, 3), int64
+        ``(offset into texels, width, height)`` of each level, level 0 first.
     lut : numpy.ndarray, shape (2, 256), float32
         Row 0 decodes colour channels, row 1 alpha.
     """
@@ -109,15 +144,13 @@ def prepare_texture(texture, srgb=False):
             t = np.concatenate([t[:, :, :1]] * 3 + [t[:, :, 1:2] if ch == 2 else opaque], axis=2)
         else:
             t = np.concatenate([t, opaque], axis=2)
-    levels = np.arange(256) / 255.0
-    lut = np.stack([srgb_to_linear(levels) if srgb else levels, levels]).astype(np.float32)
-    t = np.ascontiguousarray(t)
-    if sys.byteorder == "little":
-        packed = t.view(np.uint32)[:, :, 0]
-    else:
-        t = t.astype(np.uint32)
-        packed = t[:, :, 0] | (t[:, :, 1] << 8) | (t[:, :, 2] << 16) | (t[:, :, 3] << 24)
-    return np.ascontiguousarray(packed), lut
+    steps = np.arange(256) / 255.0
+    lut = np.stack([srgb_to_linear(steps) if srgb else steps, steps]).astype(np.float32)
+    chain = _mip_chain(t, srgb) if mipmaps else [t]
+    sizes = np.array([[lv.shape[1], lv.shape[0]] for lv in chain], np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes[:, 0] * sizes[:, 1])[:-1]])
+    texels = _pack(chain[0]) if len(chain) == 1 else np.concatenate([_pack(lv) for lv in chain])
+    return np.ascontiguousarray(texels), np.ascontiguousarray(np.c_[offsets, sizes]), lut
 
 
 @njit(cache=True, inline="always")
@@ -150,33 +183,12 @@ def _ch(p, c):
 
 
 @njit(cache=True, inline="always")
-def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
-    """Sample a prepared texture at one glTF texture coordinate.
-
-    Parameters
-    ----------
-    tex : numpy.ndarray, shape (h, w), uint32
-    lut : numpy.ndarray, shape (2, 256), float32
-        Both from :func:`prepare_texture`.
-    u, v : float
-        Texture coordinates, (0, 0) = top-left corner of the image.
-    filt : int
-        0 nearest, 1 bilinear.
-    wrap_s, wrap_t : int
-        0 repeat, 1 clamp to edge, 2 mirrored repeat; for u and v.
-
-    Returns
-    -------
-    tuple of 4 float
-        Filtered RGBA.
-    """
-    h, w = tex.shape[0], tex.shape[1]
-    fu = _fold(u, wrap_s)
-    fv = _fold(v, wrap_t)
-    if filt == 0:
+def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
+    # fu, fv: folded coordinates in [0, 1].
+    if not bilinear:
         i = _fix(int(fu * w), w, wrap_s)
         j = _fix(int(fv * h), h, wrap_t)
-        p = tex[j, i]
+        p = tex[off + j * w + i]
         return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
     # After folding s, t >= -0.5, so truncating s + 1 is the floor (cheaper than floor()).
     s = fu * w + 0.5
@@ -185,12 +197,56 @@ def sample(tex, lut, u, v, filt, wrap_s, wrap_t):
     a, b = s - fs, t - ft
     i0 = _fix(fs - 1, w, wrap_s)
     i1 = _fix(fs, w, wrap_s)
-    j0 = _fix(ft - 1, h, wrap_t)
-    j1 = _fix(ft, h, wrap_t)
-    p00, p10, p01, p11 = tex[j0, i0], tex[j0, i1], tex[j1, i0], tex[j1, i1]
+    r0 = off + _fix(ft - 1, h, wrap_t) * w
+    r1 = off + _fix(ft, h, wrap_t) * w
+    p00, p10, p01, p11 = tex[r0 + i0], tex[r0 + i1], tex[r1 + i0], tex[r1 + i1]
     w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
     out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
     out1 = w00 * lut[0, _ch(p00, 1)] + w10 * lut[0, _ch(p10, 1)] + w01 * lut[0, _ch(p01, 1)] + w11 * lut[0, _ch(p11, 1)]
     out2 = w00 * lut[0, _ch(p00, 2)] + w10 * lut[0, _ch(p10, 2)] + w01 * lut[0, _ch(p01, 2)] + w11 * lut[0, _ch(p11, 2)]
     out3 = w00 * lut[1, _ch(p00, 3)] + w10 * lut[1, _ch(p10, 3)] + w01 * lut[1, _ch(p01, 3)] + w11 * lut[1, _ch(p11, 3)]
     return out0, out1, out2, out3
+
+
+@njit(cache=True, inline="always")
+def sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t):
+    """Sample a prepared texture at one glTF texture coordinate.
+
+    Parameters
+    ----------
+    tex : numpy.ndarray, shape (n,), uint32
+    levels : numpy.ndarray, shape (L, 3), int64
+    lut : numpy.ndarray, shape (2, 256), float32
+        All from :func:`prepare_texture`.
+    u, v : float
+        Texture coordinates, (0, 0) = top-left corner of the image.
+    lod : float
+        Level of detail ``log2(rho)`` (texels per pixel), used by trilinear filtering only.
+    filt : int
+        0 nearest, 1 bilinear, 2 trilinear (bilinear within and linear between mip levels;
+        bilinear on level 0 when magnifying, ``lod <= 0``).
+    wrap_s, wrap_t : int
+        0 repeat, 1 clamp to edge, 2 mirrored repeat; for u and v.
+
+    Returns
+    -------
+    tuple of 4 float
+        Filtered RGBA.
+    """
+    fu = _fold(u, wrap_s)
+    fv = _fold(v, wrap_t)
+    n_levels = levels.shape[0]
+    if filt != 2 or not lod > 0.0 or n_levels == 1:
+        return _sample_level(tex, levels[0, 0], levels[0, 1], levels[0, 2], lut, fu, fv, filt != 0,
+                             wrap_s, wrap_t)
+    d = min(lod, n_levels - 1.0)
+    l0 = int(d)
+    f = d - l0
+    r0, g0, b0, a0 = _sample_level(tex, levels[l0, 0], levels[l0, 1], levels[l0, 2], lut, fu, fv,
+                                   True, wrap_s, wrap_t)
+    if f == 0.0:
+        return r0, g0, b0, a0
+    l1 = l0 + 1
+    r1, g1, b1, a1 = _sample_level(tex, levels[l1, 0], levels[l1, 1], levels[l1, 2], lut, fu, fv,
+                                   True, wrap_s, wrap_t)
+    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0), a0 + f * (a1 - a0)

@@ -165,3 +165,37 @@ def test_threads_one_and_two_give_identical_frames():
     for name in ("color", "depth", "ids", "uv"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert (a.ids > 0).sum() > 3000
+
+
+def _mips_oracle(tex):
+    # 2x2 box filter with rounding to 8 bits at every level (power-of-two sizes here).
+    levels = [tex.astype(np.float64)]
+    while levels[-1].shape[0] > 1:
+        t = levels[-1]
+        h, w = t.shape[:2]
+        levels.append(np.rint(t.reshape(h // 2, 2, w // 2, 2, 4).mean(axis=(1, 3))))
+    return [lv.astype(np.uint8) for lv in levels]
+
+
+@pytest.mark.parametrize("size", [16, 24, 40])
+def test_trilinear_blends_the_two_mip_levels_around_lod(size):
+    # A 64x64 texture on a size x size screen quad, uv 0..1: rho = 64 / size texels per pixel.
+    tex = np.random.default_rng(11).integers(0, 256, (64, 64, 4), dtype=np.uint8)
+    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], float)
+    f = rasterize(QUAD, IDX, np.eye(4), size, size, uv=uv, texture=tex, filter="trilinear")
+    lod = np.log2(64 / size)
+    l0 = int(np.floor(lod))
+    frac = lod - l0
+    mips = _mips_oracle(tex)
+    x = (np.arange(size) + 0.5) / size
+    U, V = np.meshgrid(x, x)
+    c0 = _sample_oracle(mips[l0], U, V, "linear", "repeat")
+    c1 = _sample_oracle(mips[l0 + 1], U, V, "linear", "repeat") if frac > 0 else c0
+    expected = np.rint((c0 + frac * (c1 - c0)) * 255)
+    assert np.abs(f.color.astype(int) - expected).max() <= 1
+
+
+def test_trilinear_magnified_is_bilinear():
+    a = rasterize(QUAD, IDX, np.eye(4), W, H, uv=QUAD_UV * 0.2, texture=TEX, filter="trilinear").color
+    b = rasterize(QUAD, IDX, np.eye(4), W, H, uv=QUAD_UV * 0.2, texture=TEX, filter="linear").color
+    np.testing.assert_array_equal(a, b)
