@@ -182,7 +182,7 @@ def _ch(p, c):
     return (p >> np.uint32(8 * c)) & np.uint32(255)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
     # fu, fv: folded coordinates in [0, 1].
     if not bilinear:
