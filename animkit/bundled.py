@@ -18,7 +18,7 @@ from pathlib import Path
 
 from .errors import AnimkitError
 
-__all__ = ["ClipInfo", "list_clips", "clip_path", "clips_dir"]
+__all__ = ["ClipInfo", "list_clips", "clip_path", "clips_dir", "resolve"]
 
 
 @dataclass(frozen=True)
@@ -139,3 +139,29 @@ def clip_path(name: str) -> Path:
             return info.path
     known = ", ".join(info.name for info in list_clips())
     raise AnimkitError(f"unknown bundled clip {name!r}; known clips: {known}")
+
+
+def resolve(name) -> Path:
+    """The glTF file a command's FILE argument names: an existing path, else a bundled clip.
+
+    Parameters
+    ----------
+    name : str or path-like
+        A file path, or a name from :func:`list_clips` (e.g. ``"robot_arm"``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    AnimkitError
+        Neither an existing file nor a bundled clip (the message lists the bundled names).
+    """
+    path = Path(name)
+    if path.exists():
+        return path
+    if any(info.name == str(name) for info in list_clips()):
+        return clip_path(str(name))
+    known = ", ".join(info.name for info in list_clips())
+    raise AnimkitError(f"{str(name)!r} is neither a file nor a bundled clip (bundled: {known})")

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from . import argtypes
 from .bundled import list_clips
 from .export import FrameJob, export, frame_times
 from .export.atomic import atomic_write_bytes
@@ -55,7 +56,7 @@ def contact_sheet(rows, size):
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``animkit demo``."""
     parser.add_argument("-o", "--output", default="renders", help="output folder (default renders/)")
-    parser.add_argument("--size", default="320x180", help="frame size WIDTHxHEIGHT (default 320x180)")
+    parser.add_argument("--size", type=argtypes.size, default=(320, 180), help="frame size WIDTHxHEIGHT (default 320x180)")
     parser.add_argument("--fps", type=float, default=15.0, help="frames per second (default 15)")
     parser.add_argument("--format", choices=("gif", "apng", "webp"), default="gif",
                         help="animated image format (default gif)")
@@ -65,9 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     """Execute ``animkit demo``; returns the exit status."""
-    from .export.command import parse_size
-
-    size = parse_size(args.size)
+    size = args.size
     out = Path(args.output)
     rows = []
     started = time.perf_counter()

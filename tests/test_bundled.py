@@ -94,3 +94,12 @@ def test_loaded_gimbal_matches_its_twin_at_keys_and_parts_between():
 
     assert all(apart(float(t)) < 1e-3 for t in range(7))
     assert apart(4.5) > 10.0
+
+
+def test_resolve_takes_paths_and_bundled_names(tmp_path):
+    from animkit.bundled import resolve
+
+    assert resolve("robot_arm") == clip_path("robot_arm")
+    assert resolve(str(clip_path("gimbal"))) == clip_path("gimbal")
+    with pytest.raises(AnimkitError, match="neither a file nor a bundled clip.*robot_arm"):
+        resolve(str(tmp_path / "missing.glb"))

@@ -103,7 +103,7 @@ def test_clean_errors_without_traceback(tmp_path, capsys):
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")
     cases = [
-        (["render", "no_such_clip"], "no such file"),
+        (["render", "no_such_clip"], "neither a file nor a bundled clip"),
         (["render", CLIP, "--animation", "dance", "-o", str(tmp_path / "x")], "dance"),
         (["render", CLIP, "-o", str(blocker / "sub"), "--quiet"], "file.txt"),
         (["render", CLIP, "-o", "/dev/full", "--format", "gif", "--size", "16x9", "--fps", "2",

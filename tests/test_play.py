@@ -33,7 +33,6 @@ from animkit.play import (
     main,
     parse_keys,
     play_loop,
-    resolve_file,
     run,
     terminal_frame_size,
 )
@@ -309,13 +308,6 @@ def test_terminal_frame_size_keeps_a_status_line():
 
 # -------------------------------------------------------------------------- headless runs
 
-def test_resolve_file_takes_paths_and_bundled_names(tmp_path):
-    assert resolve_file("robot_arm") == clip_path("robot_arm")
-    assert resolve_file(str(clip_path("gimbal"))) == clip_path("gimbal")
-    with pytest.raises(animkit.AnimkitError, match="robot_arm"):
-        resolve_file(str(tmp_path / "missing.glb"))
-
-
 def test_run_terminal_prints_ten_frames(capsys):
     assert run(parse(["robot_arm", "--mode", "terminal", "--frames", "10", "--size", "24x16"])) == 0
     out = capsys.readouterr().out
@@ -355,7 +347,7 @@ def test_errors_are_one_line_with_exit_status_1(capsys, monkeypatch):
     assert main(["no_such_clip", "--frames", "1", "--mode", "terminal"]) == 1
     assert "neither a file nor a bundled clip" in capsys.readouterr().err
     assert main(["robot_arm", "--animation", "7", "--frames", "1", "--mode", "terminal"]) == 1
-    assert "out of range" in capsys.readouterr().err
+    assert "does not exist" in capsys.readouterr().err
     monkeypatch.delenv("DISPLAY", raising=False)
     assert main(["robot_arm", "--mode", "tk", "--frames", "1"]) == 1
     assert "display" in capsys.readouterr().err

@@ -14,34 +14,8 @@ and ``run(args) -> int``.
 
 from __future__ import annotations
 
-import os
-
-from ..bundled import clip_path
 from .methods import ChannelMetrics, MethodMetrics, RotationMethodsTable, rotation_methods
 from .propagation import Propagation, propagation
 
 __all__ = ["rotation_methods", "RotationMethodsTable", "ChannelMetrics", "MethodMetrics",
-           "propagation", "Propagation", "resolve_file"]
-
-
-def resolve_file(spec) -> str:
-    """A glTF path from a command's FILE argument: an existing path, else a bundled clip name.
-
-    Parameters
-    ----------
-    spec : str or PathLike
-        File path, or a name from :func:`animkit.bundled.list_clips` (e.g. ``"tumbling_die"``).
-
-    Returns
-    -------
-    str
-        The path to load.
-
-    Raises
-    ------
-    AnimkitError
-        Neither an existing file nor a bundled clip (the message lists the clips).
-    """
-    if os.path.exists(spec):
-        return os.fspath(spec)
-    return os.fspath(clip_path(os.fspath(spec)))
+           "propagation", "Propagation"]

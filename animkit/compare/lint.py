@@ -49,7 +49,7 @@ from ..io.accessors import Accessors
 from ..io.container import BUFFER_MIME_TYPES, IMAGE_MIME_TYPES, Budget, read_container, read_uri
 from ..io.nodes import UNIT_TOLERANCE
 from ..spatial import quat
-from . import resolve_file
+from ..bundled import resolve
 from .report import write_atomic
 
 __all__ = ["Finding", "RotationChannel", "lint", "fix", "add_arguments", "run",
@@ -336,7 +336,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Run ``animkit lint``: 0 when clean (or fixed), 1 when findings remain."""
-    path = resolve_file(args.file)
+    path = str(resolve(args.file))
     if args.fix and not args.output:
         raise ValueError("--fix needs -o OUT (the input is never modified)")
     if args.fix and os.path.abspath(args.output) == os.path.abspath(path):

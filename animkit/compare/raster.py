@@ -26,8 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from PIL import Image
 
+from .. import argtypes
+from ..bundled import resolve
 from ..errors import AnimkitWarning
-from . import plots, resolve_file
+from . import plots
 from .report import write_atomic
 
 __all__ = ["VARIANTS", "RasterComparison", "uv_error_texels", "render_variant", "compare_raster",
@@ -193,20 +195,12 @@ def compare_raster(asset, t=None, size=(480, 270), camera=None, animation=None) 
     return out
 
 
-def _parse_size(text):
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise ValueError(f"--size must look like 480x270, got {text!r}") from None
-    return w, h
-
-
 def add_arguments(parser) -> None:
     """Add ``animkit compare-raster``'s arguments to an argparse (sub)parser."""
     parser.add_argument("file", help=".gltf/.glb file or a bundled clip name (e.g. checker_flyover)")
     parser.add_argument("--time", type=float, default=None, help="seconds (default: the clip's start)")
     parser.add_argument("--animation", default=None, help="clip name or index (default: the first)")
-    parser.add_argument("--size", default="480x270", help="frame size WxH")
+    parser.add_argument("--size", type=argtypes.size, default=(480, 270), help="frame size WxH")
     parser.add_argument("-o", "--output", default=None, help="output folder (default renders/compare_raster_NAME)")
 
 
@@ -214,14 +208,11 @@ def run(args) -> int:
     """Run ``animkit compare-raster``; writes images, heatmaps, compare_raster.json and .md."""
     from ..asset import load
 
-    path = resolve_file(args.file)
+    path = str(resolve(args.file))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AnimkitWarning)
         asset = load(path)
-        animation = args.animation
-        if animation is not None and animation.isdigit():
-            animation = int(animation)
-        result = compare_raster(asset, args.time, _parse_size(args.size), animation=animation)
+        result = compare_raster(asset, args.time, args.size, animation=args.animation)
     name = os.path.splitext(os.path.basename(path))[0]
     out = args.output or os.path.join("renders", f"compare_raster_{name}")
     os.makedirs(out, exist_ok=True)

@@ -28,14 +28,16 @@ import html
 import json
 import math
 import os
-import tempfile
 import warnings
 
 import numpy as np
 
+from .. import argtypes
+from ..bundled import resolve
 from ..conventions import ROTATION_METHODS
 from ..errors import AnimkitWarning
-from . import plots, resolve_file
+from ..export.atomic import atomic_write_bytes
+from . import plots
 from .methods import rotation_methods
 from .propagation import propagation
 
@@ -45,25 +47,8 @@ _MAX_KEY_LINES = 40
 
 
 def write_atomic(path, data) -> None:
-    """Write ``data`` (bytes or str) to ``path`` through a temporary file and ``os.replace``.
-
-    A reader never sees a half-written file, and an interrupted write leaves the old one.
-    """
-    path = os.fspath(path)
-    payload = data.encode("utf-8") if isinstance(data, str) else bytes(data)
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".tmp-")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(payload)
-        # mkstemp creates the file 0600; give it the permissions a plain open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write ``data`` (bytes or str, UTF-8) to ``path`` atomically (temp file + rename)."""
+    atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else bytes(data))
 
 
 def _g(v, digits=4) -> str:
@@ -256,14 +241,6 @@ def write_report(asset, clip, out_dir, *, methods=ROTATION_METHODS, nodes=None, 
     return metrics
 
 
-def _parse_size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise ValueError(f"--size must look like 192x144, got {text!r}") from None
-    return w, h
-
-
 def _parse_nodes(text, names) -> list[int] | None:
     if not text:
         return None
@@ -288,7 +265,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", default=None, help="output folder (default renders/compare_NAME)")
     parser.add_argument("--samples-per-segment", type=int, default=32, help="samples per key segment")
     parser.add_argument("--frames", type=int, default=5, help="filmstrip frames per method (0: none)")
-    parser.add_argument("--size", default="192x144", help="filmstrip frame size WxH")
+    parser.add_argument("--size", type=argtypes.size, default=(192, 144), help="filmstrip frame size WxH")
 
 
 def run(args) -> int:
@@ -296,14 +273,11 @@ def run(args) -> int:
     from ..asset import load
     from ..render.frame import select_clip
 
-    path = resolve_file(args.file)
+    path = str(resolve(args.file))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AnimkitWarning)
         asset = load(path)
-        animation = args.animation
-        if animation is not None and animation.isdigit():
-            animation = int(animation)
-        clip = select_clip(asset, animation)
+        clip = select_clip(asset, args.animation)
         if clip is None:
             raise ValueError(f"{path} has no animations to compare")
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
@@ -312,7 +286,7 @@ def run(args) -> int:
         metrics = write_report(asset, clip, out_dir, methods=methods,
                                nodes=_parse_nodes(args.nodes, asset.scene.names),
                                samples_per_segment=args.samples_per_segment, frames=args.frames,
-                               size=_parse_size(args.size), source=path)
+                               size=args.size, source=path)
     n = len(metrics["rotation_methods"]["channels"])
     print(f"compared {len(methods)} methods on {n} rotation channel(s) of {clip.name!r}: "
           f"{os.path.join(out_dir, 'report.html')}")

@@ -3,90 +3,35 @@
 from __future__ import annotations
 
 import argparse
-import os
 import re
 from pathlib import Path
 
-from PIL import ImageColor
-
+from .. import argtypes
+from ..bundled import resolve
 from ..conventions import ROTATION_METHODS
 from ..errors import ExportError
 from .api import FORMATS, export, infer_format
 from .job import FrameJob
 from .timeline import frame_times
 
-__all__ = ["add_arguments", "run", "resolve_source", "parse_size", "parse_color"]
-
-
-def resolve_source(name: str) -> str:
-    """A path as given when it exists, else the bundled clip of that name.
-
-    Raises
-    ------
-    ExportError
-        Neither an existing file nor a bundled clip name.
-    """
-    if os.path.exists(name):
-        return name
-    from ..bundled import list_clips
-
-    for info in list_clips():
-        if info.name == name:
-            return str(info.path)
-    raise ExportError(f"no such file: {name} (nor a bundled clip; `animkit clips` lists them)")
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """``"640x360"`` -> ``(640, 360)``; an argparse type."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
-    if not m or int(m[1]) <= 0 or int(m[2]) <= 0 or int(m[1]) * int(m[2]) > 1 << 26:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT like 640x360, got {text!r}")
-    return int(m[1]), int(m[2])
-
-
-def parse_color(text: str) -> tuple[float, float, float, float]:
-    """A colour name, ``#rrggbb[aa]`` or ``r,g,b[,a]`` floats in [0, 1] -> sRGB RGBA floats."""
-    parts = text.split(",")
-    try:
-        if len(parts) in (3, 4):
-            values = [float(p) for p in parts] + [1.0] * (4 - len(parts))
-            if all(0.0 <= v <= 1.0 for v in values):
-                return tuple(values)
-            raise ValueError
-        rgba = ImageColor.getcolor(text, "RGBA")
-        return tuple(c / 255.0 for c in rgba)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a colour name, #rrggbb or r,g,b[,a] in [0, 1], got {text!r}") from None
-
-
-def _animation_arg(text: str):
-    return int(text) if text.lstrip("-").isdigit() else text
-
-
-def _camera_arg(text: str):
-    if text == "auto":
-        return "auto"
-    if text.isdigit():
-        return int(text)
-    raise argparse.ArgumentTypeError(f"expected a camera index or 'auto', got {text!r}")
+__all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``animkit render``."""
     parser.add_argument("file", help=".gltf/.glb file, or the name of a bundled clip")
     parser.add_argument("-o", "--output", help="output folder (png) or file; default renders/NAME[.FORMAT]")
-    parser.add_argument("--animation", type=_animation_arg, default=None,
+    parser.add_argument("--animation", default=None,
                         help="animation name or index, or 'all' (default: the first)")
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
-    parser.add_argument("--size", type=parse_size, default=(640, 360), help="WIDTHxHEIGHT (default 640x360)")
+    parser.add_argument("--size", type=argtypes.size, default=(640, 360), help="WIDTHxHEIGHT (default 640x360)")
     parser.add_argument("--start", type=float, default=None, help="first frame time in seconds (default: clip start)")
     parser.add_argument("--end", type=float, default=None, help="last frame time in seconds (default: clip end)")
     parser.add_argument("--method", choices=ROTATION_METHODS, default="slerp",
                         help="rotation interpolation of LINEAR rotation channels")
-    parser.add_argument("--camera", type=_camera_arg, default=None,
+    parser.add_argument("--camera", type=argtypes.camera, default=None,
                         help="glTF camera index or 'auto' (default: the file's camera, else auto)")
-    parser.add_argument("--background", type=parse_color, default=None, help="background colour")
+    parser.add_argument("--background", type=argtypes.color, default=None, help="background colour")
     parser.add_argument("--format", choices=FORMATS, default=None,
                         help="png (a folder of frames), gif, apng, webp or mp4 (default: from -o, else png)")
     parser.add_argument("--workers", type=int, default=None, help="render processes (default: all cores)")
@@ -111,7 +56,7 @@ def _suffixed(path: Path, fmt: str, label: str) -> Path:
 
 def run(args) -> int:
     """Execute ``animkit render``; returns the exit status."""
-    source = resolve_source(args.file)
+    source = str(resolve(args.file))
     stem = Path(source).stem
     fmt = args.format or (infer_format(args.output) if args.output else "png")
     out = _output_for(args, stem, fmt)

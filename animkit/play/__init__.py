@@ -23,7 +23,7 @@ cbreak keys), :mod:`.window` (Tk) and :mod:`.command` (arguments and :func:`run`
 
 from __future__ import annotations
 
-from .command import MODES, add_arguments, main, resolve_file, run
+from .command import MODES, add_arguments, main, run
 from .state import FramePacer, PlaybackState, play_loop, status_line
 from .terminal import encode_halfblocks, parse_keys, play_terminal, terminal_frame_size
 from .window import DEFAULT_SIZE, open_tk, play_tk
@@ -41,7 +41,6 @@ __all__ = [
     "play_tk",
     "DEFAULT_SIZE",
     "MODES",
-    "resolve_file",
     "add_arguments",
     "run",
     "main",

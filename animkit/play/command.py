@@ -8,46 +8,19 @@ import sys
 import warnings
 from pathlib import Path
 
+from .. import argtypes
 from ..anim.player import LOOP_MODES
+from ..bundled import resolve
 from ..conventions import ROTATION_METHODS
 from ..errors import AnimkitError, AnimkitWarning
 from .state import PlaybackState
 from .terminal import play_terminal
 from .window import open_tk, play_tk
 
-__all__ = ["MODES", "resolve_file", "add_arguments", "run", "main"]
+__all__ = ["MODES", "add_arguments", "run", "main"]
 
 #: Playback modes of ``--mode``.
 MODES = ("auto", "tk", "terminal")
-
-
-def resolve_file(name: str) -> Path:
-    """The glTF path for FILE: an existing path, else the bundled clip of that name.
-
-    Raises
-    ------
-    AnimkitError
-        Neither a file nor a bundled clip (the message lists the bundled names).
-    """
-    path = Path(name)
-    if path.exists():
-        return path
-    from ..bundled import clip_path, list_clips
-
-    if any(info.name == name for info in list_clips()):
-        return clip_path(name)
-    known = ", ".join(info.name for info in list_clips())
-    raise AnimkitError(f"{name!r} is neither a file nor a bundled clip (bundled: {known})")
-
-
-def _size(text: str):
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size must be WxH, e.g. 320x180, got {text!r}") from None
-    if w <= 0 or h <= 0:
-        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
-    return w, h
 
 
 def _positive(kind):
@@ -69,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--method", choices=ROTATION_METHODS, default="slerp",
                         help="rotation interpolation of LINEAR rotation channels (default slerp)")
     parser.add_argument("--fps", type=_positive(float), default=30.0, help="target frame rate (default 30)")
-    parser.add_argument("--size", type=_size, metavar="WxH",
+    parser.add_argument("--size", type=argtypes.size, metavar="WxH",
                         help="image size in pixels (default: 640x360 in a window, the terminal's size)")
     parser.add_argument("--loop", choices=LOOP_MODES, default="repeat", help="loop mode (default repeat)")
     parser.add_argument("--mode", choices=MODES, default="auto",
@@ -77,13 +50,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--frames", type=_positive(int), metavar="N", help="render exactly N frames, then exit")
     parser.set_defaults(func=run)
     return parser
-
-
-def _animation_arg(asset, value):
-    """``--animation`` as select_clip wants it: a clip name if one matches, else an index."""
-    if value is None or any(clip.name == value for clip in asset.clips):
-        return value
-    return int(value) if value.lstrip("-").isdigit() else value
 
 
 class FrameCache:
@@ -127,12 +93,12 @@ def run(args) -> int:
     from ..asset import load
     from ..render.frame import select_clip
 
-    path = resolve_file(args.file)
+    path = resolve(args.file)
     with warnings.catch_warnings():
         # Repairs are recorded on asset.warnings; they would scribble over the picture.
         warnings.simplefilter("ignore", AnimkitWarning)
         asset = load(path)
-    animation = _animation_arg(asset, args.animation)
+    animation = args.animation
     clip = select_clip(asset, animation)
     state = PlaybackState(0.0 if clip is None else clip.duration, start=0.0 if clip is None else clip.start,
                           fps=args.fps, method=args.method, loop=args.loop)

@@ -40,6 +40,9 @@ _bounds_cache: dict = {}
 def select_clip(asset, animation=None):
     """The Clip to play: by index or name; None gives the first (or None without animations).
 
+    A string of digits that is not the name of a clip is taken as an index, so command-line
+    values can be passed as they are.
+
     Raises
     ------
     RenderError
@@ -47,6 +50,8 @@ def select_clip(asset, animation=None):
     """
     if animation is None:
         return asset.clips[0] if asset.clips else None
+    if isinstance(animation, str) and animation.isdigit() and all(c.name != animation for c in asset.clips):
+        animation = int(animation)
     if isinstance(animation, (int, np.integer)):
         if not 0 <= animation < len(asset.clips):
             raise RenderError(f"animation {animation} does not exist: the file has "

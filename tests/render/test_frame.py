@@ -141,3 +141,16 @@ def test_golden_images(name):
     assert golden.shape == img.shape
     close = np.abs(golden.astype(int) - img.astype(int)).max(axis=-1) <= 1
     assert close.mean() >= 0.999
+
+
+def test_select_clip_by_index_name_or_digit_string():
+    from animkit.render.frame import select_clip
+
+    fox = animkit.load(clip_path("Fox"))
+    names = [c.name for c in fox.clips]
+    assert select_clip(fox, None) is fox.clips[0]
+    assert select_clip(fox, 2) is fox.clips[2]
+    assert select_clip(fox, "1") is fox.clips[1]          # command-line values pass as they are
+    assert select_clip(fox, names[2]) is fox.clips[2]
+    with pytest.raises(RenderError, match="does not exist"):
+        select_clip(fox, "9")
