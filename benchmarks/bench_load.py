@@ -30,7 +30,7 @@ def find(name: str) -> Path | None:
     """The sample's GLB if any copy has one (tests/data first), else its .gltf."""
     for variant in FALLBACK_VARIANTS:
         ext = ".glb" if variant == "glTF-Binary" else ".gltf"
-        for base in (ROOT / "tests" / "data", Path("/work/shared/gltf-samples")):
+        for base in (ROOT / "tests" / "data", ROOT.parent / "shared" / "gltf-samples"):
             path = base / name / variant / f"{name}{ext}"
             if path.exists():
                 return path

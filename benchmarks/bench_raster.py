@@ -2,7 +2,7 @@
 
     python benchmarks/bench_raster.py [--scenes DIR] [--frames 10] [--no-glref]
 
-Scenes (``/work/shared/tools/glref/scenes.py``, or $GLREF_DIR/scenes.py): a full-screen
+Scenes (``../shared/tools/glref/scenes.py`` beside the repository, or $GLREF_DIR/scenes.py): a full-screen
 bilinear-textured quad at 1280x720, an 81,920-triangle icosphere with per-pixel Lambert at
 1280x720, and a 1,000,000-triangle wavy sheet at 1920x1080.  Once: JIT compile time (first call
 in a fresh process with an empty numba cache).  For each scene: the first frame in a fresh
@@ -28,7 +28,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
-GLREF_DIR = os.environ.get("GLREF_DIR", "/work/shared/tools/glref")
+GLREF_DIR = os.environ.get("GLREF_DIR", os.path.join(os.path.dirname(HERE), "..", "shared", "tools", "glref"))
 
 
 def load_scene(path):

@@ -59,7 +59,7 @@ def test_readme_documents_every_clip_and_its_license():
 def test_khronos_samples_are_unmodified_copies_with_their_license(sample):
     lic = ROOT / "clips" / "licenses" / f"{sample}-LICENSE.md"
     assert f"the model: {'Cesium Man' if sample == 'CesiumMan' else sample}" in lic.read_text(encoding="utf-8")
-    original = Path("/work/shared/gltf-samples") / sample / "glTF-Binary" / f"{sample}.glb"
+    original = Path(__file__).resolve().parents[2] / "shared" / "gltf-samples" / sample / "glTF-Binary" / f"{sample}.glb"
     if original.is_file():  # the sample collection is only present on the development machine
         digest = hashlib.sha256(original.read_bytes()).hexdigest()
         assert hashlib.sha256(clip_path(sample).read_bytes()).hexdigest() == digest

@@ -9,7 +9,7 @@ import struct
 from pathlib import Path
 
 DATA = Path(__file__).resolve().parents[1] / "data"
-SHARED = Path("/work/shared/gltf-samples")
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "gltf-samples"
 
 
 def sample(name: str, variant: str = "glTF", ext: str | None = None) -> Path:

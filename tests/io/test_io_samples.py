@@ -230,7 +230,7 @@ def test_extensions_listed():
 SHARED_FILES = sorted(p for p in SHARED.rglob("*") if p.suffix in (".gltf", ".glb")) if SHARED.is_dir() else []
 
 
-@pytest.mark.skipif(not SHARED_FILES, reason="/work/shared/gltf-samples not present")
+@pytest.mark.skipif(not SHARED_FILES, reason="../shared/gltf-samples not present")
 def test_every_shared_sample_loads():
     failures = []
     for path in SHARED_FILES:

@@ -1,6 +1,6 @@
 """Regenerate tests/data/golden/raster_*.png with glref (Mesa llvmpipe), an independent renderer.
 
-    bash /work/shared/tools/glref/setup.sh      # once
+    bash ../shared/tools/glref/setup.sh      # once
     python3 tests/render/make_raster_goldens.py [--glref DIR]
 """
 
@@ -23,7 +23,7 @@ GOLDEN = os.path.join(os.path.dirname(HERE), "data", "golden")
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--glref", default=os.environ.get("GLREF_DIR", "/work/shared/tools/glref"))
+    ap.add_argument("--glref", default=os.environ.get("GLREF_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "tools", "glref")))
     a = ap.parse_args()
     os.makedirs(GOLDEN, exist_ok=True)
     with tempfile.TemporaryDirectory() as d:

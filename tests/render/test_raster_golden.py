@@ -14,7 +14,7 @@ from animkit.render import rasterize
 from raster_scenes import golden_scenes
 
 GOLDEN = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "golden")
-GLREF_DIR = os.environ.get("GLREF_DIR", "/work/shared/tools/glref")
+GLREF_DIR = os.environ.get("GLREF_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "tools", "glref"))
 GLREF_VENV = os.environ.get("GLREF_VENV") or os.path.join(os.path.expanduser("~"), ".cache", "glref-venv")
 
 
