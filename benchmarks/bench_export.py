@@ -1,9 +1,11 @@
 """Frames/s of ``animkit render`` for each bundled clip at 640x360 to PNG, 1 and 2 workers.
 
 Whole-process wall time of the real command, with start-up (interpreter, imports, loading
-the clip and the first frame, which pays numba's cache load or JIT compile) measured by a
-one-frame render of the same clip in the same run and shown on its own.  Frames/s is
-``(frames - 1) / (total - startup)``.
+the clip, numba's cache load or JIT compile and, for 2 workers, spawning the pool) measured by
+a render of one frame per worker of the same clip in the same run and shown on its own.
+Frames/s is ``(frames - workers) / (total - startup)``.  Every process renders with one numba thread
+(NUMBA_NUM_THREADS=1; the pool's workers do that themselves), so "1 worker" is one core and
+"2 workers" two.
 
     python benchmarks/bench_export.py [--clips robot_arm,gimbal] [--fps 30]
 
@@ -19,12 +21,16 @@ import sys
 import tempfile
 import time
 
-from animkit.bundled import list_clips
+from animkit import load
+from animkit.bundled import list_clips, resolve
+
+
+ONE_THREAD = {**os.environ, "NUMBA_NUM_THREADS": "1"}
 
 
 def timed(cmd):
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ONE_THREAD)
     return time.perf_counter() - t0
 
 
@@ -36,25 +42,29 @@ def main():
     args = parser.parse_args()
     base = [sys.executable, "-m", "animkit.cli", "render", "--size", args.size, "--format", "png", "--quiet"]
     print(f"animkit render --size {args.size} --fps {args.fps:g} --format png   ({os.cpu_count()} cores)")
-    print(f"{'clip':20s} {'frames':>6s} {'startup s':>9s} {'1 worker f/s':>12s} {'2 workers f/s':>13s} {'scaling':>8s}")
+    print(f"{'clip':20s} {'frames':>6s} {'startup 1/2 s':>13s} {'1 worker f/s':>12s} {'2 workers f/s':>13s} {'scaling':>8s}")
     worst_per_core = float("inf")
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.clips.split(","):
             out = os.path.join(tmp, name)
-            # One frame: interpreter start, imports, load, numba cache, one render and write.
-            startup = min(timed(base + [name, "--fps", "0.001", "--workers", "1", "-o", out + "_s"])
-                          for _ in range(2))
-            frames = len(os.listdir(out + "_s")) - 1  # minus manifest.json
-            assert frames == 1
-            rates = []
+            clip = load(resolve(name)).clips[0]
+            duration = clip.end - clip.start
+            # Start-up of each configuration: the interpreter, imports, loading the clip and
+            # numba's cache, plus (2 workers) spawning the pool, measured as the time of a
+            # render of as many frames as there are workers.
+            startups, rates = [], []
             for workers in (1, 2):
+                fps = str(0.999 * workers / max(duration, 1e-9))
+                startup = min(timed(base + [name, "--fps", fps, "--workers", str(workers),
+                                            "-o", f"{out}_s{workers}_{k}"]) for k in range(2))
                 target = f"{out}_{workers}"
                 total = timed(base + [name, "--fps", str(args.fps), "--workers", str(workers), "-o", target])
                 n = sum(1 for f in os.listdir(target) if f.startswith("frame_"))
-                # The pool's extra processes pay their own start-up; count it in, it is real.
-                rates.append((n - 1) / max(total - startup, 1e-9))
+                startups.append(startup)
+                rates.append((n - workers) / max(total - startup, 1e-9))
             worst_per_core = min(worst_per_core, rates[0])
-            print(f"{name:20s} {n:6d} {startup:9.2f} {rates[0]:12.1f} {rates[1]:13.1f} {rates[1] / rates[0]:7.2f}x")
+            print(f"{name:20s} {n:6d} {startups[0]:7.2f}/{startups[1]:<5.2f} {rates[0]:12.1f} {rates[1]:13.1f} "
+                  f"{rates[1] / rates[0]:7.2f}x")
     verdict = "met" if worst_per_core >= 30 else "NOT met"
     print(f"target >= 30 frames/s per core on every clip: {verdict} (slowest {worst_per_core:.1f} f/s)")
 

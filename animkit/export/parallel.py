@@ -127,9 +127,16 @@ def render_frames(
         yield from _render_pool(source, items, kind, workers)
 
 
+def _one_thread_per_worker():
+    # The pool already uses every core: numba's tile threads inside each worker would only
+    # oversubscribe them.  Runs before the first task imports numba, which reads this once.
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+
+
 def _render_pool(source, items, kind, workers):
     chunks = _chunks(items, workers)
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=get_context("spawn"),
+                               initializer=_one_thread_per_worker)
     try:
         pending = {pool.submit(render_chunk, source, chunk, kind) for chunk in chunks}
         while pending:
