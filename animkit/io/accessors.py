@@ -17,6 +17,8 @@ node ``matrix``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import GltfError
@@ -160,7 +162,11 @@ class Accessors:
 
     def _strided(self, view_index: int, byte_offset: int, count: int, ctype: int, atype: str,
                  ptr: str, allow_stride: bool = True) -> np.ndarray:
-        """``count`` elements of a buffer view as a strided (count, cols, rows) view of raw values."""
+        """``count`` elements of a buffer view as a read-only view of the raw values.
+
+        Shape ``(count, rows)`` for scalars and vectors (SCALAR is ``(count, 1)``), ``(count,
+        cols, rows)`` for matrices (stored column-major).
+        """
         dtype = COMPONENT_DTYPES[ctype]
         csize = dtype.itemsize
         rows, cols = TYPE_SHAPES[atype]
@@ -180,6 +186,10 @@ class Accessors:
             raise GltfError("ACCESSOR_TOO_LONG", ptr,
                             f"needs {end} bytes of buffer view {view_index}, which has {len(data)}")
         self._budget.charge(count * rows * cols * 8, ptr, "accessor data")
+        if cols == 1:
+            if stride == element:  # tightly packed: a flat view, cheaper to build than a strided one
+                return np.frombuffer(data, dtype, count * rows, byte_offset).reshape(count, rows)
+            return np.ndarray((count, rows), dtype=dtype, buffer=data, offset=byte_offset, strides=(stride, csize))
         return np.ndarray((count, cols, rows), dtype=dtype, buffer=data, offset=byte_offset,
                           strides=(stride, col_stride, csize))
 
@@ -211,7 +221,7 @@ class Accessors:
         return self._cache[index]
 
     def _decode(self, index: int) -> np.ndarray:
-        info = self.info(index)
+        info = self._info.get(index) or self.info(index)
         ptr = f"/accessors/{index}"
         acc = self._doc_accessors[index]
         ctype, atype, count = info["componentType"], info["type"], info["count"]
@@ -222,29 +232,32 @@ class Accessors:
             if offset:
                 raise GltfError("UNSATISFIED_DEPENDENCY", child(ptr, "byteOffset"), "byteOffset needs a bufferView")
             self._budget.charge(count * rows * cols * 8, ptr, "accessor data")
-            raw = np.zeros((count, cols, rows), dtype=COMPONENT_DTYPES[ctype])
+            raw = np.zeros((count, rows) if cols == 1 else (count, cols, rows), dtype=COMPONENT_DTYPES[ctype])
         else:
             raw = self._strided(view, offset, count, ctype, atype, ptr)
-        sparse = get_obj(acc, "sparse", ptr, None)
-        if sparse is not None:
+        if "sparse" in acc:
+            sparse = get_obj(acc, "sparse", ptr, None)
             raw = raw.copy()  # the strided view is read-only buffer memory
             self._apply_sparse(raw, sparse, child(ptr, "sparse"), count, ctype, atype)
         if info["normalized"]:
-            out = raw.astype(np.float64) / NORMALIZED_DIVISORS[ctype]
-            if ctype in (5120, 5122):
+            out = raw.astype(np.float64)
+            out /= NORMALIZED_DIVISORS[ctype]
+            if ctype == 5120 or ctype == 5122:
                 np.maximum(out, -1.0, out=out)
         elif ctype == 5126:
             out = raw.astype(np.float64)
-            if not np.isfinite(out).all():
+            # float32 values cannot overflow a float64 sum, so the sum is finite exactly when
+            # every element is (one reduction instead of an isfinite array and its all()).
+            if not math.isfinite(out.sum()):
                 bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
                 raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
         else:
             out = np.array(raw)
         if cols == 1:
-            out = out.reshape(count) if rows == 1 else out.reshape(count, rows)
+            if rows == 1:
+                out = out.reshape(count)
         else:
-            out = out.transpose(0, 2, 1)  # stored column-major: raw[k, col, row]
-        out = np.ascontiguousarray(out)
+            out = np.ascontiguousarray(out.transpose(0, 2, 1))  # stored column-major: raw[k, col, row]
         out.flags.writeable = False
         return out
 
