@@ -55,26 +55,33 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
     list of (name, list of Track)
         In file order; unnamed animations are called ``"animation_<i>"``.
     """
-    out = []
-    rotations: list[tuple[np.ndarray, str, bool]] = []  # normalized together at the end
-    for a, anim in enumerate(get_list(doc, "animations", "")):
+    animations = get_list(doc, "animations", "")
+    if not animations:
+        return []
+    n_nodes = scene.n_nodes
+    has_matrix = scene.has_matrix.tolist()  # plain lists: per-channel numpy scalar indexing is slow
+    node_mesh = scene.mesh.tolist()
+    pending = []  # (name, [(node, path, decoded, cptr)]); Tracks are built once rotations are normalized
+    rotations: list[list] = []  # [values, pointer, cubic], normalized together at the end
+    for a, anim in enumerate(animations):
         aptr = f"/animations/{a}"
         if not isinstance(anim, dict):
             raise GltfError("TYPE_MISMATCH", aptr, "expected an object")
         samplers = get_list(anim, "samplers", aptr, MISSING, min_items=1)
+        n_samplers = len(samplers)
         times_of: dict[int, np.ndarray] = {}  # validated key times per input accessor
-        decoded: dict[int, tuple] = {}
-        tracks = []
+        decoded: dict[tuple, list] = {}
+        channels = []
         seen = {}
         for c, channel in enumerate(get_list(anim, "channels", aptr, MISSING, min_items=1)):
             cptr = f"{aptr}/channels/{c}"
             if not isinstance(channel, dict):
                 raise GltfError("TYPE_MISMATCH", cptr, "expected an object")
-            s = get_index(channel, "sampler", cptr, len(samplers), "this animation's samplers", default=MISSING)
+            s = get_index(channel, "sampler", cptr, n_samplers, "this animation's samplers", default=MISSING)
             target = get_obj(channel, "target", cptr, MISSING)
             tptr = f"{cptr}/target"
             path = get_enum(target, "path", tptr, _PATHS)
-            node = get_index(target, "node", tptr, scene.n_nodes, "nodes")
+            node = get_index(target, "node", tptr, n_nodes, "nodes")
             if node is None or path not in TARGET_PATHS:
                 warn(f"{cptr}: channel without target.node (or with an unsupported path) skipped")
                 continue
@@ -82,59 +89,63 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
                 raise GltfError("ANIMATION_DUPLICATE_TARGETS", cptr,
                                 f"node {node} {path} is already animated by channel {seen[node, path]}")
             seen[node, path] = c
-            if path != "weights" and scene.has_matrix[node]:
-                raise GltfError("ANIMATION_CHANNEL_TARGET_NODE_MATRIX", child(tptr, "node"),
-                                f"node {node} has a matrix; only TRS nodes can be animated")
             if path == "weights":
-                n_comp = meshes[scene.mesh[node]].n_targets if scene.mesh[node] >= 0 else 0
+                mesh = node_mesh[node]
+                n_comp = meshes[mesh].n_targets if mesh >= 0 else 0
                 if n_comp == 0:
                     raise GltfError("ANIMATION_CHANNEL_TARGET_NODE_WEIGHTS_NO_MORPHS", child(tptr, "node"),
                                     f"node {node} has no mesh with morph targets")
             else:
+                if has_matrix[node]:
+                    raise GltfError("ANIMATION_CHANNEL_TARGET_NODE_MATRIX", child(tptr, "node"),
+                                    f"node {node} has a matrix; only TRS nodes can be animated")
                 n_comp = 4 if path == "rotation" else 3
             key = (s, path, n_comp)
-            if key not in decoded:
-                decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp, times_of)
+            entry = decoded.get(key)
+            if entry is None:
+                entry = decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp,
+                                                     times_of)
                 if path == "rotation":
-                    rotations.append((decoded[key][1], f"{aptr}/samplers/{s}/output",
-                                      decoded[key][2] == "CUBICSPLINE"))
-            times, values, interpolation = decoded[key]
-            tracks.append(Track(node, path, times, values, interpolation, cptr))
-        out.append((get_str(anim, "name", aptr, "") or f"animation_{a}", tracks))
+                    rotations.append(entry)
+            channels.append((node, path, entry, cptr))
+        pending.append((get_str(anim, "name", aptr, "") or f"animation_{a}", channels))
     _unit_rotations(rotations, warn)
-    return out
+    return [(name, [Track(node, path, entry[0], entry[1], entry[2], cptr) for node, path, entry, cptr in channels])
+            for name, channels in pending]
 
 
-def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict):
-    """(times, values, interpolation) of one sampler; rotation values are a writable copy."""
+def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict) -> list:
+    """[times, values, interpolation, pointer] of one sampler.
+
+    Rotation values are not final: :func:`_unit_rotations` replaces them with normalized ones.
+    """
     if not isinstance(sampler, dict):
         raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
     interpolation = get_enum(sampler, "interpolation", ptr, _INTERPOLATIONS, "LINEAR")
-    iptr, optr = f"{ptr}/input", f"{ptr}/output"
     inp = get_index(sampler, "input", ptr, acc.count, "accessors", default=MISSING)
     outp = get_index(sampler, "output", ptr, acc.count, "accessors", default=MISSING)
-    if inp not in times_of:
-        times_of[inp] = _read_times(acc, inp, iptr)
-    times = times_of[inp]
+    times = times_of.get(inp)
+    if times is None:
+        times = times_of[inp] = _read_times(acc, inp, f"{ptr}/input")
     oinfo = acc.info(outp)
     otype, formats = PATH_FORMATS[path]
     if oinfo["type"] != otype or (oinfo["componentType"], oinfo["normalized"]) not in formats:
-        raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_FORMAT", optr,
+        raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_FORMAT", f"{ptr}/output",
                         f"{path} expects {otype} floats{' or normalized integers' if len(formats) > 1 else ''}, "
                         f"found {oinfo['type']} / {oinfo['componentType']} normalized={oinfo['normalized']}")
     k = times.shape[0]
-    per_key = 3 if interpolation == "CUBICSPLINE" else 1
-    per_key_elements = per_key * (n_comp if path == "weights" else 1)
+    cubic = interpolation == "CUBICSPLINE"
+    per_key_elements = (3 if cubic else 1) * (n_comp if path == "weights" else 1)
     if oinfo["count"] != k * per_key_elements:
-        raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_COUNT", optr,
+        raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_COUNT", f"{ptr}/output",
                         f"expected {k * per_key_elements} elements ({k} keys x {per_key_elements}), "
                         f"found {oinfo['count']}")
-    values = np.asarray(acc.read(outp, optr), dtype=np.float64)
-    values = values.reshape((k, 3, n_comp) if per_key == 3 else (k, n_comp))
-    if path == "rotation":
-        return times, values.copy(), interpolation
-    values.flags.writeable = False
-    return times, values, interpolation
+    # float64 already: the formats allowed are floats and normalized integers
+    values = acc.read(outp, f"{ptr}/output")
+    shape = (k, 3, n_comp) if cubic else (k, n_comp)
+    if values.shape != shape:
+        values = values.reshape(shape)  # a read-only view of the shared, read-only accessor array
+    return [times, values, interpolation, f"{ptr}/output"]
 
 
 def _read_times(acc: Accessors, index: int, ptr: str) -> np.ndarray:
@@ -155,15 +166,18 @@ def _read_times(acc: Accessors, index: int, ptr: str) -> np.ndarray:
 
 
 def _unit_rotations(rotations: list, warn) -> None:
-    """Check and renormalize every rotation sampler's key values in place, in one batch.
+    """Check and renormalize every rotation sampler's key values, in one batch.
 
-    ``rotations`` holds ``(values, pointer, cubic)``; for CUBICSPLINE only ``values[:, 1]`` (the
-    key values, not the tangents) is touched.  Zero quaternions raise, non-unit ones warn once
-    per sampler.  The arrays are made read-only afterwards.
+    ``rotations`` holds the ``[times, values, interpolation, pointer]`` entries of
+    :func:`_read_sampler`; their ``values`` are replaced by normalized, read-only arrays (the
+    decoded accessor arrays are shared and never written).  For CUBICSPLINE only
+    ``values[:, 1]`` (the key values, not the tangents) is normalized.  Zero quaternions raise,
+    non-unit ones warn once per sampler.
     """
     if not rotations:
         return
-    keys = [v[:, 1] if cubic else v for v, _, cubic in rotations]
+    cubic = [entry[2] == "CUBICSPLINE" for entry in rotations]
+    keys = [entry[1][:, 1] if cub else entry[1] for entry, cub in zip(rotations, cubic)]
     lengths = np.array([k.shape[0] for k in keys])
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     flat = np.concatenate(keys)
@@ -171,7 +185,7 @@ def _unit_rotations(rotations: list, warn) -> None:
     if not norms.all():
         first = int(np.flatnonzero(norms == 0.0)[0])
         which = int(np.searchsorted(starts, first, side="right")) - 1
-        raise GltfError("ROTATION_ZERO_QUATERNION", rotations[which][1],
+        raise GltfError("ROTATION_ZERO_QUATERNION", rotations[which][3],
                         f"key {first - starts[which]} is the zero quaternion")
     deviation = np.abs(norms - 1.0)
     off = deviation > UNIT_TOLERANCE
@@ -179,9 +193,15 @@ def _unit_rotations(rotations: list, warn) -> None:
         counts = np.add.reduceat(off, starts)
         worst = np.maximum.reduceat(deviation, starts)
         for which in np.flatnonzero(counts):
-            warn(f"{rotations[which][1]}: {int(counts[which])} rotation key(s) are not unit quaternions "
+            warn(f"{rotations[which][3]}: {int(counts[which])} rotation key(s) are not unit quaternions "
                  f"(max | |q| - 1 | = {worst[which]:.3g}); renormalized")
     flat /= norms[:, None]
-    for (values, _, cubic), key, a in zip(rotations, keys, starts):
-        key[...] = flat[a:a + key.shape[0]]
-        values.flags.writeable = False
+    flat.flags.writeable = False
+    for entry, cub, a, n in zip(rotations, cubic, starts.tolist(), lengths.tolist()):
+        if cub:
+            values = entry[1].copy()
+            values[:, 1] = flat[a:a + n]
+            values.flags.writeable = False
+            entry[1] = values
+        else:
+            entry[1] = flat[a:a + n]
