@@ -182,7 +182,7 @@ def _ch(p, c):
     return (p >> np.uint32(8 * c)) & np.uint32(255)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
     # fu, fv: folded coordinates in [0, 1].
     if not bilinear:
@@ -235,18 +235,24 @@ def sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t):
     """
     fu = _fold(u, wrap_s)
     fv = _fold(v, wrap_t)
+    # One level (nearest, bilinear, trilinear when magnifying or without mipmaps) or two
+    # (trilinear between levels l0 and l0 + 1 with weight f).  The level sampler is inlined
+    # (an out-of-line call costs an atomic incref and decref of each array argument and a
+    # spill of the pixel loop's registers, per pixel), and a loop keeps it to one copy.
     n_levels = levels.shape[0]
-    if filt != 2 or not lod > 0.0 or n_levels == 1:
-        return _sample_level(tex, levels[0, 0], levels[0, 1], levels[0, 2], lut, fu, fv, filt != 0,
-                             wrap_s, wrap_t)
-    d = min(lod, n_levels - 1.0)
-    l0 = int(d)
-    f = d - l0
-    r0, g0, b0, a0 = _sample_level(tex, levels[l0, 0], levels[l0, 1], levels[l0, 2], lut, fu, fv,
-                                   True, wrap_s, wrap_t)
-    if f == 0.0:
-        return r0, g0, b0, a0
-    l1 = l0 + 1
-    r1, g1, b1, a1 = _sample_level(tex, levels[l1, 0], levels[l1, 1], levels[l1, 2], lut, fu, fv,
-                                   True, wrap_s, wrap_t)
-    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0), a0 + f * (a1 - a0)
+    l0, n, f = 0, 1, 0.0
+    if filt == 2 and lod > 0.0 and n_levels > 1:
+        d = min(lod, n_levels - 1.0)
+        l0 = int(d)
+        f = d - l0
+        if f != 0.0:
+            n = 2
+    r = g = b = a = 0.0
+    for l in range(l0, l0 + n):
+        r1, g1, b1, a1 = _sample_level(tex, levels[l, 0], levels[l, 1], levels[l, 2], lut, fu, fv,
+                                       filt != 0, wrap_s, wrap_t)
+        if l == l0:
+            r, g, b, a = r1, g1, b1, a1
+        else:
+            r, g, b, a = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
+    return r, g, b, a
