@@ -139,26 +139,41 @@ class Accessors:
             ``componentType``, ``type``, ``count``, ``normalized`` and the raw ``min``/``max``
             lists (``None`` when absent).
         """
-        if index not in self._info:
-            ptr = f"/accessors/{index}"
+        info = self._info.get(index)
+        if info is None:
             acc = self._doc_accessors[index]
-            if not isinstance(acc, dict):
-                raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
-            ctype = get_enum(acc, "componentType", ptr, COMPONENT_DTYPES)
-            atype = get_enum(acc, "type", ptr, TYPE_SHAPES)
-            normalized = get_bool(acc, "normalized", ptr, False)
-            if normalized and ctype not in NORMALIZED_DIVISORS:
-                raise GltfError("ACCESSOR_NORMALIZED_INVALID", child(ptr, "normalized"),
-                                f"only byte and short component types can be normalized, found {ctype}")
-            self._info[index] = {
-                "componentType": ctype,
-                "type": atype,
-                "count": get_int(acc, "count", ptr, minimum=1),
-                "normalized": normalized,
-                "min": acc.get("min"),
-                "max": acc.get("max"),
-            }
-        return self._info[index]
+            if type(acc) is dict:
+                # the common case without the checking helpers' calls; anything unusual takes the
+                # helpers' path, which raises the right error
+                ctype, atype, count = acc.get("componentType"), acc.get("type"), acc.get("count")
+                normalized = acc.get("normalized", False)
+                if (type(ctype) is int and ctype in COMPONENT_DTYPES and type(atype) is str and atype in TYPE_SHAPES
+                        and type(count) is int and count >= 1 and normalized is False):
+                    info = self._info[index] = {"componentType": ctype, "type": atype, "count": count,
+                                                "normalized": False, "min": acc.get("min"), "max": acc.get("max")}
+                    return info
+            info = self._info[index] = self._check_info(index)
+        return info
+
+    def _check_info(self, index: int) -> dict:
+        ptr = f"/accessors/{index}"
+        acc = self._doc_accessors[index]
+        if not isinstance(acc, dict):
+            raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
+        ctype = get_enum(acc, "componentType", ptr, COMPONENT_DTYPES)
+        atype = get_enum(acc, "type", ptr, TYPE_SHAPES)
+        normalized = get_bool(acc, "normalized", ptr, False)
+        if normalized and ctype not in NORMALIZED_DIVISORS:
+            raise GltfError("ACCESSOR_NORMALIZED_INVALID", child(ptr, "normalized"),
+                            f"only byte and short component types can be normalized, found {ctype}")
+        return {
+            "componentType": ctype,
+            "type": atype,
+            "count": get_int(acc, "count", ptr, minimum=1),
+            "normalized": normalized,
+            "min": acc.get("min"),
+            "max": acc.get("max"),
+        }
 
     def _strided(self, view_index: int, byte_offset: int, count: int, ctype: int, atype: str,
                  ptr: str, allow_stride: bool = True) -> np.ndarray:
@@ -222,6 +237,61 @@ class Accessors:
 
     def _decode(self, index: int) -> np.ndarray:
         info = self._info.get(index) or self.info(index)
+        acc = self._doc_accessors[index]
+        view = acc.get("bufferView")
+        offset = acc.get("byteOffset", 0)
+        rows, cols = TYPE_SHAPES[info["type"]]
+        if (cols == 1 and type(view) is int and 0 <= view < len(self._views) and type(offset) is int
+                and offset >= 0 and "sparse" not in acc):
+            out = self._decode_vectors(index, info, view, offset, rows)
+            if out is not None:
+                return out
+        return self._decode_general(index, info)
+
+    def _decode_vectors(self, index: int, info: dict, view: int, offset: int, rows: int) -> np.ndarray | None:
+        """The common case of :meth:`_decode`, with fewer calls: a dense SCALAR/VECn accessor.
+
+        Returns None (nothing charged or allocated) when any check would fail, so that
+        :meth:`_decode_general` raises the error.
+        """
+        ctype, count = info["componentType"], info["count"]
+        data, stride, view_offset = self._views[view]
+        dtype = COMPONENT_DTYPES[ctype]
+        csize = dtype.itemsize
+        element = rows * csize
+        if stride is None:
+            stride = element
+        nbytes = count * rows * 8
+        budget = self._budget
+        if (stride < element or (view_offset + offset) % csize or stride % csize
+                or offset + stride * (count - 1) + element > len(data) or budget.used + nbytes > budget.max_bytes):
+            return None
+        budget.used += nbytes
+        if stride == element:
+            raw = np.frombuffer(data, dtype, count * rows, offset)
+            shape = (count, rows) if rows > 1 else None
+        else:
+            raw = np.ndarray((count, rows), dtype=dtype, buffer=data, offset=offset, strides=(stride, csize))
+            shape = (count,) if rows == 1 else None
+        if ctype == 5126:
+            out = raw.astype(np.float64)
+            flat = out if out.ndim == 1 else out.reshape(-1)
+            if not math.isfinite(np.dot(flat, flat)):  # see _decode_general
+                bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
+                raise GltfError("ACCESSOR_INVALID_FLOAT", f"/accessors/{index}", f"element {bad} is NaN or infinite")
+        elif info["normalized"]:
+            out = raw.astype(np.float64)
+            out /= NORMALIZED_DIVISORS[ctype]
+            if ctype == 5120 or ctype == 5122:
+                np.maximum(out, -1.0, out=out)
+        else:
+            out = np.array(raw)
+        if shape is not None:
+            out = out.reshape(shape)
+        out.flags.writeable = False
+        return out
+
+    def _decode_general(self, index: int, info: dict) -> np.ndarray:
         ptr = f"/accessors/{index}"
         acc = self._doc_accessors[index]
         ctype, atype, count = info["componentType"], info["type"], info["count"]
@@ -246,9 +316,10 @@ class Accessors:
                 np.maximum(out, -1.0, out=out)
         elif ctype == 5126:
             out = raw.astype(np.float64)
-            # float32 values cannot overflow a float64 sum, so the sum is finite exactly when
-            # every element is (one reduction instead of an isfinite array and its all()).
-            if not math.isfinite(out.sum()):
+            # float32 values cannot overflow a float64 sum of squares, so it is finite exactly
+            # when every element is (one dot product instead of an isfinite array and its all()).
+            flat = out.reshape(-1)
+            if not math.isfinite(np.dot(flat, flat)):
                 bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
                 raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
         else:
