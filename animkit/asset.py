@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from .anim.clip import Clip
+from .anim.clip import clips_of
 from .errors import AnimkitError, AnimkitWarning, GltfError
 from .io.accessors import Accessors
 from .io.animations import read_animations
@@ -89,8 +89,7 @@ class Asset:
     @property
     def clips(self) -> list:
         if self._clips is None:
-            rest = self.scene.rest_pose()
-            self._clips = [Clip(name, tracks, rest) for name, tracks in self.animations]
+            self._clips = clips_of(self.animations, self.scene.rest_pose())
         return self._clips
 
     @clips.setter

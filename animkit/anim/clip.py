@@ -8,10 +8,10 @@ import numpy as np
 
 from .pose import Pose
 from .rotation import check_method
-from .sampler import Sampler, locate
+from .sampler import Sampler, build_samplers, locate
 from .track import Track
 
-__all__ = ["Clip", "sample_clips"]
+__all__ = ["Clip", "clips_of", "sample_clips"]
 
 
 class Clip:
@@ -27,6 +27,10 @@ class Clip:
         The scene's rest pose (single, batch shape ``()``).  Kept as a private copy and never
         written to: every sample starts from a fresh copy of it.
 
+    samplers : list of Sampler, optional
+        The tracks' samplers, already built (by :func:`build_samplers` over ``tracks``, as
+        :func:`clips_of` does for several clips at once); built here when omitted.
+
     Attributes
     ----------
     start, end : float
@@ -37,11 +41,12 @@ class Clip:
         ``end - start``.
     """
 
-    def __init__(self, name: str, tracks: Sequence[Track], rest: Pose):
+    def __init__(self, name: str, tracks: Sequence[Track], rest: Pose, *, samplers=None):
         self.name = name
         self.tracks = list(tracks)
         self.rest = rest.copy()
-        self.samplers = [Sampler(track) for track in self.tracks]
+        # samplers: from build_samplers over these tracks (clips_of batches several clips' set-up)
+        self.samplers = build_samplers(self.tracks) if samplers is None else list(samplers)
         # Channels of one glTF sampler input share their key times: one search per distinct
         # key-time array instead of one per track.
         groups: dict[bytes, list[Sampler]] = {}
@@ -135,6 +140,20 @@ class Clip:
         """
         times = np.asarray(times, dtype=np.float64)
         return self.write(self.rest.broadcast_to(times.shape), times, method, euler_seq=euler_seq)
+
+
+def clips_of(animations: Iterable[tuple[str, Sequence[Track]]], rest: Pose) -> list:
+    """One :class:`Clip` per ``(name, tracks)`` over ``rest``, the samplers' set-up batched over all.
+
+    The same clips as ``[Clip(name, tracks, rest) for name, tracks in animations]``.
+    """
+    animations = [(name, list(tracks)) for name, tracks in animations]
+    samplers = build_samplers([track for _, tracks in animations for track in tracks])
+    clips, start = [], 0
+    for name, tracks in animations:
+        clips.append(Clip(name, tracks, rest, samplers=samplers[start:start + len(tracks)]))
+        start += len(tracks)
+    return clips
 
 
 def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:

@@ -26,7 +26,7 @@ from ..conventions import INTERPOLATIONS
 from .rotation import check_method, make_kernel
 from .track import Track
 
-__all__ = ["Sampler", "locate"]
+__all__ = ["Sampler", "build_samplers", "locate"]
 
 
 def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
@@ -82,27 +82,43 @@ class Sampler:
                 f"interpolation must be one of {INTERPOLATIONS}, got {track.interpolation!r}"
             )
         self.track = track
-        self.times = np.asarray(track.times, dtype=np.float64)
+        self.times = times = np.asarray(track.times, dtype=np.float64)
         values = np.asarray(track.values, dtype=np.float64)
         self.is_rotation = track.path == "rotation"
         self.interpolation = track.interpolation
-        dt = np.diff(self.times)
+        # a[1:] - a[:-1] is what np.diff computes, without its Python-level overhead
         if self.interpolation == "CUBICSPLINE":
             # Appendix C blends the stored values and tangents as they are and normalizes after;
             # per segment: v_k, td·b_k (out-tangent), v_{k+1}, td·a_{k+1} (in-tangent).
+            dt = (times[1:] - times[:-1])[:, None]
             v = values[:, 1]
             self._segments = np.concatenate(
-                [v[:-1], values[:-1, 2] * dt[:, None], v[1:], values[1:, 0] * dt[:, None]], axis=1
+                [v[:-1], values[:-1, 2] * dt, v[1:], values[1:, 0] * dt], axis=1
             )
             values = v
         if self.is_rotation:
-            values = values / np.linalg.norm(values, axis=-1, keepdims=True)
+            # np.linalg.norm(values, axis=-1, keepdims=True), spelled out (same operations)
+            values = values / np.sqrt(np.add.reduce(values * values, axis=-1, keepdims=True))
         #: Key values, ``(K, C)``; unit quaternions for STEP and LINEAR rotation tracks.
         self.keys = values
         if self.interpolation == "LINEAR" and not self.is_rotation:
             # One gather per sample: start value and difference side by side.
-            self._segments = np.concatenate([values[:-1], np.diff(values, axis=0)], axis=1)
+            self._segments = np.concatenate([values[:-1], values[1:] - values[:-1]], axis=1)
         self._rotation_kernels: dict[tuple[str, str], object] = {}
+
+    @classmethod
+    def _prepared(cls, track: Track, times: np.ndarray, keys: np.ndarray, segments) -> "Sampler":
+        """A Sampler whose per-key tables :func:`build_samplers` computed (what ``__init__`` would)."""
+        self = cls.__new__(cls)
+        self.track = track
+        self.times = times
+        self.is_rotation = track.path == "rotation"
+        self.interpolation = track.interpolation
+        self.keys = keys
+        if segments is not None:
+            self._segments = segments
+        self._rotation_kernels = {}
+        return self
 
     @property
     def n_components(self) -> int:
@@ -165,3 +181,59 @@ class Sampler:
         if self.is_rotation:
             p = p / np.linalg.norm(p, axis=-1, keepdims=True)
         return p
+
+
+def build_samplers(tracks) -> list:
+    """``[Sampler(track) for track in tracks]``, with the per-key set-up batched.
+
+    STEP and LINEAR tracks of the same path kind and component count are set up together: one
+    concatenation, one rotation normalization or one difference over all their keys, then a
+    view per track.  Each row is computed by exactly the operations :class:`Sampler` applies
+    to one track, so the tables are identical; CUBICSPLINE tracks and anything unusual
+    (non-float64 or oddly shaped arrays) go through :class:`Sampler` itself.
+
+    Parameters
+    ----------
+    tracks : sequence of Track
+
+    Returns
+    -------
+    list of Sampler
+    """
+    out: list = [None] * len(tracks)
+    groups: dict[tuple, list] = {}
+    for i, track in enumerate(tracks):
+        values, times = track.values, track.times
+        interpolation = track.interpolation
+        if (interpolation == "CUBICSPLINE" or interpolation not in INTERPOLATIONS
+                or type(values) is not np.ndarray or values.dtype != np.float64 or values.ndim != 2
+                or not values.flags.c_contiguous or values.shape[0] == 0
+                or type(times) is not np.ndarray or times.dtype != np.float64):
+            out[i] = Sampler(track)
+            continue
+        if track.path == "rotation":
+            groups.setdefault(("rotation", values.shape[1]), []).append(i)
+        elif interpolation == "LINEAR":
+            groups.setdefault(("linear", values.shape[1]), []).append(i)
+        else:  # STEP, not a rotation: nothing to precompute
+            out[i] = Sampler._prepared(track, times, values, None)
+    for (kind, _), members in groups.items():
+        if len(members) == 1:
+            out[members[0]] = Sampler(tracks[members[0]])
+            continue
+        arrays = [tracks[i].values for i in members]
+        starts = [0]
+        for a in arrays:
+            starts.append(starts[-1] + a.shape[0])
+        v = np.concatenate(arrays)
+        if kind == "rotation":
+            keys = v / np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True))
+            for i, a, b in zip(members, starts, starts[1:]):
+                out[i] = Sampler._prepared(tracks[i], tracks[i].times, keys[a:b], None)
+        else:
+            # rows that straddle two tracks are never part of any track's view
+            segments = np.concatenate([v[:-1], v[1:] - v[:-1]], axis=1)
+            for i, a, b in zip(members, starts, starts[1:]):
+                out[i] = Sampler._prepared(tracks[i], tracks[i].times, tracks[i].values,
+                                           segments[a:b - 1])
+    return out
