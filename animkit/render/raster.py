@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .texture import sample
+from .texture import _fold, _sample_level, sample
 
 __all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
 
@@ -129,6 +129,18 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
     ambient, diffuse, specular, shininess = fopt[F_AMBIENT], fopt[F_DIFFUSE], fopt[F_SPECULAR], fopt[F_SHININESS]
     cutoff = fopt[F_CUTOFF]
     write_depth = amode != 3
+    # The hoisted path: perspective, z-buffer, unlit, no blending, no debug buffers, a nearest
+    # or bilinear texture (level 0).
+    fast = (interp == 0 and dmode == 0 and shading == 0 and amode <= 1 and has_tex and filt != 2
+            and not want_uv and not want_ids and not want_count)
+    toff, tw0, th0 = levels[0, 0], levels[0, 1], levels[0, 2]
+    bilinear = filt != 0
+    # Per-span scratch of the hoisted path (a span lies within one tile row).
+    s_px = np.empty(tile, np.int64)
+    s_b1 = np.empty(tile, np.float64)
+    s_b2 = np.empty(tile, np.float64)
+    s_u = np.empty(tile, np.float64)
+    s_v = np.empty(tile, np.float64)
     tx0 = (k % tiles_x) * tile
     ty0 = (k // tiles_x) * tile
     tx1 = min(tx0 + tile, width) - 1
@@ -207,6 +219,56 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
             hi = min(hi, tx1)
             fy_ = py + 0.5 - y0
             row = height - 1 - py
+            if fast:
+                # The common textured case with the mode branches hoisted, in stages over the
+                # row's span so that independent pixels overlap (and the divides vectorize);
+                # the same arithmetic as the general loop below.
+                n = 0
+                for px in range(lo, hi + 1):
+                    fx_ = px + 0.5 - x0
+                    b1 = b1x * fx_ + b1y * fy_
+                    b2 = b2x * fx_ + b2y * fy_
+                    d = np.float32(d0 + b1 * dd1 + b2 * dd2)
+                    d = min(max(d, np.float32(0.0)), np.float32(1.0))
+                    if d < depth[row, px]:
+                        depth[row, px] = d
+                        s_px[n] = px
+                        s_b1[n] = b1
+                        s_b2[n] = b2
+                        n += 1
+                for i in range(n):
+                    b1 = s_b1[i]
+                    b2 = s_b2[i]
+                    iw = iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)
+                    q1 = b1 * iw1 / iw
+                    q2 = b2 * iw2 / iw
+                    s_b1[i] = q1
+                    s_b2[i] = q2
+                    s_u[i] = u0 + q1 * u1 + q2 * u2
+                    s_v[i] = t0 + q1 * t1 + q2 * t2
+                for i in range(n):
+                    px = s_px[i]
+                    sr_, sg_, sb_, sa_ = _sample_level(tex, toff, tw0, th0, lut, _fold(s_u[i], wrap_s),
+                                                       _fold(s_v[i], wrap_t), bilinear, wrap_s, wrap_t)
+                    cr, cg, cb, ca = br, bg, bb, ba
+                    if oc >= 0:
+                        q1 = s_b1[i]
+                        q2 = s_b2[i]
+                        cr *= cr0 + q1 * cr1 + q2 * cr2
+                        cg *= cg0 + q1 * cg1 + q2 * cg2
+                        cb *= cb0 + q1 * cb1 + q2 * cb2
+                        ca *= ca0 + q1 * ca1 + q2 * ca2
+                    cr *= sr_
+                    cg *= sg_
+                    cb *= sb_
+                    ca *= sa_
+                    if amode == 1:
+                        ca = 1.0
+                    color[row, px, 0] = _store(cr, srgb_out)
+                    color[row, px, 1] = _store(cg, srgb_out)
+                    color[row, px, 2] = _store(cb, srgb_out)
+                    color[row, px, 3] = _store(ca, 0)
+                continue
             for px in range(lo, hi + 1):
                 fx_ = px + 0.5 - x0
                 b1 = b1x * fx_ + b1y * fy_
