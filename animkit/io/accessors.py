@@ -104,7 +104,19 @@ class Accessors:
 
     def _check_views(self, views: list) -> list[tuple[memoryview, int | None, int]]:
         out = []
+        buffers = self._buffers
+        n_buffers = len(buffers)
         for i, view in enumerate(views):
+            if type(view) is dict:
+                # the common case without the checking helpers' calls (the checked path below
+                # raises whatever error this one lets through)
+                b, offset, length = view.get("buffer"), view.get("byteOffset", 0), view.get("byteLength")
+                stride = view.get("byteStride")  # absent: None (a null byteStride takes the checked path)
+                if (type(b) is int and 0 <= b < n_buffers and type(offset) is int and offset >= 0
+                        and type(length) is int and length >= 1 and offset + length <= len(buffers[b])
+                        and ("byteStride" not in view or (type(stride) is int and 4 <= stride <= 252 and not stride % 4))):
+                    out.append((buffers[b][offset:offset + length], stride, offset))
+                    continue
             ptr = f"/bufferViews/{i}"
             if not isinstance(view, dict):
                 raise GltfError("TYPE_MISMATCH", ptr, "expected an object")

@@ -27,6 +27,7 @@ _TRS_KEYS = ("translation", "rotation", "scale")
 _ZERO3 = [0.0, 0.0, 0.0]
 _ONE3 = [1.0, 1.0, 1.0]
 _IDENTITY_Q = [0.0, 0.0, 0.0, 1.0]
+_DIAG = np.arange(4)
 
 
 def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> Scene:
@@ -44,12 +45,12 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
     """
     nodes = get_list(doc, "nodes", "")
     n = len(nodes)
-    matrix = np.tile(np.eye(4), (n, 1, 1))
+    n_meshes = len(meshes)
+    matrix = np.zeros((n, 4, 4))
+    matrix[:, _DIAG, _DIAG] = 1.0  # identity everywhere (np.tile is slower for small n)
     has_matrix = np.zeros(n, dtype=bool)
-    mesh = np.full(n, -1, dtype=np.int64)
-    camera = np.full(n, -1, dtype=np.int64)
-    skin = np.full(n, -1, dtype=np.int64)
-    # TRS as Python lists, converted once: per-node numpy calls would dominate for big scenes
+    # Per-node values as Python lists, converted once: per-node numpy calls would dominate
+    mesh, camera, skin = [-1] * n, [-1] * n, [-1] * n
     t_list, r_list, s_list = [], [], []
     names = []
     weights = {}
@@ -58,7 +59,8 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
         ptr = f"/nodes/{i}"
         if not isinstance(node, dict):
             raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
-        names.append(get_str(node, "name", ptr, ""))
+        name = node.get("name", "")
+        names.append(name if type(name) is str else get_str(node, "name", ptr, ""))
         if "children" in node:
             kids = get_index_list(node, "children", ptr, n, "nodes")
             edge_child.extend(kids)
@@ -74,18 +76,20 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
                                 f"expected an affine matrix (last row 0 0 0 1), found {m[3].tolist()}")
             matrix[i] = m
             has_matrix[i] = True
-        t_list.append(get_number_list(node, "translation", ptr, 3, _ZERO3))
-        r_list.append(get_number_list(node, "rotation", ptr, 4, _IDENTITY_Q, minimum=-1.0, maximum=1.0))
-        s_list.append(get_number_list(node, "scale", ptr, 3, _ONE3))
+        t_list.append(get_number_list(node, "translation", ptr, 3) if "translation" in node else _ZERO3)
+        r_list.append(get_number_list(node, "rotation", ptr, 4, minimum=-1.0, maximum=1.0)
+                      if "rotation" in node else _IDENTITY_Q)
+        s_list.append(get_number_list(node, "scale", ptr, 3) if "scale" in node else _ONE3)
+        m = -1
         if "mesh" in node:
-            mesh[i] = get_index(node, "mesh", ptr, len(meshes), "meshes")
+            m = mesh[i] = get_index(node, "mesh", ptr, n_meshes, "meshes")
         if "camera" in node:
             camera[i] = get_index(node, "camera", ptr, n_cameras, "cameras")
         if "skin" in node:
             skin[i] = get_index(node, "skin", ptr, n_skins, "skins")
-            if mesh[i] < 0:
+            if m < 0:
                 raise GltfError("NODE_SKIN_NO_MESH", child(ptr, "skin"), "a node with a skin must have a mesh")
-        n_targets = meshes[mesh[i]].n_targets if mesh[i] >= 0 else 0
+        n_targets = meshes[m].n_targets if m >= 0 else 0
         if "weights" in node:
             w = get_list(node, "weights", ptr)
             if len(w) != n_targets or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in w):
@@ -93,12 +97,15 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
                                 f"expected {n_targets} numbers (the mesh's morph target count), found {w!r:.80}")
             weights[i] = np.array(w, dtype=np.float64)
         elif n_targets:
-            weights[i] = meshes[mesh[i]].weights.copy()
+            weights[i] = meshes[m].weights.copy()
+    mesh = np.array(mesh, dtype=np.int64)
+    camera = np.array(camera, dtype=np.int64)
+    skin = np.array(skin, dtype=np.int64)
     translation = np.array(t_list, dtype=np.float64).reshape(n, 3)
     rotation = np.array(r_list, dtype=np.float64).reshape(n, 4)
     scale = np.array(s_list, dtype=np.float64).reshape(n, 3)
 
-    norms = np.linalg.norm(rotation, axis=1)
+    norms = np.sqrt(np.add.reduce(rotation * rotation, axis=1))  # np.linalg.norm(rotation, axis=1), spelled out
     if np.any(norms < 1e-12):
         bad = int(np.flatnonzero(norms < 1e-12)[0])
         raise GltfError("ROTATION_ZERO_QUATERNION", f"/nodes/{bad}/rotation", "a rotation quaternion is all zeros")

@@ -12,6 +12,7 @@ is missing), ``VALUE_NOT_IN_RANGE``, ``VALUE_NOT_IN_LIST``, ``INVALID_INDEX``.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -34,6 +35,8 @@ __all__ = [
     "get_numbers",
     "get_enum",
 ]
+
+_FLOAT_MAX = sys.float_info.max
 
 #: Sentinel default meaning "this property is required".
 MISSING = object()
@@ -194,6 +197,16 @@ def get_number_list(obj: dict, key: str, pointer: str, length: int, default=MISS
     if key not in obj and default is not MISSING:
         return default
     value = _raw(obj, key, pointer, default)
+    # The common case in one pass: numbers only (type(), so no bools), finite and in range
+    # (NaN fails every comparison, infinities fail the +-float max bounds).
+    if type(value) is list and len(value) == length:
+        lo = -_FLOAT_MAX if minimum is None else minimum
+        hi = _FLOAT_MAX if maximum is None else maximum
+        for v in value:
+            if (type(v) is not float and type(v) is not int) or not lo <= v <= hi:
+                break
+        else:
+            return value
     # Plain Python checks: these arrays are short (3, 4 or 16 numbers) and numpy's per-call
     # overhead would dominate.  type() (not isinstance) keeps booleans out.
     if type(value) is not list or any(type(v) is not int and type(v) is not float for v in value):
