@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .texture import _fold, _sample_level, sample
+from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, sample
 
 __all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
 
@@ -137,9 +137,15 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
     bilinear = filt != 0
     # Per-span scratch of the hoisted path (a span lies within one tile row).
     s_px = np.empty(tile, np.int64)
+    # The decode table in float64 (exact): the filter works in float64 anyway.
+    lut64 = lut.astype(np.float64)
     s_b1 = np.empty(tile, np.float64)
     s_b2 = np.empty(tile, np.float64)
     s_u = np.empty(tile, np.float64)
+    s_i0 = np.empty(tile, np.int64)
+    s_i1 = np.empty(tile, np.int64)
+    s_j0 = np.empty(tile, np.int64)
+    s_j1 = np.empty(tile, np.int64)
     s_v = np.empty(tile, np.float64)
     tx0 = (k % tiles_x) * tile
     ty0 = (k // tiles_x) * tile
@@ -246,10 +252,29 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                     s_b2[i] = q2
                     s_u[i] = u0 + q1 * u1 + q2 * u2
                     s_v[i] = t0 + q1 * t1 + q2 * t2
+                # Texel addresses and weights, then fetches: the loads of many pixels in flight.
+                if bilinear:
+                    for i in range(n):
+                        c0_, c1_, r0_, r1_, wa, wb = _bilinear_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t),
+                                                                   tw0, th0, wrap_s, wrap_t)
+                        s_i0[i] = c0_
+                        s_i1[i] = c1_
+                        s_j0[i] = r0_
+                        s_j1[i] = r1_
+                        s_u[i] = wa
+                        s_v[i] = wb
+                else:
+                    for i in range(n):
+                        c0_, r0_ = _nearest_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t), tw0, th0, wrap_s, wrap_t)
+                        s_i0[i] = c0_
+                        s_j0[i] = r0_
                 for i in range(n):
                     px = s_px[i]
-                    sr_, sg_, sb_, sa_ = _sample_level(tex, toff, tw0, th0, lut, _fold(s_u[i], wrap_s),
-                                                       _fold(s_v[i], wrap_t), bilinear, wrap_s, wrap_t)
+                    if bilinear:
+                        sr_, sg_, sb_, sa_ = _bilinear_fetch(tex, toff, tw0, lut64, s_i0[i], s_i1[i], s_j0[i], s_j1[i],
+                                                             s_u[i], s_v[i])
+                    else:
+                        sr_, sg_, sb_, sa_ = _nearest_fetch(tex, toff, tw0, lut64, s_i0[i], s_j0[i])
                     cr, cg, cb, ca = br, bg, bb, ba
                     if oc >= 0:
                         q1 = s_b1[i]

@@ -183,22 +183,32 @@ def _ch(p, c):
 
 
 @njit(cache=True, inline="always")
-def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
-    # fu, fv: folded coordinates in [0, 1].
-    if not bilinear:
-        i = _fix(int(fu * w), w, wrap_s)
-        j = _fix(int(fv * h), h, wrap_t)
-        p = tex[off + j * w + i]
-        return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
+def _nearest_setup(fu, fv, w, h, wrap_s, wrap_t):
+    # fu, fv: folded coordinates in [0, 1] -> texel column and row.
+    return _fix(int(fu * w), w, wrap_s), _fix(int(fv * h), h, wrap_t)
+
+
+@njit(cache=True, inline="always")
+def _nearest_fetch(tex, off, w, lut, i, j):
+    p = tex[off + j * w + i]
+    return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
+
+
+@njit(cache=True, inline="always")
+def _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t):
+    # fu, fv: folded coordinates in [0, 1] -> the two columns and rows and the weights.
     # After folding s, t >= -0.5, so truncating s + 1 is the floor (cheaper than floor()).
     s = fu * w + 0.5
     t = fv * h + 0.5
     fs, ft = int(s), int(t)
-    a, b = s - fs, t - ft
-    i0 = _fix(fs - 1, w, wrap_s)
-    i1 = _fix(fs, w, wrap_s)
-    r0 = off + _fix(ft - 1, h, wrap_t) * w
-    r1 = off + _fix(ft, h, wrap_t) * w
+    return (_fix(fs - 1, w, wrap_s), _fix(fs, w, wrap_s), _fix(ft - 1, h, wrap_t), _fix(ft, h, wrap_t),
+            s - fs, t - ft)
+
+
+@njit(cache=True, inline="always")
+def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b):
+    r0 = off + j0 * w
+    r1 = off + j1 * w
     p00, p10, p01, p11 = tex[r0 + i0], tex[r0 + i1], tex[r1 + i0], tex[r1 + i1]
     w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
     out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
@@ -206,6 +216,17 @@ def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
     out2 = w00 * lut[0, _ch(p00, 2)] + w10 * lut[0, _ch(p10, 2)] + w01 * lut[0, _ch(p01, 2)] + w11 * lut[0, _ch(p11, 2)]
     out3 = w00 * lut[1, _ch(p00, 3)] + w10 * lut[1, _ch(p10, 3)] + w01 * lut[1, _ch(p01, 3)] + w11 * lut[1, _ch(p11, 3)]
     return out0, out1, out2, out3
+
+
+@njit(cache=True, inline="always")
+def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
+    # fu, fv: folded coordinates in [0, 1].  Setup and fetch are separate so that the tile
+    # kernel can run them as separate passes over a span.
+    if not bilinear:
+        i, j = _nearest_setup(fu, fv, w, h, wrap_s, wrap_t)
+        return _nearest_fetch(tex, off, w, lut, i, j)
+    i0, i1, j0, j1, a, b = _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t)
+    return _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b)
 
 
 @njit(cache=True, inline="always")
