@@ -163,17 +163,21 @@ class _AttributeFormats:
             "WEIGHTS": ({"VEC4"}, flt | unorm),
         }
 
-    def check(self, semantic: str, info: dict, ptr: str) -> None:
-        """Raise unless accessor ``info`` is a valid format for attribute ``semantic``."""
+    def check(self, semantic: str, info: dict, aptr: str) -> None:
+        """Raise unless accessor ``info`` is a valid format for attribute ``semantic`` (of ``aptr``)."""
         base = semantic.split("_")[0] if semantic[:1] != "_" else semantic
         if base not in self.rules or (base in ("POSITION", "NORMAL", "TANGENT") and semantic != base):
             return
         types, formats = self.rules[base]
         found = (info["componentType"], info["normalized"])
         if info["type"] not in types or found not in formats:
-            raise GltfError("MESH_PRIMITIVE_ATTRIBUTES_ACCESSOR_INVALID_FORMAT", ptr,
+            raise GltfError("MESH_PRIMITIVE_ATTRIBUTES_ACCESSOR_INVALID_FORMAT", child(aptr, semantic),
                             f"{semantic} expects type {sorted(types)} with (componentType, normalized) in "
                             f"{sorted(formats)}, found {info['type']} {found}")
+
+
+#: The two rule sets (read-only), built once.
+_FORMATS = {False: _AttributeFormats(False), True: _AttributeFormats(True)}
 
 
 def _float_attr(acc: Accessors, index: int, ptr: str) -> np.ndarray:
@@ -197,7 +201,7 @@ def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) ->
     -------
     list of Mesh
     """
-    formats = _AttributeFormats(quantized)
+    formats = _FORMATS[bool(quantized)]
     meshes = []
     for m, mesh in enumerate(get_list(doc, "meshes", "")):
         mptr = f"/meshes/{m}"
@@ -231,13 +235,13 @@ def _read_primitive(prim, acc: Accessors, ptr: str, n_materials: int, formats: _
         raise GltfError("UNDEFINED_PROPERTY", child(aptr, "POSITION"), "primitives without POSITION are not supported")
     indices_of = {}
     count = None
+    n_accessors = acc.count
     for semantic in attributes:
-        sptr = child(aptr, semantic)
-        index = get_index(attributes, semantic, aptr, acc.count, "accessors")
+        index = get_index(attributes, semantic, aptr, n_accessors, "accessors")
         info = acc.info(index)
-        formats.check(semantic, info, sptr)
+        formats.check(semantic, info, aptr)
         if count is not None and info["count"] != count:
-            raise GltfError("MESH_PRIMITIVE_UNEQUAL_ACCESSOR_COUNT", sptr,
+            raise GltfError("MESH_PRIMITIVE_UNEQUAL_ACCESSOR_COUNT", child(aptr, semantic),
                             f"expected {count} elements like the other attributes, found {info['count']}")
         count = info["count"]
         indices_of[semantic] = index
@@ -278,13 +282,13 @@ def _read_primitive(prim, acc: Accessors, ptr: str, n_materials: int, formats: _
     triangles, lines, points = triangulate(mode, elements)
 
     targets = []
-    for t, target in enumerate(get_list(prim, "targets", ptr)):
-        tptr = child(child(ptr, "targets"), t)
+    for t, target in enumerate(get_list(prim, "targets", ptr) if "targets" in prim else ()):
+        tptr = f"{ptr}/targets/{t}"
         if not isinstance(target, dict):
             raise GltfError("TYPE_MISMATCH", tptr, "expected an object")
         deltas = {}
         for semantic in target:
-            index = get_index(target, semantic, tptr, acc.count, "accessors")
+            index = get_index(target, semantic, tptr, n_accessors, "accessors")
             info = acc.info(index)
             if info["count"] != count:
                 raise GltfError("MESH_PRIMITIVE_MORPH_TARGET_INVALID_ATTRIBUTE_COUNT", child(tptr, semantic),
