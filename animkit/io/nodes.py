@@ -118,13 +118,17 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
         t, q, s = mat4.decompose(matrix[has_matrix])
         translation[has_matrix], rotation[has_matrix], scale[has_matrix] = t, q, s
 
-    parent = _parents(n, np.array(edge_parent, dtype=np.int64), np.array(edge_child, dtype=np.int64),
-                      np.array(edge_slot, dtype=np.int64))
-    return Scene(parent, names, mesh, camera, skin, translation, rotation, scale, matrix, has_matrix, weights)
+    if edge_child:
+        parent, depth = _parents(n, np.array(edge_parent, dtype=np.int64), np.array(edge_child, dtype=np.int64),
+                                 np.array(edge_slot, dtype=np.int64))
+    else:  # no children anywhere: every node is a root
+        parent, depth = np.full(n, -1, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    return Scene(parent, names, mesh, camera, skin, translation, rotation, scale, matrix, has_matrix, weights,
+                 depth=depth)
 
 
-def _parents(n: int, parents: np.ndarray, children: np.ndarray, slots: np.ndarray) -> np.ndarray:
-    """The parent array of the ``children`` lists, or NODE_LOOP / NODE_PARENT_OVERRIDE."""
+def _parents(n: int, parents: np.ndarray, children: np.ndarray, slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The parent array of the ``children`` lists and the node depths, or NODE_LOOP / NODE_PARENT_OVERRIDE."""
     selfish = np.flatnonzero(parents == children)
     if selfish.size:
         e = selfish[0]
@@ -137,7 +141,7 @@ def _parents(n: int, parents: np.ndarray, children: np.ndarray, slots: np.ndarra
                         f"node {children[second]} already has parent {parents[first]}")
     parent = np.full(n, -1, dtype=np.int64)
     parent[children] = parents
-    _, on_cycle = node_depths(parent)
+    depth, on_cycle = node_depths(parent)
     if on_cycle.any():
         # Walk up from a node below or on the cycle until a node repeats: that node is on it.
         seen, node = set(), int(np.flatnonzero(on_cycle)[0])
@@ -147,7 +151,7 @@ def _parents(n: int, parents: np.ndarray, children: np.ndarray, slots: np.ndarra
         edge = int(np.flatnonzero(children == node)[0])
         raise GltfError("NODE_LOOP", f"/nodes/{parents[edge]}/children/{slots[edge]}",
                         f"node {node} is its own ancestor")
-    return parent
+    return parent, depth
 
 
 def read_scenes(doc: dict, graph: Scene) -> tuple[list[np.ndarray], int]:

@@ -69,6 +69,9 @@ class Scene:
         information only).
     weights : dict[int, ndarray]
         Default morph weights ``(n_targets,)`` of every node whose mesh has morph targets.
+    depth : array_like, shape (n,), int, optional
+        ``node_depths(parent)[0]`` when the caller already has it for this (acyclic) parent
+        array; computed, and the array checked for cycles, when omitted.
 
     Attributes
     ----------
@@ -79,7 +82,7 @@ class Scene:
     """
 
     def __init__(self, parent, names, mesh, camera, skin, translation, rotation, scale, matrix,
-                 has_matrix, weights):
+                 has_matrix, weights, *, depth=None):
         self.parent = _frozen(np.array(parent, dtype=np.int64))
         self.n_nodes = int(self.parent.shape[0])
         self.names = list(names)
@@ -92,9 +95,12 @@ class Scene:
         self.matrix = _frozen(np.array(matrix, dtype=np.float64).reshape(self.n_nodes, 4, 4))
         self.has_matrix = _frozen(np.array(has_matrix, dtype=bool))
         self.weights = {int(k): _frozen(np.array(v, dtype=np.float64)) for k, v in weights.items()}
-        depth, on_cycle = node_depths(self.parent)
-        if on_cycle.any():
-            raise ValueError(f"parent array has a cycle through node {int(np.flatnonzero(on_cycle)[0])}")
+        if depth is None:
+            depth, on_cycle = node_depths(self.parent)
+            if on_cycle.any():
+                raise ValueError(f"parent array has a cycle through node {int(np.flatnonzero(on_cycle)[0])}")
+        else:  # the caller's node_depths(parent) of this acyclic parent array (the loader has it)
+            depth = np.array(depth, dtype=np.int64)
         order = np.argsort(depth, kind="stable")
         ends = np.cumsum(np.bincount(depth)).tolist() if self.n_nodes else []
         self.depth = _frozen(depth)
