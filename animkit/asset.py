@@ -153,7 +153,7 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     doc = container.document
     used, ignored = _check_asset_and_extensions(doc)
     acc = Accessors(container, budget)
-    images = read_images(doc, acc, container.base_dir, budget, warn)
+    images = read_images(doc, acc, container, budget, warn)  # base_dir resolved only if needed
     textures = read_textures(doc, images)
     materials = read_materials(doc, len(textures))
     meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used)

@@ -17,7 +17,6 @@ import os
 import re
 import struct
 import urllib.parse
-from dataclasses import dataclass
 
 from ..errors import GltfError
 
@@ -57,7 +56,6 @@ class Budget:
         self.used += nbytes
 
 
-@dataclass
 class Container:
     """The parsed top level of a glTF file.
 
@@ -68,14 +66,29 @@ class Container:
     glb_bin : bytes-like or None
         The GLB ``BIN`` chunk, ``None`` for ``.gltf`` files and GLBs without one.
     base_dir : str
-        Real path of the folder external URIs resolve against.
+        Real path of the folder external URIs resolve against (resolved on first use: files
+        without external URIs never need it).
     is_glb : bool
     """
 
-    document: dict
-    glb_bin: memoryview | None
-    base_dir: str
-    is_glb: bool
+    __slots__ = ("document", "glb_bin", "is_glb", "_base_dir", "_path")
+
+    def __init__(self, document: dict, glb_bin: memoryview | None, base_dir: str | None, is_glb: bool, *,
+                 path: str | None = None):
+        self.document = document
+        self.glb_bin = glb_bin
+        self.is_glb = is_glb
+        self._base_dir = base_dir
+        self._path = path  # base_dir is the real folder of this file when not given
+
+    @property
+    def base_dir(self) -> str:
+        if self._base_dir is None:
+            self._base_dir = os.path.dirname(os.path.realpath(self._path))
+        return self._base_dir
+
+    def __repr__(self) -> str:
+        return f"Container(is_glb={self.is_glb}, base_dir={self.base_dir!r})"
 
 
 def _reject_constant(name):
@@ -150,14 +163,13 @@ def read_container(path: str, budget: Budget) -> Container:
             data = fh.read(size)
     except OSError as exc:
         raise GltfError("FILE_NOT_FOUND", "", f"cannot read {path!r}: {exc.strerror or exc}") from None
-    base_dir = os.path.dirname(os.path.realpath(path))
     if data[:4] == GLB_MAGIC:
         document, binary = _parse_glb(data)
-        return Container(document, binary, base_dir, True)
+        return Container(document, binary, None, True, path=path)
     looks_binary = path.lower().endswith(".glb") or b"\x00" in data[:16]
     if looks_binary and data.lstrip(b" \t\r\n\xef\xbb\xbf")[:1] != b"{":
         raise GltfError("GLB_INVALID_MAGIC", "", f"expected the GLB magic b'glTF' or JSON text, found {data[:4]!r}")
-    return Container(parse_json(data), None, base_dir, False)
+    return Container(parse_json(data), None, None, False, path=path)
 
 
 def _decode_data_uri(uri: str, pointer: str, mime_types: frozenset, budget: Budget) -> tuple[bytes, str]:

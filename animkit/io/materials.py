@@ -231,9 +231,11 @@ def _decode_pixels(data: bytes, pointer: str) -> np.ndarray:
     return rgba
 
 
-def read_images(doc: dict, acc: Accessors, base_dir: str, budget: Budget, warn) -> Images:
+def read_images(doc: dict, acc: Accessors, base_dir, budget: Budget, warn) -> Images:
     """Read and check ``doc["images"]`` (URI or bufferView + mimeType); pixels decode lazily.
 
+    ``base_dir`` is the folder URIs resolve against, or an object with a ``base_dir`` attribute
+    (a :class:`~animkit.io.container.Container`, read only when an image has a URI).
     ``warn(message)`` is called for a missing image file, which becomes a 1x1 white image.
     """
     sources = []
@@ -246,7 +248,8 @@ def read_images(doc: dict, acc: Accessors, base_dir: str, budget: Budget, warn) 
             if "bufferView" in image:
                 raise GltfError("IMAGE_BUFFER_VIEW_WITH_URI", ptr, "an image has either uri or bufferView")
             try:
-                data, _ = read_uri(uri, base_dir, child(ptr, "uri"), IMAGE_MIME_TYPES, budget)
+                folder = base_dir if isinstance(base_dir, str) else base_dir.base_dir
+                data, _ = read_uri(uri, folder, child(ptr, "uri"), IMAGE_MIME_TYPES, budget)
             except GltfError as exc:
                 if exc.code != "FILE_NOT_FOUND":
                     raise
