@@ -71,9 +71,11 @@ class Accessors:
         self._budget = budget
         self._doc_accessors = get_list(doc, "accessors", "")
         self._buffers = self._read_buffers(container, budget)
+        self._view_buffer: list[int] = []  # buffer index of each view
         self._views = self._check_views(get_list(doc, "bufferViews", ""))
         self._cache: dict[int, np.ndarray] = {}
         self._info: dict[int, dict] = {}
+        self._ready: dict[int, np.ndarray] = {}  # decoded by prefetch, not yet charged or read
 
     @property
     def count(self) -> int:
@@ -116,6 +118,7 @@ class Accessors:
                         and type(length) is int and length >= 1 and offset + length <= len(buffers[b])
                         and ("byteStride" not in view or (type(stride) is int and 4 <= stride <= 252 and not stride % 4))):
                     out.append((buffers[b][offset:offset + length], stride, offset))
+                    self._view_buffer.append(b)
                     continue
             ptr = f"/bufferViews/{i}"
             if not isinstance(view, dict):
@@ -132,6 +135,7 @@ class Accessors:
                 raise GltfError("BUFFER_VIEW_TOO_LONG", child(ptr, "byteLength"),
                                 f"view ends at byte {offset + length}, buffer {b} has {size} bytes")
             out.append((self._buffers[b][offset:offset + length], stride, offset))
+            self._view_buffer.append(b)
         return out
 
     def view_bytes(self, index: int) -> bytes:
@@ -238,14 +242,91 @@ class Accessors:
             ``M[row, col]``.  float64 for FLOAT and normalized accessors, the stored integer dtype
             otherwise.  Read-only, shared between users.
         """
-        if index not in self._cache:
+        out = self._cache.get(index)
+        if out is None:
             try:
-                self._cache[index] = self._decode(index)
+                ready = self._ready.pop(index, None)
+                if ready is not None:  # prefetched: every check passed; charge what _decode would
+                    self._budget.charge(ready.size * 8, f"/accessors/{index}", "accessor data")
+                    out = self._cache[index] = ready
+                else:
+                    out = self._cache[index] = self._decode(index)
             except GltfError as exc:
                 if not pointer:
                     raise
                 raise GltfError(exc.code, exc.pointer, f"{exc.message} (accessor used at {pointer})") from None
-        return self._cache[index]
+        return out
+
+    def prefetch(self, indices) -> None:
+        """Decode many dense FLOAT SCALAR/VECn accessors together, for :meth:`read` to serve.
+
+        Accessors whose data lie next to each other in a buffer are converted to float64 and
+        checked for NaN/infinity as one run (one conversion and one check instead of one per
+        accessor); each accessor is then a read-only view of its run.  Only accessors that
+        :meth:`_decode` would decode without an error, to the same values, are prepared: anything
+        else (other formats, strides, sparse, bad indices, a non-finite value anywhere in a run)
+        is left to :meth:`read`, which raises as before.  Nothing is charged to the budget here:
+        :meth:`read` charges each accessor what :meth:`_decode` would when it is first asked
+        for, and runs are only allocated when they fit in what the budget has left.  Never raises.
+
+        Parameters
+        ----------
+        indices : iterable of int
+            Accessors the caller is about to read (anything that is not a valid index is skipped).
+        """
+        views, view_buffer, docs = self._views, self._view_buffer, self._doc_accessors
+        n_acc, n_views = len(docs), len(views)
+        spans: dict[int, list] = {}
+        for index in indices:
+            if type(index) is not int or not 0 <= index < n_acc or index in self._cache or index in self._ready:
+                continue
+            try:
+                info = self.info(index)
+            except Exception:  # read() raises it, in the caller's order
+                continue
+            if info["componentType"] != 5126 or info["normalized"]:
+                continue
+            rows, cols = TYPE_SHAPES[info["type"]]
+            acc = docs[index]
+            view, offset = acc.get("bufferView"), acc.get("byteOffset", 0)
+            if (cols != 1 or type(view) is not int or not 0 <= view < n_views or type(offset) is not int
+                    or offset < 0 or "sparse" in acc):
+                continue
+            data, stride, view_offset = views[view]
+            count = info["count"]
+            size = 4 * rows * count
+            if (stride is not None and stride != 4 * rows) or (view_offset + offset) % 4 or offset + size > len(data):
+                continue
+            start = view_offset + offset  # in the buffer
+            spans.setdefault(view_buffer[view], []).append((start, start + size, index, count, rows))
+        runs = []
+        for b, items in spans.items():
+            items.sort()
+            run = [items[0]]
+            end = items[0][1]
+            for item in items[1:]:
+                if item[0] <= end + 16:  # adjacent (a few padding bytes are converted along)
+                    run.append(item)
+                    end = max(end, item[1])
+                else:
+                    runs.append((b, run, end))
+                    run, end = [item], item[1]
+            runs.append((b, run, end))
+        runs = [r for r in runs if len(r[1]) > 1]
+        budget = self._budget
+        if not runs or budget.used + sum(2 * (end - run[0][0]) for _, run, end in runs) > budget.max_bytes:
+            return
+        for b, run, end in runs:
+            lo = run[0][0]
+            values = np.frombuffer(self._buffers[b], np.dtype("<f4"), (end - lo) // 4, lo).astype(np.float64)
+            if not math.isfinite(values.sum()):  # see _decode_general; read() will find it
+                continue
+            for start, stop, index, count, rows in run:
+                out = values[(start - lo) // 4:(stop - lo) // 4]
+                if rows > 1:
+                    out = out.reshape(count, rows)
+                out.flags.writeable = False
+                self._ready[index] = out
 
     def _decode(self, index: int) -> np.ndarray:
         info = self._info.get(index) or self.info(index)
@@ -287,8 +368,7 @@ class Accessors:
             shape = (count,) if rows == 1 else None
         if ctype == 5126:
             out = raw.astype(np.float64)
-            flat = out if out.ndim == 1 else out.reshape(-1)
-            if not math.isfinite(np.dot(flat, flat)):  # see _decode_general
+            if not math.isfinite(out.sum()):  # see _decode_general
                 bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
                 raise GltfError("ACCESSOR_INVALID_FLOAT", f"/accessors/{index}", f"element {bad} is NaN or infinite")
         elif info["normalized"]:
@@ -328,10 +408,10 @@ class Accessors:
                 np.maximum(out, -1.0, out=out)
         elif ctype == 5126:
             out = raw.astype(np.float64)
-            # float32 values cannot overflow a float64 sum of squares, so it is finite exactly
-            # when every element is (one dot product instead of an isfinite array and its all()).
-            flat = out.reshape(-1)
-            if not math.isfinite(np.dot(flat, flat)):
+            # float32 values cannot overflow a float64 sum, so the sum is finite exactly when
+            # every element is (one reduction instead of an isfinite array and its all(); not
+            # np.dot, whose BLAS may start threads for long arrays).
+            if not math.isfinite(out.sum()):
                 bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
                 raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
         else:

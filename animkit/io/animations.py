@@ -58,6 +58,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
     animations = get_list(doc, "animations", "")
     if not animations:
         return []
+    acc.prefetch(_sampler_accessors(animations))
     n_nodes = scene.n_nodes
     has_matrix = scene.has_matrix.tolist()  # plain lists: per-channel numpy scalar indexing is slow
     node_mesh = scene.mesh.tolist()
@@ -112,6 +113,18 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
     _unit_rotations(rotations, warn)
     return [(name, [Track(node, path, entry[0], entry[1], entry[2], cptr) for node, path, entry, cptr in channels])
             for name, channels in pending]
+
+
+def _sampler_accessors(animations: list) -> list:
+    """Input and output accessor indices of every sampler (unchecked), for Accessors.prefetch."""
+    out = []
+    for anim in animations:
+        samplers = anim.get("samplers") if type(anim) is dict else None
+        for sampler in samplers if type(samplers) is list else ():
+            if type(sampler) is dict:
+                out.append(sampler.get("input"))
+                out.append(sampler.get("output"))
+    return out
 
 
 def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict) -> list:

@@ -184,6 +184,30 @@ def _float_attr(acc: Accessors, index: int, ptr: str) -> np.ndarray:
     return np.asarray(acc.read(index, ptr), dtype=np.float64)
 
 
+_DECODED = frozenset({"POSITION", "NORMAL", "COLOR_0", "WEIGHTS_0"})  # and TEXCOORD_n
+
+
+def _float_attribute_accessors(doc: dict) -> list:
+    """Accessor indices of the attributes and morph targets read_meshes decodes (unchecked)."""
+    out = []
+    meshes = doc.get("meshes")
+    for mesh in meshes if type(meshes) is list else ():
+        prims = mesh.get("primitives") if type(mesh) is dict else None
+        for prim in prims if type(prims) is list else ():
+            if type(prim) is not dict:
+                continue
+            attributes = prim.get("attributes")
+            if type(attributes) is dict:
+                out.extend(index for semantic, index in attributes.items()
+                           if semantic in _DECODED or semantic.startswith("TEXCOORD_"))
+            targets = prim.get("targets")
+            for target in targets if type(targets) is list else ():
+                if type(target) is dict:
+                    out.append(target.get("POSITION"))
+                    out.append(target.get("NORMAL"))
+    return out
+
+
 def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) -> list[Mesh]:
     """Decode ``doc["meshes"]``.
 
@@ -202,6 +226,7 @@ def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) ->
     list of Mesh
     """
     formats = _FORMATS[bool(quantized)]
+    acc.prefetch(_float_attribute_accessors(doc))
     meshes = []
     for m, mesh in enumerate(get_list(doc, "meshes", "")):
         mptr = f"/meshes/{m}"
