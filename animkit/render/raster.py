@@ -112,6 +112,68 @@ def _persp(b1, b2, iw0, iw1, iw2):
     return b1 * iw1 / iw, b2 * iw2 / iw
 
 
+@njit(cache=True, inline="always")
+def _tri_planes(t, tris, swap, fx, fy, wx, wy):
+    """Vertices (counter-clockwise), snapped corners, v0's window position and the screen-space
+    barycentric planes of v1 and v2 in (x - x0, y - y0)."""
+    v0 = tris[t, 0]
+    v1 = tris[t, 1]
+    v2 = tris[t, 2]
+    if swap[t]:
+        v1, v2 = v2, v1
+    X0, Y0, X1, Y1, X2, Y2 = fx[v0], fy[v0], fx[v1], fy[v1], fx[v2], fy[v2]
+    x0, y0 = wx[v0], wy[v0]
+    ex1, ey1 = wx[v1] - x0, wy[v1] - y0
+    ex2, ey2 = wx[v2] - x0, wy[v2] - y0
+    det = ex1 * ey2 - ex2 * ey1
+    if det == 0.0:
+        # Float positions collapsed although the snapped ones did not: use those.
+        x0, y0 = X0 / _ONE, Y0 / _ONE
+        ex1, ey1 = (X1 - X0) / _ONE, (Y1 - Y0) / _ONE
+        ex2, ey2 = (X2 - X0) / _ONE, (Y2 - Y0) / _ONE
+        det = ex1 * ey2 - ex2 * ey1
+    # Screen-space barycentrics of v1 and v2 as planes in (x - x0, y - y0).
+    inv_det = 1.0 / det
+    b1x, b1y = ey2 * inv_det, -ex2 * inv_det
+    b2x, b2y = -ey1 * inv_det, ex1 * inv_det
+    return v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y
+
+
+@njit(cache=True, inline="always")
+def _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2):
+    """The triangle's rows within the tile, its column range and the inverted edge steps."""
+    ya = max(int(bbox[t, 2]), ty0)
+    yb = min(int(bbox[t, 3]), ty1)
+    bx0 = max(int(bbox[t, 0]), 0)
+    bx1 = int(bbox[t, 1])
+    # The per-pixel step of each edge is the same on every row: invert it once.
+    a0, a1, a2 = _ONE * (Y1 - Y2), _ONE * (Y2 - Y0), _ONE * (Y0 - Y1)
+    ia0 = 1.0 / a0 if a0 != 0 else 0.0
+    ia1 = 1.0 / a1 if a1 != 0 else 0.0
+    ia2 = 1.0 / a2 if a2 != 0 else 0.0
+    return ya, yb, bx0, bx1, ia0, ia1, ia2
+
+
+@njit(cache=True, inline="always")
+def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py):
+    """The covered pixels [lo, hi] of row py (empty when lo > hi), solved from the edges."""
+    c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
+    c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
+    c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
+    lo, hi = _span(c0, a0, ia0, bx0, bx1)
+    lo, hi = _span(c1, a1, ia1, lo, hi)
+    return _span(c2, a2, ia2, lo, hi)
+
+
+@njit(cache=True, inline="always")
+def _hoisted(iopt):
+    # The hoisted path: perspective, z-buffer, unlit, no blending, no debug buffers, a nearest
+    # or bilinear texture (level 0).
+    return (iopt[I_INTERP] == 0 and iopt[I_DEPTH] == 0 and iopt[I_SHADING] == 0 and iopt[I_ALPHA] <= 1
+            and iopt[I_HAS_TEX] != 0 and iopt[I_FILTER] != 2 and iopt[I_WANT_UV] == 0
+            and iopt[I_WANT_IDS] == 0 and iopt[I_WANT_COUNT] == 0)
+
+
 @njit(cache=True)
 def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
                attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf, idbuf,
@@ -129,50 +191,13 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
     ambient, diffuse, specular, shininess = fopt[F_AMBIENT], fopt[F_DIFFUSE], fopt[F_SPECULAR], fopt[F_SHININESS]
     cutoff = fopt[F_CUTOFF]
     write_depth = amode != 3
-    # The hoisted path: perspective, z-buffer, unlit, no blending, no debug buffers, a nearest
-    # or bilinear texture (level 0).
-    fast = (interp == 0 and dmode == 0 and shading == 0 and amode <= 1 and has_tex and filt != 2
-            and not want_uv and not want_ids and not want_count)
-    toff, tw0, th0 = levels[0, 0], levels[0, 1], levels[0, 2]
-    bilinear = filt != 0
-    # Per-span scratch of the hoisted path (a span lies within one tile row).
-    s_px = np.empty(tile, np.int64)
-    # The decode table in float64 (exact): the filter works in float64 anyway.
-    lut64 = lut.astype(np.float64)
-    s_b1 = np.empty(tile, np.float64)
-    s_b2 = np.empty(tile, np.float64)
-    s_u = np.empty(tile, np.float64)
-    s_i0 = np.empty(tile, np.int64)
-    s_i1 = np.empty(tile, np.int64)
-    s_j0 = np.empty(tile, np.int64)
-    s_j1 = np.empty(tile, np.int64)
-    s_v = np.empty(tile, np.float64)
     tx0 = (k % tiles_x) * tile
     ty0 = (k // tiles_x) * tile
     tx1 = min(tx0 + tile, width) - 1
     ty1 = min(ty0 + tile, color.shape[0]) - 1
     for s in range(tile_start[k], tile_start[k + 1]):
         t = tile_tris[s]
-        v0 = tris[t, 0]
-        v1 = tris[t, 1]
-        v2 = tris[t, 2]
-        if swap[t]:
-            v1, v2 = v2, v1
-        X0, Y0, X1, Y1, X2, Y2 = fx[v0], fy[v0], fx[v1], fy[v1], fx[v2], fy[v2]
-        x0, y0 = wx[v0], wy[v0]
-        ex1, ey1 = wx[v1] - x0, wy[v1] - y0
-        ex2, ey2 = wx[v2] - x0, wy[v2] - y0
-        det = ex1 * ey2 - ex2 * ey1
-        if det == 0.0:
-            # Float positions collapsed although the snapped ones did not: use those.
-            x0, y0 = X0 / _ONE, Y0 / _ONE
-            ex1, ey1 = (X1 - X0) / _ONE, (Y1 - Y0) / _ONE
-            ex2, ey2 = (X2 - X0) / _ONE, (Y2 - Y0) / _ONE
-            det = ex1 * ey2 - ex2 * ey1
-        # Screen-space barycentrics of v1 and v2 as planes in (x - x0, y - y0).
-        inv_det = 1.0 / det
-        b1x, b1y = ey2 * inv_det, -ex2 * inv_det
-        b2x, b2y = -ey1 * inv_det, ex1 * inv_det
+        v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
         d0 = dval[v0]
         dd1, dd2 = dval[v1] - d0, dval[v2] - d0
         z0 = wz[v0]
@@ -202,22 +227,9 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
             g0d, g0s = attrs[v0, ol], attrs[v0, ol + 1]
             g1d, g1s = attrs[v1, ol] - g0d, attrs[v1, ol + 1] - g0s
             g2d, g2s = attrs[v2, ol] - g0d, attrs[v2, ol + 1] - g0s
-        ya = max(int(bbox[t, 2]), ty0)
-        yb = min(int(bbox[t, 3]), ty1)
-        bx0 = max(int(bbox[t, 0]), 0)
-        bx1 = int(bbox[t, 1])
-        # The per-pixel step of each edge is the same on every row: invert it once.
-        a0, a1, a2 = _ONE * (Y1 - Y2), _ONE * (Y2 - Y0), _ONE * (Y0 - Y1)
-        ia0 = 1.0 / a0 if a0 != 0 else 0.0
-        ia1 = 1.0 / a1 if a1 != 0 else 0.0
-        ia2 = 1.0 / a2 if a2 != 0 else 0.0
+        ya, yb, bx0, bx1, ia0, ia1, ia2 = _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2)
         for py in range(ya, yb + 1):
-            c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
-            c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
-            c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
-            lo, hi = _span(c0, a0, ia0, bx0, bx1)
-            lo, hi = _span(c1, a1, ia1, lo, hi)
-            lo, hi = _span(c2, a2, ia2, lo, hi)
+            lo, hi = _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py)
             if lo > hi:
                 continue
             row_lo, row_hi = lo, hi
@@ -225,75 +237,6 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
             hi = min(hi, tx1)
             fy_ = py + 0.5 - y0
             row = height - 1 - py
-            if fast:
-                # The common textured case with the mode branches hoisted, in stages over the
-                # row's span so that independent pixels overlap (and the divides vectorize);
-                # the same arithmetic as the general loop below.
-                n = 0
-                for px in range(lo, hi + 1):
-                    fx_ = px + 0.5 - x0
-                    b1 = b1x * fx_ + b1y * fy_
-                    b2 = b2x * fx_ + b2y * fy_
-                    d = np.float32(d0 + b1 * dd1 + b2 * dd2)
-                    d = min(max(d, np.float32(0.0)), np.float32(1.0))
-                    if d < depth[row, px]:
-                        depth[row, px] = d
-                        s_px[n] = px
-                        s_b1[n] = b1
-                        s_b2[n] = b2
-                        n += 1
-                for i in range(n):
-                    b1 = s_b1[i]
-                    b2 = s_b2[i]
-                    iw = iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)
-                    q1 = b1 * iw1 / iw
-                    q2 = b2 * iw2 / iw
-                    s_b1[i] = q1
-                    s_b2[i] = q2
-                    s_u[i] = u0 + q1 * u1 + q2 * u2
-                    s_v[i] = t0 + q1 * t1 + q2 * t2
-                # Texel addresses and weights, then fetches: the loads of many pixels in flight.
-                if bilinear:
-                    for i in range(n):
-                        c0_, c1_, r0_, r1_, wa, wb = _bilinear_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t),
-                                                                   tw0, th0, wrap_s, wrap_t)
-                        s_i0[i] = c0_
-                        s_i1[i] = c1_
-                        s_j0[i] = r0_
-                        s_j1[i] = r1_
-                        s_u[i] = wa
-                        s_v[i] = wb
-                else:
-                    for i in range(n):
-                        c0_, r0_ = _nearest_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t), tw0, th0, wrap_s, wrap_t)
-                        s_i0[i] = c0_
-                        s_j0[i] = r0_
-                for i in range(n):
-                    px = s_px[i]
-                    if bilinear:
-                        sr_, sg_, sb_, sa_ = _bilinear_fetch(tex, toff, tw0, lut64, s_i0[i], s_i1[i], s_j0[i], s_j1[i],
-                                                             s_u[i], s_v[i])
-                    else:
-                        sr_, sg_, sb_, sa_ = _nearest_fetch(tex, toff, tw0, lut64, s_i0[i], s_j0[i])
-                    cr, cg, cb, ca = br, bg, bb, ba
-                    if oc >= 0:
-                        q1 = s_b1[i]
-                        q2 = s_b2[i]
-                        cr *= cr0 + q1 * cr1 + q2 * cr2
-                        cg *= cg0 + q1 * cg1 + q2 * cg2
-                        cb *= cb0 + q1 * cb1 + q2 * cb2
-                        ca *= ca0 + q1 * ca1 + q2 * ca2
-                    cr *= sr_
-                    cg *= sg_
-                    cb *= sb_
-                    ca *= sa_
-                    if amode == 1:
-                        ca = 1.0
-                    color[row, px, 0] = _store(cr, srgb_out)
-                    color[row, px, 1] = _store(cg, srgb_out)
-                    color[row, px, 2] = _store(cb, srgb_out)
-                    color[row, px, 3] = _store(ca, 0)
-                continue
             for px in range(lo, hi + 1):
                 fx_ = px + 0.5 - x0
                 b1 = b1x * fx_ + b1y * fy_
@@ -409,6 +352,130 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                     idbuf[row, px] = p + 1
 
 
+@njit(cache=True)
+def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
+                       tex, levels, lut, iopt, fopt, color, depth):
+    """:func:`_draw_tile` for the case :func:`_hoisted` accepts, with the mode branches hoisted
+    and each row span run in stages (coverage and depth, the perspective divides, texel
+    addresses, texel fetches and stores) so that independent pixels overlap.  The arithmetic
+    is the general kernel's, operation for operation: the output is identical."""
+    amode, filt, wrap_s, wrap_t = iopt[I_ALPHA], iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
+    oc, ou = iopt[I_OFF_COLOR], iopt[I_OFF_UV]
+    tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT]
+    height = color.shape[0]
+    width = color.shape[1]
+    br, bg, bb, ba = fopt[F_BASE], fopt[F_BASE + 1], fopt[F_BASE + 2], fopt[F_BASE + 3]
+    toff, tw0, th0 = levels[0, 0], levels[0, 1], levels[0, 2]
+    bilinear = filt != 0
+    # The decode table in float64 (exact): the filter works in float64 anyway.
+    lut64 = lut.astype(np.float64)
+    # Per-span scratch (a span lies within one tile row).
+    s_px = np.empty(tile, np.int64)
+    s_b1 = np.empty(tile, np.float64)
+    s_b2 = np.empty(tile, np.float64)
+    s_u = np.empty(tile, np.float64)
+    s_v = np.empty(tile, np.float64)
+    s_i0 = np.empty(tile, np.int64)
+    s_i1 = np.empty(tile, np.int64)
+    s_j0 = np.empty(tile, np.int64)
+    s_j1 = np.empty(tile, np.int64)
+    tx0 = (k % tiles_x) * tile
+    ty0 = (k // tiles_x) * tile
+    tx1 = min(tx0 + tile, width) - 1
+    ty1 = min(ty0 + tile, height) - 1
+    for s in range(tile_start[k], tile_start[k + 1]):
+        t = tile_tris[s]
+        v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
+        d0 = dval[v0]
+        dd1, dd2 = dval[v1] - d0, dval[v2] - d0
+        iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
+        cr0 = cg0 = cb0 = ca0 = cr1 = cg1 = cb1 = ca1 = cr2 = cg2 = cb2 = ca2 = 0.0
+        u0 = u1 = u2 = t0 = t1 = t2 = 0.0
+        if oc >= 0:
+            cr0, cg0, cb0, ca0 = attrs[v0, oc], attrs[v0, oc + 1], attrs[v0, oc + 2], attrs[v0, oc + 3]
+            cr1, cg1, cb1, ca1 = attrs[v1, oc] - cr0, attrs[v1, oc + 1] - cg0, attrs[v1, oc + 2] - cb0, attrs[v1, oc + 3] - ca0
+            cr2, cg2, cb2, ca2 = attrs[v2, oc] - cr0, attrs[v2, oc + 1] - cg0, attrs[v2, oc + 2] - cb0, attrs[v2, oc + 3] - ca0
+        if ou >= 0:
+            u0, t0 = attrs[v0, ou], attrs[v0, ou + 1]
+            u1, t1 = attrs[v1, ou] - u0, attrs[v1, ou + 1] - t0
+            u2, t2 = attrs[v2, ou] - u0, attrs[v2, ou + 1] - t0
+        ya, yb, bx0, bx1, ia0, ia1, ia2 = _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2)
+        for py in range(ya, yb + 1):
+            lo, hi = _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py)
+            if lo > hi:
+                continue
+            lo = max(lo, tx0)
+            hi = min(hi, tx1)
+            fy_ = py + 0.5 - y0
+            row = height - 1 - py
+            # Coverage and depth test (no fragment is discarded later, so depth is written here).
+            n = 0
+            for px in range(lo, hi + 1):
+                fx_ = px + 0.5 - x0
+                b1 = b1x * fx_ + b1y * fy_
+                b2 = b2x * fx_ + b2y * fy_
+                d = np.float32(d0 + b1 * dd1 + b2 * dd2)
+                d = min(max(d, np.float32(0.0)), np.float32(1.0))
+                if d < depth[row, px]:
+                    depth[row, px] = d
+                    s_px[n] = px
+                    s_b1[n] = b1
+                    s_b2[n] = b2
+                    n += 1
+            # The perspective divides (as in _persp), then uv.
+            for i in range(n):
+                b1 = s_b1[i]
+                b2 = s_b2[i]
+                iw = iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)
+                q1 = b1 * iw1 / iw
+                q2 = b2 * iw2 / iw
+                s_b1[i] = q1
+                s_b2[i] = q2
+                s_u[i] = u0 + q1 * u1 + q2 * u2
+                s_v[i] = t0 + q1 * t1 + q2 * t2
+            # Texel addresses and weights, then fetches: the loads of many pixels in flight.
+            if bilinear:
+                for i in range(n):
+                    c0_, c1_, r0_, r1_, wa, wb = _bilinear_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t),
+                                                               tw0, th0, wrap_s, wrap_t)
+                    s_i0[i] = c0_
+                    s_i1[i] = c1_
+                    s_j0[i] = r0_
+                    s_j1[i] = r1_
+                    s_u[i] = wa
+                    s_v[i] = wb
+            else:
+                for i in range(n):
+                    c0_, r0_ = _nearest_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t), tw0, th0, wrap_s, wrap_t)
+                    s_i0[i] = c0_
+                    s_j0[i] = r0_
+            for i in range(n):
+                px = s_px[i]
+                if bilinear:
+                    sr_, sg_, sb_, sa_ = _bilinear_fetch(tex, toff, tw0, lut64, s_i0[i], s_i1[i], s_j0[i], s_j1[i],
+                                                         s_u[i], s_v[i])
+                else:
+                    sr_, sg_, sb_, sa_ = _nearest_fetch(tex, toff, tw0, lut64, s_i0[i], s_j0[i])
+                cr, cg, cb, ca = br, bg, bb, ba
+                if oc >= 0:
+                    q1 = s_b1[i]
+                    q2 = s_b2[i]
+                    cr *= cr0 + q1 * cr1 + q2 * cr2
+                    cg *= cg0 + q1 * cg1 + q2 * cg2
+                    cb *= cb0 + q1 * cb1 + q2 * cb2
+                    ca *= ca0 + q1 * ca1 + q2 * ca2
+                cr *= sr_
+                cg *= sg_
+                cb *= sb_
+                ca *= sa_
+                if amode == 1:
+                    ca = 1.0
+                color[row, px, 0] = _store(cr, srgb_out)
+                color[row, px, 1] = _store(cg, srgb_out)
+                color[row, px, 2] = _store(cb, srgb_out)
+                color[row, px, 3] = _store(ca, 0)
+
+
 @njit(cache=True, parallel=True)
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                  fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt,
@@ -457,7 +524,12 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         The order tiles are handed out in (a permutation; with dynamic scheduling, one tile at
         a time, neighbouring tiles of similar cost go to different threads).
     """
-    for k in prange(tile_start.shape[0] - 1):
-        _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
-                   inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf,
-                   uvbuf, idbuf, countbuf)
+    if _hoisted(iopt):
+        for k in prange(tile_start.shape[0] - 1):
+            _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
+                               dval, attrs, tex, levels, lut, iopt, fopt, color, depth)
+    else:
+        for k in prange(tile_start.shape[0] - 1):
+            _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
+                       inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth,
+                       zbuf, uvbuf, idbuf, countbuf)
