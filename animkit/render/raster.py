@@ -8,7 +8,14 @@ pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the bu
 stored top row first, so the one flip happens at the store (buffer row ``H - 1 - py``).
 
 Options arrive as two small arrays (``iopt`` ints, ``fopt`` floats) so that one compiled
-specialization serves every combination.
+specialization serves every combination.  The most common textured case (perspective, z-buffer,
+unlit, no blending, nearest or bilinear, no debug buffers; see ``_hoisted``) has its own tile
+function, ``_draw_tile_hoisted``, with the mode branches hoisted out of the pixels and each row
+span run in passes (coverage + depth, divides, texel addresses, fetches + stores) so that
+independent pixels overlap.  Its arithmetic is ``_draw_tile``'s operation for operation, so
+the two produce identical images; the triangle setup and span solver are shared helpers.
+Sampling must stay inlined: an out-of-line njit call with array arguments costs an atomic
+incref/decref of each array per pixel.
 
 numba's on-disk cache (``cache=True``) is keyed on this file only: after editing the inlined
 helpers in :mod:`animkit.render.texture` alone, delete ``animkit/render/__pycache__/*.nb?``.
