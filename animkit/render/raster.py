@@ -172,13 +172,12 @@ def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py):
     return _span(c2, a2, ia2, lo, hi)
 
 
-@njit(cache=True, inline="always")
 def _hoisted(iopt):
     # The hoisted path: perspective, z-buffer, unlit, no blending, no debug buffers, a nearest
     # or bilinear texture (level 0).
-    return (iopt[I_INTERP] == 0 and iopt[I_DEPTH] == 0 and iopt[I_SHADING] == 0 and iopt[I_ALPHA] <= 1
-            and iopt[I_HAS_TEX] != 0 and iopt[I_FILTER] != 2 and iopt[I_WANT_UV] == 0
-            and iopt[I_WANT_IDS] == 0 and iopt[I_WANT_COUNT] == 0)
+    return bool(iopt[I_INTERP] == 0 and iopt[I_DEPTH] == 0 and iopt[I_SHADING] == 0 and iopt[I_ALPHA] <= 1
+                and iopt[I_HAS_TEX] != 0 and iopt[I_FILTER] != 2 and iopt[I_WANT_UV] == 0
+                and iopt[I_WANT_IDS] == 0 and iopt[I_WANT_COUNT] == 0)
 
 
 @njit(cache=True)
@@ -484,6 +483,23 @@ def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, w
 
 
 @njit(cache=True, parallel=True)
+def _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
+                    attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
+                    idbuf, countbuf, order):
+    for k in prange(tile_start.shape[0] - 1):
+        _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
+                   inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf,
+                   uvbuf, idbuf, countbuf)
+
+
+@njit(cache=True, parallel=True)
+def _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, tex,
+                    levels, lut, iopt, fopt, color, depth, order):
+    for k in prange(tile_start.shape[0] - 1):
+        _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
+                           dval, attrs, tex, levels, lut, iopt, fopt, color, depth)
+
+
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
                  fx, fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt,
                  color, out_lut, depth, zbuf, uvbuf, idbuf, countbuf, order):
@@ -531,12 +547,11 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         The order tiles are handed out in (a permutation; with dynamic scheduling, one tile at
         a time, neighbouring tiles of similar cost go to different threads).
     """
+    # Two separately compiled kernels: each is compiled on its first use only.
     if _hoisted(iopt):
-        for k in prange(tile_start.shape[0] - 1):
-            _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
-                               dval, attrs, tex, levels, lut, iopt, fopt, color, depth)
+        _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, tex,
+                        levels, lut, iopt, fopt, color, depth, order)
     else:
-        for k in prange(tile_start.shape[0] - 1):
-            _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
-                       inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth,
-                       zbuf, uvbuf, idbuf, countbuf)
+        _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
+                        attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
+                        idbuf, countbuf, order)
