@@ -42,7 +42,8 @@ def main():
     args = parser.parse_args()
     base = [sys.executable, "-m", "animkit.cli", "render", "--size", args.size, "--format", "png", "--quiet"]
     print(f"animkit render --size {args.size} --fps {args.fps:g} --format png   ({os.cpu_count()} cores)")
-    print(f"{'clip':20s} {'frames':>6s} {'startup 1/2 s':>13s} {'1 worker f/s':>12s} {'2 workers f/s':>13s} {'scaling':>8s}")
+    print(f"{'clip':20s} {'frames':>6s} {'whole run 1/2 s':>15s} {'startup 1/2 s':>13s} {'1 worker f/s':>12s} "
+          f"{'2 workers f/s':>13s} {'scaling':>8s}")
     worst_per_core = float("inf")
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.clips.split(","):
@@ -52,7 +53,7 @@ def main():
             # Start-up of each configuration: the interpreter, imports, loading the clip and
             # numba's cache, plus (2 workers) spawning the pool, measured as the time of a
             # render of as many frames as there are workers.
-            startups, rates = [], []
+            startups, totals, rates = [], [], []
             for workers in (1, 2):
                 fps = str(0.999 * workers / max(duration, 1e-9))
                 startup = min(timed(base + [name, "--fps", fps, "--workers", str(workers),
@@ -61,9 +62,11 @@ def main():
                 total = timed(base + [name, "--fps", str(args.fps), "--workers", str(workers), "-o", target])
                 n = sum(1 for f in os.listdir(target) if f.startswith("frame_"))
                 startups.append(startup)
+                totals.append(total)
                 rates.append((n - workers) / max(total - startup, 1e-9))
             worst_per_core = min(worst_per_core, rates[0])
-            print(f"{name:20s} {n:6d} {startups[0]:7.2f}/{startups[1]:<5.2f} {rates[0]:12.1f} {rates[1]:13.1f} "
+            print(f"{name:20s} {n:6d} {totals[0]:9.2f}/{totals[1]:<5.2f} {startups[0]:7.2f}/{startups[1]:<5.2f} "
+                  f"{rates[0]:12.1f} {rates[1]:13.1f} "
                   f"{rates[1] / rates[0]:7.2f}x")
     verdict = "met" if worst_per_core >= 30 else "NOT met"
     print(f"target >= 30 frames/s per core on every clip: {verdict} (slowest {worst_per_core:.1f} f/s)")
