@@ -96,53 +96,32 @@ def _gif_frames(frames: np.ndarray) -> tuple[list[Image.Image], int | None]:
     return images, _GIF_TRANSPARENT if transparent else None
 
 
+def _save_all(images, fmt: str, durations, **options) -> bytes:
+    """Pillow's multi-frame save of ``images`` to bytes, looping forever."""
+    buf = io.BytesIO()
+    images[0].save(buf, format=fmt, save_all=True, append_images=images[1:],
+                   duration=durations.tolist(), loop=0, **options)
+    return buf.getvalue()
+
+
+def _rgba_images(frames: np.ndarray) -> list:
+    return [Image.fromarray(f, "RGBA") for f in frames]
+
+
 def _encode_gif(frames: np.ndarray, fps: float) -> bytes:
     images, transparency = _gif_frames(frames)
     extra = {} if transparency is None else {"transparency": transparency}
-    buf = io.BytesIO()
-    images[0].save(
-        buf,
-        format="GIF",
-        save_all=True,
-        append_images=images[1:],
-        duration=frame_durations_ms(len(images), fps, tick_ms=10).tolist(),
-        loop=0,
-        optimize=True,
-        disposal=2,
-        **extra,
-    )
-    return buf.getvalue()
+    return _save_all(images, "GIF", frame_durations_ms(len(images), fps, tick_ms=10),
+                     optimize=True, disposal=2, **extra)
 
 
 def _encode_apng(frames: np.ndarray, fps: float) -> bytes:
-    images = [Image.fromarray(f, "RGBA") for f in frames]
-    buf = io.BytesIO()
-    images[0].save(
-        buf,
-        format="PNG",
-        save_all=True,
-        append_images=images[1:],
-        duration=frame_durations_ms(len(images), fps).tolist(),
-        loop=0,
-        disposal=0,  # APNG_DISPOSE_OP_NONE: each frame region is replaced, not composited ...
-        blend=0,  # ... because APNG_BLEND_OP_SOURCE copies alpha too
-    )
-    return buf.getvalue()
+    # APNG_DISPOSE_OP_NONE with APNG_BLEND_OP_SOURCE: each frame replaces the region, alpha too.
+    return _save_all(_rgba_images(frames), "PNG", frame_durations_ms(len(frames), fps), disposal=0, blend=0)
 
 
 def _encode_webp(frames: np.ndarray, fps: float) -> bytes:
-    images = [Image.fromarray(f, "RGBA") for f in frames]
-    buf = io.BytesIO()
-    images[0].save(
-        buf,
-        format="WEBP",
-        save_all=True,
-        append_images=images[1:],
-        duration=frame_durations_ms(len(images), fps).tolist(),
-        loop=0,
-        lossless=True,
-    )
-    return buf.getvalue()
+    return _save_all(_rgba_images(frames), "WEBP", frame_durations_ms(len(frames), fps), lossless=True)
 
 
 _ENCODERS = {"gif": _encode_gif, "apng": _encode_apng, "webp": _encode_webp}
