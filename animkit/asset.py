@@ -64,6 +64,9 @@ class Asset:
         Every AnimkitWarning issued while loading.
     default_material : Material
         The spec's default material.
+    source : Container or None
+        The loaded document and GLB bytes (:mod:`animkit.io.container`), kept for
+        :func:`animkit.io.writer.write`; None for an asset built in code.
     """
 
     def __init__(self, path: str, scene: Scene, scenes: list, default_scene: int, animations: list,
@@ -84,6 +87,7 @@ class Asset:
         self.extensions_ignored = extensions_ignored
         self.warnings = [] if warnings is None else warnings
         self.default_material = DEFAULT_MATERIAL
+        self.source = None
         self._clips = None
 
     @property
@@ -168,8 +172,10 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
             raise GltfError("INVALID_INDEX", "/scenes", f"scene={scene_index} but the file has {len(scenes)} scene(s)")
         default_scene = scene_index
     animations = read_animations(doc, acc, scene, meshes, warn)
-    return Asset(os.fspath(path), scene, scenes, default_scene, animations, meshes, materials, textures, images,
-                 cameras, skins, used, ignored)
+    asset = Asset(os.fspath(path), scene, scenes, default_scene, animations, meshes, materials, textures, images,
+                  cameras, skins, used, ignored)
+    asset.source = container  # the document and bytes as loaded: what io.writer keeps unedited
+    return asset
 
 
 def load(path, *, max_bytes: int = 2**31, scene: int | None = None) -> Asset:
