@@ -49,13 +49,6 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", a, b)
 
 
-def _align_consecutive(keys: np.ndarray) -> np.ndarray:
-    """Keys with signs chosen so that every consecutive pair has a non-negative dot product."""
-    flips = np.concatenate([[False], _dot(keys[:-1], keys[1:]) < 0])
-    sign = np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)
-    return keys * sign[:, None]
-
-
 class _SegmentSlerp:
     """Shortest-arc slerp over fixed segment end pairs, with angle and ``1 / sin`` precomputed.
 
@@ -71,7 +64,7 @@ class _SegmentSlerp:
 
     def __init__(self, q0: np.ndarray, q1: np.ndarray, shortest: bool = True):
         if shortest:
-            q1 = np.where((_dot(q0, q1) < 0)[:, None], -q1, q1)
+            q1 = quat.align(q1, q0)
         # 2·atan2(|q1 - q0|, |q1 + q0|) is the angle between the 4-vectors, accurate at 0 too.
         theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=-1), np.linalg.norm(q1 + q0, axis=-1))
         # Below _SMALL_ANGLE the slerp weights sin(uθ)/sin θ equal u to within θ², so a floor
@@ -134,7 +127,7 @@ class Nlerp:
         q0 = keys[:-1]
         q1 = keys[1:]
         self.q0 = q0
-        self.dq = np.where((_dot(q0, q1) < 0)[:, None], -q1, q1) - q0
+        self.dq = quat.align(q1, q0) - q0
 
     def __call__(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Interpolated unit quaternions, shape ``seg.shape + (4,)``."""
@@ -164,7 +157,7 @@ class MatrixSlerp:
     def __call__(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Interpolated unit quaternions, shape ``seg.shape + (4,)``."""
         q = quat.from_matrix(rotmat.slerp(self.mats[seg], self.mats[seg + 1], u))
-        return np.where((_dot(q, self.keys[seg]) < 0)[..., None], -q, q)
+        return quat.align(q, self.keys[seg])
 
 
 class EulerLerp:
@@ -220,7 +213,7 @@ class Squad:
     """
 
     def __init__(self, times: np.ndarray, keys: np.ndarray):
-        q = _align_consecutive(keys)
+        q = quat.continuous(keys)
         n = q.shape[0]
         s_out = q.copy()
         s_in = q.copy()

@@ -223,13 +223,6 @@ def lint(path) -> tuple[list[RotationChannel], list[Finding]]:
     return channels, [f for ch in channels for f in _channel_findings(ch)]
 
 
-def _aligned(keys: np.ndarray) -> np.ndarray:
-    """Unit keys with each sign chosen so that consecutive dot products are >= 0."""
-    unit = keys / np.linalg.norm(keys, axis=-1, keepdims=True)
-    flips = np.concatenate([[False], np.einsum("ij,ij->i", unit[:-1], unit[1:]) < 0])
-    return unit * np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)[:, None]
-
-
 def _pad(data: bytes, align: int = 4, fill: bytes = b"\0") -> bytes:
     return data + fill * (-len(data) % align)
 
@@ -289,7 +282,7 @@ def fix(path, out) -> int:
     for ch in channels:
         if ch.interpolation == "CUBICSPLINE":
             continue
-        fixed = _aligned(ch.values)
+        fixed = quat.continuous(ch.values / np.linalg.norm(ch.values, axis=-1, keepdims=True))
         n_flip = int(np.sum(np.einsum("ij,ij->i", fixed, ch.values) < 0))
         if n_flip == 0 and np.all(np.abs(np.linalg.norm(ch.values, axis=-1) - 1.0) <= UNIT_TOLERANCE):
             continue

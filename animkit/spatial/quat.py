@@ -30,6 +30,9 @@ __all__ = [
     "slerp",
     "nlerp",
     "angle",
+    "align",
+    "continuous",
+    "canonical",
 ]
 
 # Where 1 - |q·r| is below this, sin θ heads to 0 (0/0 for equal keys) while the normalized
@@ -566,3 +569,69 @@ def angle(q, r):
     r = _f64(r)
     rel = mul(conj(q), r)
     return 2.0 * np.arctan2(_norm(rel[..., :3]), np.abs(rel[..., 3]))
+
+
+def align(q, ref):
+    """``q`` or ``-q``, whichever lies on ``ref``'s hemisphere (the same rotation as ``q``).
+
+    Parameters
+    ----------
+    q, ref : array_like, shape (..., 4)
+        Quaternions (x, y, z, w); leading axes broadcast.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``-q`` where ``q · ref < 0`` (plain test, no epsilon: a dot product of -4e-8 still
+        flips, which is what decides the spin direction of a shortest-arc half turn), else
+        ``q``; the leading shape is the broadcast of q's and ref's.
+    """
+    q = _f64(q)
+    return np.where((np.einsum("...i,...i->...", q, _f64(ref)) < 0.0)[..., None], -q, q)
+
+
+def continuous(q):
+    """A sequence of quaternions with signs chosen so consecutive ones share a hemisphere.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., K, 4)
+        Sequences of K quaternions (x, y, z, w) along the second-to-last axis.
+
+    Returns
+    -------
+    ndarray, shape (..., K, 4)
+        The same rotations, each ``q[k]`` negated or not so that the dot product with the
+        (possibly negated) ``q[k - 1]`` is >= 0; ``q[0]`` is kept.  Interpolating consecutive
+        pairs then never needs a flip.
+    """
+    q = _f64(q)
+    flips = np.einsum("...i,...i->...", q[..., :-1, :], q[..., 1:, :]) < 0.0
+    parity = np.cumsum(flips, axis=-1) % 2 == 1
+    sign = np.where(parity, -1.0, 1.0)
+    out = q.copy()
+    out[..., 1:, :] *= sign[..., None]
+    return out
+
+
+def canonical(q):
+    """The sign of each quaternion that makes its first non-zero component of (w, x, y, z) positive.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Quaternions (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``q`` or ``-q``: ``w > 0``, or ``w == 0`` and ``x > 0``, and so on down to ``z``; the
+        same rule as scipy's ``Rotation.as_quat(canonical=True)``, so equal rotations give
+        equal arrays (the zero quaternion is returned as is).
+    """
+    q = _f64(q)
+    # Components in the order the rule reads them; the first non-zero one decides the sign.
+    ordered = q[..., [3, 0, 1, 2]]
+    nonzero = ordered != 0.0
+    first = np.take_along_axis(ordered, np.argmax(nonzero, axis=-1)[..., None], axis=-1)
+    return np.where(first < 0.0, -q, q)

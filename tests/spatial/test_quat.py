@@ -3,7 +3,7 @@ rotmat's matrix slerp and algebraic identities.  Quaternions are (x, y, z, w) li
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
@@ -417,3 +417,79 @@ def test_nlerp_blend():
     # By symmetry the two paths cross at the midpoint.
     np.testing.assert_allclose(quat.nlerp(q, r, 0.5), quat.slerp(q, r, 0.5), atol=1e-14)
     np.testing.assert_allclose(quat.nlerp(q, r, 0.0), q, atol=1e-15)
+
+
+# --- sign helpers: align, continuous, canonical -------------------------------------------------
+
+
+def signed_quats(n, seed):
+    """Unit quaternions with random signs and exact zeros in some components (the tie cases)."""
+    g = rng(seed)
+    q = random_quats(n, seed) * g.choice([-1.0, 1.0], size=(n, 1))
+    # A quarter of them on the w = 0 plane, some of those also with x = 0 or x = y = 0.
+    ties = g.integers(0, 4, size=n) == 0
+    q[ties, 3] = 0.0
+    q[ties & (g.integers(0, 2, size=n) == 0), 0] = 0.0
+    q[ties & (g.integers(0, 3, size=n) == 0), :2] = 0.0
+    q[ties] = unit(q[ties])
+    return q
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_canonical_equals_scipy_canonical(seed):
+    q = signed_quats(N, seed)
+    expected = Rotation.from_quat(q).as_quat(canonical=True)
+    got = quat.canonical(q)
+    assert np.allclose(got, expected, atol=1e-12)
+    # It only ever picks a sign: bitwise q or -q.
+    assert np.all((got == q).all(-1) | (got == -q).all(-1))
+
+
+def test_canonical_batched_shape_and_sign_invariance():
+    q = signed_quats(60, 7).reshape(3, 4, 5, 4)
+    assert quat.canonical(q).shape == q.shape
+    assert np.array_equal(quat.canonical(q), quat.canonical(-q))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_align_picks_the_sign_on_the_reference_hemisphere(seed):
+    q = signed_quats(N, seed)
+    ref = signed_quats(N, seed + 10)
+    got = quat.align(q, ref)
+    dots = np.sum(q * ref, axis=-1)
+    assert np.all(np.sum(got * ref, axis=-1) >= 0.0)
+    assert np.array_equal(got[dots >= 0], q[dots >= 0])
+    assert np.array_equal(got[dots < 0], -q[dots < 0])
+    assert np.allclose(Rotation.from_quat(got).as_matrix(), Rotation.from_quat(q).as_matrix(), atol=1e-12)
+
+
+def test_align_broadcasts_one_reference():
+    q = signed_quats(24, 3).reshape(2, 12, 4)
+    ref = np.array([0.0, 0.0, 0.0, 1.0])
+    got = quat.align(q, ref)
+    assert got.shape == q.shape
+    assert np.all(got[..., 3] >= 0.0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_continuous_keeps_rotations_and_removes_every_flip(seed):
+    q = signed_quats(3 * 200, seed).reshape(3, 200, 4)
+    got = quat.continuous(q)
+    assert np.all(np.sum(got[:, 1:] * got[:, :-1], axis=-1) >= 0.0)
+    assert np.array_equal(got[:, 0], q[:, 0])
+    assert np.all((got == q).all(-1) | (got == -q).all(-1))
+    flat = lambda a: Rotation.from_quat(a.reshape(-1, 4)).as_matrix()
+    assert np.allclose(flat(got), flat(q), atol=1e-12)
+
+
+@given(st.lists(quat_strategy, min_size=2, max_size=12))
+@HYP
+def test_continuous_matches_a_key_by_key_loop(keys):
+    q = unit(np.array(keys))
+    # An exactly orthogonal pair may keep either sign; the loop and the parity rule differ there.
+    assume(np.all(np.sum(q[1:] * q[:-1], axis=-1) != 0.0))
+    expected = q.copy()
+    for k in range(1, len(q)):
+        if np.dot(expected[k - 1], q[k]) < 0:
+            expected[k] = -q[k]
+    assert np.array_equal(quat.continuous(q), expected)
