@@ -8,6 +8,11 @@ instead, as in GPUs — yet the fixed-point edge functions can never overflow.  
 cross a plane are cut with Sutherland–Hodgman; the new vertices' clip coordinates and
 attributes are interpolated linearly in clip space (where they are affine), and the polygon
 is fanned back into triangles that keep the parent's winding and submission position.
+
+With ``barycentric=True`` every new vertex also carries its barycentrics ``(b1, b2)`` relative
+to the corners of the input triangle it was cut from (corner 0 is ``1 - b1 - b2``), so that a
+piece can report where on the original triangle a sample lies.  Barycentrics are affine in
+clip space like any attribute, hence interpolated the same way.
 """
 
 from __future__ import annotations
@@ -92,11 +97,14 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
     max_poly = 3 + N_PLANES
     new_clip = np.empty((n_cross * max_poly, 4))
     new_attr = np.empty((n_cross * max_poly, n_attr))
+    new_bary = np.empty((n_cross * max_poly, 2))
     out_tris = np.empty((n_in + n_cross * (max_poly - 3), 3), np.int64)
     out_parent = np.empty(n_in + n_cross * (max_poly - 3), np.int64)
-    # Two ping-pong polygon buffers, each row = 4 clip coords followed by the attributes.
-    poly_a = np.empty((max_poly, 4 + n_attr))
-    poly_b = np.empty((max_poly, 4 + n_attr))
+    # Two ping-pong polygon buffers, each row = 4 clip coords, the attributes, then the
+    # barycentrics (b1, b2) relative to the input triangle's corners.
+    nb = 4 + n_attr
+    poly_a = np.empty((max_poly, nb + 2))
+    poly_b = np.empty((max_poly, nb + 2))
     n_vert = clip.shape[0]
     nv_new = 0
     nt = 0
@@ -114,7 +122,9 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
         for j in range(3):
             v = tris[t, j]
             poly_a[j, :4] = clip[v]
-            poly_a[j, 4:] = attrs[v]
+            poly_a[j, 4:nb] = attrs[v]
+            poly_a[j, nb] = 1.0 if j == 1 else 0.0
+            poly_a[j, nb + 1] = 1.0 if j == 2 else 0.0
         cnt = 3
         src, dst = poly_a, poly_b
         mask = o0 | o1 | o2
@@ -149,7 +159,8 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
         base = nv_new
         for i in range(cnt):
             new_clip[nv_new] = src[i, :4]
-            new_attr[nv_new] = src[i, 4:]
+            new_attr[nv_new] = src[i, 4:nb]
+            new_bary[nv_new] = src[i, nb:]
             nv_new += 1
         for i in range(1, cnt - 1):
             out_tris[nt, 0] = n_vert + base
@@ -157,10 +168,10 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
             out_tris[nt, 2] = n_vert + base + i + 1
             out_parent[nt] = t
             nt += 1
-    return new_clip[:nv_new], new_attr[:nv_new], out_tris[:nt], out_parent[:nt]
+    return new_clip[:nv_new], new_attr[:nv_new], new_bary[:nv_new], out_tris[:nt], out_parent[:nt]
 
 
-def clip_triangles(clip, attrs, tris, width, height):
+def clip_triangles(clip, attrs, tris, width, height, *, barycentric=False):
     """Clip triangles to the view volume (near, far) and the guard band.
 
     Parameters
@@ -173,6 +184,8 @@ def clip_triangles(clip, attrs, tris, width, height):
         Vertex indices of the triangles.
     width, height : int
         Viewport size, for the guard band.
+    barycentric : bool
+        Also return the barycentrics of the new vertices (module docstring).
 
     Returns
     -------
@@ -183,14 +196,19 @@ def clip_triangles(clip, attrs, tris, width, height):
         Surviving triangles in submission order (pieces of a clipped triangle replace it).
     parent : numpy.ndarray, shape (M',), int64
         Index of the input triangle each output triangle comes from.
+    bary : numpy.ndarray, shape (N' - N, 2), float64
+        Only with ``barycentric=True``: ``(b1, b2)`` of each new vertex ``N + i`` relative to
+        its parent's corners.  An output triangle is a piece of a clipped one exactly when its
+        vertices are new (``tris[t, 0] >= N``); the others are input triangles unchanged.
     """
     g = guard_band(width, height)
     oc = _outcodes(clip, g)
     n_cross, n_out = _count_outside(oc, tris)
     if n_cross == 0 and n_out == 0:
-        return clip, attrs, tris, np.arange(len(tris), dtype=np.int64)
-    nc, na, out, parent = _clip_kernel(clip, attrs, tris, oc, n_cross, g)
+        out = clip, attrs, tris, np.arange(len(tris), dtype=np.int64)
+        return out + (np.zeros((0, 2)),) if barycentric else out
+    nc, na, nb, tris, parent = _clip_kernel(clip, attrs, tris, oc, n_cross, g)
     if len(nc):
         clip = np.concatenate([clip, nc])
         attrs = np.concatenate([attrs, na])
-    return clip, attrs, out, parent
+    return (clip, attrs, tris, parent, nb) if barycentric else (clip, attrs, tris, parent)

@@ -69,14 +69,15 @@ _ONE = 256
 
 
 @njit(cache=True, inline="always")
-def _edge_row(xa, ya, xb, yb, py):
-    """Row constant and per-pixel step of the edge a->b at pixel row py (fill rule biased)."""
+def _edge_row(xa, ya, xb, yb, py, ox, oy):
+    """Row constant and per-pixel step of the edge a->b for the sample points
+    (256 px + ox, 256 py + oy) of pixel row py, in 1/256 pixel (fill rule biased)."""
     dx = xb - xa
     dy = yb - ya
     # Top-left rule in GL window space for a CCW triangle: left edges (dy < 0) and
-    # horizontal edges with the interior above them (dy == 0, dx > 0) own their centres.
+    # horizontal edges with the interior above them (dy == 0, dx > 0) own their samples.
     bias = 0 if (dy < 0 or (dy == 0 and dx > 0)) else 1
-    c = dx * (_ONE * py + _HALF - ya) + dy * (xa - _HALF) - bias
+    c = dx * (_ONE * py + oy - ya) + dy * (xa - ox) - bias
     return c, -_ONE * dy
 
 
@@ -162,11 +163,12 @@ def _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2):
 
 
 @njit(cache=True, inline="always")
-def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py):
-    """The covered pixels [lo, hi] of row py (empty when lo > hi), solved from the edges."""
-    c0, a0 = _edge_row(X1, Y1, X2, Y2, py)
-    c1, a1 = _edge_row(X2, Y2, X0, Y0, py)
-    c2, a2 = _edge_row(X0, Y0, X1, Y1, py)
+def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py, ox=_HALF, oy=_HALF):
+    """The pixels [lo, hi] of row py whose sample point (256 px + ox, 256 py + oy) is covered
+    (empty when lo > hi; default: the pixel centre), solved from the edges."""
+    c0, a0 = _edge_row(X1, Y1, X2, Y2, py, ox, oy)
+    c1, a1 = _edge_row(X2, Y2, X0, Y0, py, ox, oy)
+    c2, a2 = _edge_row(X0, Y0, X1, Y1, py, ox, oy)
     lo, hi = _span(c0, a0, ia0, bx0, bx1)
     lo, hi = _span(c1, a1, ia1, lo, hi)
     return _span(c2, a2, ia2, lo, hi)

@@ -23,7 +23,7 @@ _ONE = 256
 
 
 @njit(cache=True)
-def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height):
+def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, reach):
     # TILE is a compile-time power of two: the tile divisions become shifts.  Serial on
     # purpose: it is cheap, and on a busy machine waking threads costs more than it saves.
     tile = TILE
@@ -44,11 +44,13 @@ def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height):
         front = ccw == front_ccw
         if (cull == CULL_BACK and not front) or (cull == CULL_FRONT and front):
             continue
-        # Pixel px is a candidate when its centre 256 px + 128 lies within [min, max].
-        px0 = max(-((_HALF - min(x0, x1, x2)) // _ONE), 0)
-        px1 = min((max(x0, x1, x2) - _HALF) // _ONE, width - 1)
-        py0 = max(-((_HALF - min(y0, y1, y2)) // _ONE), 0)
-        py1 = min((max(y0, y1, y2) - _HALF) // _ONE, height - 1)
+        # Pixel px is a candidate when one of its sample points 256 px + [lo, hi] lies within
+        # [min, max] (lo = hi = 128: the centre).
+        lo, hi = reach
+        px0 = max(-((hi - min(x0, x1, x2)) // _ONE), 0)
+        px1 = min((max(x0, x1, x2) - lo) // _ONE, width - 1)
+        py0 = max(-((hi - min(y0, y1, y2)) // _ONE), 0)
+        py1 = min((max(y0, y1, y2) - lo) // _ONE, height - 1)
         if px0 > px1 or py0 > py1:
             continue
         bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = px0, px1, py0, py1
@@ -72,7 +74,7 @@ def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height):
     return tile_start, tile_tris, swap, bbox
 
 
-def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True):
+def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, *, multisample=False):
     """Cull triangles and bin the survivors to screen tiles.
 
     Parameters
@@ -88,6 +90,10 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True):
     front_ccw : bool
         True when counter-clockwise window-space triangles are front faces (glTF), False
         for clockwise (``front_face="cw"`` or a model matrix with negative determinant).
+    multisample : bool
+        Bounding boxes cover every pixel with a point of the triangle anywhere in its square
+        (for sample positions off the centre), instead of the pixels whose centre it may cover.
+
     Returns
     -------
     tile_start : numpy.ndarray, shape (n_tiles + 1,), int64
@@ -101,4 +107,5 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True):
         Pixel bounding box ``(x0, x1, y0, y1)``, inclusive, clamped to the framebuffer
         (only meaningful for binned triangles).
     """
-    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height))
+    reach = (0, _ONE - 1) if multisample else (_HALF, _HALF)
+    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), reach)
