@@ -22,6 +22,11 @@ class Pose:
     weights : dict[int, ndarray]
         Morph-target weights per node that has a mesh with morph targets, each of shape
         ``(..., n_targets)``.
+    properties : dict[str, ndarray]
+        Values of the properties animated by KHR_animation_pointer other than node TRS and node
+        weights (those go to the arrays above), keyed by the pointer as in the file, each
+        ``(..., C)`` (``(...)`` for ``float`` and ``bool`` properties; see
+        :mod:`animkit.anim.properties`).  Empty when nothing is animated by pointer.
 
     The leading axes ``...`` are empty for one pose and ``(T,)`` for a batched pose from
     ``Clip.sample_many``.  Nodes whose glTF ``matrix`` is set keep that matrix in the scene
@@ -33,6 +38,7 @@ class Pose:
     rotation: np.ndarray
     scale: np.ndarray
     weights: dict[int, np.ndarray] = field(default_factory=dict)
+    properties: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -50,6 +56,7 @@ class Pose:
             self.rotation.copy(),
             self.scale.copy(),
             {k: v.copy() for k, v in self.weights.items()},
+            {k: v.copy() for k, v in self.properties.items()},
         )
 
     def broadcast_to(self, batch_shape: tuple[int, ...]) -> "Pose":
@@ -63,4 +70,5 @@ class Pose:
             rep(self.rotation),
             rep(self.scale),
             {k: rep(v) for k, v in self.weights.items()},
+            {k: rep(v) for k, v in self.properties.items()},
         )
