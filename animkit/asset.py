@@ -14,10 +14,12 @@ import warnings
 import numpy as np
 
 from .anim.clip import clips_of
-from .errors import AnimkitError, AnimkitWarning, GltfError
+from .errors import AnimkitError, AnimkitWarning, GltfError, LoadWarning
 from .io.accessors import Accessors
 from .io.animations import read_animations
 from .io.container import Budget, read_container
+from .io.instancing import read_instances
+from .io.lights import node_lights, read_lights
 from .io.materials import DEFAULT_MATERIAL, Material, read_images, read_materials, read_textures
 from .io.meshes import Mesh, read_meshes
 from .io.nodes import read_cameras, read_nodes, read_scenes, read_skins
@@ -28,7 +30,8 @@ from .scene.skin import Skin
 __all__ = ["Asset", "load", "SUPPORTED_EXTENSIONS"]
 
 #: Extensions animkit implements; any other listed in ``extensionsRequired`` fails the load.
-SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit"})
+SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit",
+                                  "KHR_lights_punctual", "EXT_mesh_gpu_instancing"})
 
 
 class Asset:
@@ -64,6 +67,12 @@ class Asset:
         Every AnimkitWarning issued while loading.
     default_material : Material
         The spec's default material.
+    lights : list of Light
+        KHR_lights_punctual lights in file order (``[]`` without the extension);
+        ``scene.light`` gives each node's light index (-1 for none).
+    instances : dict[int, ndarray of shape (K, 4, 4)]
+        EXT_mesh_gpu_instancing: per instanced node, the K local instance matrices; instance
+        ``k`` of node ``n`` is drawn with ``world[n] @ instances[n][k]``.  ``{}`` without it.
     source : Container or None
         The loaded document and GLB bytes (:mod:`animkit.io.container`), kept for
         :func:`animkit.io.writer.write`; None for an asset built in code.
@@ -88,6 +97,8 @@ class Asset:
         self.warnings = [] if warnings is None else warnings
         self.default_material = DEFAULT_MATERIAL
         self.source = None
+        self.lights = []
+        self.instances = {}
         self._clips = None
 
     @property
@@ -163,7 +174,9 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used)
     cameras = read_cameras(doc)
     n_skins = len(get_list(doc, "skins", ""))
-    scene = read_nodes(doc, meshes, len(cameras), n_skins, warn)
+    lights = read_lights(doc)
+    scene = read_nodes(doc, meshes, len(cameras), n_skins, warn,
+                       node_lights(doc, len(lights)) if "KHR_lights_punctual" in used else None)
     skins = read_skins(doc, acc, scene.n_nodes)
     _check_skinned_joints(scene, meshes, skins)
     scenes, default_scene = read_scenes(doc, scene)
@@ -174,11 +187,13 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     animations = read_animations(doc, acc, scene, meshes, warn)
     asset = Asset(os.fspath(path), scene, scenes, default_scene, animations, meshes, materials, textures, images,
                   cameras, skins, used, ignored)
+    asset.lights = lights
+    asset.instances = read_instances(doc, acc, scene.mesh) if "EXT_mesh_gpu_instancing" in used else {}
     asset.source = container  # the document and bytes as loaded: what io.writer keeps unedited
     return asset
 
 
-def load(path, *, max_bytes: int = 2**31, scene: int | None = None) -> Asset:
+def load(path, *, max_bytes: int = 2**31, scene: int | None = None, strict: bool = False) -> Asset:
     """Load a glTF 2.0 file (``.gltf`` with external or embedded data, or binary ``.glb``).
 
     Parameters
@@ -191,6 +206,11 @@ def load(path, *, max_bytes: int = 2**31, scene: int | None = None) -> Asset:
         checked before anything is allocated.
     scene : int, optional
         Overrides the file's default scene (``asset.default_scene``).
+    strict : bool, optional
+        Turn every repair (renormalized rotations, repeated key times, trailing GLB bytes, a
+        skipped primitive without POSITION, a non-base64 ``data:`` URI ...) and every missing
+        image into a :class:`GltfError` with the warning's code and pointer.  Notices that
+        repair nothing (an ignored extension, a skipped channel) stay warnings.
 
     Returns
     -------
@@ -205,13 +225,16 @@ def load(path, *, max_bytes: int = 2**31, scene: int | None = None) -> Asset:
     Warns
     -----
     AnimkitWarning
-        For repaired or ignored input; the messages are also in ``asset.warnings``.
+        For repaired or ignored input, with a ``code`` and a JSON ``pointer``; the messages are
+        also in ``asset.warnings`` (:class:`~animkit.errors.LoadWarning` strings carrying both).
     """
-    collected: list[str] = []
+    collected: list[LoadWarning] = []
 
-    def warn(message: str) -> None:
-        collected.append(message)
-        warnings.warn(message, AnimkitWarning, stacklevel=3)
+    def warn(message: str, code: str = "REPAIRED", pointer: str = "", *, repair: bool = True) -> None:
+        if strict and repair:
+            raise GltfError(code, pointer, f"{message} (refused: strict=True)")
+        collected.append(LoadWarning(message, code, pointer))
+        warnings.warn(AnimkitWarning(message, code, pointer), stacklevel=3)
 
     try:
         asset = _load(path, max_bytes, scene, warn)

@@ -9,7 +9,7 @@ what was found.
 
 from __future__ import annotations
 
-__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "RenderError", "ExportError"]
+__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "LoadWarning", "RenderError", "ExportError"]
 
 
 class AnimkitError(Exception):
@@ -52,4 +52,34 @@ class AnimkitWarning(UserWarning):
     """Something was repaired or ignored (non-unit quaternion keys, a missing image, ...).
 
     Warnings raised while loading are also collected on ``asset.warnings``.
+
+    Parameters
+    ----------
+    message : str
+    code : str, optional
+        Stable machine-readable code of the repair, e.g. ``"ANIMATION_INPUT_REPEATED_TIMES"``.
+    pointer : str, optional
+        JSON pointer of the repaired field.
     """
+
+    def __init__(self, message: str = "", code: str | None = None, pointer: str | None = None):
+        super().__init__(message)
+        self.code = code
+        self.pointer = pointer
+
+
+class LoadWarning(str):
+    """One entry of ``asset.warnings``: the message, with the warning's ``code`` and ``pointer``.
+
+    A ``str`` (the message as the warning printed it), so code that treats the list as text
+    keeps working.
+    """
+
+    code: str | None
+    pointer: str | None
+
+    def __new__(cls, message: str, code: str | None = None, pointer: str | None = None):
+        self = super().__new__(cls, message)
+        self.code = code
+        self.pointer = pointer
+        return self

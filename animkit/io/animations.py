@@ -1,7 +1,8 @@
 """glTF animations as :class:`~animkit.anim.track.Track` lists.
 
 Each channel with its sampler becomes one Track.  Checked: input times are SCALAR floats,
-finite, >= 0 and strictly increasing; the output count is ``K`` (``3K`` for CUBICSPLINE) times
+finite, >= 0 and strictly increasing (repeated times are repaired as the jump three.js plays,
+with a warning; decreasing ones are an error); the output count is ``K`` (``3K`` for CUBICSPLINE) times
 the component count (the morph-target count for weights); output formats per path (float, or
 normalized integers for rotations and weights, decoded by the spec's formulas); rotation keys
 must not be zero quaternions, and non-unit ones are renormalized with a warning (for
@@ -48,7 +49,8 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
         For node checks (animated matrix nodes are an error) and morph-target counts.
     meshes : list of Mesh
     warn : callable
-        ``warn(message)`` for skipped channels and renormalized rotations.
+        ``warn(message, code, pointer, repair=True)`` for skipped channels (``repair=False``: not
+        an error under ``strict``), renormalized rotations and repeated key times.
 
     Returns
     -------
@@ -70,7 +72,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
             raise GltfError("TYPE_MISMATCH", aptr, "expected an object")
         samplers = get_list(anim, "samplers", aptr, MISSING, min_items=1)
         n_samplers = len(samplers)
-        times_of: dict[int, np.ndarray] = {}  # validated key times per input accessor
+        times_of: dict[int, tuple] = {}  # validated key times (and kept keys) per input accessor
         decoded: dict[tuple, list] = {}
         channels = []
         seen = {}
@@ -84,7 +86,8 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
             path = get_enum(target, "path", tptr, _PATHS)
             node = get_index(target, "node", tptr, n_nodes, "nodes")
             if node is None or path not in TARGET_PATHS:
-                warn(f"{cptr}: channel without target.node (or with an unsupported path) skipped")
+                warn(f"{cptr}: channel without target.node (or with an unsupported path) skipped",
+                     "ANIMATION_CHANNEL_SKIPPED", cptr, repair=False)
                 continue
             if (node, path) in seen:
                 raise GltfError("ANIMATION_DUPLICATE_TARGETS", cptr,
@@ -105,7 +108,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
             entry = decoded.get(key)
             if entry is None:
                 entry = decoded[key] = _read_sampler(samplers[s], f"{aptr}/samplers/{s}", acc, path, n_comp,
-                                                     times_of)
+                                                     times_of, warn)
                 if path == "rotation":
                     rotations.append(entry)
             channels.append((node, path, entry, cptr))
@@ -127,7 +130,7 @@ def _sampler_accessors(animations: list) -> list:
     return out
 
 
-def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict) -> list:
+def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict, warn) -> list:
     """[times, values, interpolation, pointer] of one sampler.
 
     Rotation values are not final: :func:`_unit_rotations` replaces them with normalized ones.
@@ -137,16 +140,17 @@ def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, tim
     interpolation = get_enum(sampler, "interpolation", ptr, _INTERPOLATIONS, "LINEAR")
     inp = get_index(sampler, "input", ptr, acc.count, "accessors", default=MISSING)
     outp = get_index(sampler, "output", ptr, acc.count, "accessors", default=MISSING)
-    times = times_of.get(inp)
-    if times is None:
-        times = times_of[inp] = _read_times(acc, inp, f"{ptr}/input")
+    read = times_of.get(inp)
+    if read is None:
+        read = times_of[inp] = _read_times(acc, inp, f"{ptr}/input", warn)
+    times, keep = read
     oinfo = acc.info(outp)
     otype, formats = PATH_FORMATS[path]
     if oinfo["type"] != otype or (oinfo["componentType"], oinfo["normalized"]) not in formats:
         raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_FORMAT", f"{ptr}/output",
                         f"{path} expects {otype} floats{' or normalized integers' if len(formats) > 1 else ''}, "
                         f"found {oinfo['type']} / {oinfo['componentType']} normalized={oinfo['normalized']}")
-    k = times.shape[0]
+    k = times.shape[0] if keep is None else acc.info(inp)["count"]
     cubic = interpolation == "CUBICSPLINE"
     per_key_elements = (3 if cubic else 1) * (n_comp if path == "weights" else 1)
     if oinfo["count"] != k * per_key_elements:
@@ -158,11 +162,18 @@ def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, tim
     shape = (k, 3, n_comp) if cubic else (k, n_comp)
     if values.shape != shape:
         values = values.reshape(shape)  # a read-only view of the shared, read-only accessor array
+    if keep is not None:  # repeated key times: the keys that stay (see _repeated_times)
+        values = values[keep]
+        values.flags.writeable = False
     return [times, values, interpolation, f"{ptr}/output"]
 
 
-def _read_times(acc: Accessors, index: int, ptr: str) -> np.ndarray:
-    """Key times: SCALAR floats, >= 0, strictly increasing (finite is checked by the accessor)."""
+def _read_times(acc: Accessors, index: int, ptr: str, warn) -> tuple[np.ndarray, np.ndarray | None]:
+    """Key times: SCALAR floats, >= 0, increasing (finite is checked by the accessor).
+
+    Returns the times and ``None``, or for repeated key times the repaired times and the
+    indices of the keys they keep (:func:`_repeated_times`).
+    """
     info = acc.info(index)
     if info["type"] != "SCALAR" or info["componentType"] != 5126 or info["normalized"]:
         raise GltfError("ANIMATION_SAMPLER_INPUT_ACCESSOR_INVALID_FORMAT", ptr,
@@ -170,12 +181,49 @@ def _read_times(acc: Accessors, index: int, ptr: str) -> np.ndarray:
     times = acc.read(index, ptr)
     if times[0] < 0:
         raise GltfError("ACCESSOR_ANIMATION_INPUT_NEGATIVE", ptr, f"key times must be >= 0, found {times[0]}")
-    bad = times[1:] <= times[:-1]
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0]) + 1
+    if times.shape[0] > 1 and not (times[1:] > times[:-1]).all():
+        _check_increasing(times, times[1:] >= times[:-1], ptr)
+        return _repeated_times(times, ptr, warn)
+    return times, None
+
+
+def _check_increasing(times: np.ndarray, ok: np.ndarray, ptr: str) -> None:
+    """``ACCESSOR_ANIMATION_INPUT_NON_INCREASING`` at the first key where ``ok`` is False."""
+    if not ok.all():
+        k = int(np.flatnonzero(~ok)[0]) + 1
         raise GltfError("ACCESSOR_ANIMATION_INPUT_NON_INCREASING", ptr,
                         f"key times must strictly increase: key {k} is {times[k]} after {times[k - 1]}")
-    return times
+
+
+def _repeated_times(times: np.ndarray, ptr: str, warn) -> tuple[np.ndarray, np.ndarray]:
+    """Repeated key times as the instantaneous jump three.js plays (r187 GLTFLoader + AnimationMixer).
+
+    three.js's interpolants pick the segment whose end is strictly after ``t``, so at a repeated
+    time the LAST of the equal keys holds and the motion before it runs into the FIRST one;
+    keys between them, and the keys before the last of a run at the very start, are never
+    seen.  Those are dropped, and the first key of each remaining pair moves one ulp earlier,
+    so the times strictly increase and this library's samplers give the same values (to
+    rounding) everywhere.  Keys closer than that are an error.
+
+    Returns
+    -------
+    times : ndarray, shape (K',), float64, read-only
+    keep : ndarray of intp, shape (K',)
+        Indices of the kept keys (for the sampler's output values).
+    """
+    same = times[1:] == times[:-1]
+    after = np.concatenate([[False], same])  # equals the key before it
+    before = np.concatenate([same, [False]])  # equals the key after it
+    keep = np.flatnonzero(~((after & before) | (before & (times == times[0]))))
+    out = times[keep]
+    pairs = np.flatnonzero(out[1:] == out[:-1])
+    out[pairs] = np.nextafter(out[pairs], -np.inf)
+    _check_increasing(out, out[1:] > out[:-1], ptr)
+    out.flags.writeable = False
+    k = int(np.flatnonzero(same)[0]) + 1
+    warn(f"{ptr}: {int(same.sum())} repeated key time(s) (first: key {k} at {times[k]}) played as instantaneous "
+         "jumps, like three.js", "ANIMATION_INPUT_REPEATED_TIMES", ptr)
+    return out, keep
 
 
 def _unit_rotations(rotations: list, warn) -> None:
@@ -207,7 +255,7 @@ def _unit_rotations(rotations: list, warn) -> None:
         worst = np.maximum.reduceat(deviation, starts)
         for which in np.flatnonzero(counts):
             warn(f"{rotations[which][3]}: {int(counts[which])} rotation key(s) are not unit quaternions "
-                 f"(max | |q| - 1 | = {worst[which]:.3g}); renormalized")
+                 f"(max | |q| - 1 | = {worst[which]:.3g}); renormalized", "ROTATION_NON_UNIT", rotations[which][3])
     flat /= norms[:, None]
     flat.flags.writeable = False
     for entry, cub, a, n in zip(rotations, cubic, starts.tolist(), lengths.tolist()):

@@ -30,7 +30,7 @@ _IDENTITY_Q = [0.0, 0.0, 0.0, 1.0]
 _DIAG = np.arange(4)
 
 
-def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> Scene:
+def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn, light=None) -> Scene:
     """Build the :class:`Scene` over every node of ``doc``.
 
     Parameters
@@ -41,7 +41,9 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
     n_cameras, n_skins : int
         Lengths of the camera and skin arrays (for index checks).
     warn : callable
-        ``warn(message)`` for repaired input (non-unit rotations).
+        ``warn(message, code, pointer)`` for repaired input (non-unit rotations).
+    light : ndarray, shape (n_nodes,), int, optional
+        Light index per node (:func:`animkit.io.lights.node_lights`), -1 for none.
     """
     nodes = get_list(doc, "nodes", "")
     n = len(nodes)
@@ -111,8 +113,9 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
         raise GltfError("ROTATION_ZERO_QUATERNION", f"/nodes/{bad}/rotation", "a rotation quaternion is all zeros")
     off = np.abs(norms - 1.0) > UNIT_TOLERANCE
     if off.any():
-        warn(f"{int(off.sum())} node rotation(s) are not unit quaternions (first: node {int(np.flatnonzero(off)[0])}, "
-             f"|q| = {norms[off][0]:.6g}); renormalized")
+        first = int(np.flatnonzero(off)[0])
+        warn(f"{int(off.sum())} node rotation(s) are not unit quaternions (first: node {first}, "
+             f"|q| = {norms[off][0]:.6g}); renormalized", "ROTATION_NON_UNIT", f"/nodes/{first}/rotation")
     rotation /= norms[:, None]
     if has_matrix.any():
         t, q, s = mat4.decompose(matrix[has_matrix])
@@ -124,7 +127,7 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn) -> S
     else:  # no children anywhere: every node is a root
         parent, depth = np.full(n, -1, dtype=np.int64), np.zeros(n, dtype=np.int64)
     return Scene(parent, names, mesh, camera, skin, translation, rotation, scale, matrix, has_matrix, weights,
-                 depth=depth)
+                 depth=depth, light=light)
 
 
 def _parents(n: int, parents: np.ndarray, children: np.ndarray, slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -72,6 +72,9 @@ class Scene:
     depth : array_like, shape (n,), int, optional
         ``node_depths(parent)[0]`` when the caller already has it for this (acyclic) parent
         array; computed, and the array checked for cycles, when omitted.
+    light : array_like, shape (n,), int, optional
+        Index of the node's KHR_lights_punctual light into ``asset.lights``, -1 for none (the
+        default: no lights).
 
     Attributes
     ----------
@@ -82,13 +85,15 @@ class Scene:
     """
 
     def __init__(self, parent, names, mesh, camera, skin, translation, rotation, scale, matrix,
-                 has_matrix, weights, *, depth=None):
+                 has_matrix, weights, *, depth=None, light=None):
         self.parent = _frozen(np.array(parent, dtype=np.int64))
         self.n_nodes = int(self.parent.shape[0])
         self.names = list(names)
         self.mesh = _frozen(np.array(mesh, dtype=np.int64))
         self.camera = _frozen(np.array(camera, dtype=np.int64))
         self.skin = _frozen(np.array(skin, dtype=np.int64))
+        self.light = _frozen(np.full(self.n_nodes, -1, dtype=np.int64) if light is None
+                             else np.array(light, dtype=np.int64).reshape(self.n_nodes))
         self.translation = _frozen(np.array(translation, dtype=np.float64).reshape(self.n_nodes, 3))
         self.rotation = _frozen(np.array(rotation, dtype=np.float64).reshape(self.n_nodes, 4))
         self.scale = _frozen(np.array(scale, dtype=np.float64).reshape(self.n_nodes, 3))

@@ -5,8 +5,13 @@ from __future__ import annotations
 import base64
 import copy
 import json
+import shutil
 import struct
+import subprocess
+import urllib.parse
 from pathlib import Path
+
+import pytest
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 SHARED = Path(__file__).resolve().parents[3] / "shared" / "gltf-samples"
@@ -60,3 +65,32 @@ def one_accessor_doc(binary: bytes, accessor: dict, view: dict | None = None, ex
     }
     doc.update(extra or {})
     return doc
+
+
+NODE_DIR = Path(__file__).resolve().parents[1] / "node"
+HAVE_THREE = shutil.which("node") is not None and (NODE_DIR / "node_modules" / "three").is_dir()
+needs_three = pytest.mark.skipif(not HAVE_THREE, reason="node or tests/node/node_modules (three) missing")
+
+
+def self_contained(path: Path) -> dict:
+    """The JSON of a .gltf with its external buffers inlined as data: URIs and its images removed
+    (for oracles that read one file and decode no pixels: tests/node/three_sample.mjs)."""
+    doc = read_json(path)
+    for buf in doc.get("buffers", []):
+        if "uri" in buf and not buf["uri"].startswith("data:"):
+            buf["uri"] = data_uri((Path(path).parent / urllib.parse.unquote(buf["uri"])).read_bytes())
+    for key in ("images", "textures", "samplers"):
+        doc.pop(key, None)
+    for mat in doc.get("materials", []):
+        mat.pop("pbrMetallicRoughness", None)
+        for key in ("normalTexture", "occlusionTexture", "emissiveTexture"):
+            mat.pop(key, None)
+    return doc
+
+
+def three_sample(path: Path, clip: int = 0, times=()) -> dict:
+    """What three.js r187 (GLTFLoader + AnimationMixer) makes of a self-contained glTF: see
+    tests/node/three_sample.mjs for the JSON layout."""
+    out = subprocess.run(["node", str(NODE_DIR / "three_sample.mjs"), str(path), str(clip), json.dumps(list(times))],
+                         capture_output=True, text=True, timeout=60, check=True)
+    return json.loads(out.stdout)

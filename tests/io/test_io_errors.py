@@ -420,7 +420,9 @@ Q = [[0, 0, 0, 1], [0, 0, 0, 1]]
 
 
 def test_times_not_increasing(tmp_path):
-    check(tmp_path, anim_doc([0.0, 0.0], Q), "ACCESSOR_ANIMATION_INPUT_NON_INCREASING", "/animations/0/samplers/0/input")
+    # repeated times are a lenient repair (tests/io/test_io_lenient.py); under strict=True they fail
+    check(tmp_path, anim_doc([0.0, 0.0], Q), "ANIMATION_INPUT_REPEATED_TIMES", "/animations/0/samplers/0/input",
+          strict=True)
     check(tmp_path, anim_doc([1.0, 0.5], Q), "ACCESSOR_ANIMATION_INPUT_NON_INCREASING", "/animations/0/samplers/0/input")
 
 

@@ -224,7 +224,7 @@ def test_non_unit_rotation_keys_are_renormalized_with_a_warning():
 def test_extensions_listed():
     asset = quiet_load(sample("SimpleInstancing"))
     assert "EXT_mesh_gpu_instancing" in asset.extensions_used
-    assert asset.extensions_ignored == ["EXT_mesh_gpu_instancing"]
+    assert asset.extensions_ignored == []  # implemented: asset.instances (tests/io/test_io_extensions.py)
 
 
 SHARED_FILES = sorted(p for p in SHARED.rglob("*") if p.suffix in (".gltf", ".glb")) if SHARED.is_dir() else []

@@ -1,0 +1,134 @@
+"""Extensions the loader implements, checked against three.js r187's GLTFLoader as the oracle:
+EXT_mesh_gpu_instancing (asset.instances) and KHR_lights_punctual (asset.lights, scene.light)."""
+
+from __future__ import annotations
+
+import copy
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.errors import AnimkitWarning, GltfError
+
+from gltf_files import embedded, needs_three, sample, self_contained, three_sample, write_gltf
+
+
+def quiet_load(path, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AnimkitWarning)
+        return animkit.load(path, **kw)
+
+
+@needs_three
+def test_instances_match_three(tmp_path):
+    path = write_gltf(tmp_path, self_contained(sample("SimpleInstancing")))
+    asset = quiet_load(path)
+    oracle = three_sample(path)["instances"]
+    assert sorted(int(k) for k in oracle) == sorted(asset.instances) and asset.instances
+    for node, matrices in oracle.items():
+        # three keeps instance matrices in a Float32Array, column-major
+        expected = np.array(matrices).reshape(-1, 4, 4).transpose(0, 2, 1)
+        np.testing.assert_allclose(asset.instances[int(node)], expected, rtol=1e-6, atol=1e-6)
+    assert asset.extensions_ignored == []
+
+
+def test_instance_rotation_normalized_integers(tmp_path):
+    """ROTATION as normalized shorts decodes by the spec's formula max(c / 32767, -1)."""
+    import base64
+    import struct
+
+    doc = embedded("Triangle")
+    q = [0, 0, 23170, 23170]  # ~ 90 degrees about z
+    t = [1.0, 2.0, 3.0]
+    blob = struct.pack("<4h", *q) + struct.pack("<3f", *t)
+    doc["buffers"].append({"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                           + base64.b64encode(blob).decode()})
+    b = len(doc["buffers"]) - 1
+    doc["bufferViews"] += [{"buffer": b, "byteLength": 8}, {"buffer": b, "byteOffset": 8, "byteLength": 12}]
+    v = len(doc["bufferViews"])
+    doc["accessors"] += [{"bufferView": v - 2, "componentType": 5122, "normalized": True, "count": 1, "type": "VEC4"},
+                         {"bufferView": v - 1, "componentType": 5126, "count": 1, "type": "VEC3"}]
+    a = len(doc["accessors"])
+    doc["nodes"][0]["extensions"] = {"EXT_mesh_gpu_instancing": {"attributes": {"ROTATION": a - 2, "TRANSLATION": a - 1}}}
+    doc["extensionsUsed"] = ["EXT_mesh_gpu_instancing"]
+    m = quiet_load(write_gltf(tmp_path, doc)).instances[0]
+    c = 23170 / 32767 / math.hypot(23170 / 32767, 23170 / 32767)
+    expected = np.array([[2 * c * c - 1, -2 * c * c, 0, 1], [2 * c * c, 2 * c * c - 1, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]])
+    np.testing.assert_allclose(m, expected[None], atol=1e-12)
+
+    doc["accessors"][a - 1]["count"] = 2
+    doc["bufferViews"][v - 1]["byteLength"] = 12
+    with pytest.raises(GltfError) as err:
+        quiet_load(write_gltf(tmp_path, doc))
+    assert err.value.code in ("MESH_PRIMITIVE_UNEQUAL_ACCESSOR_COUNT", "ACCESSOR_TOO_LONG")
+
+
+LIGHTS = [
+    {"type": "directional", "color": [1.0, 0.5, 0.25], "intensity": 3.0, "name": "sun"},
+    {"type": "point", "intensity": 20.0, "range": 7.5},
+    {"type": "spot", "color": [0.2, 0.4, 0.6], "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.6}},
+]
+
+
+def lights_doc() -> dict:
+    doc = embedded("Triangle")
+    doc["extensionsUsed"] = doc["extensionsRequired"] = ["KHR_lights_punctual"]
+    doc["extensions"] = {"KHR_lights_punctual": {"lights": copy.deepcopy(LIGHTS)}}
+    doc["nodes"] += [{"extensions": {"KHR_lights_punctual": {"light": k}}, "translation": [k, 1.0, 2.0]}
+                     for k in range(3)]
+    doc["scenes"][0]["nodes"] += [1, 2, 3]
+    return doc
+
+
+def test_lights_follow_the_extension(tmp_path):
+    asset = quiet_load(write_gltf(tmp_path, lights_doc()))
+    assert [light.type for light in asset.lights] == ["directional", "point", "spot"]
+    np.testing.assert_array_equal(asset.scene.light, [-1, 0, 1, 2])
+    sun, point, spot = asset.lights
+    np.testing.assert_array_equal(sun.color, [1.0, 0.5, 0.25])
+    assert (sun.intensity, sun.range, sun.name) == (3.0, None, "sun")
+    np.testing.assert_array_equal(point.color, [1.0, 1.0, 1.0])  # the extension's defaults
+    assert (point.intensity, point.range, point.inner_cone_angle, point.outer_cone_angle) == (20.0, 7.5, 0.0,
+                                                                                             math.pi / 4)
+    assert (spot.inner_cone_angle, spot.outer_cone_angle, spot.intensity) == (0.2, 0.6, 1.0)
+    assert quiet_load(sample("Triangle")).lights == []
+    assert quiet_load(sample("Triangle")).scene.light.tolist() == [-1]
+
+
+@needs_three
+def test_lights_match_three(tmp_path):
+    path = write_gltf(tmp_path, lights_doc())
+    asset = quiet_load(path)
+    oracle = three_sample(path)["lights"]
+    assert sorted(int(k) for k in oracle) == np.flatnonzero(asset.scene.light >= 0).tolist()
+    for node, seen in oracle.items():
+        light = asset.lights[asset.scene.light[int(node)]]
+        assert seen["type"] == {"directional": "DirectionalLight", "point": "PointLight", "spot": "SpotLight"}[light.type]
+        np.testing.assert_allclose(seen["color"], light.color, rtol=1e-6)
+        assert seen["intensity"] == pytest.approx(light.intensity)
+        if light.type != "directional":
+            assert seen["distance"] == pytest.approx(light.range or 0.0)  # three: 0 = unlimited
+        if light.type == "spot":
+            assert seen["angle"] == pytest.approx(light.outer_cone_angle)
+            assert seen["penumbra"] == pytest.approx(1.0 - light.inner_cone_angle / light.outer_cone_angle)
+
+
+@pytest.mark.parametrize("edit, code, pointer", [
+    (lambda d: d["extensions"]["KHR_lights_punctual"]["lights"][2]["spot"].update(innerConeAngle=0.7),
+     "VALUE_NOT_IN_RANGE", "/extensions/KHR_lights_punctual/lights/2/spot/innerConeAngle"),
+    (lambda d: d["extensions"]["KHR_lights_punctual"]["lights"][1].update(range=0),
+     "VALUE_NOT_IN_RANGE", "/extensions/KHR_lights_punctual/lights/1/range"),
+    (lambda d: d["extensions"]["KHR_lights_punctual"]["lights"][0].update(type="area"),
+     "VALUE_NOT_IN_LIST", "/extensions/KHR_lights_punctual/lights/0/type"),
+    (lambda d: d["nodes"][1]["extensions"]["KHR_lights_punctual"].update(light=3),
+     "INVALID_INDEX", "/nodes/1/extensions/KHR_lights_punctual/light"),
+])
+def test_bad_lights(tmp_path, edit, code, pointer):
+    doc = lights_doc()
+    edit(doc)
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc))
+    assert (err.value.code, err.value.pointer) == (code, pointer)
