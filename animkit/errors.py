@@ -9,7 +9,7 @@ what was found.
 
 from __future__ import annotations
 
-__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "LoadWarning", "RenderError", "ExportError"]
+__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "LoadWarning", "AnimationError", "RenderError", "ExportError"]
 
 
 class AnimkitError(Exception):
@@ -38,6 +38,13 @@ class GltfError(AnimkitError):
 
     def __reduce__(self):  # keep the three fields through pickling (process pools)
         return (type(self), (self.code, self.pointer, self.message))
+
+
+class AnimationError(AnimkitError, ValueError):
+    """Invalid arguments to clips, samplers and players (a NaN time, an unknown rotation method).
+
+    Also a ``ValueError``, which these arguments raised before.
+    """
 
 
 class RenderError(AnimkitError):

@@ -31,18 +31,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..conventions import ROTATION_METHODS
+from ..errors import AnimationError
 from ..spatial import euler, quat, rotmat
 
 __all__ = ["check_method", "make_kernel", "Slerp", "Nlerp", "MatrixSlerp", "EulerLerp", "Squad"]
 
-# Floor on the angle between the 4-vectors of a slerp segment (radians).
+# Below this sin θ (squad's outer blend) the blend falls back to the linear weights.
 _SMALL_ANGLE = 1e-9
 
 
 def check_method(method: str) -> None:
-    """Raise ``ValueError`` listing the valid methods unless ``method`` is one of them."""
-    if method not in ROTATION_METHODS:
-        raise ValueError(f"rotation method must be one of {ROTATION_METHODS}, got {method!r}")
+    """Raise :class:`~animkit.errors.AnimationError` listing the valid methods unless ``method`` is one of them."""
+    if not isinstance(method, str) or method not in ROTATION_METHODS:
+        raise AnimationError(f"rotation method must be one of {ROTATION_METHODS}, got {method!r}")
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -63,17 +64,9 @@ class _SegmentSlerp:
     """
 
     def __init__(self, q0: np.ndarray, q1: np.ndarray, shortest: bool = True):
-        if shortest:
-            q1 = quat.align(q1, q0)
-        # 2·atan2(|q1 - q0|, |q1 + q0|) is the angle between the 4-vectors, accurate at 0 too.
-        theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=-1), np.linalg.norm(q1 + q0, axis=-1))
-        # Below _SMALL_ANGLE the slerp weights sin(uθ)/sin θ equal u to within θ², so a floor
-        # on θ removes the division by zero without a branch in the kernel.
-        theta = np.maximum(theta, _SMALL_ANGLE)
         self.q0 = q0
-        self.q1 = q1
         # θ/2 and 2/sin θ side by side: one gather for both (the kernel works with half angles).
-        self.angle = np.stack([theta / 2.0, 2.0 / np.sin(theta)], axis=-1)
+        self.q1, self.angle = quat.slerp_segments(q0, q1, shortest)
 
     def __call__(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Interpolated quaternions, shape ``seg.shape + (4,)``."""

@@ -551,6 +551,83 @@ def nlerp(q, r, t):
     return _interpolate(_nlerp_block, q, r, t)
 
 
+# Floor on a slerp segment's angle (radians) in slerp_segments: below it sin(uθ)/sin θ equals u
+# to within θ², so the floor removes the division by zero without a branch in the kernels.
+_SEGMENT_SMALL_ANGLE = 1e-9
+
+
+def slerp_segments(q0, q1, shortest=True):
+    """Per-segment slerp tables: the end keys as blended and each segment's angle terms.
+
+    Everything of ``slerp(q0[i], q1[i], u)`` that does not depend on ``u``, computed once per
+    segment for samplers that evaluate many ``u`` per segment (clips, :func:`sample_slerp`).
+
+    Parameters
+    ----------
+    q0, q1 : array_like, shape (S, 4)
+        Unit quaternions at the start and end of each segment.
+    shortest : bool
+        Negate ``q1`` where ``q0 · q1 < 0`` (plain test, no epsilon: keys 4e-8 on the far side
+        flip too).  False keeps it as given (squad's inner path must not flip).
+
+    Returns
+    -------
+    q1 : ndarray, shape (S, 4)
+        The end keys as blended.
+    angle : ndarray, shape (S, 2)
+        ``θ / 2`` and ``2 / sin θ`` side by side, ``θ`` the angle between the 4-vectors
+        ``q0`` and ``q1`` (``2 atan2(|q1 - q0|, |q1 + q0|)``, accurate near 0 too), floored at
+        1e-9 rad.  The slerp is then ``w0 q0 + w1 q1`` with ``w = sin(2x) (2 / sin θ) / 2``,
+        ``x = (1 - u) θ/2`` and ``u θ/2``.
+    """
+    q0 = _f64(q0)
+    q1 = _f64(q1)
+    if shortest:
+        q1 = align(q1, q0)
+    theta = 2.0 * np.arctan2(np.linalg.norm(q1 - q0, axis=-1), np.linalg.norm(q1 + q0, axis=-1))
+    theta = np.maximum(theta, _SEGMENT_SMALL_ANGLE)
+    return q1, np.stack([theta / 2.0, 2.0 / np.sin(theta)], axis=-1)
+
+
+def sample_slerp(times, keys, t):
+    """Piecewise slerp through keyframes at times ``t``, in one compiled pass.
+
+    The curve a LINEAR glTF rotation channel describes: at ``times[k] <= t <= times[k + 1]``
+    the shortest-arc slerp of ``keys[k]`` and ``keys[k + 1]`` at ``u = (t - times[k]) /
+    (times[k + 1] - times[k])``.  Each sample's segment search, key gather and slerp run
+    together in a numba kernel (:mod:`animkit.spatial.keyframes`); the search uses a bucket
+    table over the key range, so random sample order costs about what sorted order does.
+
+    Parameters
+    ----------
+    times : array_like, shape (K,)
+        Strictly increasing key times, ``K >= 1``.
+    keys : array_like, shape (K, 4)
+        Unit quaternions (x, y, z, w).
+    t : array_like, shape (...)
+        Sample times in any order, clamped to ``[times[0], times[-1]]``.  NaN gives NaN.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions on the hemisphere of each segment's first key, ``keys[k]`` to rounding
+        at a key time; equal to ``slerp(keys[k], keys[k + 1], u)`` to within 1e-15.
+    """
+    from .keyframes import sample_slerp_kernel
+
+    times = np.ascontiguousarray(times, dtype=np.float64)
+    keys = np.ascontiguousarray(keys, dtype=np.float64)
+    t = _f64(t)
+    if times.ndim != 1 or keys.shape != times.shape + (4,) or times.shape[0] == 0:
+        raise ValueError(f"expected times (K,) and keys (K, 4) with K >= 1, got {times.shape} and {keys.shape}")
+    if times.shape[0] == 1:
+        return np.where(np.isnan(t)[..., None], np.nan, np.broadcast_to(keys[0], t.shape + (4,)))
+    q1, angle = slerp_segments(keys[:-1], keys[1:])
+    out = np.empty(t.shape + (4,))
+    sample_slerp_kernel(times, keys[:-1], q1, angle, np.ascontiguousarray(t).reshape(-1), out.reshape(-1, 4))
+    return out
+
+
 def angle(q, r):
     """Geodesic angle of the rotation taking ``q`` to ``r``.
 
