@@ -2,15 +2,17 @@
 scipy's Slerp, all measured in the same run.
 
 Workload: 1,000 random keys at sorted random times, sampled at 1,000,000 sorted random times
-(an animation played in order).  Every route does the whole job a player does: find each
-sample's segment (searchsorted), gather its two keys, interpolate.  scipy's ``Slerp`` is built
-once outside the timing (its per-key precomputation is its advantage to keep).  Each figure is
-the best of a few repeats,
-taken round-robin.
+(an animation played in order), then at the same times in random order.  Every route does the
+whole job a player does: find each sample's segment, gather its two keys, interpolate.  The
+NumPy routes search with searchsorted and gather with take; ``quat.sample_slerp`` does all three
+in one compiled pass.  scipy's ``Slerp`` is built once outside the timing (its per-key
+precomputation is its advantage to keep).  Each figure is the best of a few repeats, taken
+round-robin.
 
     python benchmarks/bench_spatial.py [--samples N] [--keys K] [--repeats R]
 
-Target (issue 2): animkit slerp at least 10x faster per sample than scipy's Slerp.
+Targets: animkit slerp at least 10x faster per sample than scipy's Slerp (issue 2), in sorted
+and in random sample order (issue 15: the fused ``quat.sample_slerp`` route).
 """
 
 from __future__ import annotations
@@ -61,9 +63,16 @@ def main(argv=None):
     keys = Rotation.random(args.keys, random_state=2024).as_quat()
     key_mats = quat.to_matrix(keys)
     times = np.sort(rng.uniform(0.0, 100.0, args.keys))
-    samples = np.sort(rng.uniform(times[0], times[-1], args.samples))
+    sorted_samples = np.sort(rng.uniform(times[0], times[-1], args.samples))
+    shuffled = rng.permutation(sorted_samples)
     scipy_slerp = Slerp(times, Rotation.from_quat(keys))
+    quat.sample_slerp(times, keys, sorted_samples[:10])  # compile (or load) the kernel untimed
+    for order, samples in [("sorted", sorted_samples), ("random", shuffled)]:
+        run_order(order, times, keys, key_mats, samples, scipy_slerp, args)
 
+
+def run_order(order, times, keys, key_mats, samples, scipy_slerp, args):
+    """Time every route on one sample order and print the table and verdicts."""
     def quat_route(kernel):
         def run():
             i, u = segments(times, samples)
@@ -76,6 +85,7 @@ def main(argv=None):
         return rotmat.slerp(key_mats.take(i, axis=0), key_mats[1:].take(i, axis=0), u)
 
     routes = [
+        ("animkit quat.sample_slerp (fused)", "quat", lambda: quat.sample_slerp(times, keys, samples)),
         ("animkit quat.slerp", "quat", quat_route(quat.slerp)),
         ("animkit quat.nlerp", "quat", quat_route(quat.nlerp)),
         ("animkit quat.slerp -> to_matrix", "3x3", lambda: quat.to_matrix(quat_route(quat.slerp)())),
@@ -87,13 +97,15 @@ def main(argv=None):
 
     ours, ref = outputs["animkit quat.slerp"], outputs["scipy Slerp"].as_quat()
     agree = np.max(quat.angle(ours, ref))
+    fused_agree = np.max(quat.angle(outputs["animkit quat.sample_slerp (fused)"], ref))
     mat_agree = np.max(
         np.linalg.norm(outputs["animkit rotmat.slerp (matrix slerp)"] - outputs["scipy Slerp -> as_matrix"], axis=(1, 2))
     )
 
     base = seconds["animkit quat.slerp"]
     scipy_time = seconds["scipy Slerp"]
-    print(f"{args.samples:,} interpolations over {args.keys:,} keys, best of {args.repeats} (segment search included)")
+    print(f"{args.samples:,} interpolations over {args.keys:,} keys, {order} sample order, best of "
+          f"{args.repeats} (segment search included)")
     print(f"{'route':38s} {'output':>8s} {'ns/sample':>10s} {'vs scipy Slerp':>15s} {'vs quat.slerp':>14s}")
     for name, out_kind, _ in routes:
         sec = seconds[name]
@@ -101,13 +113,15 @@ def main(argv=None):
             f"{name:38s} {out_kind:>8s} {sec / args.samples * 1e9:10.1f} "
             f"{scipy_time / sec:14.1f}x {sec / base:13.2f}x"
         )
-    print(f"max angle animkit slerp vs scipy Slerp: {agree:.2e} rad; "
+    print(f"max angle vs scipy Slerp: animkit slerp {agree:.2e} rad, fused {fused_agree:.2e} rad; "
           f"max |matrix slerp - scipy matrix|: {mat_agree:.2e}")
     mat_ratio = seconds["animkit rotmat.slerp (matrix slerp)"] / base
     print(f"matrix slerp costs {mat_ratio:.1f}x quaternion slerp per sample")
-    ratio = scipy_time / base
-    verdict = "met" if ratio >= TARGET else "NOT met"
-    print(f"target: animkit slerp >= {TARGET:.0f}x faster than scipy Slerp: {ratio:.1f}x -> {verdict}")
+    for name in ("animkit quat.sample_slerp (fused)", "animkit quat.slerp"):
+        ratio = scipy_time / seconds[name]
+        verdict = "met" if ratio >= TARGET else "NOT met"
+        print(f"target ({order} order): {name} >= {TARGET:.0f}x faster than scipy Slerp: {ratio:.1f}x -> {verdict}")
+    print()
 
 
 if __name__ == "__main__":
