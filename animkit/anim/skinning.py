@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from ..errors import AnimationError
 
 __all__ = ["joint_matrices", "skin_vertices"]
 
@@ -26,10 +30,22 @@ def joint_matrices(scene_world: np.ndarray, skin, mesh_node: int | None = None) 
     Returns
     -------
     ndarray, shape (..., J, 4, 4)
+        Composed by one compiled pass (:func:`animkit.scene.hierarchy.joint_kernel`) for one
+        pose or many.
     """
-    world = np.asarray(scene_world, dtype=np.float64)
-    joints = np.asarray(skin.joints, dtype=np.intp)
-    mats = world[..., joints, :, :] @ np.asarray(skin.inverse_bind_matrices, dtype=np.float64)
+    from ..scene.hierarchy import joint_kernel  # compiled: numba only once matrices are wanted
+
+    world = np.ascontiguousarray(scene_world, dtype=np.float64)
+    joints = np.asarray(skin.joints, dtype=np.int64)
+    lead, n = world.shape[:-3], world.shape[-3]
+    if joints.size and (joints.min() < 0 or joints.max() >= n):
+        raise AnimationError(f"skin joints must index the {n} nodes, got {joints.min()}..{joints.max()}")
+    inverse_bind = np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64)
+    if inverse_bind.shape != joints.shape + (4, 4):
+        raise AnimationError(f"expected {joints.shape[0]} inverse bind matrices, got shape {inverse_bind.shape}")
+    b = math.prod(lead)
+    mats = np.empty(lead + (joints.shape[0], 4, 4))
+    joint_kernel(world.reshape(b, n, 4, 4), joints, inverse_bind, mats.reshape(b, joints.shape[0], 4, 4))
     if mesh_node is None:
         return mats
     return np.linalg.inv(world[..., mesh_node, :, :])[..., None, :, :] @ mats

@@ -1,12 +1,15 @@
-"""The scene graph: parent-index arrays and world matrices composed one depth level at a time.
+"""The scene graph: parent-index arrays and world matrices composed in topological order.
 
 Nodes are indexed by glTF node index.  ``parent[i]`` is the parent of node ``i`` (-1 for a
 root).  World matrices are ``W[i] = W[parent[i]] @ L[i]`` (column vectors, ``p_world = W @
-p_local``), evaluated as ONE batched matmul per depth level, so the cost is a Python loop over
-levels (not nodes) and a 100,000-deep chain needs no recursion.
+p_local``), composed by one compiled pass over the nodes sorted by depth
+(:mod:`animkit.scene.hierarchy`): no recursion, so a 100,000-deep chain is fine, and no
+per-level call overhead, so one pose of a small rig costs microseconds.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -111,6 +114,7 @@ class Scene:
         self.depth = _frozen(depth)
         order.flags.writeable = False
         self.levels = [order[a:b] for a, b in zip([0] + ends[:-1], ends)]
+        self._order = order
         self._matrix_nodes = np.flatnonzero(self.has_matrix)
         self._rest_local = None
         self._rest_world = None
@@ -162,7 +166,7 @@ class Scene:
     def world_matrices(self, pose: Pose | None = None) -> np.ndarray:
         """World matrices of every node: ``W[i] = W[parent[i]] @ L[i]``, roots ``W = L``.
 
-        One batched matmul per depth level.
+        One compiled pass over the nodes in topological order per pose.
 
         Parameters
         ----------
@@ -177,12 +181,17 @@ class Scene:
         """
         if pose is None and self._rest_world is not None:
             return self._rest_world
-        local = self.local_matrices(pose)
-        world = local.copy() if pose is None else local
-        # Level 0 (roots) is already world = local; deeper levels read their parents' finished
-        # world matrices, so the in-place update is safe level by level.
-        for lvl in self.levels[1:]:
-            world[..., lvl, :, :] = world[..., self.parent[lvl], :, :] @ local[..., lvl, :, :]
+        from .hierarchy import world_kernel  # compiled: numba only once matrices are wanted
+
+        if pose is None:
+            t, q, s, batch = self.translation, self.rotation, self.scale, ()
+        else:
+            self._check_pose(pose)
+            t, q, s, batch = pose.translation, pose.rotation, pose.scale, pose.batch_shape
+        n, b = self.n_nodes, math.prod(batch)
+        world = np.empty(batch + (n, 4, 4))
+        world_kernel(_rows(t, b, n, 3), _rows(q, b, n, 4), _rows(s, b, n, 3), self.parent, self._order,
+                     self.has_matrix, self.matrix, world.reshape(b, n, 4, 4))
         if pose is None:
             self._rest_world = _frozen(world)
         return world
@@ -216,6 +225,11 @@ class Scene:
         for lvl in self.levels[1:]:
             mark[lvl] |= mark[self.parent[lvl]]
         return np.flatnonzero(mark)
+
+
+def _rows(a, b: int, n: int, width: int) -> np.ndarray:
+    """``a`` (..., n, width) as a C-contiguous float64 (b, n, width) array (a view when it is one)."""
+    return np.ascontiguousarray(a, dtype=np.float64).reshape(b, n, width)
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
