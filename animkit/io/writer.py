@@ -41,7 +41,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..conventions import TARGET_PATHS
 from ..errors import ExportError, GltfError
 from ..export.atomic import atomic_write_bytes
 from .accessors import COMPONENT_DTYPES, NORMALIZED_DIVISORS
@@ -64,7 +63,8 @@ _GLB_HEADER = struct.Struct("<4sII")
 _CHUNK_HEADER = struct.Struct("<II")
 _CHUNK_JSON, _CHUNK_BIN = 0x4E4F534A, 0x004E4942
 _FLOAT = 5126
-_COMPONENTS = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
+_COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+_TYPES = {n: name for name, n in _COMPONENTS.items()}
 _RANGE = {5120: (-1.0, 1.0), 5121: (0.0, 1.0), 5122: (-1.0, 1.0), 5123: (0.0, 1.0)}
 _INT_DTYPES = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2"}
 
@@ -192,10 +192,9 @@ class _AnimationWriter:
             channel, sampler = self._track(track)
             channel["sampler"] = add_sampler(sampler)
             channels.append(channel)
-        if a is not None:  # channels that are not node tracks (KHR_animation_pointer ...) stay as they were
-            for channel in source.get("channels", []):
-                target = channel.get("target", {})
-                if "node" not in target or target.get("path") not in TARGET_PATHS:
+        if a is not None:  # channels the loader skipped (no node, an invalid pointer) stay as they were
+            for c, channel in enumerate(source.get("channels", [])):
+                if f"/animations/{a}/channels/{c}" not in self.loaded:
                     kept = copy.deepcopy(channel)
                     kept["sampler"] = add_sampler(copy.deepcopy(source["samplers"][channel["sampler"]]))
                     channels.append(kept)
@@ -213,8 +212,13 @@ class _AnimationWriter:
                 sampler = copy.deepcopy(self.original[a]["samplers"][channel["sampler"]])
                 loaded = self.loaded.get(track.pointer)
         channel.pop("sampler", None)
-        target = channel.setdefault("target", {})
-        target["node"], target["path"] = int(track.node), track.path
+        pointer = getattr(track, "target", "")  # a KHR_animation_pointer PropertyTrack
+        if pointer:
+            extension = channel.setdefault("target", {"path": "pointer"}).setdefault("extensions", {})
+            extension.setdefault("KHR_animation_pointer", {})["pointer"] = pointer
+        else:
+            target = channel.setdefault("target", {})
+            target["node"], target["path"] = int(track.node), track.path
         if (loaded is not None and loaded.interpolation == track.interpolation
                 and np.array_equal(loaded.times, track.times) and np.array_equal(loaded.values, track.values)):
             sampler["input"], sampler["output"] = self._copy(sampler["input"]), self._copy(sampler["output"])
@@ -267,7 +271,11 @@ class _AnimationWriter:
 
     def _values_accessor(self, track, original: dict | None) -> int:
         values = np.asarray(track.values, dtype=np.float64)
-        atype = "SCALAR" if track.path == "weights" else ("VEC4" if track.path == "rotation" else "VEC3")
+        if original is not None:
+            atype = original["type"]
+        else:
+            atype = {"weights": "SCALAR", "rotation": "VEC4", "translation": "VEC3", "scale": "VEC3"}.get(
+                track.path, _TYPES.get(values.shape[-1], "SCALAR"))
         flat = values.reshape(-1, _COMPONENTS[atype])
         ctype = original.get("componentType", _FLOAT) if original is not None and original.get("normalized") else _FLOAT
         if ctype != _FLOAT and ctype in _RANGE:

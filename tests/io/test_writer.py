@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 NODE_DIR = ROOT / "tests" / "node"
 FOLDER = SHARED if SHARED.is_dir() else DATA
 FILES = sorted(p for p in FOLDER.rglob("*") if p.suffix in (".gltf", ".glb") and "golden" not in p.parts)
+FILES += sorted((DATA / "pointer").glob("*.gl*"))  # KHR_animation_pointer channels (PropertyTracks)
 
 
 def quiet_load(path):
@@ -104,6 +105,8 @@ def test_round_trip_identical_accessors_poses_images(written):
                 assert np.array_equal(getattr(p, name), getattr(q, name)), f"{path}: {clip.name} {name}"
             assert p.weights.keys() == q.weights.keys()
             assert all(np.array_equal(p.weights[k], q.weights[k]) for k in p.weights)
+            assert p.properties.keys() == q.properties.keys()
+            assert all(np.array_equal(p.properties[k], q.properties[k]) for k in p.properties)
         assert len(again.images) == len(asset.images)
         if path.stem in ("BoxTextured", "CesiumMan"):  # and decoded, for two of them
             for i in range(len(asset.images)):
