@@ -6,7 +6,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..errors import AnimationError
 from .pose import Pose
+from .properties import write_property
 from .rotation import check_method
 from .sampler import Sampler, build_samplers, locate
 from .track import Track
@@ -22,7 +24,9 @@ class Clip:
     name : str
         The glTF animation's name (the loader makes one up where the file has none).
     tracks : list of Track
-        One per glTF channel that targets a node.
+        One per glTF channel: node channels, and KHR_animation_pointer channels as
+        :class:`~animkit.anim.properties.PropertyTrack` (``path == "pointer"`` ones are sampled
+        into ``pose.properties``).
     rest : Pose
         The scene's rest pose (single, batch shape ``()``).  Kept as a private copy and never
         written to: every sample starts from a fresh copy of it.
@@ -53,6 +57,7 @@ class Clip:
         for sampler in self.samplers:
             groups.setdefault(sampler.times.tobytes(), []).append(sampler)
         self._groups = [(members[0].times, members) for members in groups.values()]
+        self._tables = None  # ClipTables, built on the first single-pose sample (False: not possible)
         if self.tracks:
             self.start = min(track.start for track in self.tracks)
             self.end = max(track.end for track in self.tracks)
@@ -98,6 +103,8 @@ class Clip:
                 value = sampler.evaluate(t, seg, u, method, euler_seq=euler_seq)
                 if track.path == "weights":
                     pose.weights[track.node] = value
+                elif track.path == "pointer":  # KHR_animation_pointer property (anim.properties)
+                    write_property(pose, track, value)
                 else:
                     getattr(pose, track.path)[..., track.node, :] = value
         return pose
@@ -120,7 +127,32 @@ class Clip:
         Pose
             Batch shape ``()``; rotations are unit quaternions (x, y, z, w).
         """
-        return self.write(self.rest.copy(), float(t), method, euler_seq=euler_seq)
+        t = min(max(seconds(t), self.start), self.end)
+        check_method(method)
+        tables = self.tables if method == "slerp" else None
+        if tables is None:
+            return self.write(self.rest.copy(), t, method, euler_seq=euler_seq)
+        pose = tables.pose(t)
+        for sampler in self._property_samplers:
+            write_property(pose, sampler.track, sampler.sample(t))
+        return pose
+
+    @property
+    def tables(self):
+        """The clip's node tracks as :class:`~animkit.anim.tables.ClipTables` (slerp rotations),
+        built on first use; None where the batched path must do the job (morph weights also
+        driven by KHR_animation_pointer, or weights that do not match the node's)."""
+        if self._tables is None:
+            from .tables import ClipTables  # compiled kernels: numba only when a pose is sampled
+
+            self._property_samplers = [s for s in self.samplers if s.track.path not in _NODE_PATHS]
+            self._tables = False
+            if not any(getattr(s.track, "weight_nodes", ()) for s in self._property_samplers):
+                try:
+                    self._tables = ClipTables(self._groups, self.rest)
+                except ValueError:
+                    pass
+        return self._tables or None
 
     def sample_many(self, times, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
         """Poses at many times in one call (one interval search per track over all times).
@@ -138,8 +170,35 @@ class Clip:
             Batch shape ``(T,)``: ``translation (T, n_nodes, 3)``, ``rotation (T, n_nodes, 4)``,
             ``scale (T, n_nodes, 3)``, ``weights[node] (T, n_targets)``.
         """
-        times = np.asarray(times, dtype=np.float64)
+        times = seconds_array(times)
         return self.write(self.rest.broadcast_to(times.shape), times, method, euler_seq=euler_seq)
+
+
+_NODE_PATHS = ("translation", "rotation", "scale", "weights")
+
+
+def seconds(t) -> float:
+    """``t`` as float seconds; :class:`~animkit.errors.AnimationError` for NaN or a non-number."""
+    try:
+        value = float(t)
+    except (TypeError, ValueError):
+        raise AnimationError(f"time must be a number of seconds, got {t!r}") from None
+    if value != value:
+        raise AnimationError("time is NaN; expected a number of seconds")
+    return value
+
+
+def seconds_array(times) -> np.ndarray:
+    """``times`` as a float64 array of seconds; :class:`~animkit.errors.AnimationError` for NaN
+    or non-numbers."""
+    try:
+        times = np.asarray(times, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise AnimationError(f"times must be numbers of seconds, got {times!r}") from None
+    if np.isnan(times).any():
+        raise AnimationError(f"times contain NaN at index {np.flatnonzero(np.isnan(times))[0]}; "
+                             "expected numbers of seconds")
+    return times
 
 
 def clips_of(animations: Iterable[tuple[str, Sequence[Track]]], rest: Pose) -> list:
@@ -181,8 +240,8 @@ def sample_clips(items: Iterable[tuple[Clip, float]], method: str = "slerp", *, 
     """
     items = list(items)
     if not items:
-        raise ValueError("sample_clips needs at least one (clip, time) pair")
+        raise AnimationError("sample_clips needs at least one (clip, time) pair")
     pose = items[0][0].rest.copy()
     for clip, t in items:
-        clip.write(pose, float(t), method, euler_seq=euler_seq)
+        clip.write(pose, seconds(t), method, euler_seq=euler_seq)
     return pose
