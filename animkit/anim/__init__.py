@@ -5,7 +5,7 @@ Conventions: quaternions (x, y, z, w), column vectors, seconds (:mod:`animkit.co
 
 from .clip import Clip, sample_clips
 from .morph import morph
-from .player import Action, Player, wrap_time
+from .player import Action, Crowd, Player, wrap_time
 from .pose import Pose
 from .rotation import make_kernel
 from .sampler import Sampler, locate
@@ -22,6 +22,7 @@ __all__ = [
     "sample_clips",
     "Player",
     "Action",
+    "Crowd",
     "wrap_time",
     "joint_matrices",
     "skin_vertices",

@@ -132,7 +132,36 @@ class Clip:
         tables = self.tables if method == "slerp" else None
         if tables is None:
             return self.write(self.rest.copy(), t, method, euler_seq=euler_seq)
-        pose = tables.pose(t)
+        return self._compiled(tables, t)
+
+    def sample_each(self, times) -> Pose:
+        """Poses at many times by the single-pose path: what :meth:`sample` gives at each.
+
+        For many instances of the clip at unrelated times (a crowd, see
+        :class:`~animkit.anim.player.Crowd`): one compiled call over all of them, slerp
+        rotations.  Equal to :meth:`sample_many` (to rounding), which is the faster of the two
+        for long runs of times per track.
+
+        Parameters
+        ----------
+        times : array_like, shape (N,)
+            Seconds, each clamped to ``[start, end]``.
+
+        Returns
+        -------
+        Pose
+            Batch shape ``(N,)``.
+        """
+        times = np.clip(seconds_array(times), self.start, self.end)
+        tables = self.tables
+        if tables is None or times.ndim != 1:
+            return self.sample_many(times)
+        return self._compiled(tables, times)
+
+    def _compiled(self, tables, t) -> Pose:
+        """The pose(s) at clamped time(s) ``t`` (float or (N,)) from ``tables``, then the
+        KHR_animation_pointer properties by their samplers."""
+        pose = tables.pose(t) if np.ndim(t) == 0 else tables.poses(t)
         for sampler in self._property_samplers:
             write_property(pose, sampler.track, sampler.sample(t))
         return pose

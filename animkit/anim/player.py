@@ -26,11 +26,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..spatial import quat
-from .clip import Clip
+from ..errors import AnimationError
+from .clip import Clip, seconds
 from .pose import Pose
 from .rotation import check_method
 
-__all__ = ["LOOP_MODES", "wrap_time", "Action", "Player"]
+__all__ = ["LOOP_MODES", "wrap_time", "Action", "Player", "Crowd"]
 
 #: Loop modes of an :class:`Action`.
 LOOP_MODES = ("once", "repeat", "pingpong")
@@ -206,6 +207,103 @@ class Player:
         if t.ndim:
             return action.clip.sample_many(t, method, euler_seq=euler_seq)
         return action.clip.sample(float(t), method, euler_seq=euler_seq)
+
+
+class Crowd:
+    """Many instances of clips over one scene, each with its own clip, time and speed, advanced
+    and posed together: a crowd of characters in one call per frame.
+
+    Parameters
+    ----------
+    clips : Clip or sequence of Clip
+        Clips of one scene (they share its rest pose).
+    n : int
+        Number of instances.
+    clip : array_like of int, shape (n,), optional
+        Index into ``clips`` of each instance's clip (default: all play the first).
+    time : array_like, shape (n,), optional
+        Each instance's playback time in clip seconds since its clip's start (default 0).
+    speed : array_like, shape (n,), optional
+        Clip seconds per wall second of each instance (default 1; negative plays backwards).
+    loop : str
+        Loop mode of every instance (see :func:`wrap_time`), default ``"repeat"``.
+
+    Notes
+    -----
+    :meth:`tick` samples all instances of a clip with one call of the clip's compiled tables
+    (:meth:`Clip.sample_each`; slerp rotations, as :meth:`Clip.sample`), so the cost per
+    instance is arithmetic; ``scene.world_matrices(pose)`` and :func:`~animkit.anim.skinning.
+    joint_matrices` then take the batched pose in one compiled pass each.  With several clips,
+    a KHR_animation_pointer property is NaN (False) for the instances whose clip does not
+    animate it.
+    """
+
+    def __init__(self, clips, n: int, *, clip=None, time=None, speed=None, loop: str = "repeat"):
+        self.clips = [clips] if isinstance(clips, Clip) else list(clips)
+        if not self.clips:
+            raise AnimationError("a Crowd needs at least one clip")
+        if loop not in LOOP_MODES:
+            raise AnimationError(f"loop must be one of {LOOP_MODES}, got {loop!r}")
+        n = int(n)
+        self.loop = loop
+        self.clip = _per_instance(clip, n, 0, np.int64, "clip")
+        if n and (self.clip.min() < 0 or self.clip.max() >= len(self.clips)):
+            raise AnimationError(f"clip indices must be in [0, {len(self.clips) - 1}]")
+        self.time = _per_instance(time, n, 0.0, np.float64, "time")
+        self.speed = _per_instance(speed, n, 1.0, np.float64, "speed")
+        self._members = [np.flatnonzero(self.clip == c) for c in range(len(self.clips))]
+
+    @property
+    def n(self) -> int:
+        """Number of instances."""
+        return self.time.shape[0]
+
+    def clip_times(self) -> np.ndarray:
+        """Each instance's time in its clip (seconds, in ``[clip.start, clip.end]``), shape (n,)."""
+        out = np.empty(self.n)
+        for clip, members in zip(self.clips, self._members):
+            out[members] = clip.start + wrap_time(self.time[members], clip.duration, self.loop)
+        return out
+
+    def advance(self, dt: float) -> None:
+        """Move every instance ``speed × dt`` clip seconds on (``dt`` in wall seconds)."""
+        self.time += self.speed * seconds(dt)
+
+    def poses(self) -> Pose:
+        """Every instance's pose at its current time, batch shape ``(n,)``."""
+        times = self.clip_times()
+        if len(self.clips) == 1:
+            return self.clips[0].sample_each(times)
+        out = self.clips[0].rest.broadcast_to((self.n,))
+        for clip, members in zip(self.clips, self._members):
+            if members.size:
+                part = clip.sample_each(times[members])
+                out.translation[members] = part.translation
+                out.rotation[members] = part.rotation
+                out.scale[members] = part.scale
+                for node, w in part.weights.items():
+                    out.weights.setdefault(node, np.zeros((self.n,) + w.shape[1:]))[members] = w
+                for key, value in part.properties.items():
+                    # NaN (False) for the instances whose clip does not animate the property
+                    fill = np.full((self.n,) + value.shape[1:], np.nan if value.dtype.kind == "f" else 0, value.dtype)
+                    out.properties.setdefault(key, fill)[members] = value
+        return out
+
+    def tick(self, dt: float) -> Pose:
+        """:meth:`advance` by ``dt`` wall seconds, then :meth:`poses`."""
+        self.advance(dt)
+        return self.poses()
+
+
+def _per_instance(values, n: int, default, dtype, name: str) -> np.ndarray:
+    """``values`` broadcast to ``(n,)`` as a fresh array of ``dtype`` (``default`` when None)."""
+    try:
+        out = np.array(np.broadcast_to(np.asarray(default if values is None else values, dtype=dtype), (n,)))
+    except (TypeError, ValueError):
+        raise AnimationError(f"{name} must be one number or {n} numbers, got {values!r}") from None
+    if dtype == np.float64 and not np.isfinite(out).all():
+        raise AnimationError(f"{name} must be finite numbers")
+    return out
 
 
 def _blend(poses: list[Pose], weights: np.ndarray) -> Pose:
