@@ -34,7 +34,7 @@ import numpy as np
 from .track import Track
 
 __all__ = ["OBJECT_MODEL", "TYPES", "WARNING_CODES", "PropertyTrack", "PointerTarget", "PointerProblem",
-           "split_pointer", "template_of", "resolve", "check_output", "write_property"]
+           "channel_pointer", "split_pointer", "template_of", "resolve", "check_output", "write_property"]
 
 #: Object model data types: (accessor type, components per element).  ``float[]`` is SCALAR
 #: with one element per array entry (morph weights); ``bool`` is SCALAR unsigned bytes.
@@ -244,6 +244,13 @@ class PointerProblem(Exception):
         super().__init__(f"{code}: {message}")
         self.code = code
         self.message = message
+
+
+def channel_pointer(target) -> str | None:
+    """``target.extensions.KHR_animation_pointer.pointer`` of a channel target, None where absent."""
+    ext = target.get("extensions") if isinstance(target, dict) else None
+    ext = ext.get("KHR_animation_pointer") if isinstance(ext, dict) else None
+    return ext.get("pointer") if isinstance(ext, dict) else None
 
 
 def split_pointer(pointer: str) -> tuple[str, ...]:

@@ -21,6 +21,11 @@ Findings, per rotation channel:
     CUBICSPLINE in/out tangents with a component along their key, ``|q·a| / |a|`` above
     :data:`TANGENT_TOLERANCE`: the derivative of a curve of unit quaternions is orthogonal to
     it, so such tangents pull the Hermite curve off the sphere (the spec then renormalizes).
+``ANIMATION_POINTER_*``
+    An invalid KHR_animation_pointer channel, which the loader skips (the codes of
+    :data:`animkit.anim.properties.WARNING_CODES`: unknown object, index out of range, property
+    not animatable or not defined, wrong output type, ...).  Rotation channels by pointer
+    (``/nodes/{}/rotation``) get the quaternion checks above.
 
 ``--fix -o OUT`` writes a corrected copy: the keys of every LINEAR and STEP rotation sampler
 with a sign flip are sign-aligned (each key's sign chosen against the previous one) and
@@ -44,6 +49,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..anim.properties import WARNING_CODES as POINTER_WARNINGS, channel_pointer
 from ..errors import AnimkitWarning
 from ..io.accessors import Accessors
 from ..io.container import BUFFER_MIME_TYPES, IMAGE_MIME_TYPES, Budget, read_container, read_uri
@@ -121,25 +127,44 @@ def _read(path):
     return container, Accessors(container, budget), budget
 
 
-def rotation_channels(container, acc) -> list[RotationChannel]:
-    """Every rotation channel of the document with its raw key values."""
+def rotation_channels(container, acc, skip=frozenset()) -> list[RotationChannel]:
+    """Every rotation channel of the document with its raw key values.
+
+    ``skip``: channel pointers to leave out (invalid pointer channels the loader skipped); a
+    rotation pointer channel whose output is not VEC4 is left out too.
+    """
     out = []
     for a, anim in enumerate(container.document.get("animations", [])):
         samplers = anim.get("samplers", [])
         for c, channel in enumerate(anim.get("channels", [])):
             target = channel.get("target", {})
-            if target.get("path") != "rotation" or "node" not in target:
+            node = _rotation_node(target)
+            if node is None or f"/animations/{a}/channels/{c}" in skip:
                 continue
             s = channel["sampler"]
             sampler = samplers[s]
+            if acc.info(sampler["output"])["type"] != "VEC4":
+                continue
             sptr = f"/animations/{a}/samplers/{s}"
             interpolation = sampler.get("interpolation", "LINEAR")
             times = np.asarray(acc.read(sampler["input"], f"{sptr}/input"), dtype=np.float64)
             values = np.asarray(acc.read(sampler["output"], f"{sptr}/output"), dtype=np.float64)
             values = values.reshape((-1, 3, 4) if interpolation == "CUBICSPLINE" else (-1, 4))
-            out.append(RotationChannel(f"/animations/{a}/channels/{c}", int(target["node"]), sptr,
+            out.append(RotationChannel(f"/animations/{a}/channels/{c}", node, sptr,
                                        int(sampler["output"]), interpolation, times, values))
     return out
+
+
+def _rotation_node(target: dict) -> int | None:
+    """The node a channel target rotates (``path: rotation`` or a ``/nodes/{}/rotation`` pointer)."""
+    if target.get("path") == "rotation" and "node" in target:
+        return int(target["node"])
+    pointer = channel_pointer(target)
+    if target.get("path") == "pointer" and isinstance(pointer, str):
+        tokens = pointer.split("/")
+        if len(tokens) == 4 and tokens[1] == "nodes" and tokens[2].isdigit() and tokens[3] == "rotation":
+            return int(tokens[2])
+    return None
 
 
 def _turn_text(q) -> str:
@@ -209,7 +234,8 @@ def lint(path) -> tuple[list[RotationChannel], list[Finding]]:
     -------
     channels : list of RotationChannel
     findings : list of Finding
-        Per channel: non-unit keys, sign flips, half turns, off-sphere tangents.
+        Invalid KHR_animation_pointer channels (``node`` and ``key`` -1), then per rotation
+        channel: non-unit keys, sign flips, half turns, off-sphere tangents.
     """
     from ..asset import load
 
@@ -217,10 +243,14 @@ def lint(path) -> tuple[list[RotationChannel], list[Finding]]:
         # The full load validates the document (GltfError for anything malformed), so the raw
         # reading below can trust indices and counts; its repair warnings are lint's findings.
         warnings.simplefilter("ignore", AnimkitWarning)
-        load(path)
+        asset = load(path)
     container, acc, _ = _read(path)
-    channels = rotation_channels(container, acc)
-    return channels, [f for ch in channels for f in _channel_findings(ch)]
+    # invalid pointers: only valid ones reach the rotation checks (the loader skipped the rest)
+    skipped = {w.pointer for w in asset.warnings if getattr(w, "code", None) in POINTER_WARNINGS}
+    channels = rotation_channels(container, acc, skipped)
+    pointers = [Finding(w.code, w.pointer, -1, -1, str(w)) for w in asset.warnings
+                if getattr(w, "code", None) in POINTER_WARNINGS]
+    return channels, pointers + [f for ch in channels for f in _channel_findings(ch)]
 
 
 def _pad(data: bytes, align: int = 4, fill: bytes = b"\0") -> bytes:

@@ -7,13 +7,15 @@ the component count (the morph-target count for weights); output formats per pat
 normalized integers for rotations and weights, decoded by the spec's formulas); rotation keys
 must not be zero quaternions, and non-unit ones are renormalized with a warning (for
 CUBICSPLINE only the values, never the tangents).  Channels without ``target.node`` are skipped
-with a warning.
+with a warning.  KHR_animation_pointer channels (``path: "pointer"``) are resolved and checked by
+:mod:`animkit.anim.properties` and become PropertyTracks; invalid ones are skipped with a warning.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..anim.properties import PointerProblem, channel_pointer, check_output, resolve
 from ..anim.track import Track
 from ..conventions import INTERPOLATIONS, TARGET_PATHS
 from ..errors import GltfError
@@ -25,7 +27,7 @@ from .schema import MISSING, child, get_enum, get_index, get_list, get_obj, get_
 __all__ = ["read_animations", "PATH_FORMATS"]
 
 _INTERPOLATIONS = frozenset(INTERPOLATIONS)
-_PATHS = frozenset(TARGET_PATHS) | {"pointer"}  # "pointer": KHR_animation_pointer, skipped
+_PATHS = frozenset(TARGET_PATHS) | {"pointer"}  # "pointer": KHR_animation_pointer (anim.properties)
 _FLOAT = {(5126, False)}
 _NORM = {(5120, True), (5121, True), (5122, True), (5123, True)}
 
@@ -76,6 +78,7 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
         decoded: dict[tuple, list] = {}
         channels = []
         seen = {}
+        pointer_channels = []
         for c, channel in enumerate(get_list(anim, "channels", aptr, MISSING, min_items=1)):
             cptr = f"{aptr}/channels/{c}"
             if not isinstance(channel, dict):
@@ -84,6 +87,9 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
             target = get_obj(channel, "target", cptr, MISSING)
             tptr = f"{cptr}/target"
             path = get_enum(target, "path", tptr, _PATHS)
+            if path == "pointer":  # KHR_animation_pointer: after the node channels (see _pointer_channels)
+                pointer_channels.append((c, cptr, s, target))
+                continue
             node = get_index(target, "node", tptr, n_nodes, "nodes")
             if node is None or path not in TARGET_PATHS:
                 warn(f"{cptr}: channel without target.node (or with an unsupported path) skipped",
@@ -111,10 +117,16 @@ def read_animations(doc: dict, acc: Accessors, scene: Scene, meshes: list, warn)
                                                      times_of, warn)
                 if path == "rotation":
                     rotations.append(entry)
-            channels.append((node, path, entry, cptr))
+            channels.append((node, path, entry, cptr, None))
+        if pointer_channels:  # resolved after the node channels (they win a conflict), kept in file order
+            channels += _pointer_channels(doc, pointer_channels, samplers, aptr, acc, scene, meshes, seen, decoded,
+                                          times_of, rotations, warn)
+            channels.sort(key=lambda entry: int(entry[3].rsplit("/", 1)[1]))
         pending.append((get_str(anim, "name", aptr, "") or f"animation_{a}", channels))
     _unit_rotations(rotations, warn)
-    return [(name, [Track(node, path, entry[0], entry[1], entry[2], cptr) for node, path, entry, cptr in channels])
+    return [(name, [Track(node, path, entry[0], entry[1], entry[2], cptr) if target is None
+                    else target.track(entry[0], entry[1], entry[2], cptr)
+                    for node, path, entry, cptr, target in channels])
             for name, channels in pending]
 
 
@@ -130,8 +142,11 @@ def _sampler_accessors(animations: list) -> list:
     return out
 
 
-def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict, warn) -> list:
+def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, times_of: dict, warn,
+                  formats: tuple | None = None) -> list:
     """[times, values, interpolation, pointer] of one sampler.
+
+    ``formats`` replaces ``PATH_FORMATS[path]`` (pointer channels: the property's type).
 
     Rotation values are not final: :func:`_unit_rotations` replaces them with normalized ones.
     """
@@ -145,20 +160,24 @@ def _read_sampler(sampler, ptr: str, acc: Accessors, path: str, n_comp: int, tim
         read = times_of[inp] = _read_times(acc, inp, f"{ptr}/input", warn)
     times, keep = read
     oinfo = acc.info(outp)
-    otype, formats = PATH_FORMATS[path]
+    otype, formats = PATH_FORMATS[path] if formats is None else formats
     if oinfo["type"] != otype or (oinfo["componentType"], oinfo["normalized"]) not in formats:
         raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_FORMAT", f"{ptr}/output",
                         f"{path} expects {otype} floats{' or normalized integers' if len(formats) > 1 else ''}, "
                         f"found {oinfo['type']} / {oinfo['componentType']} normalized={oinfo['normalized']}")
     k = times.shape[0] if keep is None else acc.info(inp)["count"]
     cubic = interpolation == "CUBICSPLINE"
-    per_key_elements = (3 if cubic else 1) * (n_comp if path == "weights" else 1)
+    per_key_elements = (3 if cubic else 1) * (n_comp if otype == "SCALAR" else 1)
     if oinfo["count"] != k * per_key_elements:
         raise GltfError("ANIMATION_SAMPLER_OUTPUT_ACCESSOR_INVALID_COUNT", f"{ptr}/output",
                         f"expected {k * per_key_elements} elements ({k} keys x {per_key_elements}), "
                         f"found {oinfo['count']}")
-    # float64 already: the formats allowed are floats and normalized integers
+    # float64 already: the formats allowed are floats and normalized integers (and for pointer
+    # channels plain integers, which KHR_animation_pointer converts to equal floats)
     values = acc.read(outp, f"{ptr}/output")
+    if values.dtype != np.float64:
+        values = values.astype(np.float64)
+        values.flags.writeable = False
     shape = (k, 3, n_comp) if cubic else (k, n_comp)
     if values.shape != shape:
         values = values.reshape(shape)  # a read-only view of the shared, read-only accessor array
@@ -266,3 +285,51 @@ def _unit_rotations(rotations: list, warn) -> None:
             entry[1] = values
         else:
             entry[1] = flat[a:a + n]
+
+
+def _pointer_channels(doc, pointer_channels, samplers, aptr, acc, scene, meshes, seen, decoded, times_of,
+                      rotations, warn) -> list:
+    """Channel entries ``(node, path, entry, cptr, PointerTarget)`` of one animation's pointer channels.
+
+    Each is resolved against the document and its sampler checked against the property's type
+    (:mod:`animkit.anim.properties`); an invalid one is skipped with a warning carrying its
+    code and the channel's pointer, as is one whose property another channel already animates
+    (``seen`` holds the node channels' ``(node, path)``).
+    """
+    out = []
+    for c, cptr, s, target in pointer_channels:
+        sptr = f"{aptr}/samplers/{s}"
+        try:
+            pointer = channel_pointer(target)
+            if pointer is None:
+                raise PointerProblem("ANIMATION_POINTER_MISSING",
+                                     "path 'pointer' without extensions.KHR_animation_pointer.pointer")
+            resolved = resolve(doc, pointer, scene, meshes)
+            conflicts, taken = resolved.claims()
+            if conflicts & seen.keys():
+                other = seen[next(iter(conflicts & seen.keys()))]
+                raise PointerProblem("ANIMATION_POINTER_DUPLICATE_TARGET",
+                                     f"{pointer!r} is already animated by channel {other}")
+            sampler = samplers[s]
+            if not isinstance(sampler, dict):
+                raise GltfError("TYPE_MISMATCH", sptr, "expected an object")
+            interpolation = get_enum(sampler, "interpolation", sptr, _INTERPOLATIONS, "LINEAR")
+            inp = get_index(sampler, "input", sptr, acc.count, "accessors", default=MISSING)
+            outp = get_index(sampler, "output", sptr, acc.count, "accessors", default=MISSING)
+            check_output(resolved, acc.info(outp), acc.info(inp)["count"], interpolation)
+        except PointerProblem as problem:
+            warn(f"{cptr}: {problem.message}; channel skipped", problem.code, cptr, repair=False)
+            continue
+        for key in taken:
+            seen[key] = c
+        path = resolved.path if resolved.node >= 0 else "pointer"
+        key = (s, path if resolved.node >= 0 else resolved.kind, resolved.n_comp)
+        entry = decoded.get(key)
+        if entry is None:
+            info = acc.info(outp)  # its format passed check_output
+            formats = (info["type"], {(info["componentType"], info["normalized"])})
+            entry = decoded[key] = _read_sampler(sampler, sptr, acc, path, resolved.n_comp, times_of, warn, formats)
+            if path == "rotation":
+                rotations.append(entry)
+        out.append((resolved.node, path, entry, cptr, resolved))
+    return out

@@ -68,6 +68,9 @@ def summarize(asset) -> dict:
             "end": max((t.end for t in tracks), default=0.0),
             "channels": dict(sorted(channels.items())),
             "n_channels": len(tracks),
+            "pointers": [{"channel": t.pointer, "pointer": t.target, "type": t.kind,
+                          "interpolation": t.interpolation, "keys": int(t.times.shape[0])}
+                         for t in tracks if hasattr(t, "target")],  # KHR_animation_pointer channels
         })
     return {
         "path": asset.path,
@@ -148,6 +151,8 @@ def format_summary(info: dict, max_tree_lines: int = 200) -> str:
     for a in info["animations"]:
         chans = ", ".join(f"{k} x{v}" for k, v in a["channels"].items())
         lines.append(f"  {a['name']}: {a['start']:g} .. {a['end']:g} s, {a['n_channels']} channel(s): {chans}")
+        lines.extend(f"    pointer {p['pointer']} ({p['type']}, {p['interpolation']}, {p['keys']} keys)"
+                     for p in a["pointers"])
     lines.append(f"extensions used: {', '.join(info['extensions_used']) or '-'}")
     lines.append(f"extensions ignored: {', '.join(info['extensions_ignored']) or '-'}")
     lines.append(f"warnings: {len(info['warnings'])}")

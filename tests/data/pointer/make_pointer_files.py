@@ -1,12 +1,13 @@
 """Generator of the KHR_animation_pointer test files in this folder.
 
 ``python tests/data/pointer/make_pointer_files.py [OUTDIR]`` writes them (default: this folder);
-the output is deterministic (plain JSON, buffers embedded as base64 ``data:`` URIs, one GLB),
-and ``tests/anim/test_pointer.py`` checks the committed files equal a fresh run.
+the output is deterministic (plain JSON, buffers embedded as base64 ``data:`` URIs), and
+``tests/anim/test_pointer.py`` checks the committed files equal a fresh run.  ``Doc.glb()``
+gives the binary form (the tests write ``color_step`` as GLB to a temporary folder).
 
 Files (cube = unit cube at the origin, camera 0 at z = 3 looking down -Z, 40° yfov):
 
-* ``color_step.gltf`` / ``color_step.glb``: an unlit cube whose baseColorFactor steps through
+* ``color_step.gltf``: an unlit cube whose baseColorFactor steps through
   four colours at t = 0, 1, 2, 3 (STEP), plus its emissive factor and alpha cutoff (LINEAR);
   every channel is a pointer, and the alpha cutoff key times end at 4 s (the clip's duration).
 * ``texture_transform.gltf``: a textured quad, baseColorTexture KHR_texture_transform offset
@@ -364,8 +365,8 @@ def invalid_pointers() -> Doc:
 
 def files() -> dict[str, bytes]:
     """Every test file: name -> bytes."""
-    out = {"color_step.gltf": color_step().gltf(), "color_step.glb": color_step().glb()}
-    for build in (texture_transform, camera_zoom, light_ramp, visibility, rotation_pointer, invalid_pointers):
+    out = {}
+    for build in (color_step, texture_transform, camera_zoom, light_ramp, visibility, rotation_pointer, invalid_pointers):
         out[f"{build.__name__}.gltf"] = build().gltf()
     return out
 
