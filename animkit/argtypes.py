@@ -1,7 +1,8 @@
 """Argument types shared by the ``animkit`` subcommands (argparse ``type=`` callables).
 
 A bad value raises ``argparse.ArgumentTypeError``, which argparse reports as a usage error
-(exit status 2) naming the option.
+(exit status 2) naming the option.  :func:`outside_clip` words the warning for times that a
+command was given outside the clip's range.
 """
 
 from __future__ import annotations
@@ -11,15 +12,22 @@ import re
 
 from PIL import ImageColor
 
-__all__ = ["size", "color", "camera"]
+__all__ = ["MAX_PIXELS", "size", "color", "camera", "outside_clip"]
+
+#: Most pixels of one frame (8192x8192).
+MAX_PIXELS = 1 << 26
 
 
 def size(text: str) -> tuple[int, int]:
-    """``"640x360"`` -> ``(640, 360)``: positive, at most 2**26 pixels."""
+    """``"640x360"`` -> ``(640, 360)``: positive, at most :data:`MAX_PIXELS` pixels."""
     m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
-    if not m or int(m[1]) <= 0 or int(m[2]) <= 0 or int(m[1]) * int(m[2]) > 1 << 26:
+    if not m or int(m[1]) <= 0 or int(m[2]) <= 0:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT like 640x360, got {text!r}")
-    return int(m[1]), int(m[2])
+    width, height = int(m[1]), int(m[2])
+    if width * height > MAX_PIXELS:
+        raise argparse.ArgumentTypeError(f"{width}x{height} is {width * height:,} pixels; a frame has at most "
+                                         f"{MAX_PIXELS:,} (8192x8192)")
+    return width, height
 
 
 def color(text: str) -> tuple[float, float, float, float]:
@@ -44,3 +52,12 @@ def camera(text: str):
     if text.isdigit():
         return int(text)
     raise argparse.ArgumentTypeError(f"expected a camera index or 'auto', got {text!r}")
+
+
+def outside_clip(start: float, end: float, clip_start: float, clip_end: float) -> str | None:
+    """A warning when ``[start, end]`` reaches outside the clip's range, else None."""
+    if start >= clip_start - 1e-9 and end <= clip_end + 1e-9:
+        return None
+    span = f"t = {start:g} s" if start == end else f"{start:g}-{end:g} s"
+    return (f"{span} is outside the clip's range {clip_start:g}-{clip_end:g} s; frames there hold "
+            "its first or last pose")

@@ -111,6 +111,41 @@ class Asset:
     def clips(self, value: list) -> None:
         self._clips = list(value)
 
+    def clip(self, name_or_index=None):
+        """One clip by name or index, as a command-line ``--animation`` value names it.
+
+        Parameters
+        ----------
+        name_or_index : str or int, optional
+            A clip name, an index, or a string of digits that is no clip's name (taken as an
+            index).  ``None`` is the first clip.
+
+        Returns
+        -------
+        Clip or None
+            ``None`` only for ``name_or_index=None`` on a file without animations.
+
+        Raises
+        ------
+        AnimkitError
+            Unknown name or index out of range; the message lists what there is.
+        """
+        clips = self.clips
+        if name_or_index is None:
+            return clips[0] if clips else None
+        key = name_or_index
+        if isinstance(key, str) and key.isdigit() and all(c.name != key for c in clips):
+            key = int(key)
+        if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+            if not 0 <= key < len(clips):
+                raise AnimkitError(f"animation {key} does not exist: the file has {len(clips)} animation(s)")
+            return clips[int(key)]
+        for clip in clips:
+            if clip.name == key:
+                return clip
+        names = ", ".join(repr(c.name) for c in clips) or "none"
+        raise AnimkitError(f"no animation named {key!r}; the file has: {names}")
+
     def __repr__(self) -> str:
         return (f"Asset({self.path!r}, {self.scene.n_nodes} nodes, {len(self.meshes)} meshes, "
                 f"{len(self.animations)} animations)")

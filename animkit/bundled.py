@@ -18,7 +18,7 @@ from pathlib import Path
 
 from .errors import AnimkitError
 
-__all__ = ["ClipInfo", "list_clips", "clip_path", "clips_dir", "resolve"]
+__all__ = ["ClipInfo", "list_clips", "clip_path", "clips_dir", "resolve", "open_asset", "display_name"]
 
 
 @dataclass(frozen=True)
@@ -165,3 +165,35 @@ def resolve(name) -> Path:
         return clip_path(str(name))
     known = ", ".join(info.name for info in list_clips())
     raise AnimkitError(f"{str(name)!r} is neither a file nor a bundled clip (bundled: {known})")
+
+
+def open_asset(name):
+    """Load what a command's FILE argument names: an existing path, else a bundled clip.
+
+    Parameters
+    ----------
+    name : str or path-like
+        See :func:`resolve`.
+
+    Returns
+    -------
+    (Path, Asset)
+        The resolved file and :func:`animkit.load`'s asset; pick a clip with ``asset.clip(...)``.
+        Repair warnings go the usual way (the ``animkit`` command collects them into one
+        summary line at the end) and are on ``asset.warnings``.
+    """
+    from .asset import load
+
+    path = resolve(name)
+    return path, load(path)
+
+
+def display_name(name) -> str:
+    """How reports name a FILE argument: a bundled clip by its name, a file by its file name.
+
+    Reports are shared and committed, so they hold no absolute path of the machine that wrote
+    them.
+    """
+    if not Path(name).exists() and any(info.name == str(name) for info in list_clips()):
+        return str(name)
+    return Path(name).name

@@ -458,12 +458,9 @@ def test_tk_keys_status_line_and_pixels(xvfb_display, monkeypatch):
     assert root is not None
     state = PlaybackState(4.0, fps=30)
     seen = {}
-
-    def render(state, size):
-        return Image.new("RGB", size, (200, 10, 30))
+    sent = []
 
     def press(*keys):
-        root.focus_force()  # no window manager under Xvfb gives the window focus
         for key in keys:
             root.event_generate(f"<KeyPress-{key}>", when="tail")
 
@@ -475,8 +472,22 @@ def test_tk_keys_status_line_and_pixels(xvfb_display, monkeypatch):
         seen["size"] = (root.tk.call("image", "width", photo), root.tk.call("image", "height", photo))
         press("Escape")
 
-    root.after(150, press, "space", "m", "M", "L")
-    root.after(500, look_then_quit)
+    def render(state, size):
+        # Driven by the frames, never by timers, so a busy machine only makes it slower: the
+        # keys go out once the window is mapped and has the focus (no window manager under
+        # Xvfb gives it one), and the window is looked at on the first frame drawn after all
+        # of them took effect (after_idle runs once this frame's status line is set).
+        if not sent:
+            if root.winfo_ismapped() and root.focus_get() is not None:
+                press("space", "m", "M", "L")
+                sent.append(True)
+            else:
+                root.focus_force()
+        elif state.paused and state.method == "matrix-slerp" and state.loop == "pingpong" and not seen:
+            seen["scheduled"] = True
+            root.after_idle(look_then_quit)
+        return Image.new("RGB", size, (200, 10, 30))
+
     # --frames only bounds the test should the keys never arrive.
     assert 1 < play_tk(root, render, state, size=(32, 24), frames=300) < 300
     assert state.quit and state.paused and state.method == "matrix-slerp" and state.loop == "pingpong"

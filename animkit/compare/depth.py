@@ -138,8 +138,9 @@ def run(args) -> int:
     out = args.output
     os.makedirs(out, exist_ok=True)
     # One plot per bit depth keeps each legend short enough to tell the curves apart.
-    for b in bits:
-        plots.line_plot(os.path.join(out, f"depth_precision_{b}.png"),
+    written = [os.path.join(out, f"depth_precision_{b}.png") for b in bits]
+    for b, plot in zip(bits, written):
+        plots.line_plot(plot,
                         [(k, result.depths, v) for k, v in result.curves.items() if result.specs[k]["bits"] == b],
                         title=f"{'float32' if b == 32 else f'{b}-bit'} depth buffers, near {args.near:g}, far {args.far:g}",
                         xlabel="eye depth (scene units)", ylabel="smallest resolvable distance (scene units)",
@@ -151,9 +152,10 @@ def run(args) -> int:
     writer = csv.writer(table, lineterminator="\n")
     writer.writerow(["eye_depth"] + labels)
     writer.writerows([repr(float(d))] + [repr(float(v)) for v in row] for d, row in zip(depths, values))
-    write_atomic(os.path.join(out, "depth_precision.md"), "\n".join(md) + "\n")
-    write_atomic(os.path.join(out, "depth_precision.csv"), table.getvalue())
-    write_atomic(os.path.join(out, "depth_precision.json"), json.dumps(result.to_dict(), indent=1))
+    for name, text in (("depth_precision.md", "\n".join(md) + "\n"), ("depth_precision.csv", table.getvalue()),
+                       ("depth_precision.json", json.dumps(result.to_dict(), indent=1))):
+        written.append(os.path.join(out, name))
+        write_atomic(written[-1], text)
     print("\n".join(md))
-    print(f"wrote {out}/depth_precision_<bits>.png, .md, .csv and .json")
+    print("wrote " + ", ".join(written))
     return 0

@@ -20,15 +20,14 @@ from __future__ import annotations
 
 import json
 import os
-import warnings
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 from PIL import Image
 
 from .. import argtypes
-from ..bundled import resolve
-from ..errors import AnimkitWarning
+from ..bundled import display_name, open_asset
 from . import plots
 from .report import write_atomic
 
@@ -174,9 +173,7 @@ def compare_raster(asset, t=None, size=(480, 270), camera=None, animation=None) 
     -------
     RasterComparison
     """
-    from ..render.frame import select_clip
-
-    clip = select_clip(asset, animation)
+    clip = asset.clip(animation)
     t = float(clip.start if clip is not None and t is None else (t or 0.0))
     out = RasterComparison(t)
     ref_name = VARIANTS[0][0]
@@ -206,13 +203,13 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Run ``animkit compare-raster``; writes images, heatmaps, compare_raster.json and .md."""
-    from ..asset import load
-
-    path = str(resolve(args.file))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", AnimkitWarning)
-        asset = load(path)
-        result = compare_raster(asset, args.time, args.size, animation=args.animation)
+    path, asset = open_asset(args.file)
+    clip = asset.clip(args.animation)
+    if clip is not None and args.time is not None:
+        warning = argtypes.outside_clip(args.time, args.time, clip.start, clip.end)
+        if warning:
+            print(f"animkit compare-raster: warning: {warning}", file=sys.stderr)
+    result = compare_raster(asset, args.time, args.size, animation=args.animation)
     name = os.path.splitext(os.path.basename(path))[0]
     out = args.output or os.path.join("renders", f"compare_raster_{name}")
     os.makedirs(out, exist_ok=True)
@@ -223,7 +220,7 @@ def run(args) -> int:
         plots.heatmap(os.path.join(out, f"uv_error_{variant}.png"), err,
                       title=f"{variant} vs perspective-correct, t = {result.time:g} s",
                       unit="uv error (texels)")
-    data = {"file": path, "time": result.time, "reference": VARIANTS[0][0],
+    data = {"file": display_name(args.file), "time": result.time, "reference": VARIANTS[0][0],
             "variants": [{"name": n, "interpolation": i, "depth_buffer": d} for n, i, d in VARIANTS],
             "metrics": result.metrics}
     write_atomic(os.path.join(out, "compare_raster.json"), json.dumps(data, indent=1))

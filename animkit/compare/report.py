@@ -28,14 +28,12 @@ import html
 import json
 import math
 import os
-import warnings
 
 import numpy as np
 
 from .. import argtypes
-from ..bundled import resolve
+from ..bundled import display_name, open_asset
 from ..conventions import ROTATION_METHODS
-from ..errors import AnimkitWarning
 from ..export.atomic import atomic_write_bytes
 from . import plots
 from .methods import rotation_methods
@@ -270,23 +268,17 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     """Run ``animkit compare`` from parsed arguments; returns the exit status."""
-    from ..asset import load
-    from ..render.frame import select_clip
-
-    path = str(resolve(args.file))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", AnimkitWarning)
-        asset = load(path)
-        clip = select_clip(asset, args.animation)
-        if clip is None:
-            raise ValueError(f"{path} has no animations to compare")
-        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-        name = os.path.splitext(os.path.basename(path))[0]
-        out_dir = args.output or os.path.join("renders", f"compare_{name}")
-        metrics = write_report(asset, clip, out_dir, methods=methods,
-                               nodes=_parse_nodes(args.nodes, asset.scene.names),
-                               samples_per_segment=args.samples_per_segment, frames=args.frames,
-                               size=args.size, source=path)
+    path, asset = open_asset(args.file)
+    clip = asset.clip(args.animation)
+    if clip is None:
+        raise ValueError(f"{display_name(args.file)} has no animations to compare")
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    name = path.stem
+    out_dir = args.output or os.path.join("renders", f"compare_{name}")
+    metrics = write_report(asset, clip, out_dir, methods=methods,
+                           nodes=_parse_nodes(args.nodes, asset.scene.names),
+                           samples_per_segment=args.samples_per_segment, frames=args.frames,
+                           size=args.size, source=display_name(args.file))
     n = len(metrics["rotation_methods"]["channels"])
     print(f"compared {len(methods)} methods on {n} rotation channel(s) of {clip.name!r}: "
           f"{os.path.join(out_dir, 'report.html')}")

@@ -2,8 +2,11 @@
 
 The frames are rendered (in parallel if asked), put back in index order, encoded in memory
 with Pillow and written with one atomic replace, so the final name never holds a partial file.
-MP4 goes through ffmpeg from the ``imageio-ffmpeg`` package (the ``video`` extra), writing to a
-temporary file beside the target that is renamed when ffmpeg has finished.
+Pillow's GIF, APNG and WebP writers hold every frame until the file is written, so the memory
+that needs (:func:`check_memory`) is checked before anything is rendered and an export that
+would not fit in half the RAM is refused with the size it needs.  MP4 is streamed: frames go to
+ffmpeg (from the ``imageio-ffmpeg`` package, the ``video`` extra) in index order as they are
+rendered, into a temporary file beside the target that is renamed when ffmpeg has finished.
 
 Frame durations follow :func:`~animkit.export.timeline.frame_durations_ms`: whole ticks of the
 container (centiseconds for GIF, milliseconds for APNG and WebP) whose total matches
@@ -23,6 +26,8 @@ import errno
 import io
 import os
 import subprocess
+import tempfile
+from contextlib import closing
 from pathlib import Path
 from typing import Sequence
 
@@ -33,10 +38,10 @@ from ..errors import ExportError
 from .atomic import atomic_path, atomic_write_bytes, ensure_folder, export_error
 from .parallel import render_frames
 from .progress import Progress
-from .result import ExportResult
+from .result import ExportInterrupted, ExportResult
 from .timeline import frame_durations_ms
 
-__all__ = ["ANIMATED_FORMATS", "export_animated"]
+__all__ = ["ANIMATED_FORMATS", "check_memory", "memory_limit", "export_animated"]
 
 #: Single-file formats this module writes.
 ANIMATED_FORMATS = ("gif", "apng", "webp", "mp4")
@@ -48,22 +53,86 @@ _PALETTE_FRAMES = 64
 _PALETTE_PIXELS = 1 << 20
 
 
-def _collect(source, times, *, workers, dask, progress) -> np.ndarray:
+# Bytes held per pixel of every frame until a file is encoded: the RGBA frames (4) plus
+# Pillow's copy of every frame, palette images for GIF (1) and RGBA images otherwise (4).
+_HELD_BYTES_PER_PIXEL = {"gif": 5, "apng": 8, "webp": 8}
+
+
+def memory_limit() -> int:
+    """Bytes an animated image may hold while it is encoded: half the physical memory.
+
+    8 GiB where the platform does not say (no ``os.sysconf``).
+    """
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    except (AttributeError, ValueError, OSError):
+        return 8 << 30
+
+
+def check_memory(n: int, size, format: str, limit: int | None = None) -> None:
+    """Refuse a GIF / APNG / WebP of ``n`` frames of ``size`` that would not fit in memory.
+
+    Parameters
+    ----------
+    n : int
+        Frames.
+    size : (int, int)
+        ``(width, height)`` of each frame.
+    format : {"gif", "apng", "webp", "mp4"}
+        MP4 is streamed and always fits.
+    limit : int, optional
+        Bytes; :func:`memory_limit` by default.
+
+    Raises
+    ------
+    ExportError
+        With the memory needed and the limit.
+    """
+    if format not in _HELD_BYTES_PER_PIXEL:
+        return
+    width, height = (int(v) for v in size)
+    need = n * width * height * _HELD_BYTES_PER_PIXEL[format]
+    limit = memory_limit() if limit is None else limit
+    if need > limit:
+        raise ExportError(
+            f"a {n}-frame {width}x{height} {format.upper()} needs about {need / 1e9:.3g} GB of memory "
+            f"(its frames are held until the file is encoded) but the limit here is {limit / 1e9:.3g} GB, "
+            "half the RAM: lower the size or the frame count, or export PNG frames or MP4 (both streamed)")
+
+
+def _in_order(source, times, *, workers, dask, progress):
+    """Yield ``(index, rgba)`` in index order, holding only frames that arrived early."""
     n = len(times)
-    frames: list[np.ndarray | None] = [None] * n
-    with Progress(n, enabled=progress) as bar:
-        for index, rgba in render_frames(source, times, range(n), kind="rgba", workers=workers, dask=dask):
-            frames[index] = rgba
+    early: dict[int, np.ndarray] = {}
+    shape = None
+    following = 0
+    with Progress(n, enabled=progress) as bar, \
+            closing(render_frames(source, times, range(n), kind="rgba", workers=workers, dask=dask)) as frames:
+        for index, rgba in frames:
+            if shape is None:
+                shape = rgba.shape
+            elif rgba.shape != shape:
+                raise ExportError(f"all frames of an animation must have one size, got {shape[1]}x{shape[0]} "
+                                  f"and {rgba.shape[1]}x{rgba.shape[0]}")
+            early[index] = rgba
             bar.update()
-    shapes = {f.shape for f in frames}
-    if len(shapes) != 1:
-        raise ExportError(f"all frames of an animation must have one size, got {sorted(shapes)}")
-    return np.stack(frames)
+            while following in early:
+                yield following, early.pop(following)
+                following += 1
 
 
-def _gif_palette(rgb: np.ndarray, opaque: np.ndarray, colors: int) -> list[int]:
+def _collect(source, times, fmt, *, workers, dask, progress) -> list[np.ndarray]:
+    frames = []
+    for index, rgba in _in_order(source, times, workers=workers, dask=dask, progress=progress):
+        if index == 0:  # a source without a size attribute: checked on its first frame
+            check_memory(len(times), rgba.shape[1::-1], fmt)
+        frames.append(rgba)
+    return frames
+
+
+def _gif_palette(rgb: list[np.ndarray], opaque: list[np.ndarray], colors: int) -> list[int]:
     step = max(1, len(rgb) // _PALETTE_FRAMES)
-    pixels = rgb[::step][opaque[::step]]
+    pixels = np.concatenate([f[o] for f, o in zip(rgb[::step], opaque[::step])])
     if len(pixels) == 0:
         pixels = np.zeros((1, 3), np.uint8)
     pixels = pixels[:: max(1, len(pixels) // _PALETTE_PIXELS)]
@@ -72,9 +141,10 @@ def _gif_palette(rgb: np.ndarray, opaque: np.ndarray, colors: int) -> list[int]:
     return palette[: 3 * colors]
 
 
-def _gif_frames(frames: np.ndarray) -> tuple[list[Image.Image], int | None]:
-    rgb, opaque = frames[..., :3], frames[..., 3] >= _GIF_ALPHA_CUTOFF
-    transparent = not bool(opaque.all())
+def _gif_frames(frames: list[np.ndarray]) -> tuple[list[Image.Image], int | None]:
+    rgb = [f[..., :3] for f in frames]
+    opaque = [f[..., 3] >= _GIF_ALPHA_CUTOFF for f in frames]
+    transparent = not all(bool(o.all()) for o in opaque)
     palette = _gif_palette(rgb, opaque, 255 if transparent else 256)
     used = len(palette) // 3
     # Pad with copies of colour 0 so that a pixel mapped to a padding slot keeps a real colour;
@@ -104,37 +174,38 @@ def _save_all(images, fmt: str, durations, **options) -> bytes:
     return buf.getvalue()
 
 
-def _rgba_images(frames: np.ndarray) -> list:
+def _rgba_images(frames: list[np.ndarray]) -> list:
     return [Image.fromarray(f, "RGBA") for f in frames]
 
 
-def _encode_gif(frames: np.ndarray, fps: float) -> bytes:
+def _encode_gif(frames: list[np.ndarray], fps: float) -> bytes:
     images, transparency = _gif_frames(frames)
     extra = {} if transparency is None else {"transparency": transparency}
     return _save_all(images, "GIF", frame_durations_ms(len(images), fps, tick_ms=10),
                      optimize=True, disposal=2, **extra)
 
 
-def _encode_apng(frames: np.ndarray, fps: float) -> bytes:
+def _encode_apng(frames: list[np.ndarray], fps: float) -> bytes:
     # APNG_DISPOSE_OP_NONE with APNG_BLEND_OP_SOURCE: each frame replaces the region, alpha too.
     return _save_all(_rgba_images(frames), "PNG", frame_durations_ms(len(frames), fps), disposal=0, blend=0)
 
 
-def _encode_webp(frames: np.ndarray, fps: float) -> bytes:
+def _encode_webp(frames: list[np.ndarray], fps: float) -> bytes:
     return _save_all(_rgba_images(frames), "WEBP", frame_durations_ms(len(frames), fps), lossless=True)
 
 
 _ENCODERS = {"gif": _encode_gif, "apng": _encode_apng, "webp": _encode_webp}
 
 
-def _video_rgb(frames: np.ndarray) -> np.ndarray:
+def _video_rgb(frame: np.ndarray) -> np.ndarray:
+    """One RGBA frame as the rgb24 bytes of a video frame, ``(h + h % 2, w + w % 2, 3)``."""
     # Video has no alpha: composite over black, as a player would show a transparent pixel.
-    alpha = frames[..., 3:4].astype(np.uint16)
-    rgb = ((frames[..., :3].astype(np.uint16) * alpha + 127) // 255).astype(np.uint8)
+    alpha = frame[..., 3:4].astype(np.uint16)
+    rgb = ((frame[..., :3].astype(np.uint16) * alpha + 127) // 255).astype(np.uint8)
     # yuv420p needs even sizes: repeat the last row/column rather than resample the image.
-    pad_h, pad_w = rgb.shape[1] % 2, rgb.shape[2] % 2
+    pad_h, pad_w = rgb.shape[0] % 2, rgb.shape[1] % 2
     if pad_h or pad_w:
-        rgb = np.pad(rgb, ((0, 0), (0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+        rgb = np.pad(rgb, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
     return np.ascontiguousarray(rgb)
 
 
@@ -146,24 +217,47 @@ def _imageio_ffmpeg():
     return imageio_ffmpeg
 
 
-def _write_mp4(imageio_ffmpeg, frames: np.ndarray, path: Path, fps: float) -> None:
+def _write_mp4(imageio_ffmpeg, frames, path: Path, fps: float) -> None:
+    """Stream ``(index, rgba)`` frames in index order through ffmpeg into ``path``."""
     # ffmpeg is run directly rather than through imageio_ffmpeg.write_frames, which ignores
     # ffmpeg's exit status: a full disk would otherwise leave a truncated video behind.
-    rgb = _video_rgb(frames)
-    height, width = rgb.shape[1:3]
-    with atomic_path(path, suffix=".mp4") as tmp:
-        command = [
-            imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-nostdin", "-loglevel", "error",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", repr(fps),
-            "-i", "-",
-            "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", str(tmp),
-        ]
-        done = subprocess.run(command, input=rgb.tobytes(), capture_output=True)
-        if done.returncode != 0:
-            report = done.stderr.decode("utf-8", "replace").strip()
+    with atomic_path(path, suffix=".mp4") as tmp, tempfile.TemporaryFile() as log:
+        ffmpeg = None
+        try:
+            for _, rgba in frames:
+                rgb = _video_rgb(rgba)
+                if ffmpeg is None:
+                    height, width = rgb.shape[:2]
+                    command = [
+                        imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-nostdin", "-loglevel", "error",
+                        "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", repr(fps),
+                        "-i", "-",
+                        "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", str(tmp),
+                    ]
+                    # stderr to a file: a pipe nobody reads while frames are written could fill up.
+                    ffmpeg = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log)
+                ffmpeg.stdin.write(rgb.tobytes())
+            ffmpeg.stdin.close()
+        except BrokenPipeError:
+            pass  # ffmpeg stopped reading: its exit status and log say why
+        except BaseException:
+            if ffmpeg is not None:
+                ffmpeg.kill()
+                ffmpeg.wait()
+            raise
+        finally:
+            if ffmpeg is not None and not ffmpeg.stdin.closed:
+                try:
+                    ffmpeg.stdin.close()
+                except BrokenPipeError:
+                    pass
+        returncode = ffmpeg.wait()
+        if returncode != 0:
+            log.seek(0)
+            report = log.read().decode("utf-8", "replace").strip()
             if "No space left on device" in report:
                 raise export_error(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)), path)
-            last = report.splitlines()[-1] if report else f"exit status {done.returncode}"
+            last = report.splitlines()[-1] if report else f"exit status {returncode}"
             raise ExportError(f"cannot write {path}: ffmpeg failed ({last})")
 
 
@@ -214,12 +308,17 @@ def export_animated(
     if path.is_dir():
         raise ExportError(f"cannot write {path}: it is a folder, not a file")
     ensure_folder(path.parent)
-    # A missing encoder or a too-high fps fails before anything is rendered.
+    # A missing encoder, a too-high fps or too little memory fails before anything is rendered.
     ffmpeg = _imageio_ffmpeg() if format == "mp4" else None
     frame_durations_ms(len(times), fps, tick_ms=10 if format == "gif" else 1)
-    frames = _collect(source, times, workers=workers, dask=dask, progress=progress)
-    if format == "mp4":
-        _write_mp4(ffmpeg, frames, path, fps)
-    else:
-        atomic_write_bytes(path, _ENCODERS[format](frames, fps))
+    if getattr(source, "size", None) is not None:
+        check_memory(len(times), source.size, format)
+    options = dict(workers=workers, dask=dask, progress=progress)
+    try:
+        if format == "mp4":
+            _write_mp4(ffmpeg, _in_order(source, times, **options), path, fps)
+        else:
+            atomic_write_bytes(path, _ENCODERS[format](_collect(source, times, format, **options), fps))
+    except KeyboardInterrupt:
+        raise ExportInterrupted(0, len(times), resumable=False) from None
     return ExportResult(paths=(path,), rendered=len(times), skipped=0, removed_stale=())

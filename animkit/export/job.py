@@ -15,6 +15,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from urllib.parse import unquote
 
+from ..argtypes import MAX_PIXELS
 from ..conventions import ROTATION_METHODS
 from ..errors import ExportError, RenderError
 
@@ -91,6 +92,9 @@ class FrameJob:
         size = tuple(self.size) if isinstance(self.size, (tuple, list)) else ()
         if len(size) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size):
             raise ExportError(f"size must be two positive whole numbers (width, height), got {self.size!r}")
+        if size[0] * size[1] > MAX_PIXELS:
+            raise ExportError(f"size {size[0]}x{size[1]} is {size[0] * size[1]:,} pixels; a frame has at most "
+                              f"{MAX_PIXELS:,} (8192x8192)")
         object.__setattr__(self, "size", size)
         if self.method not in ROTATION_METHODS:
             raise ExportError(f"method must be one of {ROTATION_METHODS}, got {self.method!r}")
@@ -138,6 +142,10 @@ class FrameJob:
         except OSError as err:
             raise ExportError(f"cannot read the glTF file {path}: {err.strerror}") from err
         return digest.hexdigest()
+
+    def warnings(self) -> list[str]:
+        """What the loader repaired in the file (``asset.warnings``), recorded in manifests."""
+        return list(_load_cached(self.source).warnings)
 
     def settings(self) -> dict:
         """The render settings, for the manifest (the path itself is not part of them)."""

@@ -8,21 +8,38 @@ the same bytes.
 
 Workers are started with the ``spawn`` method: forking a process that already runs threads
 (numba, tqdm, a Dask client) can deadlock, and spawn behaves the same on every platform.
+Spawned workers normally run the parent's ``__main__`` script again; they skip it when the
+frame source does not need it (a :class:`~animkit.export.FrameJob` never does), so an export
+called from a plain script needs no ``if __name__ == "__main__":`` guard.
+
+Workers ignore Ctrl-C (the terminal sends it to the whole process group): on an interrupt the
+parent terminates them at once instead of waiting for their chunks.  They also die with the
+parent: on Linux the kernel sends them SIGKILL when it exits (``PR_SET_PDEATHSIG``), elsewhere
+a watchdog thread polls the parent's pid, so a parent killed with SIGKILL leaves no workers.
 """
 
 from __future__ import annotations
 
+import ctypes
 import io
 import math
 import os
+import pickle
+import signal
+import sys
+import threading
+import time
+import types
+import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from multiprocessing import get_context
 from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
-from ..errors import ExportError
+from ..errors import AnimkitWarning, ExportError
 
 __all__ = ["KINDS", "check_workers", "render_chunk", "render_frames"]
 
@@ -33,6 +50,14 @@ KINDS = ("png", "rgba")
 # Enough chunks per worker to balance uneven frames, few enough to keep the overhead small.
 _CHUNKS_PER_WORKER = 4
 _MAX_CHUNK = 16
+# prctl option number from <linux/prctl.h>.
+_PR_SET_PDEATHSIG = 1
+# How often a worker without PR_SET_PDEATHSIG checks that its parent is alive (seconds).
+_PARENT_POLL = 0.5
+# Seconds a terminated worker gets to exit before the parent moves on.
+_STOP_WAIT = 0.5
+# Seconds to reach a Dask scheduler before giving up.
+DASK_CONNECT_TIMEOUT = 4.0
 
 
 def check_workers(workers) -> int:
@@ -127,18 +152,87 @@ def render_frames(
         yield from _render_pool(source, items, kind, workers)
 
 
-def _one_thread_per_worker():
+def _exit_with_parent(parent_pid: int) -> None:
+    """End this worker when the process that started it ends, even by SIGKILL."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+        if armed:
+            if os.getppid() != parent_pid:  # the parent died before the signal was armed
+                os._exit(1)
+            return
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(_PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="animkit-parent-watch", daemon=True).start()
+
+
+def _init_worker(parent_pid: int) -> None:
     # The pool already uses every core: numba's tile threads inside each worker would only
     # oversubscribe them.  Runs before the first task imports numba, which reads this once.
     os.environ["NUMBA_NUM_THREADS"] = "1"
+    # Ctrl-C reaches every process of the terminal's group; the parent stops the workers.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # The parent loaded the same file and reports its warnings once.
+    warnings.simplefilter("ignore", AnimkitWarning)
+    _exit_with_parent(parent_pid)
+
+
+@contextmanager
+def _main_script_not_rerun(source):
+    """While workers are spawned, hide ``__main__`` from them unless ``source`` refers to it.
+
+    Spawn makes each worker run the parent's main script (as ``__mp_main__``) so that objects
+    defined there can be unpickled; a script that calls :func:`export` at top level would then
+    export again in every worker.  Workers are started synchronously by ``submit``, so the
+    main module is swapped for an empty one only around the submits.
+    """
+    main = sys.modules.get("__main__")
+    try:
+        needs_main = b"__main__" in pickle.dumps(source)
+    except Exception:  # unpicklable: submit reports it
+        needs_main = True
+    if main is None or needs_main:
+        yield
+        return
+    sys.modules["__main__"] = types.ModuleType("__main__")
+    try:
+        yield
+    finally:
+        sys.modules["__main__"] = main
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's workers now, not after their running chunks.
+
+    ``ProcessPoolExecutor`` has no public way to do it before Python 3.14
+    (``terminate_workers``); ``_processes`` is its pid -> Process map.
+    """
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    deadline = time.monotonic() + _STOP_WAIT
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
+        if process.is_alive():
+            process.kill()
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _render_pool(source, items, kind, workers):
     chunks = _chunks(items, workers)
     pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=get_context("spawn"),
-                               initializer=_one_thread_per_worker)
+                               initializer=_init_worker, initargs=(os.getpid(),))
+    done = False
     try:
-        pending = {pool.submit(render_chunk, source, chunk, kind) for chunk in chunks}
+        with _main_script_not_rerun(source):
+            pending = {pool.submit(render_chunk, source, chunk, kind) for chunk in chunks}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in finished:
@@ -147,9 +241,13 @@ def _render_pool(source, items, kind, workers):
                 except BrokenProcessPool as err:
                     raise ExportError("a render worker process died before finishing its frames") from err
                 yield from results
+        done = True
     finally:
-        # On an error or KeyboardInterrupt drop the queued chunks instead of rendering them.
-        pool.shutdown(wait=True, cancel_futures=True)
+        if done:
+            pool.shutdown(wait=True)
+        else:
+            # An error, Ctrl-C or a closed generator: drop the queued chunks and the running ones.
+            _stop_workers(pool)
 
 
 def _render_dask(source, items, kind, address):
@@ -162,9 +260,10 @@ def _render_dask(source, items, kind, address):
         ) from None
     own = not isinstance(address, distributed.Client)
     try:
-        client = distributed.Client(address) if own else address
+        client = distributed.Client(address, timeout=DASK_CONNECT_TIMEOUT) if own else address
     except (OSError, TimeoutError) as err:
-        raise ExportError(f"cannot connect to the Dask scheduler at {address!r}: {err}") from err
+        raise ExportError(f"cannot connect to the Dask scheduler at {address!r} "
+                          f"(no answer within {DASK_CONNECT_TIMEOUT:g} s): {err}") from err
     try:
         slots = max(1, sum(client.nthreads().values()))
         futures = [

@@ -3,6 +3,10 @@
 On a terminal: a tqdm bar with frames done, frames per second and the ETA.  Elsewhere (a log
 file, CI): one quiet line every ``every`` frames, ``frames 30/61 (12.5 frames/s, ETA 2.5 s)``,
 so logs stay short and readable.
+
+The rate and the ETA are measured from the moment the first frame of the run finished: the
+wait for the first one (worker start-up, numba compiling the rasterizer on a first run) says
+nothing about the frames after it and made a 22 s job announce an ETA of 166 s.
 """
 
 from __future__ import annotations
@@ -51,7 +55,8 @@ class Progress:
         self._stream = sys.stderr if stream is None else stream
         self._desc = desc
         self._every = max(1, math.ceil(self.total / 10)) if every is None else max(1, int(every))
-        self._start = time.monotonic()
+        self._start = None  # when the first frame of this run finished; the rate counts from there
+        self._counted = self.done
         self._bar = None
         self._enabled = bool(enabled)
         if self._enabled and _isatty(self._stream):
@@ -70,20 +75,34 @@ class Progress:
         """Record ``n`` more finished frames."""
         before = self.done
         self.done += n
+        first = self._start is None
+        if first:
+            self._start = time.monotonic()
+            self._counted = self.done
         if not self._enabled:
             return
         if self._bar is not None:
-            self._bar.update(n)
+            if first:
+                # Restart tqdm's clock and rate estimate, then show the frames that are done.
+                self._bar.reset()
+                self._bar.initial = self._bar.n = self._bar.last_print_n = self.done
+                self._bar.refresh()
+            else:
+                self._bar.update(n)
         elif self.done // self._every > before // self._every or self.done == self.total:
             self._line()
 
     def _line(self) -> None:
         elapsed = time.monotonic() - self._start
-        fresh = self.done - self._initial
-        rate = fresh / elapsed if elapsed > 0 else 0.0
+        fresh = self.done - self._counted
         left = self.total - self.done
-        eta = f", ETA {left / rate:.1f} s" if rate > 0 and left > 0 else ""
-        self._stream.write(f"{self._desc} {self.done}/{self.total} ({rate:.1f} frames/s{eta})\n")
+        if fresh > 0 and elapsed > 0:
+            rate = fresh / elapsed
+            eta = f", ETA {left / rate:.1f} s" if left > 0 else ""
+            speed = f" ({rate:.1f} frames/s{eta})"
+        else:
+            speed = " (first frames done; measuring the rate)" if left > 0 else ""
+        self._stream.write(f"{self._desc} {self.done}/{self.total}{speed}\n")
         self._stream.flush()
 
     def close(self) -> None:

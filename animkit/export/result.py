@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["ExportResult"]
+__all__ = ["ExportResult", "ExportInterrupted"]
 
 
 @dataclass(frozen=True)
@@ -29,3 +29,28 @@ class ExportResult:
     rendered: int
     skipped: int
     removed_stale: tuple[Path, ...]
+
+
+class ExportInterrupted(KeyboardInterrupt):
+    """A KeyboardInterrupt (Ctrl-C, or SIGTERM in the ``animkit`` command) that stopped an export.
+
+    A subclass of KeyboardInterrupt, so code that handles Ctrl-C keeps working; ``str()`` is
+    the one line the command prints, saying what was kept.
+
+    Attributes
+    ----------
+    kept : int
+        Finished frames on disk (a PNG sequence), 0 for a single file (written whole at the end).
+    total : int
+        Frames of the whole export.
+    resumable : bool
+        Whether ``resume=True`` (``--resume``) continues from the kept frames.
+    """
+
+    def __init__(self, kept: int, total: int, resumable: bool):
+        self.kept, self.total, self.resumable = int(kept), int(total), bool(resumable)
+        if resumable:
+            text = f"interrupted: {self.kept} of {self.total} frames kept; run again with --resume"
+        else:
+            text = "interrupted: nothing written (the file is written whole at the end)"
+        super().__init__(text)

@@ -12,10 +12,18 @@ frame instead of rewriting the whole manifest each time; when the run ends the m
 rewritten with every frame and the journal removed.  A run killed with SIGKILL therefore loses
 at most the frames that were in flight.
 
-``resume=True`` keeps a frame when the manifest (or journal) lists it with the same source
-hash, the same settings, the same time, and a file whose sha256 still matches; every other
-frame is rendered again.  Frame files beyond the new frame count (an earlier, longer run) are
-removed and reported, with or without ``resume``.
+``resume=True`` keeps a frame when the manifest (or journal) lists it with the same time and
+a file whose sha256 still matches; every other frame is rendered again.  The earlier run must
+have had the same source hash, settings and fps: resuming with other settings would silently
+throw every frame away, so it is refused with the settings that differ (``resume=False``
+starts over).  A damaged journal (a torn last line, bad bytes) loses only its damaged lines:
+every kept frame is verified by its hash anyway.  Frame files beyond the new frame count (an
+earlier, longer run) are removed and reported, with or without ``resume``.
+
+One export at a time writes into a folder (:mod:`.lock`).  The manifest also records the
+warnings of the source (``source.warnings()``, e.g. a missing texture replaced by white).
+A KeyboardInterrupt stops the workers and raises
+:class:`~animkit.export.result.ExportInterrupted` saying how many frames were kept.
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ import hashlib
 import json
 import os
 import re
+from contextlib import closing
 from pathlib import Path
 from typing import Sequence
 
@@ -32,9 +41,10 @@ import numpy as np
 
 from ..errors import ExportError
 from .atomic import atomic_write_bytes, ensure_folder, export_error, remove_temp_files
+from .lock import folder_lock
 from .parallel import render_frames
 from .progress import Progress
-from .result import ExportResult
+from .result import ExportInterrupted, ExportResult
 
 __all__ = ["MANIFEST_NAME", "JOURNAL_NAME", "frame_name", "source_identity", "export_sequence"]
 
@@ -106,29 +116,44 @@ def _file_sha256(path: Path) -> str | None:
 def _read_state(folder: Path) -> tuple[dict | None, list[dict]]:
     """The manifest and the frame records of a previous run (manifest plus journal)."""
     try:
-        manifest = json.loads((folder / MANIFEST_NAME).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        manifest = json.loads((folder / MANIFEST_NAME).read_bytes())
+    except (OSError, ValueError):  # missing, or not UTF-8 JSON (UnicodeDecodeError is a ValueError)
         return None, []
     if not isinstance(manifest, dict) or manifest.get("format") != _FORMAT_TAG:
         return None, []
-    records = [r for r in manifest.get("frames", []) if isinstance(r, dict)]
+    frames = manifest.get("frames")
+    records = [r for r in frames if isinstance(r, dict)] if isinstance(frames, list) else []
     try:
-        lines = (folder / JOURNAL_NAME).read_text(encoding="utf-8").splitlines()
+        lines = (folder / JOURNAL_NAME).read_bytes().splitlines()
     except OSError:
         lines = []
     for line in lines:
         try:
             record = json.loads(line)
         except ValueError:
-            continue  # the line being written when the process was killed
+            continue  # the line being written when the process was killed, or damaged bytes
         if isinstance(record, dict):
             records.append(record)
     return manifest, records
 
 
-def _reusable(folder: Path, manifest, records, identity, times) -> dict[int, dict]:
-    if manifest is None or manifest.get("source") != identity:
-        return {}
+def _differences(manifest: dict, identity: dict, fps: float) -> list[str]:
+    """What the earlier run did differently, e.g. ``["method 'slerp' -> 'nlerp'"]``."""
+    old = manifest.get("source") if isinstance(manifest.get("source"), dict) else {}
+    found = []
+    if old.get("sha256") != identity["sha256"]:
+        found.append("the source file changed")
+    before = old.get("settings") if isinstance(old.get("settings"), dict) else {}
+    now = identity["settings"]
+    for key in sorted(set(before) | set(now), key=lambda k: (k not in now, k)):
+        if before.get(key) != now.get(key):
+            found.append(f"{key} {before.get(key)!r} -> {now.get(key)!r}")
+    if manifest.get("fps") != fps:
+        found.append(f"fps {manifest.get('fps')!r} -> {fps!r}")
+    return found
+
+
+def _reusable(folder: Path, records, times) -> dict[int, dict]:
     keep: dict[int, dict] = {}
     for record in records:
         try:
@@ -146,7 +171,12 @@ def _reusable(folder: Path, manifest, records, identity, times) -> dict[int, dic
     return keep
 
 
-def _manifest_bytes(identity, fps, times, frames: dict[int, dict], complete: bool) -> bytes:
+def _source_warnings(source) -> list[str]:
+    report = getattr(source, "warnings", None)
+    return [str(w) for w in report()] if callable(report) else []
+
+
+def _manifest_bytes(identity, fps, times, frames: dict[int, dict], complete: bool, warned: list) -> bytes:
     doc = {
         "format": _FORMAT_TAG,
         "version": _FORMAT_VERSION,
@@ -154,6 +184,7 @@ def _manifest_bytes(identity, fps, times, frames: dict[int, dict], complete: boo
         "fps": fps,
         "frame_count": len(times),
         "complete": complete,
+        "warnings": warned,
         "frames": [frames[i] for i in sorted(frames)],
     }
     return (json.dumps(doc, indent=1) + "\n").encode("utf-8")
@@ -234,11 +265,22 @@ def export_sequence(
         ``out`` is a file or under one, cannot be written, or the disk is full.
     """
     folder = ensure_folder(out)
+    with folder_lock(folder):
+        return _export_locked(source, folder, times, fps, workers, resume, dask, progress)
+
+
+def _export_locked(source, folder: Path, times, fps, workers, resume, dask, progress) -> ExportResult:
     identity = source_identity(source)
     n = len(times)
     remove_temp_files(folder)
     manifest, records = _read_state(folder) if resume else (None, [])
-    frames = _reusable(folder, manifest, records, identity, times)
+    if manifest is not None:
+        changed = _differences(manifest, identity, fps)
+        if changed:
+            raise ExportError(f"cannot resume into {folder}: the earlier run there had other settings "
+                              f"({'; '.join(changed)}); run without resume (--force) to start over")
+    frames = _reusable(folder, records, times)
+    warned = _source_warnings(source)
     stale = _remove_stale(folder, n)
     journal_path = folder / JOURNAL_NAME
     # The old journal goes before the new manifest is written, so that a journal never sits
@@ -247,22 +289,25 @@ def export_sequence(
         journal_path.unlink(missing_ok=True)
     except OSError as err:
         raise export_error(err, journal_path) from err
-    atomic_write_bytes(folder / MANIFEST_NAME, _manifest_bytes(identity, fps, times, frames, False))
+    atomic_write_bytes(folder / MANIFEST_NAME, _manifest_bytes(identity, fps, times, frames, False, warned))
     todo = [i for i in range(n) if i not in frames]
     skipped = n - len(todo)
     journal = _Journal(journal_path)
     try:
-        with Progress(n, initial=skipped, enabled=progress) as bar:
-            for index, png in render_frames(source, times, todo, kind="png", workers=workers, dask=dask):
+        with Progress(n, initial=skipped, enabled=progress) as bar, \
+                closing(render_frames(source, times, todo, kind="png", workers=workers, dask=dask)) as rendered:
+            for index, png in rendered:
                 name = frame_name(index)
                 atomic_write_bytes(folder / name, png)
                 record = {"index": index, "file": name, "t": float(times[index]), "sha256": _sha256(png)}
                 journal.append(record)
                 frames[index] = record
                 bar.update()
+    except KeyboardInterrupt:
+        raise ExportInterrupted(len(frames), n, resumable=True) from None
     finally:
         journal.close()
-    atomic_write_bytes(folder / MANIFEST_NAME, _manifest_bytes(identity, fps, times, frames, True))
+    atomic_write_bytes(folder / MANIFEST_NAME, _manifest_bytes(identity, fps, times, frames, True, warned))
     journal_path.unlink(missing_ok=True)
     return ExportResult(
         paths=tuple(folder / frame_name(i) for i in range(n)),

@@ -21,10 +21,15 @@ import numpy as np
 
 from ..errors import ExportError
 
-__all__ = ["FRAME_TOLERANCE", "check_fps", "frame_count", "frame_times", "frame_durations_ms"]
+__all__ = ["FRAME_TOLERANCE", "MAX_FRAMES", "check_fps", "check_frame_count", "frame_count", "frame_times",
+           "frame_durations_ms", "implied_fps"]
 
 #: Tolerance, in frames, when flooring ``duration * fps``.
 FRAME_TOLERANCE = 1e-6
+#: Most frames one export may have (about 9 hours at 30 fps); checked before anything is allocated.
+MAX_FRAMES = 1_000_000
+# Relative spread of the steps between frame times still counted as evenly spaced.
+_EVEN_SPACING = 1e-6
 
 
 def check_fps(fps) -> float:
@@ -67,7 +72,39 @@ def frame_count(duration: float, fps: float) -> int:
     fps = check_fps(fps)
     if duration < 0:
         raise ExportError(f"the end time must not be before the start time (duration {duration} s)")
-    return int(math.floor(duration * fps + FRAME_TOLERANCE)) + 1
+    frames = math.floor(duration * fps + FRAME_TOLERANCE) + 1
+    check_frame_count(frames, f"{duration:g} s at {fps:g} fps")
+    return int(frames)
+
+
+def check_frame_count(n, what: str = "the export") -> None:
+    """Raise ExportError when ``n`` frames exceed :data:`MAX_FRAMES` (``what`` names the cause)."""
+    if n > MAX_FRAMES:
+        raise ExportError(f"{what} is {n:,} frames; an export has at most {MAX_FRAMES:,} "
+                          "(lower the fps or shorten the time range)")
+
+
+def implied_fps(times: np.ndarray) -> float | None:
+    """The frame rate of evenly spaced increasing ``times``, or None (one frame, or uneven steps).
+
+    Parameters
+    ----------
+    times : ndarray, shape (n,)
+        Frame times in seconds.
+
+    Returns
+    -------
+    float or None
+        ``(n - 1) / (t[-1] - t[0])`` rounded to 9 significant digits (``frame_times(0, 6, 24)``
+        gives exactly 24.0), when every step is within a relative 1e-6 of the mean step.
+    """
+    if len(times) < 2:
+        return None
+    steps = np.diff(times)
+    mean = (times[-1] - times[0]) / (len(times) - 1)
+    if not mean > 0 or np.max(np.abs(steps - mean)) > _EVEN_SPACING * mean:
+        return None
+    return float(f"{1.0 / mean:.9g}")
 
 
 def frame_times(start: float, end: float, fps: float) -> np.ndarray:

@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import warnings
 from pathlib import Path
 
 from .. import argtypes
 from ..anim.player import LOOP_MODES
-from ..bundled import resolve
+from ..bundled import open_asset
 from ..conventions import ROTATION_METHODS
-from ..errors import AnimkitError, AnimkitWarning
+from ..errors import AnimkitError
 from .state import PlaybackState
 from .terminal import play_terminal
 from .window import open_tk, play_tk
@@ -90,16 +88,9 @@ def run(args) -> int:
         Unknown file or clip, an unreadable glTF, a bad ``--animation``, or ``--mode tk``
         without a display.
     """
-    from ..asset import load
-    from ..render.frame import select_clip
-
-    path = resolve(args.file)
-    with warnings.catch_warnings():
-        # Repairs are recorded on asset.warnings; they would scribble over the picture.
-        warnings.simplefilter("ignore", AnimkitWarning)
-        asset = load(path)
+    path, asset = open_asset(args.file)
     animation = args.animation
-    clip = select_clip(asset, animation)
+    clip = asset.clip(animation)
     state = PlaybackState(0.0 if clip is None else clip.duration, start=0.0 if clip is None else clip.start,
                           fps=args.fps, method=args.method, loop=args.loop)
     root = None if args.mode == "terminal" else open_tk()
@@ -115,17 +106,11 @@ def run(args) -> int:
     except KeyboardInterrupt:
         return 0  # Ctrl-C is a way to quit; the terminal was restored on the way out
     except BrokenPipeError:
-        # The reader of a pipe (``| head``) went away: stop quietly, and point stdout at
-        # /dev/null so the interpreter's final flush does not fail again.
-        _silence_stdout()
+        # The reader of a pipe (``| head``) went away: stop quietly.
+        from ..cli import silence_stdout
+
+        silence_stdout()
     return 0
-
-
-def _silence_stdout() -> None:
-    try:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    except (OSError, ValueError, AttributeError):
-        return  # stdout has no file descriptor (captured): nothing will flush to the pipe
 
 
 def main(argv=None) -> int:

@@ -118,7 +118,7 @@ def test_failed_encode_leaves_the_old_file(tmp_path):
     out = tmp_path / "a.gif"
     out.write_bytes(b"previous")
     with pytest.raises(ExportError, match="too fast"):
-        export(SRC, out, times=TIMES, fps=500, workers=1, progress=False)
+        export(SRC, out, times=frame_times(0.0, 11 / 500, 500), fps=500, workers=1, progress=False)
     assert out.read_bytes() == b"previous" and os.listdir(tmp_path) == ["a.gif"]
 
 

@@ -123,10 +123,16 @@ def test_resume_of_a_finished_export_renders_nothing(tmp_path):
     assert _contents(out) == before
 
 
-def test_resume_with_other_settings_renders_everything(tmp_path):
+def test_resume_with_other_settings_is_refused_and_starting_over_renders_everything(tmp_path):
     out = tmp_path / "out"
     export(MovingRect(), out, times=TIMES, fps=30, workers=1, progress=False)
-    result = export(MovingRect(size=(20, 16)), out, times=TIMES, fps=30, workers=1, resume=True, progress=False)
+    before = _contents(out)
+    with pytest.raises(ExportError, match=r"other settings \(the source file changed; size \[32, 24\] -> \[20, 16\]\)"):
+        export(MovingRect(size=(20, 16)), out, times=TIMES, fps=30, workers=1, resume=True, progress=False)
+    with pytest.raises(ExportError, match=r"fps 30.0 -> 15.0"):
+        export(MovingRect(), out, times=frame_times(0.0, 11 / 15, 15), fps=15, workers=1, resume=True, progress=False)
+    assert _contents(out) == before  # nothing thrown away
+    result = export(MovingRect(size=(20, 16)), out, times=TIMES, fps=30, workers=1, resume=False, progress=False)
     assert (result.rendered, result.skipped) == (12, 0)
     with Image.open(out / "frame_00000.png") as im:
         assert im.size == (20, 16)
