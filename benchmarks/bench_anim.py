@@ -1,7 +1,7 @@
 """Benchmark animation sampling and world matrices against scipy and trimesh in the same run.
 
     python benchmarks/bench_anim.py [--times 10000] [--nodes 10000] [--poses 1000]
-                                    [--chunk 50] [--trimesh-poses 1]
+                                    [--chunk 50] [--trimesh-poses 1] [--calls 1000] [--crowd 100]
 
 (a) Sampling: every channel of every clip of CesiumMan and Fox at ``--times`` evenly spaced
     times (``Clip.sample_many``): ns per channel-sample.  Then the rotation channels alone,
@@ -15,6 +15,14 @@
     matrix and then every node's transform is read with ``graph.get``.  trimesh is timed on
     ``--trimesh-poses`` poses and scaled to ``--poses`` (it is linear in the pose count), and
     its matrices are checked against animkit's.
+(c) One pose: ``clip.sample(t)`` + ``scene.world_matrices(pose)`` on CesiumMan, RiggedFigure and
+    Fox, median of ``--calls`` warm calls at distinct times, next to the batched NumPy samplers
+    for the same single time (``sample_many([t])``) and, when ``panda3d`` and ``panda3d-gltf``
+    are installed, Panda3D's ``Actor.pose`` + ``update(force=True)`` at as many distinct frames
+    (Panda bakes clips into frames at load).  Target: <= 50 us.
+(d) A crowd: ``--crowd`` CesiumMan instances at distinct times and speeds, one ``Crowd.tick``
+    (poses) + world matrices + joint matrices per frame on one core, median of 300 ticks, next
+    to the same work done one instance at a time.  Target: <= 2 ms per tick for 100.
 
 Best of three runs for the fast paths.  Timings depend on the machine and its load.
 """
@@ -32,12 +40,18 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 import animkit  # noqa: E402
+from animkit.anim.player import Crowd  # noqa: E402
 from animkit.anim.pose import Pose  # noqa: E402
+from animkit.anim.skinning import joint_matrices  # noqa: E402
 from animkit.scene.graph import Scene  # noqa: E402
 from animkit.spatial import mat4  # noqa: E402
 
 DATA = os.path.join(os.path.dirname(HERE), "tests", "data")
 MODELS = {"CesiumMan": "CesiumMan/glTF/CesiumMan.gltf", "Fox": "Fox/glTF/Fox.gltf"}
+POSE_MODELS = {"CesiumMan": MODELS["CesiumMan"], "RiggedFigure": "RiggedFigure/glTF/RiggedFigure.gltf",
+               "Fox": MODELS["Fox"]}
+SINGLE_POSE_TARGET_US = 50.0
+CROWD_TARGET_MS = 2.0
 
 
 def best_of(fn, repeat=3):
@@ -151,6 +165,85 @@ def bench_world(n_nodes: int, n_poses: int, chunk: int, trimesh_poses: int) -> N
     print(f"ratio trimesh / animkit: {t_trimesh / t_ours:.0f}x (target >= 50x); max |difference| {err:.1e}")
 
 
+def median_call(fn, args) -> float:
+    """Median seconds of ``fn(a)`` over ``args``, one timed call each, after one warm-up pass."""
+    for a in args:
+        fn(a)
+    spent = np.empty(len(args))
+    for k, a in enumerate(args):
+        t0 = time.perf_counter()
+        fn(a)
+        spent[k] = time.perf_counter() - t0
+    return float(np.median(spent))
+
+
+def panda_pose_seconds(path: str, calls: int):
+    """Median seconds of Panda3D's Actor.pose + update(force=True) at distinct frames, or None
+    (with the reason) when panda3d / panda3d-gltf are not installed."""
+    try:
+        from panda3d.core import NodePath, loadPrcFileData
+
+        loadPrcFileData("", "window-type none\naudio-library-name null\nnotify-level error\n")
+        import gltf
+        from direct.actor.Actor import Actor
+    except ImportError as exc:
+        return None, f"skipped: {exc.name} not installed (pip install panda3d panda3d-gltf)"
+    actor = Actor(NodePath(gltf.load_model(path)))
+    anim = actor.getAnimNames()[0]
+    frames = np.linspace(0, actor.getNumFrames(anim) - 1, calls)
+
+    def pose(frame):
+        actor.pose(anim, frame)
+        actor.update(force=True)
+
+    return median_call(pose, frames), f"{actor.getNumFrames(anim)} baked frames"
+
+
+def bench_single_pose(calls: int) -> None:
+    print(f"(c) one pose: clip.sample(t) + scene.world_matrices(pose), median of {calls:,} warm calls at distinct times")
+    header = f"{'model':<13} {'nodes':>5} {'tracks':>6} {'animkit us':>10} {'batched path us':>15} {'Panda3D us':>10}  verdict"
+    print(header)
+    print("-" * len(header))
+    for name, rel in POSE_MODELS.items():
+        path = os.path.join(DATA, rel)
+        asset = animkit.load(path)
+        scene, clip = asset.scene, asset.clips[0]
+        # distinct times, none on a key: a fraction of a frame off an even grid
+        times = np.linspace(clip.start, clip.end, calls) + 0.37 * clip.duration / calls
+        ours = median_call(lambda t: scene.world_matrices(clip.sample(t)), times)
+        batched = median_call(lambda t: scene.world_matrices(clip.sample_many(np.array([t]))), times)
+        panda, note = panda_pose_seconds(path, calls)
+        panda_text = f"{panda * 1e6:10.1f}" if panda is not None else f"{'-':>10}"
+        verdict = "met" if ours * 1e6 <= SINGLE_POSE_TARGET_US else "NOT met"
+        print(f"{name:<13} {scene.n_nodes:>5} {len(clip.tracks):>6} {ours * 1e6:>10.1f} {batched * 1e6:>15.1f} "
+              f"{panda_text}  {verdict} (<= {SINGLE_POSE_TARGET_US:.0f} us); Panda3D: {note}")
+    print()
+
+
+def bench_crowd(n: int) -> None:
+    asset = animkit.load(os.path.join(DATA, MODELS["CesiumMan"]))
+    scene, clip, skin = asset.scene, asset.clips[0], asset.skins[0]
+    rng = np.random.default_rng(5)
+    crowd = Crowd(clip, n, time=rng.uniform(0.0, clip.duration, n), speed=rng.uniform(0.5, 1.5, n))
+
+    def tick(_):
+        world = scene.world_matrices(crowd.tick(1 / 60))
+        return joint_matrices(world, skin)
+
+    def one_at_a_time(_):
+        for t in crowd.clip_times():
+            joint_matrices(scene.world_matrices(clip.sample(t)), skin)
+
+    ticks = range(300)
+    t_crowd = median_call(tick, ticks)
+    t_each = median_call(one_at_a_time, range(30))
+    print(f"(d) crowd: {n} CesiumMan instances at distinct times, pose + world + joint matrices per tick, one core")
+    verdict = "met" if t_crowd * 1e3 <= CROWD_TARGET_MS else "NOT met"
+    print(f"Crowd.tick + world_matrices + joint_matrices: {t_crowd * 1e3:.3f} ms/tick "
+          f"({t_crowd / n * 1e6:.2f} us per instance); one instance at a time: {t_each * 1e3:.3f} ms "
+          f"({t_each / t_crowd:.1f}x the crowd); target <= {CROWD_TARGET_MS:g} ms: {verdict}\n")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--times", type=int, default=10_000)
@@ -158,7 +251,11 @@ def main(argv=None) -> None:
     ap.add_argument("--poses", type=int, default=1_000)
     ap.add_argument("--chunk", type=int, default=50)
     ap.add_argument("--trimesh-poses", type=int, default=1)
+    ap.add_argument("--calls", type=int, default=1_000)
+    ap.add_argument("--crowd", type=int, default=100)
     args = ap.parse_args(argv)
+    bench_single_pose(args.calls)
+    bench_crowd(args.crowd)
     bench_sampling(args.times)
     bench_world(args.nodes, args.poses, args.chunk, args.trimesh_poses)
 
