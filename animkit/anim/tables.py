@@ -90,6 +90,36 @@ def _evaluate(kind, data, base, width, seg, u, step, value):
 
 
 @njit(cache=True)
+def _copy_rest(rest_t, rest_r, rest_s, rest_w, out_t, out_r, out_s, out_w):
+    """Stage 0: the rest pose into one output pose."""
+    for n in range(rest_t.shape[0]):
+        for c in range(3):
+            out_t[n, c] = rest_t[n, c]
+            out_s[n, c] = rest_s[n, c]
+        for c in range(4):
+            out_r[n, c] = rest_r[n, c]
+    for k in range(rest_w.shape[0]):
+        out_w[k] = rest_w[k]
+
+
+@njit(cache=True)
+def _store(path, row, width, value, out_t, out_r, out_s, out_w):
+    """Stage 3: a channel's value into its node's row (or its span of the morph weights)."""
+    if path == 0:
+        for c in range(3):
+            out_t[row, c] = value[c]
+    elif path == 1:
+        for c in range(4):
+            out_r[row, c] = value[c]
+    elif path == 2:
+        for c in range(3):
+            out_s[row, c] = value[c]
+    else:
+        for c in range(width):
+            out_w[row + c] = value[c]
+
+
+@njit(cache=True)
 def sample_kernel(t, times, groups, channels, data, rest_t, rest_r, rest_s, rest_w,
                   out_t, out_r, out_s, out_w):
     """Poses at times ``t``: the rest pose with every channel of the tables written over it.
@@ -118,28 +148,18 @@ def sample_kernel(t, times, groups, channels, data, rest_t, rest_r, rest_s, rest
     seg = np.empty(n_groups, np.int64)
     u = np.empty(n_groups)
     step = np.empty(n_groups, np.int64)
-    value = np.empty(max(4, channels[:, _WIDTH].max()) if channels.shape[0] else 4)
+    width = 4
+    for ch in range(channels.shape[0]):
+        width = max(width, channels[ch, _WIDTH])
+    value = np.empty(width)
     for i in range(t.shape[0]):
-        out_t[i] = rest_t
-        out_r[i] = rest_r
-        out_s[i] = rest_s
-        out_w[i] = rest_w
+        _copy_rest(rest_t, rest_r, rest_s, rest_w, out_t[i], out_r[i], out_s[i], out_w[i])
         _locate(times, groups, t[i], seg, u, step)
         for ch in range(channels.shape[0]):
-            path = channels[ch, _PATH]
             g = channels[ch, _GROUP]
             width = channels[ch, _WIDTH]
-            row = channels[ch, _ROW]
             _evaluate(channels[ch, _KIND], data, channels[ch, _DATA], width, seg[g], u[g], step[g], value)
-            # Stage 3: store.
-            if path == 0:
-                out_t[i, row, :] = value[:3]
-            elif path == 1:
-                out_r[i, row, :] = value[:4]
-            elif path == 2:
-                out_s[i, row, :] = value[:3]
-            else:
-                out_w[i, row:row + width] = value[:width]
+            _store(channels[ch, _PATH], channels[ch, _ROW], width, value, out_t[i], out_r[i], out_s[i], out_w[i])
 
 
 class ClipTables:

@@ -183,8 +183,9 @@ class Scene:
             return self._rest_world
         from .hierarchy import world_kernel  # compiled: numba only once matrices are wanted
 
-        if pose is None:
-            t, q, s, batch = self.translation, self.rotation, self.scale, ()
+        if pose is None:  # fresh copies: the kernel is compiled for writable arrays only
+            rest = self.rest_pose()
+            t, q, s, batch = rest.translation, rest.rotation, rest.scale, ()
         else:
             self._check_pose(pose)
             t, q, s, batch = pose.translation, pose.rotation, pose.scale, pose.batch_shape

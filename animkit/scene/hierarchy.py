@@ -52,6 +52,14 @@ def _mul(a, b, out):
 
 
 @njit(cache=True)
+def _copy(a, out):
+    """``out[:] = a`` for (4, 4) matrices."""
+    for r in range(4):
+        for c in range(4):
+            out[r, c] = a[r, c]
+
+
+@njit(cache=True)
 def world_kernel(translation, rotation, scale, parent, order, has_matrix, matrix, out):
     """World matrices of a batch of poses.
 
@@ -72,15 +80,18 @@ def world_kernel(translation, rotation, scale, parent, order, has_matrix, matrix
     local = np.empty((4, 4))
     for b in range(translation.shape[0]):
         world = out[b]
-        for i in order:
+        for k in range(order.shape[0]):
+            i = order[k]
+            p = parent[i]
             if has_matrix[i]:
-                local[:, :] = matrix[i]
+                if p < 0:
+                    _copy(matrix[i], world[i])
+                else:
+                    _mul(world[p], matrix[i], world[i])
+            elif p < 0:
+                _local(translation[b, i], rotation[b, i], scale[b, i], world[i])
             else:
                 _local(translation[b, i], rotation[b, i], scale[b, i], local)
-            p = parent[i]
-            if p < 0:
-                world[i] = local
-            else:
                 _mul(world[p], local, world[i])
 
 
