@@ -153,13 +153,14 @@ def sample_kernel(t, times, groups, channels, data, rest_t, rest_r, rest_s, rest
         width = max(width, channels[ch, _WIDTH])
     value = np.empty(width)
     for i in range(t.shape[0]):
-        _copy_rest(rest_t, rest_r, rest_s, rest_w, out_t[i], out_r[i], out_s[i], out_w[i])
+        pose_t, pose_r, pose_s, pose_w = out_t[i], out_r[i], out_s[i], out_w[i]
+        _copy_rest(rest_t, rest_r, rest_s, rest_w, pose_t, pose_r, pose_s, pose_w)
         _locate(times, groups, t[i], seg, u, step)
         for ch in range(channels.shape[0]):
             g = channels[ch, _GROUP]
             width = channels[ch, _WIDTH]
             _evaluate(channels[ch, _KIND], data, channels[ch, _DATA], width, seg[g], u[g], step[g], value)
-            _store(channels[ch, _PATH], channels[ch, _ROW], width, value, out_t[i], out_r[i], out_s[i], out_w[i])
+            _store(channels[ch, _PATH], channels[ch, _ROW], width, value, pose_t, pose_r, pose_s, pose_w)
 
 
 class ClipTables:
