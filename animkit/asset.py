@@ -31,7 +31,13 @@ __all__ = ["Asset", "load", "SUPPORTED_EXTENSIONS"]
 
 #: Extensions animkit implements; any other listed in ``extensionsRequired`` fails the load.
 SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit",
-                                  "KHR_lights_punctual", "EXT_mesh_gpu_instancing"})
+                                  "KHR_lights_punctual", "EXT_mesh_gpu_instancing", "KHR_draco_mesh_compression",
+                                  "EXT_meshopt_compression", "EXT_texture_webp", "KHR_materials_emissive_strength"})
+
+#: Ignored extensions that change nothing animkit shows (metadata, or alternatives to data the
+#: file also has in core form); any other ignored extension gets an EXTENSION_NOT_IMPLEMENTED warning.
+NO_VISIBLE_EFFECT = frozenset({"KHR_xmp_json_ld", "KHR_materials_variants", "MSFT_lod", "KHR_texture_basisu",
+                               "EXT_texture_avif", "MSFT_texture_dds", "KHR_meshopt_compression"})
 
 
 class Asset:
@@ -199,14 +205,18 @@ def _check_skinned_joints(scene: Scene, meshes: list[Mesh], skins: list[Skin]) -
 
 def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     budget = Budget(max_bytes)
-    container = read_container(path, budget)
+    container = read_container(path, budget, warn)
     doc = container.document
     used, ignored = _check_asset_and_extensions(doc)
-    acc = Accessors(container, budget)
+    for name in ignored:
+        if name not in NO_VISIBLE_EFFECT:
+            warn(f"extension {name} is not implemented: what it changes in geometry or appearance is not shown",
+                 "EXTENSION_NOT_IMPLEMENTED", f"/extensionsUsed/{used.index(name)}", repair=False)
+    acc = Accessors(container, budget, warn)
     images = read_images(doc, acc, container, budget, warn)  # base_dir resolved only if needed
-    textures = read_textures(doc, images)
+    textures = read_textures(doc, images, warn)
     materials = read_materials(doc, len(textures))
-    meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used)
+    meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used, warn)
     cameras = read_cameras(doc)
     n_skins = len(get_list(doc, "skins", ""))
     lights = read_lights(doc)
@@ -224,6 +234,9 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
                   cameras, skins, used, ignored)
     asset.lights = lights
     asset.instances = read_instances(doc, acc, scene.mesh) if "EXT_mesh_gpu_instancing" in used else {}
+    for error, fallback in acc.missing.values():  # absent data that nothing read (reading it raised)
+        if not fallback:
+            warn(f"{error.message}; nothing reads it", error.code, error.pointer)
     asset.source = container  # the document and bytes as loaded: what io.writer keeps unedited
     return asset
 

@@ -22,10 +22,11 @@ import math
 import numpy as np
 
 from ..errors import GltfError
+from . import meshopt
 from .container import BUFFER_MIME_TYPES, Budget, Container, read_uri
 from .schema import MISSING, child, get_bool, get_enum, get_index, get_int, get_list, get_obj, get_str
 
-__all__ = ["COMPONENT_DTYPES", "TYPE_SHAPES", "NORMALIZED_DIVISORS", "Accessors"]
+__all__ = ["COMPONENT_DTYPES", "TYPE_SHAPES", "NORMALIZED_DIVISORS", "Accessors", "MissingData"]
 
 #: glTF componentType -> little-endian NumPy dtype.
 COMPONENT_DTYPES = {
@@ -64,11 +65,14 @@ class Accessors:
     ----------
     container : Container
     budget : Budget
+    warn : callable, optional
+        ``warn(message, code, pointer)`` for repaired buffer URIs (a data: URI without ``;base64``).
     """
 
-    def __init__(self, container: Container, budget: Budget):
+    def __init__(self, container: Container, budget: Budget, warn=None):
         doc = container.document
         self._budget = budget
+        self._warn = warn
         self._doc_accessors = get_list(doc, "accessors", "")
         self._buffers = self._read_buffers(container, budget)
         self._view_buffer: list[int] = []  # buffer index of each view
@@ -82,22 +86,32 @@ class Accessors:
         """Number of accessors in the document."""
         return len(self._doc_accessors)
 
-    @staticmethod
-    def _read_buffers(container: Container, budget: Budget) -> list[bytes]:
+    def _read_buffers(self, container: Container, budget: Budget) -> list:
         buffers = []
+        self.missing = {}  # buffer index -> (GltfError raised when read, whether it is a meshopt fallback)
         for i, buf in enumerate(get_list(container.document, "buffers", "")):
             ptr = f"/buffers/{i}"
             if not isinstance(buf, dict):
                 raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
             length = get_int(buf, "byteLength", ptr, minimum=1)
             uri = get_str(buf, "uri", ptr, None)
-            if uri is None:
-                if i != 0 or container.glb_bin is None:
-                    raise GltfError("BUFFER_MISSING_GLB_DATA", ptr,
-                                    "a buffer without uri must be buffer 0 of a GLB with a BIN chunk")
-                data = container.glb_bin
-            else:
-                data, _ = read_uri(uri, container.base_dir, child(ptr, "uri"), BUFFER_MIME_TYPES, budget)
+            try:
+                if uri is None:
+                    if i != 0 or container.glb_bin is None:
+                        raise GltfError("BUFFER_MISSING_GLB_DATA", ptr,
+                                        "a buffer without uri must be buffer 0 of a GLB with a BIN chunk")
+                    data = container.glb_bin
+                else:
+                    data, _ = read_uri(uri, container.base_dir, child(ptr, "uri"), BUFFER_MIME_TYPES, budget,
+                                       self._warn)
+            except GltfError as exc:
+                if exc.code not in ("BUFFER_MISSING_GLB_DATA", "FILE_NOT_FOUND"):
+                    raise
+                # Missing data is an error only when something reads it (validators accept a
+                # buffer nothing uses; EXT_meshopt_compression's fallback buffers have none).
+                self.missing[i] = (exc, meshopt.is_fallback(buf, ptr))
+                buffers.append(MissingData(length, exc))
+                continue
             if len(data) < length:
                 raise GltfError("BUFFER_BYTE_LENGTH_MISMATCH", child(ptr, "byteLength"),
                                 f"declared {length} bytes, the data has only {len(data)}")
@@ -109,7 +123,7 @@ class Accessors:
         buffers = self._buffers
         n_buffers = len(buffers)
         for i, view in enumerate(views):
-            if type(view) is dict:
+            if type(view) is dict and "extensions" not in view:
                 # the common case without the checking helpers' calls (the checked path below
                 # raises whatever error this one lets through)
                 b, offset, length = view.get("buffer"), view.get("byteOffset", 0), view.get("byteLength")
@@ -134,13 +148,50 @@ class Accessors:
             if offset + length > size:
                 raise GltfError("BUFFER_VIEW_TOO_LONG", child(ptr, "byteLength"),
                                 f"view ends at byte {offset + length}, buffer {b} has {size} bytes")
-            out.append((self._buffers[b][offset:offset + length], stride, offset))
-            self._view_buffer.append(b)
+            ext = get_obj(get_obj(view, "extensions", ptr, {}), meshopt.EXTENSION, child(ptr, "extensions"), None)
+            if ext is not None:  # the decoded bytes replace the view's (fallback) data
+                data = meshopt.decode_view(ext, child(child(ptr, "extensions"), meshopt.EXTENSION), self._buffers,
+                                           length, stride, self._budget)
+                out.append((memoryview(data), stride, 0))
+                self._view_buffer.append(-1)  # not in a buffer (prefetch reads buffers)
+            else:
+                out.append((self._buffers[b][offset:offset + length], stride, offset))
+                self._view_buffer.append(b)
         return out
 
     def view_bytes(self, index: int) -> bytes:
-        """The bytes of buffer view ``index`` (for images stored in a buffer view)."""
-        return bytes(self._views[index][0])
+        """The bytes of buffer view ``index`` (for images and compressed streams stored in a view)."""
+        data = self._views[index][0]
+        if type(data) is MissingData:
+            raise data.error
+        return bytes(data)
+
+    def charge(self, nbytes: int, pointer: str, what: str) -> None:
+        """Charge ``nbytes`` to the load's budget (:meth:`Budget.charge`), e.g. before a decoder allocates."""
+        self._budget.charge(nbytes, pointer, what)
+
+    def provide(self, index: int, raw: np.ndarray, pointer: str, code: str) -> None:
+        """Serve decompressed values for accessor ``index`` (KHR_draco_mesh_compression).
+
+        ``raw`` must be what the accessor's buffer view would hold: shape ``(count, n)`` of
+        the accessor's componentType.  It is checked, charged and converted like data read
+        from a buffer view (normalization, NaN/infinity), then :meth:`read` returns it.
+
+        Raises
+        ------
+        GltfError
+            ``code`` at ``pointer`` when the shape or dtype disagree with the accessor.
+        """
+        info = self.info(index)
+        rows, cols = TYPE_SHAPES[info["type"]]
+        dtype = COMPONENT_DTYPES[info["componentType"]]
+        if cols != 1 or raw.shape != (info["count"], rows) or raw.dtype != dtype:
+            raise GltfError(code, pointer, f"decoded data {raw.shape} {raw.dtype} does not match accessor {index} "
+                                           f"({info['count']} x {info['type']} {dtype})")
+        self._ready.pop(index, None)
+        self._budget.charge(raw.size * 8, pointer, "decoded accessor data")
+        out = _values(raw, info, f"/accessors/{index}")
+        self._cache[index] = out.reshape(info["count"]) if rows == 1 else out
 
     @property
     def n_views(self) -> int:
@@ -204,6 +255,8 @@ class Accessors:
         col_stride = rows * csize if cols == 1 else -(-rows * csize // 4) * 4
         element = cols * col_stride if cols > 1 else rows * csize
         data, stride, view_offset = self._views[view_index]
+        if type(data) is MissingData:
+            raise GltfError(data.error.code, data.error.pointer, f"{data.error.message} (read by {ptr})")
         if stride is None or not allow_stride:
             stride = element
         if stride < element:
@@ -293,6 +346,8 @@ class Accessors:
                     or offset < 0 or "sparse" in acc):
                 continue
             data, stride, view_offset = views[view]
+            if view_buffer[view] < 0 or type(data) is MissingData:  # decoded (meshopt) or absent data
+                continue
             count = info["count"]
             size = 4 * rows * count
             if (stride is not None and stride != 4 * rows) or (view_offset + offset) % 4 or offset + size > len(data):
@@ -356,7 +411,7 @@ class Accessors:
             stride = element
         nbytes = count * rows * 8
         budget = self._budget
-        if (stride < element or (view_offset + offset) % csize or stride % csize
+        if (type(data) is MissingData or stride < element or (view_offset + offset) % csize or stride % csize
                 or offset + stride * (count - 1) + element > len(data) or budget.used + nbytes > budget.max_bytes):
             return None
         budget.used += nbytes
@@ -366,18 +421,7 @@ class Accessors:
         else:
             raw = np.ndarray((count, rows), dtype=dtype, buffer=data, offset=offset, strides=(stride, csize))
             shape = (count,) if rows == 1 else None
-        if ctype == 5126:
-            out = raw.astype(np.float64)
-            if not math.isfinite(out.sum()):  # see _decode_general
-                bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
-                raise GltfError("ACCESSOR_INVALID_FLOAT", f"/accessors/{index}", f"element {bad} is NaN or infinite")
-        elif info["normalized"]:
-            out = raw.astype(np.float64)
-            out /= NORMALIZED_DIVISORS[ctype]
-            if ctype == 5120 or ctype == 5122:
-                np.maximum(out, -1.0, out=out)
-        else:
-            out = np.array(raw)
+        out = _values(raw, info, f"/accessors/{index}")
         if shape is not None:
             out = out.reshape(shape)
         out.flags.writeable = False
@@ -401,21 +445,7 @@ class Accessors:
             sparse = get_obj(acc, "sparse", ptr, None)
             raw = raw.copy()  # the strided view is read-only buffer memory
             self._apply_sparse(raw, sparse, child(ptr, "sparse"), count, ctype, atype)
-        if info["normalized"]:
-            out = raw.astype(np.float64)
-            out /= NORMALIZED_DIVISORS[ctype]
-            if ctype == 5120 or ctype == 5122:
-                np.maximum(out, -1.0, out=out)
-        elif ctype == 5126:
-            out = raw.astype(np.float64)
-            # float32 values cannot overflow a float64 sum, so the sum is finite exactly when
-            # every element is (one reduction instead of an isfinite array and its all(); not
-            # np.dot, whose BLAS may start threads for long arrays).
-            if not math.isfinite(out.sum()):
-                bad = int(np.flatnonzero(~np.isfinite(out.reshape(count, -1)).all(axis=1))[0])
-                raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
-        else:
-            out = np.array(raw)
+        out = _values(raw, info, ptr)
         if cols == 1:
             if rows == 1:
                 out = out.reshape(count)
@@ -443,3 +473,46 @@ class Accessors:
             raise GltfError("ACCESSOR_SPARSE_INDEX_OOB", iptr,
                             f"sparse index {int(indices[-1])} >= accessor count {count}")
         raw[indices] = values
+
+
+def _values(raw: np.ndarray, info: dict, ptr: str) -> np.ndarray:
+    """Raw accessor values as the decoded array: float64 for FLOAT (checked finite) and
+    normalized integers (the spec's formulas), a copy of the integers otherwise."""
+    ctype = info["componentType"]
+    if ctype == 5126:
+        out = raw.astype(np.float64)
+        # float32 values cannot overflow a float64 sum, so the sum is finite exactly when
+        # every element is (one reduction instead of an isfinite array and its all(); not
+        # np.dot, whose BLAS may start threads for long arrays).
+        if not math.isfinite(out.sum()):
+            bad = int(np.flatnonzero(~np.isfinite(out.reshape(out.shape[0], -1)).all(axis=1))[0])
+            raise GltfError("ACCESSOR_INVALID_FLOAT", ptr, f"element {bad} is NaN or infinite")
+    elif info["normalized"]:
+        out = raw.astype(np.float64)
+        out /= NORMALIZED_DIVISORS[ctype]
+        if ctype == 5120 or ctype == 5122:
+            np.maximum(out, -1.0, out=out)
+    else:
+        out = np.array(raw)
+    return out
+
+
+class MissingData:
+    """A buffer's absent data (no GLB chunk, a missing file): an error only when read.
+
+    ``len()`` is the declared ``byteLength`` and slicing gives the absent part, so buffer views
+    over it are checked like any other; reading one raises ``error``.
+    """
+
+    __slots__ = ("length", "error")
+
+    def __init__(self, length: int, error: GltfError):
+        self.length = length
+        self.error = error
+
+    def __len__(self) -> int:
+        return self.length
+
+    def __getitem__(self, part: slice) -> "MissingData":
+        start, stop, _ = part.indices(self.length)
+        return MissingData(max(stop - start, 0), self.error)

@@ -4,8 +4,11 @@ Nothing here trusts the input.  The JSON is parsed with :func:`json.loads` rejec
 ``NaN``/``Infinity`` literals Python would otherwise accept; a GLB is recognised by its magic
 (not its extension) and its header and chunk lengths are checked against the bytes present;
 external URIs must be relative, and after percent-decoding and following symlinks
-(:func:`os.path.realpath`) they must stay inside the asset's folder.  ``data:`` URIs are decoded
-with strict base64.  Every read is charged to a :class:`Budget` before it happens.
+(:func:`os.path.realpath`) they must stay inside the asset's folder, and name a regular file
+(a FIFO, a device or a directory is refused without ever blocking on it).  ``data:`` URIs are
+decoded with strict base64 (or percent-decoded, with a warning, when they do not say
+``;base64``).  Every read is charged to a :class:`Budget` before it happens.  Bytes after a
+GLB's declared length are ignored with a warning.
 """
 
 from __future__ import annotations
@@ -15,12 +18,13 @@ import binascii
 import json
 import os
 import re
+import stat
 import struct
 import urllib.parse
 
 from ..errors import GltfError
 
-__all__ = ["Budget", "Container", "read_container", "read_uri", "BUFFER_MIME_TYPES", "IMAGE_MIME_TYPES"]
+__all__ = ["Budget", "Container", "read_container", "read_file", "read_uri", "BUFFER_MIME_TYPES", "IMAGE_MIME_TYPES"]
 
 GLB_MAGIC = b"glTF"
 GLB_HEADER = struct.Struct("<4sII")
@@ -29,7 +33,7 @@ CHUNK_JSON = 0x4E4F534A
 CHUNK_BIN = 0x004E4942
 
 BUFFER_MIME_TYPES = frozenset({"application/octet-stream", "application/gltf-buffer"})
-IMAGE_MIME_TYPES = frozenset({"image/png", "image/jpeg"})
+IMAGE_MIME_TYPES = frozenset({"image/png", "image/jpeg", "image/webp"})  # WebP: EXT_texture_webp
 
 _DATA_URI = re.compile(r"data:([^,;]*)((?:;[^,;]*)*),(.*)", re.DOTALL)
 
@@ -114,13 +118,16 @@ def parse_json(data: bytes) -> dict:
     return document
 
 
-def _parse_glb(data: bytes) -> tuple[dict, memoryview | None]:
+def _parse_glb(data: bytes, warn=None) -> tuple[dict, memoryview | None]:
     if len(data) < GLB_HEADER.size:
         raise GltfError("GLB_UNEXPECTED_END_OF_HEADER", "", f"GLB header needs 12 bytes, found {len(data)}")
     _, version, length = GLB_HEADER.unpack_from(data, 0)
     if version != 2:
         raise GltfError("GLB_UNSUPPORTED_VERSION", "", f"expected GLB version 2, found {version}")
-    if length != len(data):
+    if length < len(data) and length >= GLB_HEADER.size and warn is not None:
+        # viewers read the declared length and ignore padding a writer left after it
+        warn(f"{len(data) - length} byte(s) after the GLB's declared length {length} ignored", "GLB_TRAILING_BYTES", "")
+    elif length != len(data):
         raise GltfError("GLB_LENGTH_MISMATCH", "", f"header says {length} bytes, file has {len(data)}")
     chunks = []
     offset = GLB_HEADER.size
@@ -142,7 +149,38 @@ def _parse_glb(data: bytes) -> tuple[dict, memoryview | None]:
     return parse_json(bytes(chunks[0][1])), binary
 
 
-def read_container(path: str, budget: Budget) -> Container:
+def read_file(path: str, budget: Budget, pointer: str, name: str) -> bytes:
+    """The bytes of a regular file, its size charged to ``budget`` first.
+
+    Opened without blocking (``O_NONBLOCK``) and checked with ``fstat`` before reading: a FIFO,
+    a device such as ``/dev/zero``, a socket or a directory is refused (``FILE_NOT_REGULAR``)
+    instead of read forever.
+
+    Raises
+    ------
+    GltfError
+        ``FILE_NOT_FOUND`` (at ``pointer``) when it cannot be opened or read, ``FILE_NOT_REGULAR``,
+        ``SIZE_LIMIT_EXCEEDED``.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise GltfError("FILE_NOT_FOUND", pointer, f"cannot read {name!r}: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise GltfError("FILE_NOT_REGULAR", pointer, f"{name!r} is not a regular file (a FIFO, device, socket or "
+                                                         "directory); refused")
+        budget.charge(info.st_size, pointer, f"file {name!r}")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            return fh.read(info.st_size)
+    except OSError as exc:
+        raise GltfError("FILE_NOT_FOUND", pointer, f"cannot read {name!r}: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+
+
+def read_container(path: str, budget: Budget, warn=None) -> Container:
     """Read a ``.gltf`` or ``.glb`` file (told apart by the GLB magic, not the extension).
 
     Parameters
@@ -150,21 +188,18 @@ def read_container(path: str, budget: Budget) -> Container:
     path : str or os.PathLike
     budget : Budget
         Charged with the file size before the file is read.
+    warn : callable, optional
+        ``warn(message, code, pointer)`` for repaired input (bytes after a GLB's declared
+        length); without it that is an error.
 
     Returns
     -------
     Container
     """
     path = os.fspath(path)
-    try:
-        size = os.path.getsize(path)
-        budget.charge(size, "", f"file {path!r}")
-        with open(path, "rb") as fh:
-            data = fh.read(size)
-    except OSError as exc:
-        raise GltfError("FILE_NOT_FOUND", "", f"cannot read {path!r}: {exc.strerror or exc}") from None
+    data = read_file(path, budget, "", path)
     if data[:4] == GLB_MAGIC:
-        document, binary = _parse_glb(data)
+        document, binary = _parse_glb(data, warn)
         return Container(document, binary, None, True, path=path)
     looks_binary = path.lower().endswith(".glb") or b"\x00" in data[:16]
     if looks_binary and data.lstrip(b" \t\r\n\xef\xbb\xbf")[:1] != b"{":
@@ -172,15 +207,20 @@ def read_container(path: str, budget: Budget) -> Container:
     return Container(parse_json(data), None, None, False, path=path)
 
 
-def _decode_data_uri(uri: str, pointer: str, mime_types: frozenset, budget: Budget) -> tuple[bytes, str]:
+def _decode_data_uri(uri: str, pointer: str, mime_types: frozenset, budget: Budget, warn=None) -> tuple[bytes, str]:
     match = _DATA_URI.fullmatch(uri)
     if match is None:
         raise GltfError("INVALID_URI", pointer, "expected a base64 data: URI")
     mime, params, payload = match.groups()
-    if not params.endswith(";base64"):
-        raise GltfError("INVALID_URI", pointer, "data: URIs must be base64-encoded (';base64,')")
     if mime not in mime_types:
         raise GltfError("INVALID_URI", pointer, f"expected a data: URI of type {sorted(mime_types)}, found {mime!r}")
+    if not params.endswith(";base64"):
+        if warn is None:
+            raise GltfError("INVALID_URI", pointer, "data: URIs must be base64-encoded (';base64,')")
+        # RFC 2397's default encoding: the payload is the bytes themselves, percent-encoded
+        warn("data: URI without ';base64' percent-decoded (RFC 2397)", "DATA_URI_NOT_BASE64", pointer)
+        budget.charge(len(payload), pointer, "data: URI")
+        return urllib.parse.unquote_to_bytes(payload), mime
     budget.charge(len(payload) * 3 // 4, pointer, "data: URI")
     try:
         return base64.b64decode(payload, validate=True), mime
@@ -205,25 +245,24 @@ def resolve_path(uri: str, base_dir: str, pointer: str) -> str:
     return target
 
 
-def read_uri(uri: str, base_dir: str, pointer: str, mime_types: frozenset, budget: Budget) -> tuple[bytes, str | None]:
+def read_uri(uri: str, base_dir: str, pointer: str, mime_types: frozenset, budget: Budget,
+             warn=None) -> tuple[bytes, str | None]:
     """Bytes behind a buffer or image URI, and the data: URI's MIME type (``None`` for files).
+
+    ``warn(message, code, pointer)`` is told of a data: URI without ``;base64`` (percent-decoded);
+    without it, such a URI is an error.
 
     Raises
     ------
     GltfError
         ``INVALID_URI`` for a bad or unsafe URI, ``FILE_NOT_FOUND`` when the file cannot be read,
-        ``SIZE_LIMIT_EXCEEDED`` when it does not fit the budget.
+        ``FILE_NOT_REGULAR`` for a FIFO, device or directory, ``SIZE_LIMIT_EXCEEDED`` when it
+        does not fit the budget.
     """
     if uri.startswith("data:"):
-        return _decode_data_uri(uri, pointer, mime_types, budget)
+        return _decode_data_uri(uri, pointer, mime_types, budget, warn)
     try:
         target = resolve_path(uri, base_dir, pointer)
     except UnicodeDecodeError:
         raise GltfError("INVALID_URI", pointer, f"URI {uri!r} has invalid percent-encoding") from None
-    try:
-        size = os.path.getsize(target)
-        budget.charge(size, pointer, f"file {uri!r}")
-        with open(target, "rb") as fh:
-            return fh.read(size), None
-    except OSError as exc:
-        raise GltfError("FILE_NOT_FOUND", pointer, f"cannot read {uri!r}: {exc.strerror or exc}") from None
+    return read_file(target, budget, pointer, uri), None

@@ -1,10 +1,12 @@
-"""glTF materials, textures, samplers and images (decoded by Pillow, PNG and JPEG only).
+"""glTF materials, textures, samplers and images (decoded by Pillow: PNG, JPEG, WebP).
 
 Images become ``(h, w, 4)`` uint8 RGBA arrays, top row first (as Pillow decodes them).  At load
-time the header is parsed and the pixel count checked against a limit and the byte budget, so
-a decompression bomb is an error (``IMAGE_TOO_LARGE``), not an allocation; the pixels are
-decoded on first access (see :class:`Images`).  A missing image file is a warning and a 1x1
-white image, not a failed load.
+time the header is read (:mod:`animkit.io.image_header`) and the pixel count checked against a
+limit and the decoding peak charged to the byte budget, so a decompression bomb is an error
+(``IMAGE_TOO_LARGE`` / ``SIZE_LIMIT_EXCEEDED``), not an allocation; the pixels are decoded on
+first access (see :class:`Images`).  A missing image file is a warning and a 1x1 white image,
+not a failed load (an error under ``load(strict=True)``).  EXT_texture_webp sources are used;
+KHR_texture_basisu textures use their PNG/JPEG fallback source.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from PIL import Image
 from ..errors import GltfError
 from .accessors import Accessors
 from .container import IMAGE_MIME_TYPES, Budget, read_uri
+from .image_header import image_header
 from .schema import (MISSING, child, get_bool, get_enum, get_index, get_int, get_list, get_number,
                      get_numbers, get_obj, get_str)
 
@@ -123,11 +126,12 @@ DEFAULT_MATERIAL = Material("default", np.ones(4), None, np.zeros(3), "OPAQUE", 
 class Images(Sequence):
     """The document's images, decoded on first access and then cached.
 
-    At load time every image's bytes are read and its header parsed by Pillow: the format
-    (PNG/JPEG only), the pixel limit and the byte budget are checked then.  The pixels are
-    decoded when an item is first read, so loading stays cheap for callers that never render
-    (``animkit info``, animation sampling).  Items are ``(h, w, 4)`` uint8 RGBA arrays, top row
-    first, read-only.
+    At load time every image's bytes are read and its header parsed (:mod:`animkit.io.image_header`,
+    no decoder involved): the format (PNG, JPEG, WebP), the pixel limit and the byte budget
+    (the decoding peak, charged before anything is decoded) are checked then.  The pixels are
+    decoded by Pillow when an item is first read, so loading stays cheap for callers that never
+    render (``animkit info``, animation sampling).  Items are ``(h, w, 4)`` uint8 RGBA arrays,
+    top row first, read-only.
 
     Raises
     ------
@@ -137,7 +141,7 @@ class Images(Sequence):
     """
 
     def __init__(self, sources: list):
-        self._sources = sources  # (bytes or None for a missing image, pointer)
+        self._sources = sources  # (bytes or None for a missing / undecodable image, pointer)
         self._decoded: list = [None] * len(sources)
 
     def __len__(self) -> int:
@@ -166,7 +170,8 @@ class Texture:
     mag_filter, min_filter : int or None
         glTF filter enums (9728 NEAREST, 9729 LINEAR, 9984..9987 mipmapped); None when unset.
     source : int
-        Index into ``asset.images`` (-1 for none).
+        Index into ``asset.images`` (-1 for none): the EXT_texture_webp source when the texture
+        has one, else ``source`` (for KHR_texture_basisu, the PNG/JPEG fallback).
     name : str
     """
 
@@ -183,47 +188,56 @@ class Texture:
         return self.images[self.source] if self.source >= 0 else _white()
 
 
+#: Bytes per pixel charged before decoding an image: the peak of :func:`_decode_pixels` is 12
+#: (measured with resource.getrusage for RGB, RGBA and grey PNGs: Pillow's 4-byte pixels, the
+#: RGBA conversion, and the chunks ``tobytes`` joins for the array), plus the decoder's buffers.
+DECODE_BYTES_PER_PIXEL = 16
+#: MIME types of images that cannot be decoded here (KHR_texture_basisu's KTX2).
+UNDECODABLE_MIME_TYPES = frozenset({"image/ktx2"})
+
+
 def _white() -> np.ndarray:
     img = np.full((1, 1, 4), 255, dtype=np.uint8)
     img.flags.writeable = False
     return img
 
 
-def _open(data: bytes, pointer: str):
-    with warnings.catch_warnings():
-        # Our own pixel limit (checked by the caller) replaces Pillow's bomb warning and error.
-        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-        try:
-            return Image.open(io.BytesIO(data), formats=["PNG", "JPEG"])
-        except Image.DecompressionBombError as exc:
-            raise GltfError("IMAGE_TOO_LARGE", pointer, str(exc)) from None
-        except Exception as exc:
-            raise GltfError("IMAGE_DATA_INVALID", pointer, f"expected PNG or JPEG data: {exc}") from None
-
-
 def check_image(data: bytes, pointer: str, budget: Budget) -> tuple[int, int]:
-    """Parse an image header; return ``(width, height)`` once format, pixel limit and budget pass.
+    """Read an image header; return ``(width, height)`` once format, pixel limit and budget pass.
+
+    The size comes from the header itself (:func:`~animkit.io.image_header.image_header`), so
+    the decoding peak (:data:`DECODE_BYTES_PER_PIXEL` per pixel) is charged to the budget
+    before any decoder sees the data.
 
     Raises
     ------
     GltfError
-        ``IMAGE_DATA_INVALID`` for data that is not PNG or JPEG, ``IMAGE_TOO_LARGE`` when the
-        header's size exceeds :data:`MAX_IMAGE_PIXELS`, ``SIZE_LIMIT_EXCEEDED`` past the budget.
+        ``IMAGE_DATA_INVALID`` for data that is not PNG, JPEG or WebP, ``IMAGE_TOO_LARGE`` when
+        the header's size exceeds :data:`MAX_IMAGE_PIXELS`, ``SIZE_LIMIT_EXCEEDED`` past the budget.
     """
-    w, h = _open(data, pointer).size
-    if w * h > MAX_IMAGE_PIXELS:
-        raise GltfError("IMAGE_TOO_LARGE", pointer, f"{w}x{h} pixels exceeds the limit of {MAX_IMAGE_PIXELS}")
-    budget.charge(w * h * 8, pointer, f"{w}x{h} image")  # the decoded image and its RGBA conversion
+    header = image_header(data)
+    if header is None:
+        raise GltfError("IMAGE_DATA_INVALID", pointer, f"expected PNG, JPEG or WebP data, found {bytes(data[:12])!r}")
+    _, w, h = header
+    if w < 1 or h < 1 or w * h > MAX_IMAGE_PIXELS:
+        raise GltfError("IMAGE_TOO_LARGE" if w * h else "IMAGE_DATA_INVALID", pointer,
+                        f"{w}x{h} pixels (from the header) is outside 1..{MAX_IMAGE_PIXELS} pixels")
+    budget.charge(w * h * DECODE_BYTES_PER_PIXEL, pointer, f"decoding a {w}x{h} image")
     return w, h
 
 
 def _decode_pixels(data: bytes, pointer: str) -> np.ndarray:
     """``(h, w, 4)`` uint8 RGBA pixels of data that :func:`check_image` accepted."""
-    im = _open(data, pointer)
+    fmt, w, h = image_header(data)
     with warnings.catch_warnings():
+        # check_image's limit (below Pillow's error limit) replaces Pillow's bomb warning.
         warnings.simplefilter("ignore", Image.DecompressionBombWarning)
         try:
-            rgba = np.asarray(im.convert("RGBA"))
+            im = Image.open(io.BytesIO(data), formats=[fmt])
+            if im.size != (w, h):
+                raise ValueError(f"decoder says {im.size}, header {w}x{h}")
+            im = im.convert("RGBA")  # the decoded original is freed here, before the array copy
+            rgba = np.asarray(im)
         except Exception as exc:
             raise GltfError("IMAGE_DATA_INVALID", pointer, f"cannot decode image: {exc}") from None
     rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
@@ -236,7 +250,9 @@ def read_images(doc: dict, acc: Accessors, base_dir, budget: Budget, warn) -> Im
 
     ``base_dir`` is the folder URIs resolve against, or an object with a ``base_dir`` attribute
     (a :class:`~animkit.io.container.Container`, read only when an image has a URI).
-    ``warn(message)`` is called for a missing image file, which becomes a 1x1 white image.
+    ``warn(message, code, pointer)`` is called for a missing image file, which becomes a 1x1
+    white image (an error under ``strict``).  KTX2 images (KHR_texture_basisu) are not read:
+    a texture uses its fallback source instead (:func:`read_textures`).
     """
     sources = []
     for i, image in enumerate(get_list(doc, "images", "")):
@@ -244,16 +260,21 @@ def read_images(doc: dict, acc: Accessors, base_dir, budget: Budget, warn) -> Im
         if not isinstance(image, dict):
             raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
         uri = get_str(image, "uri", ptr, None)
+        mime = get_str(image, "mimeType", ptr, None)
+        if mime in UNDECODABLE_MIME_TYPES or (uri is not None and uri.lower().endswith(".ktx2")):
+            sources.append((None, ptr))
+            continue
         if uri is not None:
             if "bufferView" in image:
                 raise GltfError("IMAGE_BUFFER_VIEW_WITH_URI", ptr, "an image has either uri or bufferView")
             try:
                 folder = base_dir if isinstance(base_dir, str) else base_dir.base_dir
-                data, _ = read_uri(uri, folder, child(ptr, "uri"), IMAGE_MIME_TYPES, budget)
+                data, _ = read_uri(uri, folder, child(ptr, "uri"), IMAGE_MIME_TYPES, budget, warn)
             except GltfError as exc:
                 if exc.code != "FILE_NOT_FOUND":
                     raise
-                warn(f"image {i} ({uri!r}) is missing; using a white texture")
+                warn(f"image {i} ({uri!r}) is missing ({exc.message}); using a white texture", "IMAGE_MISSING",
+                     child(ptr, "uri"))
                 sources.append((None, ptr))
                 continue
         else:
@@ -265,8 +286,26 @@ def read_images(doc: dict, acc: Accessors, base_dir, budget: Budget, warn) -> Im
     return Images(sources)
 
 
-def read_textures(doc: dict, images: Images) -> list[Texture]:
-    """Resolve ``doc["textures"]`` against the decoded images and ``doc["samplers"]``."""
+def _texture_source(tex: dict, ptr: str, n_images: int, warn) -> int | None:
+    """The image a texture shows: EXT_texture_webp's source, else ``source`` (also the
+    KHR_texture_basisu fallback; a basisu texture without one is white, with a warning)."""
+    eptr = child(ptr, "extensions")
+    extensions = get_obj(tex, "extensions", ptr, {})
+    webp = get_obj(extensions, "EXT_texture_webp", eptr, None)
+    if webp is not None:
+        return get_index(webp, "source", child(eptr, "EXT_texture_webp"), n_images, "images", default=MISSING)
+    source = get_index(tex, "source", ptr, n_images, "images")
+    if source is None and "KHR_texture_basisu" in extensions and warn is not None:
+        warn(f"{ptr}: KHR_texture_basisu (KTX2) cannot be decoded here and the texture has no PNG/JPEG "
+             "fallback source; using white", "TEXTURE_BASISU_NO_FALLBACK", child(eptr, "KHR_texture_basisu"))
+    return source
+
+
+def read_textures(doc: dict, images: Images, warn=None) -> list[Texture]:
+    """Resolve ``doc["textures"]`` against the decoded images and ``doc["samplers"]``.
+
+    ``warn(message, code, pointer)`` is told of KHR_texture_basisu textures without a fallback.
+    """
     samplers = []
     for i, sampler in enumerate(get_list(doc, "samplers", "")):
         ptr = f"/samplers/{i}"
@@ -283,7 +322,7 @@ def read_textures(doc: dict, images: Images) -> list[Texture]:
         ptr = f"/textures/{i}"
         if not isinstance(tex, dict):
             raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
-        source = get_index(tex, "source", ptr, len(images), "images")
+        source = _texture_source(tex, ptr, len(images), warn)
         s = get_index(tex, "sampler", ptr, len(samplers), "samplers")
         wrap_s, wrap_t, mag, mn = samplers[s] if s is not None else (10497, 10497, None, None)
         textures.append(Texture(images, wrap_s, wrap_t, mag, mn, -1 if source is None else source,

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import GltfError
+from . import draco
 from .accessors import Accessors
 from .schema import MISSING, child, get_enum, get_index, get_list, get_obj, get_str
 
@@ -208,7 +209,7 @@ def _float_attribute_accessors(doc: dict) -> list:
     return out
 
 
-def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) -> list[Mesh]:
+def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool, warn=None) -> list[Mesh]:
     """Decode ``doc["meshes"]``.
 
     Parameters
@@ -220,10 +221,15 @@ def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) ->
         Length of ``doc["materials"]`` (material indices are range-checked).
     quantized : bool
         Whether KHR_mesh_quantization is in ``extensionsUsed``.
+    warn : callable, optional
+        ``warn(message, code, pointer)`` for skipped primitives (no POSITION: nothing to draw,
+        as viewers do); without it they are an error.
 
     Returns
     -------
     list of Mesh
+        Primitives without POSITION are left out of ``Mesh.primitives``; KHR_draco_mesh_compression
+        primitives are decoded (:mod:`animkit.io.draco`).
     """
     formats = _FORMATS[bool(quantized)]
     acc.prefetch(_float_attribute_accessors(doc))
@@ -232,9 +238,10 @@ def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) ->
         mptr = f"/meshes/{m}"
         if not isinstance(mesh, dict):
             raise GltfError("TYPE_MISMATCH", mptr, "expected an object")
-        prims = [_read_primitive(p, acc, child(child(mptr, "primitives"), j), n_materials, formats)
+        prims = [_read_primitive(p, acc, child(child(mptr, "primitives"), j), n_materials, formats, warn)
                  for j, p in enumerate(get_list(mesh, "primitives", mptr, MISSING, min_items=1))]
-        n_targets = {len(p.targets) for p in prims}
+        prims = [p for p in prims if p is not None]
+        n_targets = {len(p.targets) for p in prims} or {len(get_list(mesh, "weights", mptr))}
         if len(n_targets) > 1:
             raise GltfError("MESH_PRIMITIVES_UNEQUAL_TARGETS_COUNT", child(mptr, "primitives"),
                             f"all primitives must have the same number of morph targets, found {sorted(n_targets)}")
@@ -251,13 +258,21 @@ def read_meshes(doc: dict, acc: Accessors, n_materials: int, quantized: bool) ->
     return meshes
 
 
-def _read_primitive(prim, acc: Accessors, ptr: str, n_materials: int, formats: _AttributeFormats) -> Primitive:
+def _read_primitive(prim, acc: Accessors, ptr: str, n_materials: int, formats: _AttributeFormats,
+                    warn=None) -> Primitive | None:
     if not isinstance(prim, dict):
         raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
     aptr = child(ptr, "attributes")
     attributes = get_obj(prim, "attributes", ptr, MISSING)
     if "POSITION" not in attributes:
-        raise GltfError("UNDEFINED_PROPERTY", child(aptr, "POSITION"), "primitives without POSITION are not supported")
+        if warn is None:
+            raise GltfError("MESH_PRIMITIVE_NO_POSITION", child(aptr, "POSITION"), "the primitive has no POSITION")
+        warn(f"{ptr}: primitive without POSITION skipped (nothing to draw)", "MESH_PRIMITIVE_NO_POSITION",
+             child(aptr, "POSITION"))
+        return None
+    extensions = prim.get("extensions")
+    if type(extensions) is dict and draco.EXTENSION in extensions:
+        draco.decode_primitive(extensions[draco.EXTENSION], prim, ptr, acc)
     indices_of = {}
     count = None
     n_accessors = acc.count

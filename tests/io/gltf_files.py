@@ -29,6 +29,13 @@ def read_json(path: Path) -> dict:
     return json.loads(Path(path).read_text())
 
 
+def glb_json(path: Path) -> dict:
+    """The JSON chunk of a GLB file (the spec's layout: 12-byte header, then the JSON chunk)."""
+    data = Path(path).read_bytes()
+    length = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20:20 + length])
+
+
 def embedded(name: str) -> dict:
     """The JSON of a sample's glTF-Embedded variant (buffers as data: URIs), as a fresh dict."""
     return copy.deepcopy(read_json(sample(name, "glTF-Embedded")))

@@ -278,7 +278,7 @@ def test_percent_encoded_and_subfolder_uris_resolve(tmp_path):
 
 
 @pytest.mark.parametrize("uri", ["data:application/octet-stream;base64,AAA*", "data:text/plain;base64,AAAA",
-                                 "data:application/octet-stream,AAAA", "data:application/octet-stream;base64,AAA"])
+                                 "data:application/octet-stream;base64,AAA"])  # no ;base64: test_io_lenient.py
 def test_bad_data_uris(tmp_path, uri):
     doc = embedded("Box")
     doc["buffers"][0]["uri"] = uri
@@ -350,7 +350,7 @@ def test_glb_version(tmp_path):
 
 # --- extensions -----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("ext", ["KHR_draco_mesh_compression", "EXT_meshopt_compression"])
+@pytest.mark.parametrize("ext", ["KHR_texture_basisu", "VENDOR_required"])  # no KTX2 decoder; unknown
 def test_unsupported_required_extension(tmp_path, ext):
     doc = embedded("Box")
     doc["extensionsUsed"] = [ext]

@@ -11,7 +11,7 @@ from PIL import Image
 import animkit
 from animkit.errors import AnimkitWarning, GltfError
 
-from gltf_files import DATA, SHARED, read_json, sample
+from gltf_files import DATA, SHARED, glb_json, read_json, sample
 
 SAMPLES = sorted(p for p in DATA.rglob("*") if p.suffix in (".gltf", ".glb") and "golden" not in p.parts)
 VARIANTS = ("glTF", "glTF-Binary", "glTF-Embedded")
@@ -32,7 +32,7 @@ def expected_triangles(mode: int, n: int) -> int:
 @pytest.mark.parametrize("path", SAMPLES, ids=lambda p: str(p.relative_to(DATA)))
 def test_sample_loads_and_matches_json(path):
     asset = quiet_load(path)
-    doc = read_json(path) if path.suffix == ".gltf" else read_json(sample(path.parent.parent.name, "glTF"))
+    doc = read_json(path) if path.suffix == ".gltf" else glb_json(path)
     assert asset.scene.n_nodes == len(doc.get("nodes", []))
     assert len(asset.meshes) == len(doc.get("meshes", []))
     assert len(asset.clips) == len(doc.get("animations", []))
@@ -44,7 +44,9 @@ def test_sample_loads_and_matches_json(path):
             n = accessors[prim["indices"]]["count"] if "indices" in prim else pos["count"]
             assert got.indices.shape == (expected_triangles(prim.get("mode", 4), n), 3)
             assert got.positions.shape == (pos["count"], 3)
-            if "min" in pos and not pos.get("normalized") and pos["componentType"] == 5126:
+            # (a Draco stream decodes to quantized positions; its accessors' min/max are the originals')
+            draco = "KHR_draco_mesh_compression" in prim.get("extensions", {})
+            if "min" in pos and not pos.get("normalized") and pos["componentType"] == 5126 and not draco:
                 np.testing.assert_allclose(got.positions.min(axis=0), pos["min"], rtol=1e-6, atol=1e-6)
                 np.testing.assert_allclose(got.positions.max(axis=0), pos["max"], rtol=1e-6, atol=1e-6)
             if got.indices.size:
@@ -227,11 +229,15 @@ def test_extensions_listed():
     assert asset.extensions_ignored == []  # implemented: asset.instances (tests/io/test_io_extensions.py)
 
 
-SHARED_FILES = sorted(p for p in SHARED.rglob("*") if p.suffix in (".gltf", ".glb")) if SHARED.is_dir() else []
+SHARED_DIRS = [SHARED, SHARED.parent / "gltf-samples-pbr-draco"]
+SHARED_FILES = sorted(p for d in SHARED_DIRS if d.is_dir() for p in d.rglob("*") if p.suffix in (".gltf", ".glb"))
 
 
 @pytest.mark.skipif(not SHARED_FILES, reason="../shared/gltf-samples not present")
 def test_every_shared_sample_loads():
+    """Every file of ../shared/gltf-samples and ../shared/gltf-samples-pbr-draco (Draco,
+    quantized, PBR-extension samples) loads."""
+    assert any("gltf-samples-pbr-draco" in str(p) for p in SHARED_FILES) or not SHARED_DIRS[1].is_dir()
     failures = []
     for path in SHARED_FILES:
         try:

@@ -1,0 +1,167 @@
+"""KHR_draco_mesh_compression: Draco variants decode to the plain variants' geometry.
+
+Draco quantizes each position to a grid (origin = the attribute's minimum, step = the largest
+extent / (2^bits - 1)) and reorders vertices and triangles.  The oracle is the plain variant of
+the same model in ../shared/gltf-samples, decoded by the (uncompressed) accessor path: its
+positions rounded to the Draco grid must give exactly the decoded triangles (same triangles,
+same winding, each corner within half a step per axis), and the triangle counts must agree.
+The glTF-Quantized Duck (KHR_mesh_quantization: integer positions and a node transform) is
+compared the same way in world space, its grid being the node's scale.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import animkit
+from animkit.errors import AnimkitWarning, GltfError
+
+from gltf_files import DATA, SHARED, embedded, read_json, sample, write_gltf
+
+PBR = SHARED.parent / "gltf-samples-pbr-draco"
+
+
+def quiet_load(path, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AnimkitWarning)
+        return animkit.load(path, **kw)
+
+
+def find(name: str, variant: str):
+    for base in (DATA, PBR, SHARED):
+        path = base / name / variant / f"{name}.gltf"
+        if path.exists():
+            return path
+    return None
+
+
+def grid_bits(values: np.ndarray, origin: np.ndarray, extent: float) -> tuple[int, float]:
+    """The smallest quantization bit count whose grid holds every decoded value (float32)."""
+    for bits in range(6, 31):
+        step = extent / (2 ** bits - 1)
+        q = (values - origin) / step
+        if np.abs(q - np.round(q)).max() < 1e-3:
+            return bits, step
+    raise AssertionError("decoded positions are on no Draco grid")
+
+
+def canonical_triangles(ids: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles as sorted (M, 3) rows of corner ids, each rotated to start at its smallest id
+    (winding kept), and the (M, 3) vertex indices in the same order."""
+    corners = ids[triangles]
+    order = (np.argmin(corners, axis=1)[:, None] + np.arange(3)) % 3
+    rows = np.take_along_axis(corners, order, axis=1)
+    verts = np.take_along_axis(triangles, order, axis=1)
+    sort = np.lexsort(rows.T[::-1])
+    return rows[sort], verts[sort]
+
+
+def world_primitives(asset):
+    """(world positions, normals in world, triangles) of every drawn primitive instance."""
+    world = asset.scene.world_matrices()
+    out = []
+    for node in np.flatnonzero(asset.scene.mesh >= 0):
+        for p in asset.meshes[asset.scene.mesh[node]].primitives:
+            m = world[node]
+            pos = p.positions @ m[:3, :3].T + m[:3, 3]
+            out.append((pos, p.normals, p.indices, m))
+    return out
+
+
+def assert_same_geometry(plain_pos, plain_tris, grid_pos, grid_tris, step):
+    """Every grid vertex is within half a step (per axis) of a plain position, and mapping the
+    grid triangles' corners to those positions gives exactly the plain triangles."""
+    unique, plain_ids = np.unique(plain_pos, axis=0, return_inverse=True)
+    dist, grid_ids = cKDTree(unique).query(grid_pos, p=np.inf)
+    assert dist.max() <= 0.5 * step * (1 + 1e-4) + 1e-6 * np.abs(unique).max()
+    rows_a, verts_a = canonical_triangles(plain_ids.reshape(-1), plain_tris)
+    rows_b, verts_b = canonical_triangles(grid_ids, grid_tris)
+    np.testing.assert_array_equal(rows_a, rows_b)
+    return verts_a, verts_b
+
+
+DRACO = ["Box", "Duck", "CesiumMilkTruck", "WaterBottle"]
+
+
+@pytest.mark.parametrize("name", DRACO)
+def test_draco_matches_plain_variant(name):
+    draco_path, plain_path = find(name, "glTF-Draco"), find(name, "glTF")
+    if draco_path is None or plain_path is None:
+        pytest.skip(f"{name}: a Draco or plain variant is not here (../shared missing)")
+    draco, plain = quiet_load(draco_path), quiet_load(plain_path)
+    assert "KHR_draco_mesh_compression" in read_json(draco_path)["extensionsRequired"]
+    d_prims = [p for m in draco.meshes for p in m.primitives]
+    p_prims = [p for m in plain.meshes for p in m.primitives]
+    assert [p.indices.shape for p in d_prims] == [p.indices.shape for p in p_prims]  # triangle counts
+    for dp, pp in zip(d_prims, p_prims):
+        origin = dp.positions.min(axis=0)
+        extent = float((dp.positions.max(axis=0) - origin).max())
+        bits, step = grid_bits(dp.positions.astype(np.float32), origin, extent)
+        va, vb = assert_same_geometry(pp.positions, pp.indices, dp.positions, dp.indices, step)
+        # the other compressed attributes follow their corners (Draco quantizes them too)
+        for attr, tol in (("normals", 0.02), ("texcoords", 2e-3)):
+            a, b = getattr(pp, attr), getattr(dp, attr)
+            if attr == "texcoords":
+                if not a:
+                    continue
+                a, b = a[0], b[0]
+            np.testing.assert_allclose(b[vb], a[va], atol=tol)
+        assert bits <= 16
+
+
+def test_quantized_duck_matches_plain_after_dequantization():
+    quant, plain = find("Duck", "glTF-Quantized"), find("Duck", "glTF")
+    if quant is None or plain is None:
+        pytest.skip("Duck variants not here (../shared missing)")
+    (qpos, qnorm, qtris, m), = world_primitives(quiet_load(quant))
+    (ppos, pnorm, ptris, pm), = world_primitives(quiet_load(plain))
+    doc = read_json(quant)
+    assert doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]["componentType"] == 5123
+    step = m[0, 0]  # the node's uniform scale dequantizes the integer grid (its translation is the origin)
+    va, vb = assert_same_geometry(ppos, ptris, qpos, qtris, step)
+    # normals are normalized bytes: within 1/127 per component before renormalization
+    n_plain = pnorm[va] @ np.linalg.inv(pm[:3, :3]).T
+    n_quant = qnorm[vb] @ np.linalg.inv(m[:3, :3]).T
+    n_plain /= np.linalg.norm(n_plain, axis=-1, keepdims=True)
+    n_quant /= np.linalg.norm(n_quant, axis=-1, keepdims=True)
+    assert np.abs(n_plain - n_quant).max() < 2.0 / 127
+
+
+def test_draco_errors(tmp_path):
+    """A corrupt stream, a wrong attribute id and a count the stream disagrees with are refused."""
+    import base64
+
+    path = DATA / "Box" / "glTF-Draco" / "Box.gltf"
+    doc = read_json(path)
+    blob = (path.parent / doc["buffers"][0]["uri"]).read_bytes()
+
+    def with_blob(data, edit=None):
+        d = read_json(path)
+        name = f"case{len(list(tmp_path.iterdir()))}.gltf"
+        d["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(data).decode()
+        d["buffers"][0]["byteLength"] = len(data)
+        if edit:
+            edit(d)
+        return write_gltf(tmp_path, d, name)
+
+    ext = ("meshes", 0, "primitives", 0, "extensions", "KHR_draco_mesh_compression")
+    ptr = "/" + "/".join(map(str, ext))
+    cases = [
+        (with_blob(b"DRACO" + bytes(len(blob) - 5)), "KHR_DRACO_MESH_COMPRESSION_INVALID", ptr + "/bufferView"),
+        (with_blob(blob, lambda d: d["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]
+                   ["attributes"].update(POSITION=7)), "KHR_DRACO_MESH_COMPRESSION_INVALID", ptr + "/attributes/POSITION"),
+        (with_blob(blob, lambda d: d["accessors"][2].update(count=25)), "KHR_DRACO_MESH_COMPRESSION_INVALID", None),
+    ]
+    for file, code, pointer in cases:
+        with pytest.raises(GltfError) as err:
+            quiet_load(file)
+        assert err.value.code in (code, "MESH_PRIMITIVE_UNEQUAL_ACCESSOR_COUNT"), str(err.value)
+        if pointer:
+            assert err.value.pointer == pointer
+    with pytest.raises(GltfError) as err:  # the decoded data are charged to the budget
+        quiet_load(with_blob(blob), max_bytes=len(blob) + 2000)
+    assert err.value.code == "SIZE_LIMIT_EXCEEDED"
