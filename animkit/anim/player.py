@@ -58,7 +58,7 @@ def wrap_time(local, duration: float, loop: str) -> np.ndarray:
     ndarray, shape (...)
     """
     if loop not in LOOP_MODES:
-        raise ValueError(f"loop must be one of {LOOP_MODES}, got {loop!r}")
+        raise AnimationError(f"loop must be one of {LOOP_MODES}, got {loop!r}")
     local = np.asarray(local, dtype=np.float64)
     if duration <= 0.0:
         return np.zeros_like(local)
@@ -102,7 +102,7 @@ class Action:
         additive: bool = False,
     ):
         if loop not in LOOP_MODES:
-            raise ValueError(f"loop must be one of {LOOP_MODES}, got {loop!r}")
+            raise AnimationError(f"loop must be one of {LOOP_MODES}, got {loop!r}")
         self.clip = clip
         self.loop = loop
         self.speed = float(speed)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..conventions import INTERPOLATIONS
+from ..errors import AnimationError
 from .rotation import check_method, make_kernel
 from .track import Track
 
@@ -78,7 +79,7 @@ class Sampler:
 
     def __init__(self, track: Track):
         if track.interpolation not in INTERPOLATIONS:
-            raise ValueError(
+            raise AnimationError(
                 f"interpolation must be one of {INTERPOLATIONS}, got {track.interpolation!r}"
             )
         self.track = track

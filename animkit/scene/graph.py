@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..anim.pose import Pose
+from ..errors import AnimationError
 from ..spatial import mat4
 
 __all__ = ["Scene", "node_depths"]
@@ -161,7 +162,7 @@ class Scene:
 
     def _check_pose(self, pose: Pose) -> None:
         if pose.n_nodes != self.n_nodes:
-            raise ValueError(f"pose has {pose.n_nodes} nodes, the scene has {self.n_nodes}")
+            raise AnimationError(f"pose has {pose.n_nodes} nodes, the scene has {self.n_nodes}")
 
     def world_matrices(self, pose: Pose | None = None) -> np.ndarray:
         """World matrices of every node: ``W[i] = W[parent[i]] @ L[i]``, roots ``W = L``.
