@@ -51,7 +51,9 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class _SegmentSlerp:
-    """Shortest-arc slerp over fixed segment end pairs, with angle and ``1 / sin`` precomputed.
+    """Shortest-arc slerp over fixed segment end pairs, with angle and ``1 / sin`` precomputed
+    (:func:`animkit.spatial.quat.slerp_segments`), evaluated by the compiled
+    :func:`animkit.spatial.keyframes.segment_slerp_kernel` (the clip tables' slerp too).
 
     Parameters
     ----------
@@ -64,32 +66,19 @@ class _SegmentSlerp:
     """
 
     def __init__(self, q0: np.ndarray, q1: np.ndarray, shortest: bool = True):
-        self.q0 = q0
+        self.q0 = np.ascontiguousarray(q0, dtype=np.float64)
         # θ/2 and 2/sin θ side by side: one gather for both (the kernel works with half angles).
         self.q1, self.angle = quat.slerp_segments(q0, q1, shortest)
 
     def __call__(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Interpolated quaternions, shape ``seg.shape + (4,)``."""
-        # take() on contiguous tables and in-place arithmetic on the fresh gathers: this is
-        # the hot loop of clip sampling, and fancy indexing / temporaries cost more than sin.
-        q0 = self.q0.take(seg, axis=0)
-        q1 = self.q1.take(seg, axis=0)
-        angle = self.angle.take(seg, axis=0)
-        half = angle[..., 0]
-        w = np.empty((2,) + half.shape)
-        np.multiply(1.0 - u, half, out=w[0, ...])
-        np.multiply(u, half, out=w[1, ...])
-        # sin x = 2τ / (1 + τ²) with τ = tan(x / 2): NumPy's float64 tan is vectorized and its
-        # sin is not (about 5x slower per element here).
-        np.tan(w, out=w)
-        d = w * w
-        d += 1.0
-        np.divide(w, d, out=w)
-        w *= angle[..., 1]
-        q0 *= w[0, ..., None]
-        q1 *= w[1, ..., None]
-        q0 += q1
-        return q0
+        from ..spatial.keyframes import segment_slerp_kernel  # compiled: numba on first sample
+
+        seg = np.asarray(seg, dtype=np.intp)
+        out = np.empty(seg.shape + (4,))
+        segment_slerp_kernel(self.q0, self.q1, self.angle, seg.reshape(-1),
+                             np.ascontiguousarray(u, dtype=np.float64).reshape(-1), out.reshape(-1, 4))
+        return out
 
 
 class Slerp(_SegmentSlerp):

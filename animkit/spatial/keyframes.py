@@ -15,8 +15,13 @@ exactly:
   (the half angle ``θ/2`` and ``2 / sin θ`` per segment) with the batched kernel's tangent
   half-angle form ``sin x = 2τ / (1 + τ²)``, ``τ = tan(x / 2)``.
 
-:func:`sample_slerp_kernel` fuses them for :func:`animkit.spatial.quat.sample_slerp`: a bucket
-table over the key range finds each sample's segment in O(1) whatever the sample order.
+:func:`segment_slerp_kernel` is the slerp of the clips' batched samplers
+(:mod:`animkit.anim.rotation`) and :func:`sample_slerp_kernel` fuses search and slerp for
+:func:`animkit.spatial.quat.sample_slerp`: a bucket table over the key range finds each sample's
+segment in O(1) whatever the sample order.
+
+numba's on-disk cache checks only the file of the compiled function: after editing a helper
+here, clear the caches of the kernels that call it (``animkit/anim/__pycache__/tables.*.nb*``).
 """
 
 from __future__ import annotations
@@ -26,8 +31,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["find_segment", "step_key", "slerp_weights", "bucket_table", "bucket_segment",
-           "sample_slerp_kernel"]
+__all__ = ["find_segment", "step_key", "slerp_weights", "segment_slerp_kernel", "bucket_table",
+           "bucket_segment", "sample_slerp_kernel"]
 
 # Buckets per key of the search table of sample_slerp_kernel: with roughly even key times most
 # samples land in a bucket that holds no key, so the table gives the segment directly.
@@ -80,6 +85,26 @@ def slerp_weights(half, two_over_sin, u):
     tau1 = math.tan(u * half)
     return (tau0 / (tau0 * tau0 + 1.0) * two_over_sin,
             tau1 / (tau1 * tau1 + 1.0) * two_over_sin)
+
+
+@njit(cache=True)
+def segment_slerp_kernel(q0, q1, angle, seg, u, out):
+    """Slerp of segment ``seg[i]`` at ``u[i]`` for every ``i``: ``out[i] = a q0[seg] + b q1[seg]``.
+
+    Parameters
+    ----------
+    q0, q1, angle : ndarray, shapes (S, 4), (S, 4), (S, 2)
+        Per-segment tables of :func:`animkit.spatial.quat.slerp_segments`.
+    seg : ndarray of intp, shape (N,)
+    u : ndarray, shape (N,)
+        Segment indices in ``[0, S)`` and positions in them.
+    out : ndarray, shape (N, 4)
+    """
+    for i in range(seg.shape[0]):
+        k = seg[i]
+        a, b = slerp_weights(angle[k, 0], angle[k, 1], u[i])
+        for c in range(4):
+            out[i, c] = q0[k, c] * a + q1[k, c] * b
 
 
 @njit(cache=True)
