@@ -11,6 +11,7 @@ import subprocess
 import urllib.parse
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -101,3 +102,42 @@ def three_sample(path: Path, clip: int = 0, times=()) -> dict:
     out = subprocess.run(["node", str(NODE_DIR / "three_sample.mjs"), str(path), str(clip), json.dumps(list(times))],
                          capture_output=True, text=True, timeout=60, check=True)
     return json.loads(out.stdout)
+
+
+def canonical_triangles(ids: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles as sorted (M, 3) rows of corner ids, each rotated to start at its smallest id
+    (winding kept), and the (M, 3) vertex indices in the same order."""
+    corners = ids[triangles]
+    order = (np.argmin(corners, axis=1)[:, None] + np.arange(3)) % 3
+    rows = np.take_along_axis(corners, order, axis=1)
+    verts = np.take_along_axis(triangles, order, axis=1)
+    sort = np.lexsort(rows.T[::-1])
+    return rows[sort], verts[sort]
+
+
+def assert_same_geometry(plain_pos, plain_tris, grid_pos, grid_tris, step):
+    """Every grid vertex is within half a step (per axis) of a plain position, and mapping the
+    grid triangles' corners to those positions gives exactly the plain triangles."""
+    from scipy.spatial import cKDTree
+
+    unique, plain_ids = np.unique(plain_pos, axis=0, return_inverse=True)
+    dist, grid_ids = cKDTree(unique).query(grid_pos, p=np.inf)
+    assert dist.max() <= 0.5 * step * (1 + 1e-4) + 1e-6 * np.abs(unique).max()
+    rows_a, verts_a = canonical_triangles(plain_ids.reshape(-1), plain_tris)
+    rows_b, verts_b = canonical_triangles(grid_ids, grid_tris)
+    np.testing.assert_array_equal(rows_a, rows_b)
+    return verts_a, verts_b
+
+
+def world_primitives(asset):
+    """(world positions, normals, triangles, world matrix) of every drawn primitive, by mesh index
+    (files that moved a mesh to another node still pair up)."""
+    world = asset.scene.world_matrices()
+    out = []
+    order = np.argsort(asset.scene.mesh, kind="stable")
+    for node in order[asset.scene.mesh[order] >= 0]:
+        for p in asset.meshes[asset.scene.mesh[node]].primitives:
+            m = world[node]
+            pos = p.positions @ m[:3, :3].T + m[:3, 3]
+            out.append((pos, p.normals, p.indices, m))
+    return out

@@ -15,12 +15,11 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 import animkit
 from animkit.errors import AnimkitWarning, GltfError
 
-from gltf_files import DATA, SHARED, embedded, read_json, sample, write_gltf
+from gltf_files import DATA, SHARED, assert_same_geometry, read_json, world_primitives, write_gltf
 
 PBR = SHARED.parent / "gltf-samples-pbr-draco"
 
@@ -47,41 +46,6 @@ def grid_bits(values: np.ndarray, origin: np.ndarray, extent: float) -> tuple[in
         if np.abs(q - np.round(q)).max() < 1e-3:
             return bits, step
     raise AssertionError("decoded positions are on no Draco grid")
-
-
-def canonical_triangles(ids: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles as sorted (M, 3) rows of corner ids, each rotated to start at its smallest id
-    (winding kept), and the (M, 3) vertex indices in the same order."""
-    corners = ids[triangles]
-    order = (np.argmin(corners, axis=1)[:, None] + np.arange(3)) % 3
-    rows = np.take_along_axis(corners, order, axis=1)
-    verts = np.take_along_axis(triangles, order, axis=1)
-    sort = np.lexsort(rows.T[::-1])
-    return rows[sort], verts[sort]
-
-
-def world_primitives(asset):
-    """(world positions, normals in world, triangles) of every drawn primitive instance."""
-    world = asset.scene.world_matrices()
-    out = []
-    for node in np.flatnonzero(asset.scene.mesh >= 0):
-        for p in asset.meshes[asset.scene.mesh[node]].primitives:
-            m = world[node]
-            pos = p.positions @ m[:3, :3].T + m[:3, 3]
-            out.append((pos, p.normals, p.indices, m))
-    return out
-
-
-def assert_same_geometry(plain_pos, plain_tris, grid_pos, grid_tris, step):
-    """Every grid vertex is within half a step (per axis) of a plain position, and mapping the
-    grid triangles' corners to those positions gives exactly the plain triangles."""
-    unique, plain_ids = np.unique(plain_pos, axis=0, return_inverse=True)
-    dist, grid_ids = cKDTree(unique).query(grid_pos, p=np.inf)
-    assert dist.max() <= 0.5 * step * (1 + 1e-4) + 1e-6 * np.abs(unique).max()
-    rows_a, verts_a = canonical_triangles(plain_ids.reshape(-1), plain_tris)
-    rows_b, verts_b = canonical_triangles(grid_ids, grid_tris)
-    np.testing.assert_array_equal(rows_a, rows_b)
-    return verts_a, verts_b
 
 
 DRACO = ["Box", "Duck", "CesiumMilkTruck", "WaterBottle"]
