@@ -70,6 +70,20 @@ class TextureTransform:
         r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
         return t @ r @ np.diag([self.scale[0], self.scale[1], 1.0])
 
+    def apply(self, uv) -> np.ndarray:
+        """Transformed texture coordinates ``(M @ [u, v, 1])[:2]``.
+
+        Parameters
+        ----------
+        uv : array_like, shape (..., 2)
+
+        Returns
+        -------
+        ndarray, shape (..., 2), float64
+        """
+        m = self.matrix()
+        return np.asarray(uv, dtype=np.float64) @ m[:2, :2].T + m[:2, 2]
+
 
 @dataclass(frozen=True)
 class TextureRef:
@@ -82,11 +96,31 @@ class TextureRef:
     texcoord : int
         Which TEXCOORD_n set to use (after ``transform.texcoord`` overrides).
     transform : TextureTransform or None
+    scale : float
+        ``normalTexture.scale`` or ``occlusionTexture.strength`` (1 for the other slots).
     """
 
     index: int
     texcoord: int
     transform: TextureTransform | None
+    scale: float = 1.0
+
+    def uv(self, texcoords) -> np.ndarray | None:
+        """The texture coordinates this reference samples with: its TEXCOORD set, transformed.
+
+        Parameters
+        ----------
+        texcoords : list of ndarray, shape (N, 2)
+            A primitive's TEXCOORD_0, TEXCOORD_1, ...
+
+        Returns
+        -------
+        ndarray, shape (N, 2), or None when the primitive lacks the set.
+        """
+        if self.texcoord >= len(texcoords):
+            return None
+        uv = texcoords[self.texcoord]
+        return uv if self.transform is None else self.transform.apply(uv)
 
 
 @dataclass(frozen=True)
@@ -107,6 +141,18 @@ class Material:
     double_sided : bool
     unlit : bool
         KHR_materials_unlit.
+    metallic_factor, roughness_factor : float
+        ``pbrMetallicRoughness`` factors (1 by default).
+    metallic_roughness_texture : TextureRef or None
+        B = metalness, G = roughness, linear.
+    normal_texture : TextureRef or None
+        Tangent-space normal map, its ``scale`` in ``normal_texture.scale``.
+    occlusion_texture : TextureRef or None
+        R = occlusion, ``strength`` in ``occlusion_texture.scale``.
+    emissive_texture : TextureRef or None
+        sRGB.
+    emissive_strength : float
+        KHR_materials_emissive_strength (1 by default).
     """
 
     name: str
@@ -117,6 +163,13 @@ class Material:
     alpha_cutoff: float
     double_sided: bool
     unlit: bool
+    metallic_factor: float = 1.0
+    roughness_factor: float = 1.0
+    metallic_roughness_texture: TextureRef | None = None
+    normal_texture: TextureRef | None = None
+    occlusion_texture: TextureRef | None = None
+    emissive_texture: TextureRef | None = None
+    emissive_strength: float = 1.0
 
 
 #: The spec's default material, for primitives without one.
@@ -330,11 +383,16 @@ def read_textures(doc: dict, images: Images, warn=None) -> list[Texture]:
     return textures
 
 
-def _texture_ref(info, ptr: str, n_textures: int) -> TextureRef:
+def _texture_ref(info, ptr: str, n_textures: int, scale_key: str | None = None) -> TextureRef:
     if not isinstance(info, dict):
         raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
     index = get_index(info, "index", ptr, n_textures, "textures", default=MISSING)
     texcoord = get_int(info, "texCoord", ptr, 0, minimum=0)
+    scale = 1.0
+    if scale_key == "strength":
+        scale = get_number(info, "strength", ptr, 1.0, minimum=0.0, maximum=1.0)
+    elif scale_key == "scale":
+        scale = get_number(info, "scale", ptr, 1.0)
     ext = get_obj(get_obj(info, "extensions", ptr, {}), "KHR_texture_transform", child(ptr, "extensions"), None)
     transform = None
     if ext is not None:
@@ -347,11 +405,18 @@ def _texture_ref(info, ptr: str, n_textures: int) -> TextureRef:
         )
         if transform.texcoord is not None:
             texcoord = transform.texcoord
-    return TextureRef(index, texcoord, transform)
+    return TextureRef(index, texcoord, transform, float(scale))
+
+
+def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str | None = None):
+    info = obj.get(key)
+    return None if info is None else _texture_ref(info, child(ptr, key), n_textures, scale_key)
 
 
 def read_materials(doc: dict, n_textures: int) -> list[Material]:
-    """Decode ``doc["materials"]`` (base colour, emissive, alpha, double-sided, unlit)."""
+    """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
+    KHR_materials_emissive_strength), alpha, double-sided, unlit; KHR_texture_transform on
+    every texture reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -359,18 +424,26 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
             raise GltfError("TYPE_MISMATCH", ptr, "expected an object")
         pbr = get_obj(mat, "pbrMetallicRoughness", ptr, {})
         pptr = child(ptr, "pbrMetallicRoughness")
-        base_tex = pbr.get("baseColorTexture")
         extensions = get_obj(mat, "extensions", ptr, {})
+        eptr = child(ptr, "extensions")
+        strength = get_obj(extensions, "KHR_materials_emissive_strength", eptr, {})
         materials.append(Material(
             name=get_str(mat, "name", ptr, ""),
             base_color_factor=get_numbers(pbr, "baseColorFactor", pptr, 4, (1.0, 1.0, 1.0, 1.0), minimum=0.0,
                                           maximum=1.0),
-            base_color_texture=None if base_tex is None else _texture_ref(base_tex, child(pptr, "baseColorTexture"),
-                                                                          n_textures),
+            base_color_texture=_optional_ref(pbr, "baseColorTexture", pptr, n_textures),
             emissive_factor=get_numbers(mat, "emissiveFactor", ptr, 3, (0.0, 0.0, 0.0), minimum=0.0, maximum=1.0),
             alpha_mode=get_enum(mat, "alphaMode", ptr, ALPHA_MODES, "OPAQUE"),
             alpha_cutoff=get_number(mat, "alphaCutoff", ptr, 0.5, minimum=0.0),
             double_sided=get_bool(mat, "doubleSided", ptr, False),
             unlit="KHR_materials_unlit" in extensions,
+            metallic_factor=float(get_number(pbr, "metallicFactor", pptr, 1.0, minimum=0.0, maximum=1.0)),
+            roughness_factor=float(get_number(pbr, "roughnessFactor", pptr, 1.0, minimum=0.0, maximum=1.0)),
+            metallic_roughness_texture=_optional_ref(pbr, "metallicRoughnessTexture", pptr, n_textures),
+            normal_texture=_optional_ref(mat, "normalTexture", ptr, n_textures, "scale"),
+            occlusion_texture=_optional_ref(mat, "occlusionTexture", ptr, n_textures, "strength"),
+            emissive_texture=_optional_ref(mat, "emissiveTexture", ptr, n_textures),
+            emissive_strength=float(get_number(strength, "emissiveStrength",
+                                               child(eptr, "KHR_materials_emissive_strength"), 1.0, minimum=0.0)),
         ))
     return materials

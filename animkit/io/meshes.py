@@ -59,6 +59,8 @@ class Primitive:
     targets : list of dict
         Morph targets, each ``{"POSITION": (N, 3), "NORMAL": (N, 3)}`` deltas (keys present only
         when the target has them).
+    tangents : ndarray, shape (N, 4), float64, or None
+        TANGENT: xyz tangent, w = +-1 bitangent sign.
 
     The arrays are read-only: primitives that share an accessor share its decoded array.
     """
@@ -75,6 +77,7 @@ class Primitive:
     points: np.ndarray | None
     material: int | None
     targets: list = field(default_factory=list)
+    tangents: np.ndarray | None = None
 
     @property
     def n_vertices(self) -> int:
@@ -185,7 +188,7 @@ def _float_attr(acc: Accessors, index: int, ptr: str) -> np.ndarray:
     return np.asarray(acc.read(index, ptr), dtype=np.float64)
 
 
-_DECODED = frozenset({"POSITION", "NORMAL", "COLOR_0", "WEIGHTS_0"})  # and TEXCOORD_n
+_DECODED = frozenset({"POSITION", "NORMAL", "TANGENT", "COLOR_0", "WEIGHTS_0"})  # and TEXCOORD_n
 
 
 def _float_attribute_accessors(doc: dict) -> list:
@@ -353,4 +356,5 @@ def _read_primitive(prim, acc: Accessors, ptr: str, n_materials: int, formats: _
         points=points,
         material=material,
         targets=targets,
+        tangents=attr("TANGENT"),
     )

@@ -1,0 +1,149 @@
+"""The metallic-roughness BRDF of glTF 2.0 (Appendix B) as three.js r187 evaluates it.
+
+Scalar numba helpers, inlined into the shading kernel, each one named after its term:
+
+``D = a2 / (pi ((n.h)^2 (a2 - 1) + 1)^2)``                          GGX (Trowbridge-Reitz), ``a = rho^2``
+``V = 0.5 / ((n.l) sqrt(a2 + (1 - a2)(n.v)^2) + (n.v) sqrt(a2 + (1 - a2)(n.l)^2))``   Smith, height-correlated
+``F = f0 + (f90 - f0) s``, ``s = (1 - v.h)^5`` (the spec) or ``2^((-5.55473 x - 6.98316) x)`` (three's
+approximation, used by ``lighting="key"`` to match three pixel for pixel)
+
+and three's composition of the terms (``ShaderChunk/lights_physical_pars_fragment.glsl.js``):
+direct specular ``E F(F0m) V D k_ms`` with the multi-scattering compensation
+``k_ms = 1 + F0m (1 / (A + B) - 1)``, direct diffuse ``E c_diff / pi (1 - F(0.04))`` (glTF's
+fresnel_mix), ambient/IBL diffuse ``E c_diff / pi (1 - FssEss - Fms Ems)`` (Fdez-Aguera), where
+``(A, B)`` is three's 16x16 DFG table (:data:`DFG`, ``src/renderers/shaders/DFGLUTData.js``,
+MIT licence) sampled bilinearly at ``(roughness, n.v)``.  ``F0m = mix(0.04, C, metallic)``,
+``c_diff = C (1 - metallic)``.  Irradiances carry no pi (three r155+).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
+           "direct_terms", "reflected", "ambient_diffuse_weight"]
+
+#: Smallest perceptual roughness (three's, after Filament): punctual highlights stay finite.
+MIN_ROUGHNESS = 0.045
+#: Specular reflectance at normal incidence of glTF dielectrics (ior 1.5).
+DIELECTRIC_F0 = 0.04
+
+# three r187 DFGLUTData.js: 16x16 texels of (A, B) half floats, row = n.v, column = roughness.
+_DFG_HEX = (
+    "30b53ad1314c3a4d33d2391c35ef382837f336a638d135393979341039f832523a5330f03a942fc93abf2e353ada2d05"
+    "3ae82c1f3aed2ae03aea29d13ae128ff363838e4364a38ce3699385e374e372c383935a438dc3462396e32c439de3134"
+    "3a2b30033a592e3a3a6d2ce13a6e2bba3a5f2a333a49290a3a2d28263a0a26e8389436d7389736c938a3367538bc35ac"
+    "38ee349c393e33323997318639e230383a132e753a292cf53a2d2bac3a2129ff3a0428bc39dc279039ad261a397824fa"
+    "39ac34a839ac34a339ae348039ae342339b1330e39c231a939e0306339fc2eb53a0c2d1d3a142bcf3a0729ff39e928a3"
+    "39be273c398925b3394a2488390723453a7732233a76321f3a7332043a6a31b33a5831143a45303b3a342eb63a262d31"
+    "3a1e2bef3a0b2a0d39ec28a139c0271b398725803944244938fa22bd38ac21553b072fca3b062fca3b002fb83af42f7c"
+    "3adb2eea3ab42e003a852cec3a5e2bc53a362a003a0d289939dc270739a02562395a2424390b226838b720fd385f1fd1"
+    "3b692cb93b682cbb3b622cbb3b562cae3b3b2c783b0d2c0a3acf2ae33a9229983a5428673a1726d039d3253c39892402"
+    "3935222638dc20bd387d1f54381d1db33ba9296b3ba8296f3ba3297b3b9829873b7f29763b4e29273b0e28953ac227b7"
+    "3a73263b3a2324e739d0239b397621d93917207e38b21ee7384b1d5337c71c1e3bd225cb3bd125d33bcd25f03bc2261f"
+    "3bad26453b7d262d3b3e25c43aec250f3a93243a3a3222ce39d0215b3969202a38fe1e6e388f1cf1381f1b9b376219dd"
+    "3be921ab3be921b73be521e53bdd22413bc922a73ba022ec3b6222cd3b0f22473aae21753a44208839d41f4939601dbe"
+    "38e91c7738701ae837f119533708181b3bf61cea3bf61cfb3bf31d383bec1dbd3bda1e7c3bb71f253b7d1f793b2c1f4c"
+    "3ac61ea63a551dbb39da1cbd395a1b9d38d81a00385518ac37ab173c36b715983bfc17363bfc17593bf917e73bf41896"
+    "3be419973bc61aa83b911b843b431bd23ade1b8a3a651acd39e219d3395718cd38ca17b3383e1613376d14bf366f135e"
+    "3bff101b3bff10393bfc10c83bf912263bea14283bcf15843b9f16c53b54179a3af017ce3a76177139ea16a4395615a7"
+    "38bf14a738291379373511ea362d10a13c00061b3c00066a3bfe081c3bfa0a4c3bed0d163bd50fb33ba9114d3b63127c"
+    "3b01132f3a85134439f412d23957120d38b511223817103c37030ed335f00d6d3c00007a3c0000893bfe011d3bfb027c"
+    "3bf004fa3bda08813bb10acd3b6f0c973b100d7b3a930df139fe0def39590d8a38af0ce938080c3136d50af035b909a3"
+    "3c0000003c0000013bff00153bfb00593bf200fd3bdd01df3bb7031c3b79047c3b1d05d43aa006d53a08075a395d075e"
+    "38aa06f737f4064836ac05763586049f"
+)
+#: (16, 16, 2) float32: ``DFG[row, col] = (A, B)`` with row ~ n.v and col ~ roughness (texel centres).
+DFG = np.frombuffer(bytes.fromhex("".join(_DFG_HEX)), dtype=">u2").astype(np.uint16).view(np.float16) \
+    .astype(np.float32).reshape(16, 16, 2)
+
+
+@njit(cache=True, inline="always")
+def fresnel_weight(x, three):
+    """Schlick's weight ``s`` of ``F = f0 (1 - s) + f90 s`` at ``x = v.h`` (or n.v)."""
+    if three:
+        return 2.0 ** ((-5.55473 * x - 6.98316) * x)
+    m = 1.0 - x
+    m2 = m * m
+    return m2 * m2 * m
+
+
+@njit(cache=True, inline="always")
+def d_ggx(alpha, nh):
+    """GGX normal distribution, alpha = roughness^2."""
+    a2 = alpha * alpha
+    d = nh * nh * (a2 - 1.0) + 1.0
+    return a2 / (math.pi * d * d)
+
+
+@njit(cache=True, inline="always")
+def v_smith(alpha, nl, nv):
+    """Height-correlated Smith visibility ``G / (4 n.l n.v)``."""
+    a2 = alpha * alpha
+    gv = nl * math.sqrt(a2 + (1.0 - a2) * nv * nv)
+    gl = nv * math.sqrt(a2 + (1.0 - a2) * nl * nl)
+    return 0.5 / max(gv + gl, 1e-6)
+
+
+@njit(cache=True, inline="always")
+def dfg_lookup(dfg, roughness, nv):
+    """``(A, B)`` of the DFG table, bilinear with clamp to edge like a LINEAR GL texture."""
+    s = min(max(roughness * 16.0 - 0.5, 0.0), 15.0)
+    t = min(max(nv * 16.0 - 0.5, 0.0), 15.0)
+    i0, j0 = int(s), int(t)
+    i1, j1 = min(i0 + 1, 15), min(j0 + 1, 15)
+    a, b = s - i0, t - j0
+    w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
+    fa = w00 * dfg[j0, i0, 0] + w10 * dfg[j0, i1, 0] + w01 * dfg[j1, i0, 0] + w11 * dfg[j1, i1, 0]
+    fb = w00 * dfg[j0, i0, 1] + w10 * dfg[j0, i1, 1] + w01 * dfg[j1, i0, 1] + w11 * dfg[j1, i1, 1]
+    return fa, fb
+
+
+@njit(cache=True, inline="always")
+def direct_terms(nl, nv, nh, vh, roughness, three):
+    """The colour-independent factors of one light's reflection: (``V D``, ``s``).
+
+    The specular BRDF is ``F(F0m, 1, s) V D``, the diffuse weight ``1 - F(0.04, 1, s)``.
+    """
+    alpha = max(roughness, MIN_ROUGHNESS)
+    alpha = alpha * alpha
+    return v_smith(alpha, nl, nv) * d_ggx(alpha, nh), fresnel_weight(vh, three)
+
+
+@njit(cache=True, inline="always")
+def reflected(c, metallic, vd, s, inv_ess):
+    """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
+
+    Parameters
+    ----------
+    c : float
+        Base colour channel (linear).
+    metallic : float
+    vd, s : float
+        From :func:`direct_terms`.
+    inv_ess : float
+        ``1 / (A + B) - 1`` of the DFG table (0 switches the multi-scattering compensation off).
+
+    Returns
+    -------
+    float
+        ``F(F0m, 1, s) V D k_ms + c (1 - metallic) / pi (1 - F(0.04, 1, s))``.
+    """
+    f0 = DIELECTRIC_F0 + (c - DIELECTRIC_F0) * metallic
+    specular = (f0 * (1.0 - s) + s) * vd * (1.0 + f0 * inv_ess)
+    return specular + c * (1.0 - metallic) / math.pi * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
+
+
+@njit(cache=True, inline="always")
+def ambient_diffuse_weight(f0, fa, fb):
+    """``1 - FssEss - Fms Ems``: the share of uniform ambient light left to the diffuse layer
+    (f90 = 1), per colour channel of the dielectric ``f0``."""
+    fss_ess = f0 * fa + fb
+    ess = fa + fb
+    ems = 1.0 - ess
+    favg = f0 + (1.0 - f0) / 21.0
+    fms = fss_ess * favg / (1.0 - ems * favg)
+    return 1.0 - fss_ess - fms * ems

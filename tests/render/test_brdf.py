@@ -1,0 +1,99 @@
+"""The BRDF helpers against the glTF 2.0 spec's Appendix B and three r187's formulas, written
+out here independently in NumPy float64 at seeded random (n, l, v, roughness, metallic)."""
+
+import numpy as np
+import pytest
+
+from animkit.render import brdf
+
+RNG = np.random.default_rng(10)
+
+
+def random_geometry(n):
+    """Unit n, l, v with n.l > 0 and n.v > 0, and the clamped dots the kernel takes."""
+    def unit(v):
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    nrm = unit(RNG.normal(size=(n, 3)))
+    def above(x):
+        x = unit(x)
+        return np.where((np.einsum("ij,ij->i", x, nrm) < 0)[:, None], -x, x)
+
+    l, v = above(RNG.normal(size=(n, 3))), above(RNG.normal(size=(n, 3)))
+    h = unit(l + v)
+    dot = lambda a, b: np.clip(np.einsum("ij,ij->i", a, b), 0, 1)  # noqa: E731
+    return dot(nrm, l), dot(nrm, v), dot(nrm, h), dot(v, h)
+
+
+def spec_brdf(c, metallic, roughness, nl, nv, nh, vh):
+    """glTF 2.0 Appendix B: mix(dielectric_brdf, metal_brdf, metallic), Schlick (1 - v.h)^5."""
+    a = roughness ** 2
+    D = a ** 2 / (np.pi * ((nh ** 2) * (a ** 2 - 1) + 1) ** 2)
+    V = 1 / ((nl * np.sqrt(nv ** 2 * (1 - a ** 2) + a ** 2)) + (nv * np.sqrt(nl ** 2 * (1 - a ** 2) + a ** 2))) / 2
+    specular = V * D
+    f_metal = c + (1 - c) * (1 - vh) ** 5
+    f_dielectric = 0.04 + 0.96 * (1 - vh) ** 5
+    metal_brdf = f_metal * specular
+    dielectric_brdf = (1 - f_dielectric) * c / np.pi + f_dielectric * specular
+    return (1 - metallic) * dielectric_brdf + metallic * metal_brdf
+
+
+def test_reflected_is_the_spec_brdf_without_multiscattering():
+    nl, nv, nh, vh = random_geometry(400)
+    rough = RNG.uniform(brdf.MIN_ROUGHNESS, 1.0, 400)
+    metal = RNG.uniform(0, 1, 400)
+    c = RNG.uniform(0, 1, 400)
+    for i in range(400):
+        vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough[i], False)
+        got = brdf.reflected(c[i], metal[i], vd, s, 0.0)
+        want = spec_brdf(c[i], metal[i], rough[i], nl[i], nv[i], nh[i], vh[i])
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
+
+
+def test_terms_match_the_spec_formulas():
+    nl, nv, nh, vh = random_geometry(300)
+    alpha = RNG.uniform(0.01, 1, 300)
+    for i in range(300):
+        a2 = alpha[i] ** 2
+        assert brdf.d_ggx(alpha[i], nh[i]) == pytest.approx(a2 / (np.pi * (nh[i] ** 2 * (a2 - 1) + 1) ** 2), rel=1e-12)
+        g = nl[i] * np.sqrt(nv[i] ** 2 * (1 - a2) + a2) + nv[i] * np.sqrt(nl[i] ** 2 * (1 - a2) + a2)
+        assert brdf.v_smith(alpha[i], nl[i], nv[i]) == pytest.approx(0.5 / max(g, 1e-6), rel=1e-12)
+        assert brdf.fresnel_weight(vh[i], False) == pytest.approx((1 - vh[i]) ** 5, rel=1e-12, abs=1e-15)
+        # three r187 (SC/common.glsl.js F_Schlick): the spherical-Gaussian approximation.
+        assert brdf.fresnel_weight(vh[i], True) == pytest.approx(2 ** ((-5.55473 * vh[i] - 6.98316) * vh[i]), rel=1e-12)
+
+
+def test_multiscattering_and_ambient_weight_follow_three():
+    # threeview README: k_ms = 1 + F0m (1 / (A + B) - 1); ambient diffuse weight
+    # 1 - FssEss - Fms Ems with FssEss = F0 A + B, Favg = F0 + (1 - F0) / 21.
+    nl, nv, nh, vh = random_geometry(200)
+    for i in range(200):
+        rough, metal, c = RNG.uniform(0.05, 1), RNG.uniform(0, 1), RNG.uniform(0, 1)
+        fa, fb = brdf.dfg_lookup(brdf.DFG, rough, nv[i])
+        inv_ess = 1 / (fa + fb) - 1
+        vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough, True)
+        f0m = 0.04 + (c - 0.04) * metal
+        fresnel = f0m * (1 - s) + s
+        want = fresnel * vd * (1 + f0m * inv_ess) + c * (1 - metal) / np.pi * (1 - (0.04 * (1 - s) + s))
+        assert brdf.reflected(c, metal, vd, s, inv_ess) == pytest.approx(want, rel=1e-9)
+        fss_ess = 0.04 * fa + fb
+        ems = 1 - (fa + fb)
+        favg = 0.04 + 0.96 / 21
+        fms = fss_ess * favg / (1 - ems * favg)
+        assert brdf.ambient_diffuse_weight(0.04, fa, fb) == pytest.approx(1 - fss_ess - fms * ems, rel=1e-9)
+
+
+def test_dfg_lookup_is_bilinear_with_clamp_to_edge():
+    # A LINEAR, CLAMP_TO_EDGE 16x16 texture sampled at (roughness, n.v): texel centres at
+    # (i + 0.5) / 16 return the texel itself, midpoints the mean of two neighbours.
+    table = brdf.DFG.astype(np.float64)
+    for _ in range(50):
+        i, j = RNG.integers(0, 16, 2)
+        assert brdf.dfg_lookup(brdf.DFG, (i + 0.5) / 16, (j + 0.5) / 16) == pytest.approx(tuple(table[j, i]), rel=1e-6)
+        if i < 15:
+            mid = (table[j, i] + table[j, i + 1]) / 2
+            assert brdf.dfg_lookup(brdf.DFG, (i + 1) / 16, (j + 0.5) / 16) == pytest.approx(tuple(mid), rel=1e-6)
+    assert brdf.dfg_lookup(brdf.DFG, -1.0, 2.0) == pytest.approx(tuple(table[15, 0]), rel=1e-6)
+    # Smooth, head-on: all energy in the single-scattering lobe (A + B ~ 1, B ~ 0).
+    a, b = brdf.dfg_lookup(brdf.DFG, 0.0, 1.0)
+    assert a == pytest.approx(1.0, abs=2e-3) and b == pytest.approx(0.0, abs=2e-3)
