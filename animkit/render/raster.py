@@ -24,6 +24,7 @@ helpers in :mod:`animkit.render.texture` alone, delete ``animkit/render/__pycach
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 from numba import njit, prange
@@ -67,6 +68,11 @@ class F:
 _HALF = 128
 _ONE = 256
 
+#: The decode table of a texture without sRGB (texture.prepare_texture) ...
+_LINEAR_LUT = (np.arange(256) / 255.0).astype(np.float32)
+#: ... and whether the arithmetic decode float32(c * (1 / 255)) of the span path reproduces it.
+_LINEAR_DECODE_EXACT = bool(np.array_equal((np.arange(256) * (1.0 / 255.0)).astype(np.float32), _LINEAR_LUT))
+
 
 @njit(cache=True, inline="always")
 def _edge_row(xa, ya, xb, yb, py, ox, oy):
@@ -85,19 +91,16 @@ def _edge_row(xa, ya, xb, yb, py, ox, oy):
 def _span(c, a, inv_a, lo, hi):
     """Narrow [lo, hi] to the pixels with c + a * px >= 0 (exact); inv_a = 1 / a."""
     if a > 0:
-        # A float quotient is within one of the bound (|c| < 2**53); integers settle it.
+        # A float quotient is within one of the bound (|c| < 2**53); integers settle it, with
+        # one branch-free step each way (a data-dependent loop mispredicts on every row).
         x = int(math.ceil(-c * inv_a))
-        while c + a * (x - 1) >= 0:
-            x -= 1
-        while c + a * x < 0:
-            x += 1
+        x -= c + a * (x - 1) >= 0
+        x += c + a * x < 0
         lo = max(lo, x)
     elif a < 0:
         x = int(math.floor(-c * inv_a))
-        while c + a * (x + 1) >= 0:
-            x += 1
-        while c + a * x < 0:
-            x -= 1
+        x += c + a * (x + 1) >= 0
+        x -= c + a * x < 0
         hi = min(hi, x)
     elif c < 0:
         hi = lo - 1
@@ -105,19 +108,25 @@ def _span(c, a, inv_a, lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _store(c, srgb):
-    """Quantize like a GL unorm8 store: clamp, optional sRGB encode, round to nearest."""
+def _unorm8(c, srgb):
+    """Quantize like a GL unorm8 store: clamp, optional sRGB encode, round to nearest (an int)."""
     c = min(max(c, 0.0), 1.0)
     if srgb:
         c = c * 12.92 if c <= 0.0031308 else 1.055 * math.pow(c, 1.0 / 2.4) - 0.055
     # c >= 0 here, so truncation is the floor.
-    return np.uint8(c * 255.0 + 0.5)
+    return np.uint32(c * 255.0 + 0.5)
+
+
+@njit(cache=True, inline="always")
+def _store(c, srgb):
+    return np.uint8(_unorm8(c, srgb))
 
 
 @njit(cache=True, inline="always")
 def _persp(b1, b2, iw0, iw1, iw2):
-    iw = iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)
-    return b1 * iw1 / iw, b2 * iw2 / iw
+    """Perspective-correct barycentrics of v1, v2 from screen-space ones (1 / w interpolated)."""
+    r = 1.0 / (iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0))
+    return b1 * iw1 * r, b2 * iw2 * r
 
 
 @njit(cache=True, inline="always")
@@ -175,11 +184,261 @@ def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py, ox=_HALF, oy=
 
 
 def _hoisted(iopt):
-    # The hoisted path: perspective, z-buffer, unlit, no blending, no debug buffers, a nearest
-    # or bilinear texture (level 0).
-    return bool(iopt[I_INTERP] == 0 and iopt[I_DEPTH] == 0 and iopt[I_SHADING] == 0 and iopt[I_ALPHA] <= 1
-                and iopt[I_HAS_TEX] != 0 and iopt[I_FILTER] != 2 and iopt[I_WANT_UV] == 0
-                and iopt[I_WANT_IDS] == 0 and iopt[I_WANT_COUNT] == 0)
+    # The span-staged path: perspective, z-buffer, unlit or per-pixel Lambert, no blending or
+    # discard, no debug buffers, no texture or a nearest/bilinear one (level 0), and a
+    # little-endian host (the colour is stored as one 32-bit word per pixel).
+    return bool(iopt[I_INTERP] == 0 and iopt[I_DEPTH] == 0 and iopt[I_SHADING] in (0, 3) and iopt[I_ALPHA] <= 1
+                and not (iopt[I_HAS_TEX] != 0 and iopt[I_FILTER] == 2) and iopt[I_WANT_UV] == 0
+                and iopt[I_WANT_IDS] == 0 and iopt[I_WANT_COUNT] == 0 and sys.byteorder == "little")
+
+
+@njit(cache=True, inline="always")
+def _span_depth(lo, hi, fy_, x0, b1x, b1y, b2x, b2y, d0, dd1, dd2, depth, row, s_px):
+    """Coverage is [lo, hi]: depth test and write (nothing is discarded later), packing the
+    visible pixels' columns into s_px (branch-free).  Returns their number."""
+    m = 0
+    for px in range(lo, hi + 1):
+        fx_ = px + 0.5 - x0
+        b1 = b1x * fx_ + b1y * fy_
+        b2 = b2x * fx_ + b2y * fy_
+        d = np.float32(d0 + b1 * dd1 + b2 * dd2)
+        d = min(max(d, np.float32(0.0)), np.float32(1.0))
+        old = depth[row, px]
+        vis = d < old
+        depth[row, px] = d if vis else old
+        s_px[m] = px
+        m += vis
+    return m
+
+
+@njit(cache=True, inline="always")
+def _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1, s_q2):
+    """Perspective-correct barycentrics of v1 and v2 (as :func:`_persp`)."""
+    for i in range(m):
+        fx_ = s_px[i] + 0.5 - x0
+        s_q1[i], s_q2[i] = _persp(b1x * fx_ + b1y * fy_, b2x * fx_ + b2y * fy_, iw0, iw1, iw2)
+
+
+@njit(cache=True, inline="always")
+def _lerp(q1, q2, a0, a1, a2):
+    return a0 + q1 * a1 + q2 * a2
+
+
+@njit(cache=True, inline="always")
+def _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba):
+    """base_color x interpolated vertex colour (c0 at v0, c1 and c2 differences to it)."""
+    for k in range(4):
+        if oc >= 0:
+            for i in range(m):
+                s_rgba[k, i] = base[k] * _lerp(s_q1[i], s_q2[i], c0[k], c1[k], c2[k])
+        else:
+            for i in range(m):
+                s_rgba[k, i] = base[k]
+
+
+@njit(cache=True, inline="always")
+def _span_texel_addresses(m, s_q1, s_q2, u0, u1, u2, t0, t1, t2, tw0, th0, bilinear, wrap_s, wrap_t, s_i, s_j,
+                          s_wa, s_wb):
+    """Texel columns and rows (two each when bilinear) and the bilinear weights at the
+    interpolated uv: arithmetic only, so that it vectorizes apart from the loads."""
+    for i in range(m):
+        q1 = s_q1[i]
+        q2 = s_q2[i]
+        fu = _fold(_lerp(q1, q2, u0, u1, u2), wrap_s)
+        fv = _fold(_lerp(q1, q2, t0, t1, t2), wrap_t)
+        if bilinear:
+            s_i[0, i], s_i[1, i], s_j[0, i], s_j[1, i], s_wa[i], s_wb[i] = _bilinear_setup(fu, fv, tw0, th0,
+                                                                                         wrap_s, wrap_t)
+        else:
+            s_i[0, i], s_j[0, i] = _nearest_setup(fu, fv, tw0, th0, wrap_s, wrap_t)
+
+
+@njit(cache=True, inline="always")
+def _span_texel_fetch(m, tex, toff, tw0, lut64, bilinear, s_i, s_j, s_wa, s_wb, s_rgba):
+    """Fetch, decode (table lookups) and filter the texels; multiply them into the colour."""
+    for i in range(m):
+        if bilinear:
+            sr_, sg_, sb_, sa_ = _bilinear_fetch(tex, toff, tw0, lut64, s_i[0, i], s_i[1, i], s_j[0, i], s_j[1, i],
+                                                 s_wa[i], s_wb[i])
+        else:
+            sr_, sg_, sb_, sa_ = _nearest_fetch(tex, toff, tw0, lut64, s_i[0, i], s_j[0, i])
+        s_rgba[0, i] *= sr_
+        s_rgba[1, i] *= sg_
+        s_rgba[2, i] *= sb_
+        s_rgba[3, i] *= sa_
+
+
+@njit(cache=True, inline="always")
+def _unorm_decode(p, shift):
+    """The channel at bit ``shift`` of a packed RGBA8 texel (int32: signed arithmetic only,
+    which vectorizes) as the linear decode table has it, float32(c / 255)."""
+    return np.float64(np.float32(np.float64((p >> shift) & np.int32(255)) * (1.0 / 255.0)))
+
+
+@njit(cache=True, inline="always")
+def _span_texel_fetch_linear(m, tex, toff, tw0, bilinear, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
+    """:func:`_span_texel_fetch` for a texture without sRGB decoding: the loads in one loop,
+    then decoding by arithmetic (equal to the table, see :data:`_LINEAR_DECODE_EXACT`) and
+    filtering in a loop without loads, which vectorizes."""
+    for i in range(m):
+        r0 = toff + s_j[0, i] * tw0
+        s_p[0, i] = tex[r0 + s_i[0, i]]
+        if bilinear:
+            r1 = toff + s_j[1, i] * tw0
+            s_p[1, i] = tex[r0 + s_i[1, i]]
+            s_p[2, i] = tex[r1 + s_i[0, i]]
+            s_p[3, i] = tex[r1 + s_i[1, i]]
+    for c in range(4):
+        sh = np.int32(8 * c)
+        if bilinear:
+            for i in range(m):
+                a = s_wa[i]
+                b = s_wb[i]
+                # The weights and sum of texture._bilinear_fetch, in its order.
+                w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
+                s_rgba[c, i] *= (w00 * _unorm_decode(s_p[0, i], sh) + w10 * _unorm_decode(s_p[1, i], sh)
+                                 + w01 * _unorm_decode(s_p[2, i], sh) + w11 * _unorm_decode(s_p[3, i], sh))
+        else:
+            for i in range(m):
+                s_rgba[c, i] *= _unorm_decode(s_p[0, i], sh)
+
+
+@njit(cache=True, inline="always")
+def _lambert(nx, ny, nz, lx, ly, lz, ambient, diffuse):
+    """ambient + diffuse * max(n.L, 0) for an unnormalized normal (zero normal: n.L = 0)."""
+    nn = nx * nx + ny * ny + nz * nz
+    ndl = 0.0
+    if nn > 0.0:
+        ndl = (nx * lx + ny * ly + nz * lz) * (1.0 / math.sqrt(nn))
+    return ambient + diffuse * max(ndl, 0.0)
+
+
+@njit(cache=True, inline="always")
+def _span_light(m, s_q1, s_q2, n0, n1, n2, lx, ly, lz, ambient, diffuse, s_rgba):
+    """Per-pixel Lambert with the interpolated normal (colour channels only)."""
+    for i in range(m):
+        q1 = s_q1[i]
+        q2 = s_q2[i]
+        dif = _lambert(_lerp(q1, q2, n0[0], n1[0], n2[0]), _lerp(q1, q2, n0[1], n1[1], n2[1]),
+                       _lerp(q1, q2, n0[2], n1[2], n2[2]), lx, ly, lz, ambient, diffuse)
+        s_rgba[0, i] *= dif
+        s_rgba[1, i] *= dif
+        s_rgba[2, i] *= dif
+
+
+@njit(cache=True, inline="always")
+def _pack_rgba8(r, g, b, a, srgb_out, opaque):
+    """Quantize to one little-endian RGBA8 word (alpha is never sRGB-encoded)."""
+    a8 = np.uint32(255) if opaque else _unorm8(a, False)
+    return _unorm8(r, srgb_out) | (_unorm8(g, srgb_out) << 8) | (_unorm8(b, srgb_out) << 16) | (a8 << 24)
+
+
+@njit(cache=True, inline="always")
+def _span_store(m, n, lo, s_px, s_rgba, opaque, srgb_out, s_word, color32, row):
+    """Quantize (a loop of arithmetic that vectorizes unless sRGB-encoding) and write the
+    words: contiguously when every pixel of the span [lo, lo + n) is visible."""
+    if srgb_out:
+        for i in range(m):
+            s_word[i] = _pack_rgba8(s_rgba[0, i], s_rgba[1, i], s_rgba[2, i], s_rgba[3, i], True, opaque)
+    else:
+        for i in range(m):
+            s_word[i] = _pack_rgba8(s_rgba[0, i], s_rgba[1, i], s_rgba[2, i], s_rgba[3, i], False, opaque)
+    if m == n:
+        for i in range(m):
+            color32[row, lo + i] = s_word[i]
+    else:
+        for i in range(m):
+            color32[row, s_px[i]] = s_word[i]
+
+
+@njit(cache=True, inline="always")
+def _attr4(attrs, v, off, width):
+    """Columns off .. off + width - 1 of vertex v as a 4-tuple, zero-padded (zeros if off < 0)."""
+    if off < 0:
+        return 0.0, 0.0, 0.0, 0.0
+    return (attrs[v, off], attrs[v, off + 1] if width > 1 else 0.0, attrs[v, off + 2] if width > 2 else 0.0,
+            attrs[v, off + 3] if width > 3 else 0.0)
+
+
+@njit(cache=True, inline="always")
+def _corner_attrs(attrs, off, width, v0, v1, v2):
+    """An attribute's value at v0 and its differences at v1 and v2, as 4-tuples."""
+    a0 = _attr4(attrs, v0, off, width)
+    a1 = _attr4(attrs, v1, off, width)
+    a2 = _attr4(attrs, v2, off, width)
+    return (a0, (a1[0] - a0[0], a1[1] - a0[1], a1[2] - a0[2], a1[3] - a0[3]),
+            (a2[0] - a0[0], a2[1] - a0[1], a2[2] - a0[2], a2[3] - a0[3]))
+
+
+@njit(cache=True)
+def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
+                       tex, levels, lut, linear_tex, iopt, fopt, color32, depth):
+    """:func:`_draw_tile` for the case :func:`_hoisted` accepts: each row span runs in stages
+    (coverage and depth, perspective divides, base colour, texture, light, store), each a
+    branch-free loop over the span's visible pixels that the compiler vectorizes, with the
+    mode branches outside the loops.  The arithmetic is the general kernel's, so the two
+    agree to the last bit except where an operation order differs (the light's reciprocal
+    square root; within one 8-bit level)."""
+    shading, amode, filt = iopt[I_SHADING], iopt[I_ALPHA], iopt[I_FILTER]
+    wrap_s, wrap_t = iopt[I_WRAP_S], iopt[I_WRAP_T]
+    oc, ou, on, has_tex = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_HAS_TEX] != 0
+    tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT] != 0
+    height, width = color32.shape
+    base = fopt[F_BASE:F_BASE + 4].copy()
+    lx, ly, lz = fopt[F_LIGHT], fopt[F_LIGHT + 1], fopt[F_LIGHT + 2]
+    ambient, diffuse = fopt[F_AMBIENT], fopt[F_DIFFUSE]
+    toff, tw0, th0 = levels[0, 0], levels[0, 1], levels[0, 2]
+    # The decode table in float64 (exact): the filter works in float64 anyway.
+    lut64 = lut.astype(np.float64)
+    # Per-span scratch (a span lies within one tile row).
+    s_px = np.empty(tile, np.int64)
+    s_q1 = np.empty(tile, np.float64)
+    s_q2 = np.empty(tile, np.float64)
+    s_rgba = np.empty((4, tile), np.float64)
+    s_i = np.empty((2, tile), np.int64)
+    s_j = np.empty((2, tile), np.int64)
+    s_wa = np.empty(tile, np.float64)
+    s_wb = np.empty(tile, np.float64)
+    s_p = np.empty((4, tile), np.int32)
+    tex32 = tex.view(np.int32)
+    s_word = np.empty(tile, np.uint32)
+    tx0 = (k % tiles_x) * tile
+    ty0 = (k // tiles_x) * tile
+    tx1 = min(tx0 + tile, width) - 1
+    ty1 = min(ty0 + tile, height) - 1
+    for s in range(tile_start[k], tile_start[k + 1]):
+        t = tile_tris[s]
+        v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
+        d0 = dval[v0]
+        dd1, dd2 = dval[v1] - d0, dval[v2] - d0
+        iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
+        c0, c1, c2 = _corner_attrs(attrs, oc, 4, v0, v1, v2)
+        uv0, uv1, uv2 = _corner_attrs(attrs, ou, 2, v0, v1, v2)
+        n0, n1, n2 = _corner_attrs(attrs, on, 3, v0, v1, v2)
+        ya, yb, bx0, bx1, ia0, ia1, ia2 = _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2)
+        for py in range(ya, yb + 1):
+            lo, hi = _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py)
+            lo = max(lo, tx0)
+            hi = min(hi, tx1)
+            if lo > hi:
+                continue
+            fy_ = py + 0.5 - y0
+            row = height - 1 - py
+            m = _span_depth(lo, hi, fy_, x0, b1x, b1y, b2x, b2y, d0, dd1, dd2, depth, row, s_px)
+            if m == 0:
+                continue
+            _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1, s_q2)
+            _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba)
+            if has_tex:
+                _span_texel_addresses(m, s_q1, s_q2, uv0[0], uv1[0], uv2[0], uv0[1], uv1[1], uv2[1], tw0, th0,
+                                      filt != 0, wrap_s, wrap_t, s_i, s_j, s_wa, s_wb)
+                if linear_tex:
+                    _span_texel_fetch_linear(m, tex32, toff, tw0, filt != 0, s_i, s_j, s_wa, s_wb, s_p, s_rgba)
+                else:
+                    _span_texel_fetch(m, tex, toff, tw0, lut64, filt != 0, s_i, s_j, s_wa, s_wb, s_rgba)
+            if shading == 3:
+                _span_light(m, s_q1, s_q2, n0, n1, n2, lx, ly, lz, ambient, diffuse, s_rgba)
+            _span_store(m, hi - lo + 1, lo, s_px, s_rgba, amode == 1, srgb_out, s_word, color32, row)
 
 
 @njit(cache=True)
@@ -360,130 +619,6 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                     idbuf[row, px] = p + 1
 
 
-@njit(cache=True)
-def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
-                       tex, levels, lut, iopt, fopt, color, depth):
-    """:func:`_draw_tile` for the case :func:`_hoisted` accepts, with the mode branches hoisted
-    and each row span run in stages (coverage and depth, the perspective divides, texel
-    addresses, texel fetches and stores) so that independent pixels overlap.  The arithmetic
-    is the general kernel's, operation for operation: the output is identical."""
-    amode, filt, wrap_s, wrap_t = iopt[I_ALPHA], iopt[I_FILTER], iopt[I_WRAP_S], iopt[I_WRAP_T]
-    oc, ou = iopt[I_OFF_COLOR], iopt[I_OFF_UV]
-    tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT]
-    height = color.shape[0]
-    width = color.shape[1]
-    br, bg, bb, ba = fopt[F_BASE], fopt[F_BASE + 1], fopt[F_BASE + 2], fopt[F_BASE + 3]
-    toff, tw0, th0 = levels[0, 0], levels[0, 1], levels[0, 2]
-    bilinear = filt != 0
-    # The decode table in float64 (exact): the filter works in float64 anyway.
-    lut64 = lut.astype(np.float64)
-    # Per-span scratch (a span lies within one tile row).
-    s_px = np.empty(tile, np.int64)
-    s_b1 = np.empty(tile, np.float64)
-    s_b2 = np.empty(tile, np.float64)
-    s_u = np.empty(tile, np.float64)
-    s_v = np.empty(tile, np.float64)
-    s_i0 = np.empty(tile, np.int64)
-    s_i1 = np.empty(tile, np.int64)
-    s_j0 = np.empty(tile, np.int64)
-    s_j1 = np.empty(tile, np.int64)
-    tx0 = (k % tiles_x) * tile
-    ty0 = (k // tiles_x) * tile
-    tx1 = min(tx0 + tile, width) - 1
-    ty1 = min(ty0 + tile, height) - 1
-    for s in range(tile_start[k], tile_start[k + 1]):
-        t = tile_tris[s]
-        v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
-        d0 = dval[v0]
-        dd1, dd2 = dval[v1] - d0, dval[v2] - d0
-        iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
-        cr0 = cg0 = cb0 = ca0 = cr1 = cg1 = cb1 = ca1 = cr2 = cg2 = cb2 = ca2 = 0.0
-        u0 = u1 = u2 = t0 = t1 = t2 = 0.0
-        if oc >= 0:
-            cr0, cg0, cb0, ca0 = attrs[v0, oc], attrs[v0, oc + 1], attrs[v0, oc + 2], attrs[v0, oc + 3]
-            cr1, cg1, cb1, ca1 = attrs[v1, oc] - cr0, attrs[v1, oc + 1] - cg0, attrs[v1, oc + 2] - cb0, attrs[v1, oc + 3] - ca0
-            cr2, cg2, cb2, ca2 = attrs[v2, oc] - cr0, attrs[v2, oc + 1] - cg0, attrs[v2, oc + 2] - cb0, attrs[v2, oc + 3] - ca0
-        if ou >= 0:
-            u0, t0 = attrs[v0, ou], attrs[v0, ou + 1]
-            u1, t1 = attrs[v1, ou] - u0, attrs[v1, ou + 1] - t0
-            u2, t2 = attrs[v2, ou] - u0, attrs[v2, ou + 1] - t0
-        ya, yb, bx0, bx1, ia0, ia1, ia2 = _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2)
-        for py in range(ya, yb + 1):
-            lo, hi = _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py)
-            if lo > hi:
-                continue
-            lo = max(lo, tx0)
-            hi = min(hi, tx1)
-            fy_ = py + 0.5 - y0
-            row = height - 1 - py
-            # Coverage and depth test (no fragment is discarded later, so depth is written here).
-            n = 0
-            for px in range(lo, hi + 1):
-                fx_ = px + 0.5 - x0
-                b1 = b1x * fx_ + b1y * fy_
-                b2 = b2x * fx_ + b2y * fy_
-                d = np.float32(d0 + b1 * dd1 + b2 * dd2)
-                d = min(max(d, np.float32(0.0)), np.float32(1.0))
-                if d < depth[row, px]:
-                    depth[row, px] = d
-                    s_px[n] = px
-                    s_b1[n] = b1
-                    s_b2[n] = b2
-                    n += 1
-            # The perspective divides (as in _persp), then uv.
-            for i in range(n):
-                b1 = s_b1[i]
-                b2 = s_b2[i]
-                iw = iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0)
-                q1 = b1 * iw1 / iw
-                q2 = b2 * iw2 / iw
-                s_b1[i] = q1
-                s_b2[i] = q2
-                s_u[i] = u0 + q1 * u1 + q2 * u2
-                s_v[i] = t0 + q1 * t1 + q2 * t2
-            # Texel addresses and weights, then fetches: the loads of many pixels in flight.
-            if bilinear:
-                for i in range(n):
-                    c0_, c1_, r0_, r1_, wa, wb = _bilinear_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t),
-                                                               tw0, th0, wrap_s, wrap_t)
-                    s_i0[i] = c0_
-                    s_i1[i] = c1_
-                    s_j0[i] = r0_
-                    s_j1[i] = r1_
-                    s_u[i] = wa
-                    s_v[i] = wb
-            else:
-                for i in range(n):
-                    c0_, r0_ = _nearest_setup(_fold(s_u[i], wrap_s), _fold(s_v[i], wrap_t), tw0, th0, wrap_s, wrap_t)
-                    s_i0[i] = c0_
-                    s_j0[i] = r0_
-            for i in range(n):
-                px = s_px[i]
-                if bilinear:
-                    sr_, sg_, sb_, sa_ = _bilinear_fetch(tex, toff, tw0, lut64, s_i0[i], s_i1[i], s_j0[i], s_j1[i],
-                                                         s_u[i], s_v[i])
-                else:
-                    sr_, sg_, sb_, sa_ = _nearest_fetch(tex, toff, tw0, lut64, s_i0[i], s_j0[i])
-                cr, cg, cb, ca = br, bg, bb, ba
-                if oc >= 0:
-                    q1 = s_b1[i]
-                    q2 = s_b2[i]
-                    cr *= cr0 + q1 * cr1 + q2 * cr2
-                    cg *= cg0 + q1 * cg1 + q2 * cg2
-                    cb *= cb0 + q1 * cb1 + q2 * cb2
-                    ca *= ca0 + q1 * ca1 + q2 * ca2
-                cr *= sr_
-                cg *= sg_
-                cb *= sb_
-                ca *= sa_
-                if amode == 1:
-                    ca = 1.0
-                color[row, px, 0] = _store(cr, srgb_out)
-                color[row, px, 1] = _store(cg, srgb_out)
-                color[row, px, 2] = _store(cb, srgb_out)
-                color[row, px, 3] = _store(ca, 0)
-
-
 @njit(cache=True, parallel=True)
 def _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
                     attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
@@ -496,10 +631,10 @@ def _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx,
 
 @njit(cache=True, parallel=True)
 def _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, tex,
-                    levels, lut, iopt, fopt, color, depth, order):
+                    levels, lut, linear_tex, iopt, fopt, color32, depth, order):
     for k in prange(tile_start.shape[0] - 1):
         _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
-                           dval, attrs, tex, levels, lut, iopt, fopt, color, depth)
+                           dval, attrs, tex, levels, lut, linear_tex, iopt, fopt, color32, depth)
 
 
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
@@ -551,8 +686,10 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
     """
     # Two separately compiled kernels: each is compiled on its first use only.
     if _hoisted(iopt):
+        color32 = color.view(np.uint32).reshape(color.shape[:2])
+        linear_tex = bool(_LINEAR_DECODE_EXACT and np.array_equal(lut[0], _LINEAR_LUT) and np.array_equal(lut[1], _LINEAR_LUT))
         _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, tex,
-                        levels, lut, iopt, fopt, color, depth, order)
+                        levels, lut, linear_tex, iopt, fopt, color32, depth, order)
     else:
         _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
                         attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
