@@ -213,7 +213,7 @@ def _png(rgb: np.ndarray) -> bytes:
 
 
 #: baseColorFactor keys of color_step (linear RGBA), at t = 0, 1, 2, 3.
-STEP_COLORS = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 0.0, 1.0]]
+STEP_COLORS = [[0.8, 0.2, 0.05, 1.0], [0.1, 0.6, 0.3, 1.0], [0.25, 0.25, 0.9, 1.0], [0.95, 0.85, 0.1, 1.0]]
 
 
 def color_step() -> Doc:
