@@ -118,7 +118,10 @@ def read_nodes(doc: dict, meshes: list, n_cameras: int, n_skins: int, warn, ligh
              f"|q| = {norms[off][0]:.6g}); renormalized", "ROTATION_NON_UNIT", f"/nodes/{first}/rotation")
     rotation /= norms[:, None]
     if has_matrix.any():
-        t, q, s = mat4.decompose(matrix[has_matrix])
+        # huge (finite) entries overflow the decomposition: its TRS is for information only
+        # (such nodes are drawn with their matrix), so no NumPy overflow warning leaks from here
+        with np.errstate(over="ignore", invalid="ignore"):
+            t, q, s = mat4.decompose(matrix[has_matrix])
         translation[has_matrix], rotation[has_matrix], scale[has_matrix] = t, q, s
 
     if edge_child:
