@@ -24,6 +24,7 @@ from .io.materials import DEFAULT_MATERIAL, Material, read_images, read_material
 from .io.meshes import Mesh, read_meshes
 from .io.nodes import read_cameras, read_nodes, read_scenes, read_skins
 from .io.schema import get_list, get_obj, get_str
+from .io.visibility import read_visibility
 from .scene.graph import Scene
 from .scene.skin import Skin
 
@@ -32,7 +33,8 @@ __all__ = ["Asset", "load", "SUPPORTED_EXTENSIONS"]
 #: Extensions animkit implements; any other listed in ``extensionsRequired`` fails the load.
 SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit",
                                   "KHR_lights_punctual", "EXT_mesh_gpu_instancing", "KHR_draco_mesh_compression",
-                                  "EXT_meshopt_compression", "EXT_texture_webp", "KHR_materials_emissive_strength"})
+                                  "EXT_meshopt_compression", "EXT_texture_webp", "KHR_materials_emissive_strength",
+                                  "KHR_animation_pointer", "KHR_node_visibility"})
 
 #: Ignored extensions that change nothing animkit shows (metadata, or alternatives to data the
 #: file also has in core form); any other ignored extension gets an EXTENSION_NOT_IMPLEMENTED warning.
@@ -67,6 +69,9 @@ class Asset:
         (headers, sizes and formats are checked by :func:`load`).
     cameras : list of Camera
     skins : list of Skin
+    visible : ndarray of bool, shape (n_nodes,)
+        Each node's own KHR_node_visibility ``visible`` flag (True without the extension); a
+        hidden node hides its subtree (:func:`animkit.render.animated.animated_state`).
     extensions_used, extensions_ignored : list of str
         ``extensionsUsed`` and the part of it animkit does not implement (ignored).
     warnings : list of str
@@ -233,6 +238,7 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     asset = Asset(os.fspath(path), scene, scenes, default_scene, animations, meshes, materials, textures, images,
                   cameras, skins, used, ignored)
     asset.lights = lights
+    asset.visible = read_visibility(doc) if "KHR_node_visibility" in used else np.ones(scene.n_nodes, dtype=bool)
     asset.instances = read_instances(doc, acc, scene.mesh) if "EXT_mesh_gpu_instancing" in used else {}
     for error, fallback in acc.missing.values():  # absent data that nothing read (reading it raised)
         if not fallback:
