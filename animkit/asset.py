@@ -8,8 +8,10 @@
 
 from __future__ import annotations
 
+import contextvars
 import os
 import warnings
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -28,7 +30,21 @@ from .io.visibility import read_visibility
 from .scene.graph import Scene
 from .scene.skin import Skin
 
-__all__ = ["Asset", "load", "SUPPORTED_EXTENSIONS"]
+__all__ = ["Asset", "load", "strict_loading", "SUPPORTED_EXTENSIONS"]
+
+#: ``strict`` for :func:`load` calls that do not pass it (set by :func:`strict_loading`).
+_STRICT = contextvars.ContextVar("animkit_strict_loading", default=False)
+
+
+@contextmanager
+def strict_loading(enabled: bool = True):
+    """Within the block, :func:`load` calls that do not pass ``strict`` use ``strict=enabled``
+    (what the command line's ``--strict`` does for every file a command loads)."""
+    token = _STRICT.set(bool(enabled))
+    try:
+        yield
+    finally:
+        _STRICT.reset(token)
 
 #: Extensions animkit implements; any other listed in ``extensionsRequired`` fails the load.
 SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit",
@@ -247,7 +263,7 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     return asset
 
 
-def load(path, *, max_bytes: int = 2**31, scene: int | None = None, strict: bool = False) -> Asset:
+def load(path, *, max_bytes: int = 2**31, scene: int | None = None, strict: bool | None = None) -> Asset:
     """Load a glTF 2.0 file (``.gltf`` with external or embedded data, or binary ``.glb``).
 
     Parameters
@@ -264,7 +280,8 @@ def load(path, *, max_bytes: int = 2**31, scene: int | None = None, strict: bool
         Turn every repair (renormalized rotations, repeated key times, trailing GLB bytes, a
         skipped primitive without POSITION, a non-base64 ``data:`` URI ...) and every missing
         image into a :class:`GltfError` with the warning's code and pointer.  Notices that
-        repair nothing (an ignored extension, a skipped channel) stay warnings.
+        repair nothing (an ignored extension, a skipped channel) stay warnings.  ``None`` (the
+        default): False, or what an enclosing :func:`strict_loading` says.
 
     Returns
     -------
@@ -283,10 +300,13 @@ def load(path, *, max_bytes: int = 2**31, scene: int | None = None, strict: bool
         also in ``asset.warnings`` (:class:`~animkit.errors.LoadWarning` strings carrying both).
     """
     collected: list[LoadWarning] = []
+    if strict is None:
+        strict = _STRICT.get()
 
     def warn(message: str, code: str = "REPAIRED", pointer: str = "", *, repair: bool = True) -> None:
         if strict and repair:
-            raise GltfError(code, pointer, f"{message} (refused: strict=True)")
+            text = message[len(pointer) + 2:] if pointer and message.startswith(f"{pointer}: ") else message
+            raise GltfError(code, pointer, f"{text} (refused: strict=True)")
         collected.append(LoadWarning(message, code, pointer))
         warnings.warn(AnimkitWarning(message, code, pointer), stacklevel=3)
 

@@ -85,6 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
         command = sub.add_parser(name, help=text)
         module.add_arguments(command)
         command.set_defaults(func=module.run)
+    for name, command in sub.choices.items():
+        if name != "clips":  # every command that loads a file
+            command.add_argument("--strict", action="store_true",
+                                 help="refuse files that need repairs (repeated key times, non-unit rotations, "
+                                      "a missing texture ...) instead of loading them with a warning")
     return parser
 
 
@@ -153,7 +158,9 @@ def main(argv=None) -> int:
         return 2
     name = f"animkit {args.command}"
     messages: list = []
-    with _sigterm_interrupts(), _collected_warnings(messages):
+    from .asset import strict_loading
+
+    with _sigterm_interrupts(), _collected_warnings(messages), strict_loading(getattr(args, "strict", False)):
         try:
             status = args.func(args)
         except KeyboardInterrupt as exc:

@@ -97,3 +97,20 @@ def test_repeated_key_times_sample_like_three():
     np.testing.assert_allclose(ours, expected, atol=2e-6, rtol=1e-6)
     jump = np.array([_trs(clip.sample(t), 4)[0, 0, 0] for t in (1 - 1e-9, 1.0)])
     np.testing.assert_allclose(jump, [1.0, 5.0], atol=1e-6)  # the instantaneous jump at t = 1
+
+
+def test_cli_strict_refuses_what_needs_repair(capsys):
+    from animkit.cli import main
+
+    path = str(CASES / "repeated_key_times.gltf")
+    assert main(["info", path]) == 0
+    assert main(["info", "--strict", path]) == 1
+    assert "ANIMATION_INPUT_REPEATED_TIMES at /animations/0/samplers/0/input" in capsys.readouterr().err
+    from animkit.asset import strict_loading
+
+    with strict_loading(), pytest.raises(GltfError):
+        animkit.load(path)
+    with strict_loading():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AnimkitWarning)
+            assert animkit.load(path, strict=False).warnings  # an explicit strict= wins
