@@ -29,7 +29,7 @@ import sys
 import numpy as np
 from numba import njit, prange
 
-from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, sample
+from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, _sample_level, sample
 
 __all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
 
@@ -67,6 +67,8 @@ class F:
 
 _HALF = 128
 _ONE = 256
+#: Spans with at most this many visible pixels are shaded in one fused loop.
+_SHORT_SPAN = 8
 
 #: The decode table of a texture without sRGB (texture.prepare_texture) ...
 _LINEAR_LUT = (np.arange(256) / 255.0).astype(np.float32)
@@ -225,12 +227,19 @@ def _lerp(q1, q2, a0, a1, a2):
 
 
 @njit(cache=True, inline="always")
+def _base(q1, q2, oc, base, c0, c1, c2, k):
+    """Channel k of base_color x the interpolated vertex colour (c0 at v0, c1 and c2 the
+    differences to it; no vertex colour when oc < 0)."""
+    return base[k] * _lerp(q1, q2, c0[k], c1[k], c2[k]) if oc >= 0 else base[k]
+
+
+@njit(cache=True, inline="always")
 def _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba):
-    """base_color x interpolated vertex colour (c0 at v0, c1 and c2 differences to it)."""
+    """:func:`_base` over the span."""
     for k in range(4):
         if oc >= 0:
             for i in range(m):
-                s_rgba[k, i] = base[k] * _lerp(s_q1[i], s_q2[i], c0[k], c1[k], c2[k])
+                s_rgba[k, i] = _base(s_q1[i], s_q2[i], 0, base, c0, c1, c2, k)
         else:
             for i in range(m):
                 s_rgba[k, i] = base[k]
@@ -426,6 +435,27 @@ def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, w
             row = height - 1 - py
             m = _span_depth(lo, hi, fy_, x0, b1x, b1y, b2x, b2y, d0, dd1, dd2, depth, row, s_px)
             if m == 0:
+                continue
+            if m <= _SHORT_SPAN:
+                # Few pixels (small triangles): one fused loop costs less than the stage loops'
+                # set-up; the same helpers, so the same results.
+                for i in range(m):
+                    px = s_px[i]
+                    fx_ = px + 0.5 - x0
+                    q1, q2 = _persp(b1x * fx_ + b1y * fy_, b2x * fx_ + b2y * fy_, iw0, iw1, iw2)
+                    r, g, b, a = (_base(q1, q2, oc, base, c0, c1, c2, 0), _base(q1, q2, oc, base, c0, c1, c2, 1),
+                                  _base(q1, q2, oc, base, c0, c1, c2, 2), _base(q1, q2, oc, base, c0, c1, c2, 3))
+                    if has_tex:
+                        sr_, sg_, sb_, sa_ = _sample_level(tex, toff, tw0, th0, lut64,
+                                                           _fold(_lerp(q1, q2, uv0[0], uv1[0], uv2[0]), wrap_s),
+                                                           _fold(_lerp(q1, q2, uv0[1], uv1[1], uv2[1]), wrap_t),
+                                                           filt != 0, wrap_s, wrap_t)
+                        r, g, b, a = r * sr_, g * sg_, b * sb_, a * sa_
+                    if shading == 3:
+                        dif = _lambert(_lerp(q1, q2, n0[0], n1[0], n2[0]), _lerp(q1, q2, n0[1], n1[1], n2[1]),
+                                       _lerp(q1, q2, n0[2], n1[2], n2[2]), lx, ly, lz, ambient, diffuse)
+                        r, g, b = r * dif, g * dif, b * dif
+                    color32[row, px] = _pack_rgba8(r, g, b, a, srgb_out, amode == 1)
                 continue
             _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1, s_q2)
             _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba)

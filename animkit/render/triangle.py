@@ -4,13 +4,16 @@ Works on the snapped window coordinates (1/256 pixel, OpenGL window space, origi
 left).  The signed snapped area decides both degeneracy (zero area: not drawn, as in GL) and
 winding: positive area is counter-clockwise.  Each kept triangle is recorded in the bin of
 every tile its pixel bounding box touches, in submission order, so that the tile kernel can
-draw a tile's triangles in the same order a sequential rasterizer would.
+draw a tile's triangles in the same order a sequential rasterizer would.  Big meshes are set up
+and binned in parallel (consecutive runs of triangles, one per thread, with per-run offsets in
+each bin), with the same output as a serial pass.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+import numba
+from numba import njit, prange
 
 __all__ = ["TILE", "CULL_NONE", "CULL_BACK", "CULL_FRONT", "bin_triangles"]
 
@@ -20,57 +23,81 @@ CULL_NONE, CULL_BACK, CULL_FRONT = 0, 1, 2
 
 _HALF = 128  # pixel centre offset in 1/256 pixel
 _ONE = 256
+#: Fewest triangles per parallel run of the binner.
+_CHUNK_MIN = 16384
 
 
-@njit(cache=True)
-def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, reach):
-    # TILE is a compile-time power of two: the tile divisions become shifts.  Serial on
-    # purpose: it is cheap, and on a busy machine waking threads costs more than it saves.
+@njit(cache=True, inline="always")
+def _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
+    """Cull one triangle and store its pixel bounding box and winding; False when not drawn."""
+    a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+    x0, y0, x1, y1, x2, y2 = fx[a], fy[a], fx[b], fy[b], fx[c], fy[c]
+    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    if area == 0:
+        return False
+    ccw = area > 0
+    front = ccw == front_ccw
+    if (cull == CULL_BACK and not front) or (cull == CULL_FRONT and front):
+        return False
+    # Pixel px is a candidate when one of its sample points 256 px + [lo, hi] lies within
+    # [min, max] (lo = hi = 128: the centre).
+    lo, hi = reach
+    px0 = max(-((hi - min(x0, x1, x2)) // _ONE), 0)
+    px1 = min((max(x0, x1, x2) - lo) // _ONE, width - 1)
+    py0 = max(-((hi - min(y0, y1, y2)) // _ONE), 0)
+    py1 = min((max(y0, y1, y2) - lo) // _ONE, height - 1)
+    if px0 > px1 or py0 > py1:
+        return False
+    bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = px0, px1, py0, py1
+    swap[t] = 0 if ccw else 1
+    return True
+
+
+@njit(cache=True, parallel=True)
+def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, reach, n_chunks):
+    # The triangles are cut into n_chunks consecutive runs, one parallel task each: each run
+    # counts its triangles per tile, the counts are turned into per-run offsets in every bin
+    # (runs in order), and each run fills its slots in order — so every bin lists its
+    # triangles in submission order, however many threads.  TILE is a compile-time power of
+    # two: the tile divisions become shifts.
     tile = TILE
     n = tris.shape[0]
     tiles_x = (width + tile - 1) // tile
     tiles_y = (height + tile - 1) // tile
+    n_tiles = tiles_x * tiles_y
     bbox = np.zeros((n, 4), np.int32)
     swap = np.zeros(n, np.uint8)
     kept = np.zeros(n, np.bool_)
-    tile_start = np.zeros(tiles_x * tiles_y + 1, np.int64)
-    for t in range(n):
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        x0, y0, x1, y1, x2, y2 = fx[a], fy[a], fx[b], fy[b], fx[c], fy[c]
-        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-        if area == 0:
-            continue
-        ccw = area > 0
-        front = ccw == front_ccw
-        if (cull == CULL_BACK and not front) or (cull == CULL_FRONT and front):
-            continue
-        # Pixel px is a candidate when one of its sample points 256 px + [lo, hi] lies within
-        # [min, max] (lo = hi = 128: the centre).
-        lo, hi = reach
-        px0 = max(-((hi - min(x0, x1, x2)) // _ONE), 0)
-        px1 = min((max(x0, x1, x2) - lo) // _ONE, width - 1)
-        py0 = max(-((hi - min(y0, y1, y2)) // _ONE), 0)
-        py1 = min((max(y0, y1, y2) - lo) // _ONE, height - 1)
-        if px0 > px1 or py0 > py1:
-            continue
-        bbox[t, 0], bbox[t, 1], bbox[t, 2], bbox[t, 3] = px0, px1, py0, py1
-        swap[t] = 0 if ccw else 1
-        kept[t] = True
-        for ty in range(py0 // tile, py1 // tile + 1):
-            for tx in range(px0 // tile, px1 // tile + 1):
-                tile_start[ty * tiles_x + tx + 1] += 1
-    for k in range(1, tile_start.shape[0]):
-        tile_start[k] += tile_start[k - 1]
-    fill = tile_start[:-1].copy()
-    tile_tris = np.empty(tile_start[-1], np.int32)
-    for t in range(n):
-        if not kept[t]:
-            continue
-        for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
-            for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
-                k = ty * tiles_x + tx
-                tile_tris[fill[k]] = t
-                fill[k] += 1
+    counts = np.zeros((n_chunks, n_tiles), np.int64)
+    step = (n + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):
+        for t in range(ch * step, min(n, (ch + 1) * step)):
+            if _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
+                kept[t] = True
+                for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
+                    for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
+                        counts[ch, ty * tiles_x + tx] += 1
+    # Bin k holds runs 0, 1, ... in order: exclusive prefix sums over (tile, run).
+    tile_start = np.zeros(n_tiles + 1, np.int64)
+    total = 0
+    for k in range(n_tiles):
+        tile_start[k] = total
+        for ch in range(n_chunks):
+            c = counts[ch, k]
+            counts[ch, k] = total
+            total += c
+    tile_start[n_tiles] = total
+    tile_tris = np.empty(total, np.int32)
+    for ch in prange(n_chunks):
+        fill = counts[ch]
+        for t in range(ch * step, min(n, (ch + 1) * step)):
+            if not kept[t]:
+                continue
+            for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
+                for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
+                    k = ty * tiles_x + tx
+                    tile_tris[fill[k]] = t
+                    fill[k] += 1
     return tile_start, tile_tris, swap, bbox
 
 
@@ -108,4 +135,6 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, *
         (only meaningful for binned triangles).
     """
     reach = (0, _ONE - 1) if multisample else (_HALF, _HALF)
-    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), reach)
+    # One run per thread for big meshes; small ones are not worth waking threads for.
+    n_chunks = max(1, min(numba.get_num_threads(), len(tris) // _CHUNK_MIN))
+    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), reach, n_chunks)

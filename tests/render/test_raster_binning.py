@@ -1,0 +1,52 @@
+"""Triangle setup and binning: the parallel binner against a plain NumPy oracle, for any
+number of parallel runs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from animkit.render.triangle import CULL_BACK, CULL_NONE, TILE, _bin_kernel
+
+
+def _oracle(tris, fx, fy, cull, width, height):
+    # Signed snapped area, culling, pixel-centre bounding boxes, then every overlapped tile's
+    # list in submission order.
+    x, y = fx[tris], fy[tris]
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    keep = area != 0
+    if cull == CULL_BACK:
+        keep &= area > 0
+    px0 = np.maximum(np.ceil((x.min(1) - 128) / 256), 0).astype(int)
+    px1 = np.minimum(np.floor((x.max(1) - 128) / 256), width - 1).astype(int)
+    py0 = np.maximum(np.ceil((y.min(1) - 128) / 256), 0).astype(int)
+    py1 = np.minimum(np.floor((y.max(1) - 128) / 256), height - 1).astype(int)
+    keep &= (px0 <= px1) & (py0 <= py1)
+    tiles_x = -(-width // TILE)
+    bins = [[] for _ in range(tiles_x * -(-height // TILE))]
+    for t in np.flatnonzero(keep):
+        for ty in range(py0[t] // TILE, py1[t] // TILE + 1):
+            for tx in range(px0[t] // TILE, px1[t] // TILE + 1):
+                bins[ty * tiles_x + tx].append(t)
+    return bins, keep, np.stack([px0, px1, py0, py1], 1), (area < 0).astype(np.uint8)
+
+
+@pytest.mark.parametrize("n_chunks", [1, 2, 3, 7])
+@pytest.mark.parametrize("cull", [CULL_NONE, CULL_BACK])
+def test_bins_list_triangles_in_submission_order_whatever_the_runs(n_chunks, cull):
+    rng = np.random.default_rng(n_chunks + 10 * cull)
+    W, H, n = 300, 200, 1500
+    centre = rng.uniform([-20, -20], [W + 20, H + 20], (n, 1, 2))
+    pts = centre + rng.normal(0, 15, (n, 3, 2))
+    pts[::17] = pts[::17, :1]  # some degenerate (zero-area) triangles
+    fx = np.rint(pts[..., 0].reshape(-1) * 256).astype(np.int64)
+    fy = np.rint(pts[..., 1].reshape(-1) * 256).astype(np.int64)
+    tris = np.arange(3 * n, dtype=np.int64).reshape(n, 3)
+    tile_start, tile_tris, swap, bbox = _bin_kernel(tris, fx, fy, cull, True, W, H, (128, 128), n_chunks)
+    bins, keep, box, cw = _oracle(tris, fx, fy, cull, W, H)
+    assert len(tile_start) == len(bins) + 1
+    for k, expected in enumerate(bins):
+        np.testing.assert_array_equal(tile_tris[tile_start[k]:tile_start[k + 1]], expected)
+    np.testing.assert_array_equal(bbox[keep], box[keep])
+    np.testing.assert_array_equal(swap[keep], cw[keep])
+    assert keep.sum() > n // 3 and sum(map(len, bins)) > keep.sum()
