@@ -7,6 +7,11 @@ tracks, skins, cameras, the scene graph; image headers), trimesh builds its Scen
 Both defer image pixel decoding (trimesh keeps lazy PIL images, animkit decodes on first
 access).  The "+clips" column also builds ``asset.clips`` (the samplers' set-up), which load
 defers to first access.  Prints medians over repeats and ratios animkit / trimesh (target <= 1).
+
+The Draco rows load the KHR_draco_mesh_compression variants of ../shared/gltf-samples-pbr-draco
+and print how many triangles each library decoded: trimesh decodes Draco only when DracoPy is
+installed (it is, as animkit's dependency) and returns empty geometry otherwise, so its time
+is only comparable where its triangle count matches.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ import animkit
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ["CesiumMilkTruck", "Fox", "CesiumMan", "MorphStressTest"]
+DRACO = ["Box", "Duck", "CesiumMilkTruck", "WaterBottle"]
+DRACO_DIR = ROOT.parent / "shared" / "gltf-samples-pbr-draco"
 FALLBACK_VARIANTS = ("glTF-Binary", "glTF", "glTF-Embedded")
 
 
@@ -35,6 +42,13 @@ def find(name: str) -> Path | None:
             if path.exists():
                 return path
     return None
+
+
+def triangles(asset=None, scene=None) -> int:
+    """Triangles one library decoded (animkit asset or trimesh Scene), each mesh counted once."""
+    if asset is not None:
+        return sum(p.indices.shape[0] for m in asset.meshes for p in m.primitives)
+    return sum(len(getattr(g, "faces", ())) for g in scene.geometry.values())
 
 
 def median_seconds(fn, repeat: int) -> float:
@@ -70,7 +84,30 @@ def main(argv=None) -> int:
     if ratios:
         print(f"{'geometric mean':<48} {'':>10} {'':>10} {'':>10} {statistics.geometric_mean(ratios):>6.2f} "
               f"{statistics.geometric_mean(ratios_clips):>6.2f}")
+    draco_rows(args.repeat)
     return 0
+
+
+def draco_rows(repeat: int) -> None:
+    """KHR_draco_mesh_compression variants: times, ratio and the triangles each library got."""
+    print(f"\n{'Draco variant':<48} {'animkit ms':>10} {'trimesh ms':>10} {'ratio':>6} {'tris ak':>8} {'tris tm':>8}")
+    ratios = []
+    for name in DRACO:
+        path = DRACO_DIR / name / "glTF-Draco" / f"{name}.gltf"
+        if not path.exists():
+            print(f"{name:<48} {'missing':>10}")
+            continue
+        ours = median_seconds(lambda: animkit.load(path), repeat)
+        theirs = median_seconds(lambda: trimesh.load(str(path), force="scene"), repeat)
+        ak, tm = triangles(asset=animkit.load(path)), triangles(scene=trimesh.load(str(path), force="scene"))
+        note = "" if tm == ak else "  (trimesh: empty geometry)" if tm == 0 else "  (trimesh: other count)"
+        if tm == ak:
+            ratios.append(ours / theirs)
+        label = str(path.relative_to(path.parents[2]))
+        print(f"{label:<48} {ours * 1e3:>10.2f} {theirs * 1e3:>10.2f} {ours / theirs:>6.2f} {ak:>8} {tm:>8}{note}")
+    if ratios:
+        print(f"{'geometric mean (rows where trimesh decoded it all)':<48} {'':>10} {'':>10} "
+              f"{statistics.geometric_mean(ratios):>6.2f}")
 
 
 if __name__ == "__main__":
