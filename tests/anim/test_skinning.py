@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import animkit
 from animkit.anim.skinning import joint_matrices, skin_vertices
+from animkit.errors import AnimationError
 from gltf_raw import DATA, Raw, spec_sample
 
 MODELS = {
@@ -138,3 +139,17 @@ def test_skin_vertices_non_rigid_and_mirrored_blends_and_batches():
     p_only, none = skin_vertices(pos, None, joints, weights, mats[0])
     assert none is None
     np.testing.assert_allclose(p_only, got_p[0], atol=1e-12)
+
+
+def test_joint_matrices_reject_joints_outside_the_scene_and_mismatched_bind_matrices():
+    world = np.tile(np.eye(4), (2, 5, 1, 1))
+
+    class Skin:
+        joints = np.array([0, 5])
+        inverse_bind_matrices = np.tile(np.eye(4), (2, 1, 1))
+
+    with pytest.raises(AnimationError, match="5 nodes"):
+        joint_matrices(world, Skin)
+    Skin.joints = np.array([0, 1, 2])
+    with pytest.raises(AnimationError, match="3 inverse bind"):
+        joint_matrices(world, Skin)

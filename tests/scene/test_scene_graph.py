@@ -224,3 +224,31 @@ def test_batched_view_matrix():
     assert views.shape == (3, 4, 4)
     for k in range(3):
         np.testing.assert_allclose(views[k] @ [0, 0, k + 1, 1], [0, 0, 0, 1], atol=1e-12)
+
+
+def test_world_matrices_any_node_order_batch_shape_and_array_layout():
+    """Parents after their children in index order, a (2, 3) batch of poses given as read-only,
+    non-contiguous views: the compiled pass must still walk parents first."""
+    rng = np.random.default_rng(11)
+    base = random_tree_scene(rng, 30)
+    perm = rng.permutation(30)  # new index of old node i is inv[i]
+    inv = np.argsort(perm)
+    parent = np.array([-1 if base.parent[p] < 0 else inv[base.parent[p]] for p in perm])
+    scene = Scene(parent, [""] * 30, -np.ones(30), -np.ones(30), -np.ones(30), base.translation[perm],
+                  base.rotation[perm], base.scale[perm], base.matrix[perm], base.has_matrix[perm], {})
+    assert any(parent[i] > i for i in range(30))
+    q = rng.normal(size=(3, 2, 30, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    t = rng.normal(size=(3, 2, 30, 3))
+    s = rng.uniform(0.5, 2.0, size=(3, 2, 30, 3))
+    views = [np.swapaxes(a, 0, 1) for a in (t, q, s)]  # (2, 3, 30, k), not C-contiguous
+    for a in views:
+        a.flags.writeable = False
+    world = scene.world_matrices(Pose(*views))
+    assert world.shape == (2, 3, 30, 4, 4)
+    for b in range(2):
+        for k in range(3):
+            # the oracle walks the original index order (parents first) on the same poses
+            expect = oracle_from_arrays(base.parent, t[k, b][inv], q[k, b][inv], s[k, b][inv],
+                                        base.matrix, base.has_matrix)
+            np.testing.assert_allclose(world[b, k], expect[perm], rtol=1e-12, atol=1e-12)
