@@ -132,3 +132,39 @@ def test_bad_lights(tmp_path, edit, code, pointer):
     with pytest.raises(GltfError) as err:
         animkit.load(write_gltf(tmp_path, doc))
     assert (err.value.code, err.value.pointer) == (code, pointer)
+
+
+def test_unimplemented_appearance_extension_warns(tmp_path):
+    doc = embedded("Box")
+    doc["extensionsUsed"] = ["KHR_materials_clearcoat", "KHR_xmp_json_ld"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_clearcoat": {"clearcoatFactor": 1.0}}
+    with pytest.warns(AnimkitWarning, match="KHR_materials_clearcoat") as caught:
+        asset = animkit.load(write_gltf(tmp_path, doc))
+    codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
+    assert codes == [("EXTENSION_NOT_IMPLEMENTED", "/extensionsUsed/0")]  # metadata changes nothing shown
+    assert asset.extensions_ignored == ["KHR_materials_clearcoat", "KHR_xmp_json_ld"]
+    with pytest.warns(AnimkitWarning, match="KHR_materials_clearcoat"):
+        animkit.load(write_gltf(tmp_path, doc), strict=True)  # an ignored extension is no repair
+
+
+def test_texture_sources_webp_and_basisu_fallback(tmp_path):
+    """EXT_texture_webp's source is the one shown; KHR_texture_basisu (not required) shows its
+    PNG fallback ``source`` and never reads the KTX2 image."""
+    from PIL import Image
+
+    doc = embedded("BoxTextured")
+    png = doc["images"][0]
+    pixels = np.zeros((2, 3, 4), np.uint8)
+    pixels[..., 0] = 200
+    pixels[..., 3] = 255
+    Image.fromarray(pixels).save(tmp_path / "red.webp", lossless=True)
+    doc["images"] = [png, {"uri": "red.webp"}, {"uri": "absent.ktx2", "mimeType": "image/ktx2"}]
+    doc["textures"] = [{"source": 0, "extensions": {"EXT_texture_webp": {"source": 1}}},
+                       {"source": 0, "extensions": {"KHR_texture_basisu": {"source": 2}}}]
+    doc["extensionsUsed"] = ["EXT_texture_webp", "KHR_texture_basisu"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AnimkitWarning)  # nothing to warn about: both have what they need
+        asset = animkit.load(write_gltf(tmp_path, doc))
+    assert [t.source for t in asset.textures] == [1, 0]
+    np.testing.assert_array_equal(asset.textures[0].image, pixels)
+    assert asset.textures[1].image.shape[:2] == (256, 256)  # BoxTextured's PNG

@@ -1,11 +1,12 @@
 """Mutation fuzzing: whatever the bytes, load either succeeds or raises AnimkitError, quickly.
 
-2,200 mutated inputs in all (byte flips, truncations, JSON field mutations) of tiny samples,
+2,400 mutated inputs in all (byte flips, truncations, JSON field mutations) of tiny samples,
 derandomized so CI runs the same inputs every time.
 """
 
 from __future__ import annotations
 
+import base64
 import copy
 import json
 import time
@@ -136,3 +137,28 @@ def test_json_field_mutations(fuzz_dir, name, data):
     target = fuzz_dir / f"json_{name}"
     target.write_text(json.dumps(doc))
     must_not_crash(target)
+
+
+COMPRESSED = {  # the decoders' inputs: a meshopt GLB, a Draco stream (in the data: URI of a .gltf)
+    "meshopt.glb": sample("BoxAnimated", "glTF-Meshopt", ".glb").read_bytes(),
+    "draco.bin": (sample("Box", "glTF-Draco").parent / "Box.bin").read_bytes(),
+}
+DRACO_DOC = json.loads(sample("Box", "glTF-Draco").read_text())
+
+
+@fuzz(200)
+@given(name=st.sampled_from(sorted(COMPRESSED)), edits=flips)
+def test_compressed_byte_flips(fuzz_dir, name, edits):
+    """DracoPy and meshoptimizer get corrupt streams: still only AnimkitError (no crash, no INTERNAL)."""
+    data = bytearray(COMPRESSED[name])
+    for where, xor in edits:
+        data[int(where * len(data))] ^= xor
+    if name == "meshopt.glb":
+        path = fuzz_dir / name
+        path.write_bytes(bytes(data))
+    else:
+        doc = copy.deepcopy(DRACO_DOC)
+        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(data)).decode()
+        path = fuzz_dir / "draco.gltf"
+        path.write_text(json.dumps(doc))
+    must_not_crash(path)
