@@ -238,7 +238,7 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     textures = read_textures(doc, images, warn)
     materials = read_materials(doc, len(textures))
     meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used, warn)
-    cameras = read_cameras(doc)
+    cameras = read_cameras(doc, warn)
     n_skins = len(get_list(doc, "skins", ""))
     lights = read_lights(doc)
     scene = read_nodes(doc, meshes, len(cameras), n_skins, warn,

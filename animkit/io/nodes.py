@@ -187,8 +187,12 @@ def read_scenes(doc: dict, graph: Scene) -> tuple[list[np.ndarray], int]:
     return scenes, get_index(doc, "scene", "", len(scenes), "scenes", default=0)
 
 
-def read_cameras(doc: dict) -> list[Camera]:
-    """Decode ``doc["cameras"]`` (an absent perspective ``zfar`` is an infinite far plane)."""
+def read_cameras(doc: dict, warn=None) -> list[Camera]:
+    """Decode ``doc["cameras"]`` (an absent perspective ``zfar`` is an infinite far plane).
+
+    A perspective ``yfov`` of pi or more (a validator warning, not an error: viewers load such
+    files) is kept as given with ``warn(message, code, pointer)``; without ``warn`` it is an error.
+    """
     cameras = []
     for c, cam in enumerate(get_list(doc, "cameras", "")):
         ptr = f"/cameras/{c}"
@@ -201,8 +205,13 @@ def read_cameras(doc: dict) -> list[Camera]:
         if kind == "perspective":
             znear = get_number(params, "znear", pptr, exclusive_minimum=0.0)
             zfar = get_number(params, "zfar", pptr, None, exclusive_minimum=znear)
-            cameras.append(Camera(name, kind, yfov=get_number(params, "yfov", pptr, exclusive_minimum=0.0,
-                                                              maximum=np.pi),
+            yfov = get_number(params, "yfov", pptr, exclusive_minimum=0.0)
+            if yfov >= np.pi:
+                message = f"yfov {yfov} >= pi: a degenerate perspective (a view of 180 degrees or more), kept as given"
+                if warn is None:
+                    raise GltfError("VALUE_NOT_IN_RANGE", child(pptr, "yfov"), message)
+                warn(message, "CAMERA_YFOV_GEQUAL_PI", child(pptr, "yfov"))
+            cameras.append(Camera(name, kind, yfov=yfov,
                                   aspect_ratio=get_number(params, "aspectRatio", pptr, None, exclusive_minimum=0.0),
                                   znear=znear, zfar=zfar))
         else:

@@ -26,6 +26,7 @@ LENIENT = [
     ("buffer_without_data_unread.gltf", "BUFFER_MISSING_GLB_DATA", "/buffers/1"),
     ("image_missing.gltf", "IMAGE_MISSING", "/images/0/uri"),
     ("basisu_without_fallback.gltf", "TEXTURE_BASISU_NO_FALLBACK", "/textures/0/extensions/KHR_texture_basisu"),
+    ("camera_yfov_over_pi.gltf", "CAMERA_YFOV_GEQUAL_PI", "/cameras/0/perspective/yfov"),
 ]
 
 STRICT = [

@@ -117,6 +117,12 @@ def main() -> None:
     doc["extensionsRequired"] = ["KHR_texture_basisu"]
     out["basisu_required.gltf"] = json.dumps(doc)  # strict: no KTX2 decoder
 
+    doc, blob = triangle()
+    doc["cameras"] = [{"type": "perspective", "perspective": {"yfov": 3.5, "znear": 0.1}}]
+    doc["nodes"].append({"camera": 0, "translation": [0, 0, 3]})
+    doc["scenes"][0]["nodes"].append(1)
+    out["camera_yfov_over_pi.gltf"] = json.dumps(doc)
+
     for name, data in out.items():
         (HERE / name).write_bytes(data if isinstance(data, bytes) else data.encode())
 
