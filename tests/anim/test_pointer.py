@@ -7,6 +7,7 @@ animkit; tests/anim/pointer_raw.py) and evaluates the spec's interpolation one t
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -305,3 +306,38 @@ def test_writer_round_trip_keeps_pointer_channels(tmp_path, suffix):
             for key in pa.properties:
                 np.testing.assert_array_equal(pa.properties[key], pb.properties[key])
             np.testing.assert_array_equal(pa.rotation, pb.rotation)
+
+
+def test_mutated_pointer_channels_only_warn(tmp_path):
+    """Seeded mutations of the pointer strings, targets and samplers: warnings or GltfErrors, never INTERNAL."""
+    rng = np.random.default_rng(7)
+    doc = RawDoc(POINTER_DIR / "rotation_pointer.gltf").json
+    base = json.dumps(doc)
+    pieces = ["nodes", "meshes", "materials", "cameras", "weights", "rotation", "extensions", "0", "1", "2", "3",
+              "99", "-1", "01", "~0", "~1", "~", "", "KHR_node_visibility", "visible", "translation", "x"]
+    outcomes = set()
+    for k in range(60):
+        d = json.loads(base)
+        ch = d["animations"][1 + k % 2]["channels"][int(rng.integers(2))]
+        choice = k % 4
+        if choice < 2:
+            pointer = "/" + "/".join(rng.choice(pieces, size=int(rng.integers(1, 5))))
+            ch["target"] = {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": pointer}}}
+        elif choice == 2:
+            odd = [None, 5, [], {"KHR_animation_pointer": 3}, {"KHR_animation_pointer": {"pointer": 7}}]
+            ch["target"]["extensions"] = odd[int(rng.integers(len(odd)))]
+        else:
+            ch["target"]["node"] = int(rng.integers(-1, 5))
+        path = tmp_path / f"m{k}.gltf"
+        path.write_text(json.dumps(d))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", AnimkitWarning)
+                asset = animkit.load(path)
+            for clip in asset.clips:
+                clip.sample_many(np.linspace(-1, 4, 5))
+            outcomes.add("loaded")
+        except animkit.AnimkitError as err:
+            assert getattr(err, "code", None) != "INTERNAL", err
+            outcomes.add(getattr(err, "code", "error"))
+    assert "loaded" in outcomes, outcomes

@@ -191,3 +191,58 @@ def test_rendered_hidden_node_and_its_child_vanish():
     # nothing but the hidden nodes changed: the frame at 1.5 s is all background
     assert (hidden[..., :3] == background).all()
     np.testing.assert_array_equal(_render(asset, 2.5), shown)  # shown again
+
+
+@pytest.mark.xfail(strict=True, reason="render_frame's camera_matrices projects with asset.cameras, not "
+                   "animated_state(...).cameras (render/frame.py, R1)")
+def test_rendered_camera_zoom_follows_the_animated_yfov():
+    asset = load("camera_zoom.gltf")
+    centres = (np.arange(SIZE) + 0.5) / SIZE * 2 - 1  # pixel centres in NDC
+    for t in (0.0, 1.0, 1.6):
+        yfov = raw_value("camera_zoom.gltf", "/cameras/0/perspective/yfov", t)[0]
+        half = 0.5 / (3.0 - 0.5) / math.tan(yfov / 2)  # the front face's half width in NDC (pinhole)
+        row = _render(asset, t)[SIZE // 2, :, :3].astype(int)
+        covered = np.flatnonzero(np.abs(row - row[0]).max(axis=1) > 0)
+        want = np.flatnonzero(np.abs(centres) < half)
+        assert abs(len(covered) - len(want)) <= 1 and abs(covered[0] - want[0]) <= 1, (t, covered, want)
+
+
+def test_rendered_texture_transform_follows_the_animated_offset_rotation_scale():
+    asset = load("texture_transform.gltf")
+    base = gen.BASE_TT
+    f = 1.0 / math.tan(math.radians(20.0))
+    ndc = (np.arange(SIZE) + 0.5) / SIZE * 2 - 1
+    x = ndc[None, :] * 3.0 / f + 0 * ndc[:, None]  # the quad's plane z = 0, seen from z = 3
+    y = -ndc[:, None] * 3.0 / f + 0 * ndc[None, :]  # rows go down
+    inside = (np.abs(x) < 0.98) & (np.abs(y) < 0.98)
+    uv = np.stack([(x + 1) / 2, (1 - y) / 2, np.ones_like(x)], axis=-1)  # the quad's TEXCOORD_0
+    for t in (0.0, 0.6, 1.7):
+        offset = raw_value("texture_transform.gltf", f"{base}/offset", t)
+        rotation = raw_value("texture_transform.gltf", f"{base}/rotation", t)[0]
+        scale = raw_value("texture_transform.gltf", f"{base}/scale", t)
+        c, s = math.cos(rotation), math.sin(rotation)
+        m = np.array([[1, 0, offset[0]], [0, 1, offset[1]], [0, 0, 1]]) @ np.array(
+            [[c, s, 0], [-s, c, 0], [0, 0, 1]]) @ np.diag([scale[0], scale[1], 1.0])  # KHR_texture_transform
+        texel = (uv @ m.T)[..., :2] * 8  # 8x8 checker, REPEAT, nearest
+        safe = inside & (np.abs(texel - np.round(texel)) > 0.08).all(axis=-1)
+        white = (np.floor(texel).sum(axis=-1) % 2) == 1
+        want = np.where(white[..., None], [255, 255, 255], [40, 90, 200])
+        got = _render(asset, t)[..., :3].astype(int)
+        assert safe.sum() > SIZE * SIZE // 4
+        assert np.abs(got - want)[safe].max() <= 1, t
+
+
+def test_rendered_light_ramp_is_affine_in_the_animated_intensity():
+    asset = load("light_ramp.gltf")
+    row, col = pixel_of((0.0, 0.0, 0.5))
+    lp = "/extensions/KHR_lights_punctual/lights"
+    times = (1.0, 1.5, 2.0)
+    # the spot light's cone misses the front face's centre: only the directional light changes there
+    intensity = [raw_value("light_ramp.gltf", f"{lp}/1/intensity", t)[0] for t in times]
+    code = [np.asarray(animkit.render_frame(asset, t, size=(SIZE, SIZE), camera=0, lighting="file"))[row, col, 0]
+            for t in times]
+    c = np.asarray(code, dtype=np.float64) / 255
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    assert linear[0] > linear[1] > linear[2] > 0 and code[0] < 255
+    ratio = (linear[1] - linear[2]) / (linear[0] - linear[2])
+    assert ratio == pytest.approx((intensity[1] - intensity[2]) / (intensity[0] - intensity[2]), abs=0.03)

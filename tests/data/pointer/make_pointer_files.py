@@ -15,7 +15,8 @@ Files (cube = unit cube at the origin, camera 0 at z = 3 looking down -Z, 40° y
 * ``camera_zoom.gltf``: camera 0 yfov from 40° to 20° (LINEAR), znear (CUBICSPLINE); camera 1
   orthographic xmag / ymag (LINEAR).
 * ``light_ramp.gltf``: a KHR_lights_punctual spot light: intensity ramp (LINEAR), colour
-  (STEP), range (LINEAR), cone angles (CUBICSPLINE).
+  (STEP), range (LINEAR), cone angles (CUBICSPLINE); a directional light along -Z (onto the
+  cube's front face, which the spot's cone never reaches) ramps from 2 to 0.5 between 1 and 2 s.
 * ``visibility.gltf``: a parent cube (node 0, left) with a child cube (node 1, right) and a
   third cube (node 2, centre, not under node 0); node 0's KHR_node_visibility ``visible``
   toggles false at 1 s and true again at 2 s (STEP, unsigned bytes); node 2 starts hidden.
@@ -277,7 +278,7 @@ def camera_zoom() -> Doc:
 
 def light_ramp() -> Doc:
     d = Doc(["KHR_lights_punctual"])
-    d.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1.0]})
+    d.material(pbrMetallicRoughness={"baseColorFactor": [0.5, 0.5, 0.5, 1.0], "metallicFactor": 0.0})
     d.node(mesh=d.cube(0))
     d.camera_node()
     d.json["extensions"] = {"KHR_lights_punctual": {"lights": [
