@@ -7,6 +7,7 @@ from .clip import Clip, sample_clips
 from .morph import morph
 from .player import Action, Crowd, Player, wrap_time
 from .pose import Pose
+from .properties import PropertyTrack
 from .rotation import make_kernel
 from .sampler import Sampler, locate
 from .skinning import joint_matrices, skin_vertices
@@ -14,6 +15,7 @@ from .track import Track
 
 __all__ = [
     "Track",
+    "PropertyTrack",
     "Pose",
     "Sampler",
     "locate",
