@@ -61,27 +61,31 @@ def must_not_crash(path):
     assert time.perf_counter() - start < MAX_SECONDS
 
 
+def flipped(data: bytes, edits) -> bytes:
+    """``data`` with each ``(where, xor)`` edit applied at fraction ``where`` of its length."""
+    out = bytearray(data)
+    for where, xor in edits:
+        out[int(where * len(out))] ^= xor
+    return bytes(out)
+
+
 flips = st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.integers(1, 255)), min_size=1, max_size=8)
 
 
 @fuzz(700)
 @given(name=st.sampled_from(sorted(SOURCES)), edits=flips)
 def test_byte_flips(fuzz_dir, name, edits):
-    data = bytearray(SOURCES[name])
-    for where, xor in edits:
-        data[int(where * len(data))] ^= xor
+    data = flipped(SOURCES[name], edits)
     path = fuzz_dir / name
-    path.write_bytes(bytes(data))
+    path.write_bytes(data)
     must_not_crash(path)
 
 
 @fuzz(300)
 @given(edits=flips)
 def test_external_buffer_flips(fuzz_dir, edits):
-    data = bytearray(SKIN_BIN)
-    for where, xor in edits:
-        data[int(where * len(data))] ^= xor
-    (fuzz_dir / SKIN_BIN_NAME).write_bytes(bytes(data))
+    data = flipped(SKIN_BIN, edits)
+    (fuzz_dir / SKIN_BIN_NAME).write_bytes(data)
     (fuzz_dir / "skin.gltf").write_bytes(SKIN_JSON)
     must_not_crash(fuzz_dir / "skin.gltf")
 
@@ -150,15 +154,13 @@ DRACO_DOC = json.loads(sample("Box", "glTF-Draco").read_text())
 @given(name=st.sampled_from(sorted(COMPRESSED)), edits=flips)
 def test_compressed_byte_flips(fuzz_dir, name, edits):
     """DracoPy and meshoptimizer get corrupt streams: still only AnimkitError (no crash, no INTERNAL)."""
-    data = bytearray(COMPRESSED[name])
-    for where, xor in edits:
-        data[int(where * len(data))] ^= xor
+    data = flipped(COMPRESSED[name], edits)
     if name == "meshopt.glb":
         path = fuzz_dir / name
-        path.write_bytes(bytes(data))
+        path.write_bytes(data)
     else:
         doc = copy.deepcopy(DRACO_DOC)
-        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(data)).decode()
+        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(data).decode()
         path = fuzz_dir / "draco.gltf"
         path.write_text(json.dumps(doc))
     must_not_crash(path)
