@@ -90,8 +90,9 @@ class Asset:
         hidden node hides its subtree (:func:`animkit.render.animated.animated_state`).
     extensions_used, extensions_ignored : list of str
         ``extensionsUsed`` and the part of it animkit does not implement (ignored).
-    warnings : list of str
-        Every AnimkitWarning issued while loading.
+    warnings : list of LoadWarning
+        Every AnimkitWarning issued while loading: strings (the messages) carrying the
+        warning's ``code`` and JSON ``pointer``.
     default_material : Material
         The spec's default material.
     lights : list of Light
