@@ -46,6 +46,7 @@ def strict_loading(enabled: bool = True):
     finally:
         _STRICT.reset(token)
 
+
 #: Extensions animkit implements; any other listed in ``extensionsRequired`` fails the load.
 SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit",
                                   "KHR_lights_punctual", "EXT_mesh_gpu_instancing", "KHR_draco_mesh_compression",
