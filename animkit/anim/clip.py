@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import AnimationError
 from .pose import Pose
-from .properties import write_property
+from .properties import PropertyTable, write_property
 from .rotation import check_method
 from .sampler import Sampler, build_samplers, locate
 from .track import Track
@@ -162,8 +162,7 @@ class Clip:
         """The pose(s) at clamped time(s) ``t`` (float or (N,)) from ``tables``, then the
         KHR_animation_pointer properties by their samplers."""
         pose = tables.pose(t) if np.ndim(t) == 0 else tables.poses(t)
-        for sampler in self._property_samplers:
-            write_property(pose, sampler.track, sampler.sample(t))
+        self._properties.write(pose, t)
         return pose
 
     @property
@@ -174,9 +173,9 @@ class Clip:
         if self._tables is None:
             from .tables import ClipTables  # compiled kernels: numba only when a pose is sampled
 
-            self._property_samplers = [s for s in self.samplers if s.track.path not in _NODE_PATHS]
+            self._properties = PropertyTable([s for s in self.samplers if s.track.path not in _NODE_PATHS])
             self._tables = False
-            if not any(getattr(s.track, "weight_nodes", ()) for s in self._property_samplers):
+            if not any(getattr(s.track, "weight_nodes", ()) for s in self._properties.samplers):
                 try:
                     self._tables = ClipTables(self._groups, self.rest)
                 except ValueError:

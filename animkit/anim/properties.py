@@ -31,10 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .sampler import Sampler
 from .track import Track
 
 __all__ = ["OBJECT_MODEL", "TYPES", "WARNING_CODES", "PropertyTrack", "PointerTarget", "PointerProblem",
-           "channel_pointer", "split_pointer", "template_of", "resolve", "check_output", "write_property"]
+           "channel_pointer", "split_pointer", "template_of", "resolve", "check_output", "write_property",
+           "PropertyTable"]
 
 #: Object model data types: (accessor type, components per element).  ``float[]`` is SCALAR
 #: with one element per array entry (morph weights); ``bool`` is SCALAR unsigned bytes.
@@ -433,3 +435,66 @@ def write_property(pose, track: PropertyTrack, value: np.ndarray) -> None:
             pose.weights[node] = value.copy()
         else:
             pose.weights[node][..., track.element] = value
+
+
+class PropertyTable:
+    """A clip's ``path == "pointer"`` tracks, all evaluated at one time in a few array operations.
+
+    Clips exported with KHR_animation_pointer often have dozens of property channels, each with
+    its own key times; one :meth:`Sampler.sample` per track per pose would cost a search and a
+    gather each.  Here the tracks are grouped by interpolation and component count, their key
+    times concatenated: the segment of every track of a group is one comparison and one
+    ``reduceat`` (the number of keys at or before ``t``), then one gather and blend over the
+    group by the samplers' own tables and formula (:meth:`Sampler.evaluate`).  The values equal
+    the samplers' (the same operations on the same numbers).
+
+    Parameters
+    ----------
+    samplers : list of Sampler
+        Samplers of PropertyTracks with ``path == "pointer"`` (no rotations).
+    """
+
+    def __init__(self, samplers):
+        self.samplers = list(samplers)
+        groups: dict[tuple, list] = {}
+        for i, sampler in enumerate(self.samplers):
+            single = sampler.keys.shape[0] == 1  # constant: the STEP gather does it
+            groups.setdefault(("STEP" if single else sampler.interpolation, sampler.keys.shape[-1]), []).append(i)
+        self._groups = []
+        for (interpolation, _), members in groups.items():
+            lengths = np.array([self.samplers[i].times.shape[0] for i in members])
+            starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+            flat = np.concatenate([self.samplers[i].times for i in members])
+            keys = np.concatenate([self.samplers[i].keys for i in members])
+            blend = None
+            if interpolation != "STEP":  # one Sampler over the tracks' per-segment tables (K - 1 rows each)
+                blend = Sampler._prepared(self.samplers[members[0]].track, flat, keys,
+                                          np.concatenate([self.samplers[i]._segments for i in members]))
+            self._groups.append((members, starts, lengths, flat, keys, blend))
+
+    def write(self, pose, t) -> None:
+        """Write every track's value at ``t`` into ``pose`` (:func:`write_property`).
+
+        Parameters
+        ----------
+        pose : Pose
+        t : float or ndarray
+            Seconds (clamped to each track's key range).  Arrays go track by track through the
+            samplers (one search per track over all times beats the concatenated comparison).
+        """
+        if np.ndim(t) != 0:
+            for sampler in self.samplers:
+                write_property(pose, sampler.track, sampler.sample(t))
+            return
+        t = float(t)
+        for members, starts, lengths, flat, keys, blend in self._groups:
+            count = np.add.reduceat(flat <= t, starts)  # keys at or before t, per track
+            if blend is None:  # STEP (and single keys): the key at or before t
+                values = keys[starts + np.clip(count - 1, 0, lengths - 1)]
+            else:  # as locate(): segment [0, K-2], u exactly 0 on its first key and 1 on the last key
+                seg = np.clip(count - 1, 0, lengths - 2)
+                t0, t1 = flat[starts + seg], flat[starts + seg + 1]
+                tc = np.clip(t, flat[starts], flat[starts + lengths - 1])
+                values = blend.evaluate(tc, (starts - np.arange(len(members))) + seg, (tc - t0) / (t1 - t0))
+            for i, value in zip(members, values):
+                write_property(pose, self.samplers[i].track, value)

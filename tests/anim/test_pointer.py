@@ -341,3 +341,28 @@ def test_mutated_pointer_channels_only_warn(tmp_path):
             assert getattr(err, "code", None) != "INTERNAL", err
             outcomes.add(getattr(err, "code", "error"))
     assert "loaded" in outcomes, outcomes
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_single_pose_property_table_equals_the_batched_path_exactly(name):
+    from animkit.anim.properties import PropertyTable
+
+    for clip in load(name).clips:
+        samplers = [s for s in clip.samplers if s.track.path == "pointer"]
+        if not samplers:
+            continue
+        table = PropertyTable(samplers)
+        keys = np.concatenate([s.times for s in samplers])
+        ts = np.concatenate([keys, np.nextafter(keys, -np.inf), np.nextafter(keys, np.inf),
+                             np.linspace(clip.start - 0.5, clip.end + 0.5, 41)])
+        batch = clip.sample_many(ts)
+        for k, t in enumerate(ts):
+            pose = clip.rest.copy()
+            table.write(pose, float(t))
+            single = clip.sample(float(t))
+            assert pose.properties.keys() == batch.properties.keys() == single.properties.keys()
+            for key, value in pose.properties.items():
+                np.testing.assert_array_equal(value, batch.properties[key][k])
+                np.testing.assert_array_equal(single.properties[key], batch.properties[key][k])
+            for node, w in pose.weights.items():
+                np.testing.assert_array_equal(w, batch.weights[node][k])
