@@ -128,9 +128,14 @@ def _value(current, value):
     return float(value)
 
 
+@lru_cache(maxsize=None)
+def _field_names(cls) -> frozenset:
+    return frozenset(f.name for f in dataclasses.fields(cls))
+
+
 def _replace(obj, changes: dict):
     """``dataclasses.replace`` with the changes ``obj`` has fields for (others are ignored)."""
-    names = {f.name for f in dataclasses.fields(obj)}
+    names = _field_names(type(obj))
     kept = {k: _value(getattr(obj, k), v) for k, v in changes.items() if k in names}
     return dataclasses.replace(obj, **kept) if kept else obj
 
