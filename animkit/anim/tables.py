@@ -7,14 +7,14 @@ tables (the same tables the :class:`~animkit.anim.sampler.Sampler` objects hold,
 arithmetic is the batched path's) and :func:`sample_kernel` evaluates all channels of one or
 many times in a compiled loop:
 
+0. **rest**: a copy of the rest pose (translation, rotation, scale, morph weights as consecutive
+   blocks of one buffer, so a batch of poses is four C-contiguous arrays);
 1. **locate**: per distinct key-time array, the segment and position of the clamped time
    (:func:`animkit.spatial.keyframes.find_segment`, :func:`~animkit.spatial.keyframes.step_key`);
-2. **evaluate**: per channel, the interpolation's formula on the gathered keys: constant (one
-   key), STEP, LINEAR ``v_k + u (v_{k+1} - v_k)``, slerp on the segment tables of
-   :func:`animkit.spatial.quat.slerp_segments`, CUBICSPLINE's Hermite blend (rotations
-   renormalized);
-3. **store**: into the pose's translation, rotation, scale or morph-weight rows, over a copy of
-   the rest pose.
+2. **evaluate**: per channel, the interpolation's formula on the gathered keys, written over its
+   node's row: constant (one key), STEP, LINEAR ``v_k + u (v_{k+1} - v_k)``, slerp on the
+   segment tables of :func:`animkit.spatial.quat.slerp_segments`, CUBICSPLINE's Hermite blend
+   (rotations renormalized).
 
 Only the default rotation method (slerp) is compiled; the other methods, and clips whose
 morph weights are also driven by KHR_animation_pointer, go through the batched path.
@@ -32,96 +32,23 @@ __all__ = ["ClipTables", "sample_kernel"]
 
 # Channel kinds (column _KIND of the channel table).
 _CONSTANT, _STEP, _LINEAR, _SLERP, _CUBIC, _CUBIC_ROTATION = range(6)
-# Destinations (column _PATH): rows of the pose's arrays.
+# Destinations (column _PATH): the pose's four arrays, in the order of the output buffer.
 _PATHS = {"translation": 0, "rotation": 1, "scale": 2, "weights": 3}
+_PATH_WIDTHS = (3, 4, 3, 1)  # per node (weights: per morph weight)
 # Columns of the channel table.
-_PATH, _KIND, _GROUP, _DATA, _WIDTH, _ROW = range(6)
+_PATH, _KIND, _GROUP, _DATA, _WIDTH, _OFFSET = range(6)
 
 
 @njit(cache=True)
-def _locate(times, groups, x, seg, u, step):
-    """Stage 1: segment, position and STEP key of time ``x`` in every key-time group."""
-    for g in range(groups.shape[0]):
-        start, n_keys = groups[g, 0], groups[g, 1]
-        seg[g], u[g] = find_segment(times, start, n_keys, x)
-        step[g] = step_key(times, start, n_keys, x)
+def _hermite(u):
+    """Weights of ``v_k, td·b_k, v_{k+1}, td·a_{k+1}`` in glTF's cubic spline (Appendix C)."""
+    u2 = u * u
+    u3 = u2 * u
+    return 2.0 * u3 - 3.0 * u2 + 1.0, u3 - 2.0 * u2 + u, 3.0 * u2 - 2.0 * u3, u3 - u2
 
 
 @njit(cache=True)
-def _evaluate(kind, data, base, width, seg, u, step, value):
-    """Stage 2: one channel's value at its group's ``(seg, u, step)``, written to ``value[:width]``."""
-    if kind == _CONSTANT:
-        for c in range(width):
-            value[c] = data[base + c]
-    elif kind == _STEP:
-        row = base + step * width
-        for c in range(width):
-            value[c] = data[row + c]
-    elif kind == _LINEAR:
-        row = base + seg * width
-        for c in range(width):
-            v0 = data[row + c]
-            value[c] = v0 + u * (data[row + width + c] - v0)
-    elif kind == _SLERP:
-        # per segment: q0 (4), q1 (4), θ/2, 2/sin θ
-        row = base + seg * 10
-        a, b = slerp_weights(data[row + 8], data[row + 9], u)
-        for c in range(4):
-            value[c] = data[row + c] * a + data[row + 4 + c] * b
-    else:
-        # per segment: v_k, td·b_k, v_{k+1}, td·a_{k+1} (width each)
-        row = base + seg * 4 * width
-        u2 = u * u
-        u3 = u2 * u
-        h00 = 2.0 * u3 - 3.0 * u2 + 1.0
-        h10 = u3 - 2.0 * u2 + u
-        h01 = 3.0 * u2 - 2.0 * u3
-        h11 = u3 - u2
-        norm2 = 0.0
-        for c in range(width):
-            p = (h00 * data[row + c] + h10 * data[row + width + c]
-                 + h01 * data[row + 2 * width + c] + h11 * data[row + 3 * width + c])
-            value[c] = p
-            norm2 += p * p
-        if kind == _CUBIC_ROTATION:
-            norm = np.sqrt(norm2)
-            for c in range(width):
-                value[c] /= norm
-
-
-@njit(cache=True)
-def _copy_rest(rest_t, rest_r, rest_s, rest_w, out_t, out_r, out_s, out_w):
-    """Stage 0: the rest pose into one output pose."""
-    for n in range(rest_t.shape[0]):
-        for c in range(3):
-            out_t[n, c] = rest_t[n, c]
-            out_s[n, c] = rest_s[n, c]
-        for c in range(4):
-            out_r[n, c] = rest_r[n, c]
-    for k in range(rest_w.shape[0]):
-        out_w[k] = rest_w[k]
-
-
-@njit(cache=True)
-def _store(path, row, width, value, out_t, out_r, out_s, out_w):
-    """Stage 3: a channel's value into its node's row (or its span of the morph weights)."""
-    if path == 0:
-        for c in range(3):
-            out_t[row, c] = value[c]
-    elif path == 1:
-        for c in range(4):
-            out_r[row, c] = value[c]
-    elif path == 2:
-        for c in range(3):
-            out_s[row, c] = value[c]
-    else:
-        for c in range(width):
-            out_w[row + c] = value[c]
-
-
-@njit(cache=True)
-def sample_kernel(t, times, groups, channels, data, rest_t, rest_r, rest_s, rest_w,
-                  out_t, out_r, out_s, out_w):
+def sample_kernel(t, times, groups, channels, data, rest, blocks, out):
     """Poses at times ``t``: the rest pose with every channel of the tables written over it.
 
     Parameters
@@ -133,34 +60,76 @@ def sample_kernel(t, times, groups, channels, data, rest_t, rest_r, rest_s, rest
     groups : ndarray of int64, shape (G, 2)
         Start in ``times`` and key count of each key-time array.
     channels : ndarray of int64, shape (n_channels, 6)
-        Per channel: destination path, kind, group, start of its tables in ``data``, component
-        count and destination row (node, or start of the node's morph weights in ``out_w``).
+        Per channel: destination array (translation, rotation, scale, weights), kind, group,
+        start of its tables in ``data``, component count and start in one pose's row of the
+        destination array.
     data : ndarray, shape (...)
         Every channel's tables, concatenated.
-    rest_t, rest_r, rest_s : ndarray, shapes (n, 3), (n, 4), (n, 3)
-    rest_w : ndarray, shape (W,)
-        The rest pose (all morph weights side by side).
-    out_t, out_r, out_s : ndarray, shapes (N, n, 3), (N, n, 4), (N, n, 3)
-    out_w : ndarray, shape (N, W)
-        Written with the poses.
+    rest : ndarray, shape (10 n + W,)
+        The rest pose's translation, rotation, scale and morph weights, flat, side by side.
+    blocks : ndarray of int64, shape (4, 2)
+        Start in ``rest`` and length of each of the four.
+    out : ndarray, shape (N (10 n + W),)
+        Written with the poses, one block per array: all N translations ``(N, n, 3)``, then all
+        rotations ``(N, n, 4)``, scales ``(N, n, 3)`` and morph weights ``(N, W)``.
+
+    Notes
+    -----
+    The stages are written out in the loop rather than as helpers taking arrays: each array
+    passed to a compiled helper costs two atomic reference-count updates, which per channel
+    were most of the time.
     """
+    n_poses = t.shape[0]
     n_groups = groups.shape[0]
     seg = np.empty(n_groups, np.int64)
     u = np.empty(n_groups)
     step = np.empty(n_groups, np.int64)
-    width = 4
-    for ch in range(channels.shape[0]):
-        width = max(width, channels[ch, _WIDTH])
-    value = np.empty(width)
-    for i in range(t.shape[0]):
-        pose_t, pose_r, pose_s, pose_w = out_t[i], out_r[i], out_s[i], out_w[i]
-        _copy_rest(rest_t, rest_r, rest_s, rest_w, pose_t, pose_r, pose_s, pose_w)
-        _locate(times, groups, t[i], seg, u, step)
+    row = np.empty(4, np.int64)  # start of pose i's row in each block of out
+    for i in range(n_poses):
+        # Stage 0: the rest pose.
+        for p in range(4):
+            start, size = blocks[p, 0], blocks[p, 1]
+            row[p] = n_poses * start + i * size
+            for k in range(size):
+                out[row[p] + k] = rest[start + k]
+        # Stage 1: locate t in every key-time group.
+        for g in range(n_groups):
+            seg[g], u[g] = find_segment(times, groups[g, 0], groups[g, 1], t[i])
+            step[g] = step_key(times, groups[g, 0], groups[g, 1], t[i])
+        # Stage 2: evaluate every channel into its destination.
         for ch in range(channels.shape[0]):
+            kind = channels[ch, _KIND]
             g = channels[ch, _GROUP]
+            base = channels[ch, _DATA]
             width = channels[ch, _WIDTH]
-            _evaluate(channels[ch, _KIND], data, channels[ch, _DATA], width, seg[g], u[g], step[g], value)
-            _store(channels[ch, _PATH], channels[ch, _ROW], width, value, pose_t, pose_r, pose_s, pose_w)
+            dst = row[channels[ch, _PATH]] + channels[ch, _OFFSET]
+            if kind == _CONSTANT or kind == _STEP:
+                key = base + (step[g] * width if kind == _STEP else 0)
+                for c in range(width):
+                    out[dst + c] = data[key + c]
+            elif kind == _LINEAR:  # v_k + u (v_{k+1} - v_k)
+                key = base + seg[g] * width
+                for c in range(width):
+                    v0 = data[key + c]
+                    out[dst + c] = v0 + u[g] * (data[key + width + c] - v0)
+            elif kind == _SLERP:  # per segment: q0 (4), q1 (4), θ/2, 2/sin θ
+                key = base + seg[g] * 10
+                a, b = slerp_weights(data[key + 8], data[key + 9], u[g])
+                for c in range(4):
+                    out[dst + c] = data[key + c] * a + data[key + 4 + c] * b
+            else:  # per segment: v_k, td·b_k, v_{k+1}, td·a_{k+1} (width each)
+                key = base + seg[g] * 4 * width
+                h00, h10, h01, h11 = _hermite(u[g])
+                norm2 = 0.0
+                for c in range(width):
+                    v = (h00 * data[key + c] + h10 * data[key + width + c]
+                         + h01 * data[key + 2 * width + c] + h11 * data[key + 3 * width + c])
+                    out[dst + c] = v
+                    norm2 += v * v
+                if kind == _CUBIC_ROTATION:
+                    norm = np.sqrt(norm2)
+                    for c in range(width):
+                        out[dst + c] /= norm
 
 
 class ClipTables:
@@ -183,9 +152,7 @@ class ClipTables:
 
     def __init__(self, groups, rest: Pose):
         samplers = [sampler for _, members in groups for sampler in members if sampler.track.path in _PATHS]
-        self.rest_t = np.ascontiguousarray(rest.translation, dtype=np.float64)
-        self.rest_r = np.ascontiguousarray(rest.rotation, dtype=np.float64)
-        self.rest_s = np.ascontiguousarray(rest.scale, dtype=np.float64)
+        self.n_nodes = n = rest.translation.shape[-2]
         rows, weights = {}, []
         n_weights = 0
         for node, w in rest.weights.items():
@@ -199,7 +166,11 @@ class ClipTables:
                 weights.append(np.zeros(sampler.n_components))
                 n_weights += sampler.n_components
         self.weight_rows = rows
-        self.rest_w = np.concatenate(weights) if weights else np.zeros(0)
+        self.rest = np.concatenate([np.asarray(rest.translation, dtype=np.float64).reshape(-1),
+                                    np.asarray(rest.rotation, dtype=np.float64).reshape(-1),
+                                    np.asarray(rest.scale, dtype=np.float64).reshape(-1)] + weights)
+        sizes = [3 * n, 4 * n, 3 * n, n_weights]
+        self.blocks = np.array([(sum(sizes[:p]), sizes[p]) for p in range(4)], dtype=np.int64)
 
         group_of: dict[bytes, int] = {}
         times, groups, channels, data = [], [], [], []
@@ -214,13 +185,14 @@ class ClipTables:
                 n_times += sampler.times.shape[0]
             kind, table = _channel_table(sampler)
             width = sampler.n_components
+            path = _PATHS[track.path]
             if track.path == "weights":
-                row, count = rows[track.node]
+                offset, count = rows[track.node]
                 if count != width:
                     raise ValueError(f"{track.pointer}: {width} morph weights, the node has {count}")
             else:
-                row = track.node
-            channels.append((_PATHS[track.path], kind, group_of[key], n_data, width, row))
+                offset = track.node * _PATH_WIDTHS[path]
+            channels.append((path, kind, group_of[key], n_data, width, offset))
             data.append(table.reshape(-1))
             n_data += table.size
         self.times = np.concatenate(times) if times else np.zeros(0)
@@ -228,29 +200,30 @@ class ClipTables:
         self.channels = np.array(channels, dtype=np.int64).reshape(-1, 6)
         self.data = np.concatenate(data) if data else np.zeros(0)
 
-    def sample(self, t) -> tuple:
-        """Pose arrays at times ``t`` (N,): ``translation (N, n, 3)``, ``rotation (N, n, 4)``,
-        ``scale (N, n, 3)`` and the flat morph weights ``(N, W)`` (see :attr:`weight_rows`)."""
-        n = t.shape[0]
-        n_nodes = self.rest_t.shape[0]
-        out_t = np.empty((n, n_nodes, 3))
-        out_r = np.empty((n, n_nodes, 4))
-        out_s = np.empty((n, n_nodes, 3))
-        out_w = np.empty((n, self.rest_w.shape[0]))
-        sample_kernel(t, self.times, self.groups, self.channels, self.data, self.rest_t, self.rest_r,
-                      self.rest_s, self.rest_w, out_t, out_r, out_s, out_w)
-        return out_t, out_r, out_s, out_w
+    def sample(self, t: np.ndarray) -> Pose:
+        """Poses at times ``t``, shape (N,) (already clamped), batch shape ``(N,)``.
+
+        The four arrays are consecutive blocks of one buffer; the morph weights of each node
+        are views of the ``(N, W)`` weight block (see :attr:`weight_rows`).
+        """
+        n_poses, n = t.shape[0], self.n_nodes
+        out = np.empty(n_poses * self.rest.shape[0])
+        sample_kernel(t, self.times, self.groups, self.channels, self.data, self.rest, self.blocks, out)
+        b = self.blocks
+        w = out[n_poses * b[3, 0]:].reshape(n_poses, b[3, 1])
+        return Pose(out[:n_poses * b[1, 0]].reshape(n_poses, n, 3),
+                    out[n_poses * b[1, 0]:n_poses * b[2, 0]].reshape(n_poses, n, 4),
+                    out[n_poses * b[2, 0]:n_poses * b[3, 0]].reshape(n_poses, n, 3),
+                    {node: w[:, a:a + k] for node, (a, k) in self.weight_rows.items()})
 
     def pose(self, t: float) -> Pose:
         """The pose at ``t`` seconds (already clamped to the clip's range), batch shape ``()``."""
-        out_t, out_r, out_s, out_w = self.sample(np.array([t]))
-        w = out_w[0]
-        return Pose(out_t[0], out_r[0], out_s[0], {node: w[a:a + k] for node, (a, k) in self.weight_rows.items()})
+        many = self.sample(np.array([t]))
+        return Pose(many.translation[0], many.rotation[0], many.scale[0], {k: v[0] for k, v in many.weights.items()})
 
     def poses(self, t: np.ndarray) -> Pose:
         """Poses at times ``t`` (N,) (already clamped), batch shape ``(N,)``."""
-        out_t, out_r, out_s, out_w = self.sample(np.ascontiguousarray(t, dtype=np.float64))
-        return Pose(out_t, out_r, out_s, {node: out_w[:, a:a + k] for node, (a, k) in self.weight_rows.items()})
+        return self.sample(np.ascontiguousarray(t, dtype=np.float64))
 
 
 def _channel_table(sampler) -> tuple[int, np.ndarray]:

@@ -17,46 +17,15 @@ __all__ = ["world_kernel", "joint_kernel"]
 
 
 @njit(cache=True)
-def _local(t, q, s, out):
-    """``out = T(t) R(q) S(s)`` (4, 4): the rotation matrix's columns scaled by ``s``."""
-    x, y, z, w = q[0], q[1], q[2], q[3]
+def _trs_rows(tx, ty, tz, x, y, z, w, sx, sy, sz):
+    """Top three rows of ``T(t) R(q) S(s)``: the rotation matrix's columns scaled by ``s``, then ``t``."""
     x2, y2, z2 = 2.0 * x, 2.0 * y, 2.0 * z
     xx, yy, zz = x * x2, y * y2, z * z2
     xy, xz, yz = x * y2, x * z2, y * z2
     wx, wy, wz = w * x2, w * y2, w * z2
-    out[0, 0] = (1.0 - (yy + zz)) * s[0]
-    out[0, 1] = (xy - wz) * s[1]
-    out[0, 2] = (xz + wy) * s[2]
-    out[1, 0] = (xy + wz) * s[0]
-    out[1, 1] = (1.0 - (xx + zz)) * s[1]
-    out[1, 2] = (yz - wx) * s[2]
-    out[2, 0] = (xz - wy) * s[0]
-    out[2, 1] = (yz + wx) * s[1]
-    out[2, 2] = (1.0 - (xx + yy)) * s[2]
-    out[0, 3] = t[0]
-    out[1, 3] = t[1]
-    out[2, 3] = t[2]
-    out[3, 0] = 0.0
-    out[3, 1] = 0.0
-    out[3, 2] = 0.0
-    out[3, 3] = 1.0
-
-
-@njit(cache=True)
-def _mul(a, b, out):
-    """``out = a @ b`` for (4, 4) matrices (``out`` distinct from both)."""
-    for r in range(4):
-        a0, a1, a2, a3 = a[r, 0], a[r, 1], a[r, 2], a[r, 3]
-        for c in range(4):
-            out[r, c] = a0 * b[0, c] + a1 * b[1, c] + a2 * b[2, c] + a3 * b[3, c]
-
-
-@njit(cache=True)
-def _copy(a, out):
-    """``out[:] = a`` for (4, 4) matrices."""
-    for r in range(4):
-        for c in range(4):
-            out[r, c] = a[r, c]
+    return ((1.0 - (yy + zz)) * sx, (xy - wz) * sy, (xz + wy) * sz, tx,
+            (xy + wz) * sx, (1.0 - (xx + zz)) * sy, (yz - wx) * sz, ty,
+            (xz - wy) * sx, (yz + wx) * sy, (1.0 - (xx + yy)) * sz, tz)
 
 
 @njit(cache=True)
@@ -76,23 +45,43 @@ def world_kernel(translation, rotation, scale, parent, order, has_matrix, matrix
         Local matrices of the nodes with a glTF ``matrix`` (their TRS is ignored).
     out : ndarray, shape (B, n, 4, 4)
         Written with the world matrices.
+
+    Notes
+    -----
+    The stages are written out in the loop, not as helpers taking arrays: each array passed to
+    a compiled helper costs two atomic reference-count updates, most of the time per node.
     """
     local = np.empty((4, 4))
     for b in range(translation.shape[0]):
-        world = out[b]
         for k in range(order.shape[0]):
             i = order[k]
-            p = parent[i]
+            # Stage 1: the local matrix.
             if has_matrix[i]:
-                if p < 0:
-                    _copy(matrix[i], world[i])
-                else:
-                    _mul(world[p], matrix[i], world[i])
-            elif p < 0:
-                _local(translation[b, i], rotation[b, i], scale[b, i], world[i])
+                for r in range(4):
+                    for c in range(4):
+                        local[r, c] = matrix[i, r, c]
             else:
-                _local(translation[b, i], rotation[b, i], scale[b, i], local)
-                _mul(world[p], local, world[i])
+                m = _trs_rows(translation[b, i, 0], translation[b, i, 1], translation[b, i, 2],
+                              rotation[b, i, 0], rotation[b, i, 1], rotation[b, i, 2], rotation[b, i, 3],
+                              scale[b, i, 0], scale[b, i, 1], scale[b, i, 2])
+                for r in range(3):
+                    for c in range(4):
+                        local[r, c] = m[4 * r + c]
+                local[3, 0] = 0.0
+                local[3, 1] = 0.0
+                local[3, 2] = 0.0
+                local[3, 3] = 1.0
+            # Stage 2: compose with the parent's finished world matrix (roots: world = local).
+            p = parent[i]
+            if p < 0:
+                for r in range(4):
+                    for c in range(4):
+                        out[b, i, r, c] = local[r, c]
+            else:
+                for r in range(4):
+                    a0, a1, a2, a3 = out[b, p, r, 0], out[b, p, r, 1], out[b, p, r, 2], out[b, p, r, 3]
+                    for c in range(4):
+                        out[b, i, r, c] = a0 * local[0, c] + a1 * local[1, c] + a2 * local[2, c] + a3 * local[3, c]
 
 
 @njit(cache=True)
@@ -108,4 +97,9 @@ def joint_kernel(world, joints, inverse_bind, out):
     """
     for b in range(world.shape[0]):
         for j in range(joints.shape[0]):
-            _mul(world[b, joints[j]], inverse_bind[j], out[b, j])
+            node = joints[j]
+            for r in range(4):
+                a0, a1, a2, a3 = world[b, node, r, 0], world[b, node, r, 1], world[b, node, r, 2], world[b, node, r, 3]
+                for c in range(4):
+                    out[b, j, r, c] = (a0 * inverse_bind[j, 0, c] + a1 * inverse_bind[j, 1, c]
+                                       + a2 * inverse_bind[j, 2, c] + a3 * inverse_bind[j, 3, c])
