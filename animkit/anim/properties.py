@@ -145,7 +145,7 @@ WARNING_CODES = {
     "ANIMATION_POINTER_DUPLICATE_TARGET": "a property another channel of the animation already targets",
 }
 
-#: Node properties whose pointers feed the pose's ordinary arrays (pointer tail -> glTF path).
+#: Node properties whose pointers feed the pose's ordinary arrays (the pointer's last token is the glTF path).
 _NODE_PATHS = {"translation", "rotation", "scale", "weights"}
 _COLLECTIONS = ("/cameras/{}", "/materials/{}", "/meshes/{}", "/nodes/{}",
                 "/extensions/KHR_lights_punctual/lights/{}", "/extensions/EXT_lights_image_based/lights/{}")

@@ -96,11 +96,14 @@ def test_state_applies_texture_transform_pointers():
         assert ref.index == 0 and ref.texcoord == 0
 
 
-def test_state_applies_camera_pointers():
+def test_state_applies_camera_and_emissive_strength_pointers():
     asset = load("camera_zoom.gltf")
     name = "camera_zoom.gltf"
     for t in (0.0, 0.5, 1.0, 1.3, 2.0):
-        cams = animated_state(asset, asset.clips[0].sample(t)).cameras
+        state = animated_state(asset, asset.clips[0].sample(t))
+        cams = state.cameras
+        strength = raw_value(name, "/materials/0/extensions/KHR_materials_emissive_strength/emissiveStrength", t)[0]
+        assert state.materials[0].emissive_strength == pytest.approx(strength, abs=1e-6)
         yfov = raw_value(name, "/cameras/0/perspective/yfov", t)[0]
         znear = raw_value(name, "/cameras/0/perspective/znear", t)[0]
         assert cams[0].yfov == pytest.approx(yfov, abs=1e-6) and cams[0].znear == pytest.approx(znear, abs=1e-6)

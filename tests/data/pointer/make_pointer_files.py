@@ -13,7 +13,7 @@ Files (cube = unit cube at the origin, camera 0 at z = 3 looking down -Z, 40° y
 * ``texture_transform.gltf``: a textured quad, baseColorTexture KHR_texture_transform offset
   (LINEAR), rotation and scale (CUBICSPLINE).
 * ``camera_zoom.gltf``: camera 0 yfov from 40° to 20° (LINEAR), znear (CUBICSPLINE); camera 1
-  orthographic xmag / ymag (LINEAR).
+  orthographic xmag / ymag (LINEAR); the cube's KHR_materials_emissive_strength (LINEAR).
 * ``light_ramp.gltf``: a KHR_lights_punctual spot light: intensity ramp (LINEAR), colour
   (STEP), range (LINEAR), cone angles (CUBICSPLINE); a directional light along -Z (onto the
   cube's front face, which the spot's cone never reaches) ramps from 2 to 0.5 between 1 and 2 s.
@@ -259,8 +259,9 @@ def texture_transform() -> Doc:
 
 
 def camera_zoom() -> Doc:
-    d = Doc()
-    d.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1.0]})
+    d = Doc(["KHR_materials_emissive_strength"])
+    d.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1.0]}, emissiveFactor=[0.1, 0.1, 0.1],
+               extensions={"KHR_materials_emissive_strength": {"emissiveStrength": 2.0}})
     d.node(mesh=d.cube(0))
     d.camera_node()
     d.json["cameras"].append({"type": "orthographic",
@@ -272,6 +273,8 @@ def camera_zoom() -> Doc:
          np.array([[0.0, 0.1, 0.2], [0.05, 0.5, -0.1], [0.3, 0.2, 0.0]]).reshape(3, 3, 1), "CUBICSPLINE"),
         ("/cameras/1/orthographic/xmag", [0.0, 2.0], [1.0, 2.0], "LINEAR"),
         ("/cameras/1/orthographic/ymag", [0.0, 2.0], [1.0, 0.5], "LINEAR"),
+        ("/materials/0/extensions/KHR_materials_emissive_strength/emissiveStrength", [0.0, 2.0], [2.0, 6.0],
+         "LINEAR"),
     ], name="zoom")
     return d
 
