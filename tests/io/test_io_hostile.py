@@ -95,19 +95,34 @@ def png_bomb(path: Path, size: int = 13000) -> None:
 
 
 MEASURE = """
-import json, resource, sys, warnings
+import json, resource, sys
 import animkit
+from animkit.asset import load  # imports (and any JIT compile they trigger) happen before the peak is reset
+
+
+def peak_mb():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 try:
-    animkit.load(sys.argv[1])
+    with open("/proc/self/clear_refs", "w") as fh:  # Linux: reset the peak RSS, so it measures load() only
+        fh.write("5")
+except OSError:
+    pass
+try:
+    load(sys.argv[1])
     out = {"code": None}
 except animkit.AnimkitError as exc:
     out = {"code": getattr(exc, "code", None), "message": str(exc)}
-out["maxrss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+out["maxrss_mb"] = peak_mb()
 print(json.dumps(out))
 """
 
 
-@pytest.mark.skipif(sys.platform != "linux", reason="ru_maxrss is in KiB on Linux")
+@pytest.mark.skipif(sys.platform != "linux", reason="peak RSS read from /proc (Linux)")
 def test_png_bomb_refused_before_decoding(tmp_path):
     png_bomb(tmp_path / "bomb.png")
     assert (tmp_path / "bomb.png").stat().st_size < 600_000
