@@ -8,6 +8,8 @@ animkit; tests/anim/pointer_raw.py) and evaluates the spec's interpolation one t
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -366,3 +368,21 @@ def test_single_pose_property_table_equals_the_batched_path_exactly(name):
                 np.testing.assert_array_equal(single.properties[key], batch.properties[key][k])
             for node, w in pose.weights.items():
                 np.testing.assert_array_equal(w, batch.weights[node][k])
+
+
+NODE_DIR = Path(__file__).resolve().parents[1] / "node"
+
+
+@pytest.mark.skipif(shutil.which("node") is None or not (NODE_DIR / "node_modules" / "gltf-validator").is_dir(),
+                    reason="node or tests/node/node_modules missing")
+def test_pointer_files_pass_the_khronos_validator():
+    paths = [str(POINTER_DIR / name) for name in FILES]
+    run = subprocess.run(["node", str(NODE_DIR / "validate.mjs"), *paths], capture_output=True, text=True,
+                         timeout=300, check=True)
+    report = json.loads(run.stdout)
+    for path in paths[:-1]:
+        assert report[path] == {"errors": 0, "codes": [], "warnings": 0}, path
+    # of the invalid pointers the validator checks the JSON pointer syntax only
+    syntax = next(k for k, (_, code) in enumerate(gen.INVALID) if code == "ANIMATION_POINTER_SYNTAX") + 1
+    assert report[paths[-1]]["codes"] == [
+        f"PATTERN_MISMATCH /animations/0/channels/{syntax}/target/extensions/KHR_animation_pointer/pointer"]

@@ -348,7 +348,7 @@ def rotation_pointer() -> Doc:
 
 
 def invalid_pointers() -> Doc:
-    d = Doc()
+    d = Doc(["KHR_node_visibility"])
     d.material(pbrMetallicRoughness={"baseColorFactor": [1.0, 1.0, 1.0, 1.0]})
     d.node(mesh=d.cube(0), matrix=[1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0],
            extensions={"KHR_node_visibility": {"visible": True}})
