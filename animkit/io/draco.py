@@ -112,11 +112,9 @@ def _as_accessor_values(data: np.ndarray, info: dict, ptr: str, n_points: int | 
     dtype = COMPONENT_DTYPES[info["componentType"]]
     if dtype.kind == "f":
         return data.astype(dtype)
-    if data.dtype.kind not in "iu":
-        raise GltfError(_CODE, ptr, f"the accessor's componentType {info['componentType']} is an integer type, "
+    # Integer (quantized or normalized) accessors take the Draco values as stored: the same
+    # integer type, or what the values mean (their normalization divisor) would be a guess.
+    if data.dtype.kind != dtype.kind or data.dtype.itemsize != dtype.itemsize:
+        raise GltfError(_CODE, ptr, f"the accessor's componentType {info['componentType']} is {dtype}, "
                                     f"the Draco attribute decodes to {data.dtype} values")
-    limits = np.iinfo(dtype)
-    if data.size and (int(data.min()) < limits.min or int(data.max()) > limits.max):
-        raise GltfError(_CODE, ptr, f"decoded values [{int(data.min())}, {int(data.max())}] do not fit "
-                                    f"componentType {info['componentType']}")
     return data.astype(dtype)

@@ -129,3 +129,47 @@ def test_draco_errors(tmp_path):
     with pytest.raises(GltfError) as err:  # the decoded data are charged to the budget
         quiet_load(with_blob(blob), max_bytes=len(blob) + 2000)
     assert err.value.code == "SIZE_LIMIT_EXCEEDED"
+
+
+def encoded_doc(tmp_path, color_type: int = 5121):
+    """A Draco primitive encoded here by DracoPy (order preserved, 14-bit positions, uint8 RGBA
+    colours), the accessors describing it; returns the file and the encoder's input."""
+    import base64
+
+    import DracoPy
+
+    rng = np.random.default_rng(7)
+    points = rng.random((40, 3)).astype(np.float32) * 4 - 2
+    faces = rng.integers(0, 40, (30, 3)).astype(np.uint32)
+    colors = rng.integers(0, 256, (40, 4)).astype(np.uint8)
+    blob = DracoPy.encode(points, faces, quantization_bits=14, preserve_order=True, colors=colors)
+    ids = {a["attribute_type"]: a["unique_id"] for a in DracoPy.decode(blob).attributes}  # 0 position, 2 colour
+    doc = {
+        "asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_compression"],
+        "extensionsRequired": ["KHR_draco_mesh_compression"],
+        "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(blob).decode()}],
+        "bufferViews": [{"buffer": 0, "byteLength": len(blob)}],
+        "accessors": [{"componentType": 5123, "count": 90, "type": "SCALAR"},
+                      {"componentType": 5126, "count": 40, "type": "VEC3"},
+                      {"componentType": color_type, "normalized": True, "count": 40, "type": "VEC4"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 1, "COLOR_0": 2}, "indices": 0, "extensions": {
+            "KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": ids[0], "COLOR_0": ids[2]}}}}]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+    }
+    return write_gltf(tmp_path, doc, f"draco{color_type}.gltf"), points, faces, colors
+
+
+def test_draco_normalized_integer_attribute(tmp_path):
+    """uint8 colours decode by the spec's c / 255, indices and order as encoded, positions within
+    half a 14-bit step; an accessor claiming another integer type is refused, not reinterpreted."""
+    path, points, faces, colors = encoded_doc(tmp_path)
+    prim = quiet_load(path).meshes[0].primitives[0]
+    np.testing.assert_array_equal(prim.indices, faces)
+    np.testing.assert_array_equal(prim.colors, colors / 255.0)
+    step = float((points.max(axis=0) - points.min(axis=0)).max()) / (2 ** 14 - 1)
+    assert np.abs(prim.positions - points).max() <= step / 2 * (1 + 1e-3)
+    with pytest.raises(GltfError) as err:
+        quiet_load(encoded_doc(tmp_path, 5123)[0])
+    assert (err.value.code, err.value.pointer) == (
+        "KHR_DRACO_MESH_COMPRESSION_INVALID", "/meshes/0/primitives/0/extensions/KHR_draco_mesh_compression/attributes/COLOR_0")
