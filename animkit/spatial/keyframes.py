@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["find_segment", "step_key", "slerp_weights", "segment_slerp_kernel", "bucket_table",
-           "bucket_segment", "sample_slerp_kernel"]
+           "sample_slerp_kernel"]
 
 # Buckets per key of the search table of sample_slerp_kernel: with roughly even key times most
 # samples land in a bucket that holds no key, so the table gives the segment directly.
@@ -129,21 +129,6 @@ def bucket_table(times):
 
 
 @njit(cache=True)
-def bucket_segment(times, first, scale, x):
-    """:func:`find_segment` over all of ``times`` (K >= 2, ``x`` already clamped), via the table."""
-    n = times.shape[0]
-    b = min(int((x - times[0]) * scale), first.shape[0] - 1)
-    seg = first[b]
-    # The bucket edges are rounded: walk to the exact segment (rarely more than one step).
-    while seg > 0 and times[seg] > x:
-        seg -= 1
-    while seg < n - 2 and times[seg + 1] <= x:
-        seg += 1
-    t0 = times[seg]
-    return seg, (x - t0) / (times[seg + 1] - t0)
-
-
-@njit(cache=True)
 def sample_slerp_kernel(times, q0, q1, angle, t, out):
     """Piecewise slerp at every time of ``t``: search, gather and slerp in one pass.
 
@@ -159,14 +144,26 @@ def sample_slerp_kernel(times, q0, q1, angle, t, out):
         Written with the unit quaternions.
     """
     first, scale = bucket_table(times)
+    n = times.shape[0]
     lo = times[0]
-    hi = times[times.shape[0] - 1]
+    hi = times[n - 1]
+    last_bucket = first.shape[0] - 1
     for i in range(t.shape[0]):
         x = t[i]
         if x != x:
-            out[i, :] = np.nan
+            for c in range(4):
+                out[i, c] = np.nan
             continue
-        seg, u = bucket_segment(times, first, scale, min(max(x, lo), hi))
+        # Stage 1: search (what find_segment gives), via the bucket of the clamped time.  The
+        # bucket edges are rounded, so walk to the exact segment (rarely more than one step).
+        x = min(max(x, lo), hi)
+        seg = first[min(int((x - lo) * scale), last_bucket)]
+        while seg > 0 and times[seg] > x:
+            seg -= 1
+        while seg < n - 2 and times[seg + 1] <= x:
+            seg += 1
+        u = (x - times[seg]) / (times[seg + 1] - times[seg])
+        # Stage 2: gather the segment's tables and slerp.
         a, b = slerp_weights(angle[seg, 0], angle[seg, 1], u)
         for c in range(4):
             out[i, c] = a * q0[seg, c] + b * q1[seg, c]
