@@ -171,6 +171,8 @@ class ClipTables:
                                     np.asarray(rest.scale, dtype=np.float64).reshape(-1)] + weights)
         sizes = [3 * n, 4 * n, 3 * n, n_weights]
         self.blocks = np.array([(sum(sizes[:p]), sizes[p]) for p in range(4)], dtype=np.int64)
+        self._starts = (3 * n, 7 * n, 10 * n)  # of rotation, scale and weights, per pose
+        self._n_weights = n_weights
 
         group_of: dict[bytes, int] = {}
         times, groups, channels, data = [], [], [], []
@@ -200,30 +202,30 @@ class ClipTables:
         self.channels = np.array(channels, dtype=np.int64).reshape(-1, 6)
         self.data = np.concatenate(data) if data else np.zeros(0)
 
-    def sample(self, t: np.ndarray) -> Pose:
-        """Poses at times ``t``, shape (N,) (already clamped), batch shape ``(N,)``.
+    def sample(self, t: np.ndarray, batch: tuple) -> Pose:
+        """Poses at times ``t``, shape (N,) (already clamped), as a Pose of batch shape ``batch``
+        (``(N,)``, or ``()`` for N = 1).
 
         The four arrays are consecutive blocks of one buffer; the morph weights of each node
-        are views of the ``(N, W)`` weight block (see :attr:`weight_rows`).
+        are views of the weight block (see :attr:`weight_rows`).
         """
         n_poses, n = t.shape[0], self.n_nodes
         out = np.empty(n_poses * self.rest.shape[0])
         sample_kernel(t, self.times, self.groups, self.channels, self.data, self.rest, self.blocks, out)
-        b = self.blocks
-        w = out[n_poses * b[3, 0]:].reshape(n_poses, b[3, 1])
-        return Pose(out[:n_poses * b[1, 0]].reshape(n_poses, n, 3),
-                    out[n_poses * b[1, 0]:n_poses * b[2, 0]].reshape(n_poses, n, 4),
-                    out[n_poses * b[2, 0]:n_poses * b[3, 0]].reshape(n_poses, n, 3),
-                    {node: w[:, a:a + k] for node, (a, k) in self.weight_rows.items()})
+        r, s, w = (n_poses * start for start in self._starts)
+        weights = out[w:].reshape(batch + (self._n_weights,))
+        return Pose(out[:r].reshape(batch + (n, 3)), out[r:s].reshape(batch + (n, 4)),
+                    out[s:w].reshape(batch + (n, 3)),
+                    {node: weights[..., a:a + k] for node, (a, k) in self.weight_rows.items()})
 
     def pose(self, t: float) -> Pose:
         """The pose at ``t`` seconds (already clamped to the clip's range), batch shape ``()``."""
-        many = self.sample(np.array([t]))
-        return Pose(many.translation[0], many.rotation[0], many.scale[0], {k: v[0] for k, v in many.weights.items()})
+        return self.sample(np.array([t]), ())
 
     def poses(self, t: np.ndarray) -> Pose:
         """Poses at times ``t`` (N,) (already clamped), batch shape ``(N,)``."""
-        return self.sample(np.ascontiguousarray(t, dtype=np.float64))
+        t = np.ascontiguousarray(t, dtype=np.float64)
+        return self.sample(t, t.shape)
 
 
 def _channel_table(sampler) -> tuple[int, np.ndarray]:
