@@ -19,6 +19,9 @@ Blending rule (per node, per channel):
   ``t += w (t_a - t_ref)``, ``s += w (s_a - s_ref)``, ``weights += w (w_a - w_ref)`` and
   ``q = q · slerp(1, q_ref⁻¹ q_a, w)`` (local-space delta applied after the base rotation, as
   three.js does).
+
+:class:`Crowd` is the other end: many independent instances (each its own clip, time and
+speed), no blending, all posed in one call per frame through the clips' compiled tables.
 """
 
 from __future__ import annotations
