@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import AnimkitError
 from .sampler import Sampler
 from .track import Track
 
@@ -239,8 +240,11 @@ class PointerTarget:
         return {whole, ("elements of", whole)}, {whole}
 
 
-class PointerProblem(Exception):
-    """An invalid pointer channel: ``code`` (a key of :data:`WARNING_CODES`) and ``message``."""
+class PointerProblem(AnimkitError):
+    """An invalid pointer channel: ``code`` (a key of :data:`WARNING_CODES`) and ``message``.
+
+    The loader turns it into a warning; :func:`split_pointer` and :func:`resolve` raise it.
+    """
 
     def __init__(self, code: str, message: str):
         super().__init__(f"{code}: {message}")

@@ -18,7 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..anim.properties import split_pointer
+from ..anim.properties import PointerProblem, split_pointer
 from ..errors import AnimkitError
 from ..io.materials import TextureTransform
 
@@ -90,8 +90,11 @@ def _route(pointer: str):
     dataclass field; ``sub`` for texture references: :data:`_REF_SCALE` or a
     KHR_texture_transform field.
     """
-    tokens = split_pointer(pointer)
-    if tokens[:3] == _LIGHTS and len(tokens) > 4:
+    try:
+        tokens = split_pointer(pointer)
+    except PointerProblem:  # not from the loader: nothing the renderer uses
+        return None
+    if tokens[:3] == _LIGHTS and len(tokens) > 4 and tokens[3].isdigit():
         field = _LIGHT_FIELDS.get(tokens[4:])
         return None if field is None else ("lights", int(tokens[3]), field, None)
     if len(tokens) < 3 or not tokens[1].isdigit():

@@ -249,3 +249,14 @@ def test_rendered_light_ramp_is_affine_in_the_animated_intensity():
     assert linear[0] > linear[1] > linear[2] > 0 and code[0] < 255
     ratio = (linear[1] - linear[2]) / (linear[0] - linear[2])
     assert ratio == pytest.approx((intensity[1] - intensity[2]) / (intensity[0] - intensity[2]), abs=0.03)
+
+
+def test_state_ignores_properties_it_does_not_render():
+    asset = load("color_step.gltf")
+    pose = asset.clips[0].sample(0.5)
+    pose.properties.update({"not a pointer": np.ones(4), "/extensions/KHR_lights_punctual/lights/x/color": np.ones(3),
+                            "/materials/0/extensions/KHR_materials_clearcoat/clearcoatFactor": np.array(0.5),
+                            "/materials/7/alphaCutoff": np.array(0.1)})
+    state = animated_state(asset, pose)
+    np.testing.assert_allclose(state.materials[0].base_color_factor, gen.STEP_COLORS[0])
+    assert len(state.materials) == len(asset.materials)
