@@ -1,11 +1,15 @@
 """The frame renderer: an animated glTF asset at time t -> an image.
 
-This is where the glTF linear workflow lives: base-colour textures are decoded from sRGB,
-vertex colours and factors are linear, lighting happens in linear space and the image is
+This is where the glTF linear workflow lives: textures are decoded from sRGB where glTF says
+so, vertex colours and factors are linear, lighting happens in linear space and the image is
 encoded to sRGB at output.  The pipeline per frame:
 
-    clip.sample(t) -> morph -> skin -> world matrices -> camera (glTF or automatic)
-    -> one Framebuffer.draw per primitive (opaque and MASK first, BLEND sorted after) -> image
+    clip.sample(t) -> animated properties -> camera (glTF, automatic or given matrices)
+    -> :func:`animkit.render.scene_renderer.render_scene` (visibility pass, one shading pass,
+    BLEND layers) -> image
+
+:func:`draw_calls` is the older forward path (one :meth:`Framebuffer.draw` per primitive with
+a Lambert light) that ``animkit compare-raster`` compares with llvmpipe.
 """
 
 from __future__ import annotations
@@ -15,16 +19,18 @@ import weakref
 import numpy as np
 from PIL import Image
 
-from ..anim.morph import morph
-from ..anim.skinning import joint_matrices, skin_vertices
+from ..conventions import ROTATION_METHODS
 from ..errors import RenderError
 from ..spatial import mat4
-from .framebuffer import Framebuffer
+from .animated import animated_state
 from .framing import auto_camera, scene_bounds
+from .lighting import resolve_mode
+from .scene_renderer import deformed, render_scene
 from .texture import srgb_to_linear
+from .visibility import SAMPLE_PATTERNS
 
 __all__ = ["render_frame", "draw_calls", "select_clip", "camera_matrices", "linear_background",
-           "DEFAULT_BACKGROUND", "LIGHT_DIR"]
+           "DEFAULT_BACKGROUND", "LIGHT_DIR", "AA_SAMPLES"]
 
 #: Background colour (sRGB, RGBA in [0, 1]).
 DEFAULT_BACKGROUND = (0.11, 0.12, 0.15, 1.0)
@@ -32,6 +38,8 @@ DEFAULT_BACKGROUND = (0.11, 0.12, 0.15, 1.0)
 LIGHT_DIR = np.array([-0.35, 0.6, 0.72])
 _AMBIENT, _DIFFUSE = 0.3, 0.75
 _NEAREST = 9728
+#: Samples per pixel ``render_frame(aa=)`` accepts.
+AA_SAMPLES = tuple(SAMPLE_PATTERNS)
 
 # Per-asset cache of the automatic camera's bounds (they need the whole clip sampled).
 _bounds_cache: dict = {}
@@ -81,10 +89,12 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
     pose : Pose
     aspect : float
         Image width / height (glTF cameras use it instead of their stored aspectRatio).
-    camera : None, int or "auto"
+    camera : None, int, "auto" or (view, projection)
         None: the first node of the default scene that carries a camera, else automatic.
         int: that glTF camera (``asset.cameras[i]``), seen from the first node using it.
         "auto": frame the scene's bounds over the whole clip from a three-quarter view.
+        (view, projection): two (4, 4) column-vector matrices, used as given (threeview's
+        frames.json lists are column-major: ``np.reshape(m, (4, 4)).T``).
     clip : Clip, optional
         The clip whose whole range the automatic camera frames.
     depth : {"gl", "dx", "reversed"}
@@ -93,6 +103,8 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
     -------
     view, proj : ndarray, shape (4, 4)
     """
+    if isinstance(camera, (tuple, list)):
+        return _camera_pair(camera)
     scene = asset.scene
     nodes = asset.scene_nodes()
     if camera is None:
@@ -101,7 +113,8 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
     if camera == "auto":
         lo, hi = _cached_bounds(asset, clip)
         return auto_camera(lo, hi, aspect, depth=depth)
-    if not isinstance(camera, (int, np.integer)) or not 0 <= camera < len(asset.cameras):
+    if isinstance(camera, (bool, np.bool_)) or not isinstance(camera, (int, np.integer)) \
+            or not 0 <= camera < len(asset.cameras):
         raise RenderError(f"camera {camera!r} not found: the file has {len(asset.cameras)} camera(s); "
                           "use an index or 'auto'")
     users = np.flatnonzero(scene.camera == camera)
@@ -113,45 +126,31 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
     return view, asset.cameras[camera].projection(aspect=aspect, depth=depth)
 
 
+def _camera_pair(camera):
+    """A validated (view, projection) pair of finite float64 (4, 4) matrices."""
+    try:
+        view, proj = (np.array(m, dtype=np.float64) for m in camera)
+    except (TypeError, ValueError):
+        raise RenderError("camera must be None, an index, 'auto' or a (view, projection) pair of 4x4 "
+                          "matrices") from None
+    if view.shape != (4, 4) or proj.shape != (4, 4):
+        raise RenderError(f"camera matrices must be 4x4, got {view.shape} and {proj.shape}")
+    if not (np.all(np.isfinite(view)) and np.all(np.isfinite(proj))):
+        raise RenderError("camera matrices must be finite")
+    return view, proj
+
+
 def _texture_inputs(asset, material, prim):
     """(texture image, uv, filter, wrap) for the material's base-colour texture, or Nones."""
     ref = material.base_color_texture
     if ref is None or not 0 <= ref.index < len(asset.textures):
         return None, None, "nearest", ("repeat", "repeat")
-    transform = ref.transform
-    texcoord = ref.texcoord if transform is None or transform.texcoord is None else transform.texcoord
-    if texcoord >= len(prim.texcoords):
+    uv = ref.uv(prim.texcoords)
+    if uv is None:
         return None, None, "nearest", ("repeat", "repeat")
-    uv = prim.texcoords[texcoord]
-    if transform is not None:
-        # KHR_texture_transform: uv' = T(offset) R(rotation) S(scale) uv, rotation per the spec's matrix.
-        c, s = np.cos(transform.rotation), np.sin(transform.rotation)
-        su = uv * transform.scale
-        uv = np.stack([c * su[:, 0] + s * su[:, 1], -s * su[:, 0] + c * su[:, 1]], axis=1) + transform.offset
     tex = asset.textures[ref.index]
     filt = "nearest" if tex.mag_filter == _NEAREST else "linear"
     return tex.image, uv, filt, (tex.wrap_s, tex.wrap_t)
-
-
-def _deformed(asset, node, prim, pose, world):
-    """Morphed and skinned positions and normals of one primitive, and its model matrix."""
-    positions, normals = prim.positions, prim.normals
-    weights = pose.weights.get(int(node))
-    if prim.targets and weights is not None and np.any(weights):
-        w = weights[: len(prim.targets)]
-        if any("POSITION" in t for t in prim.targets):
-            deltas = np.stack([t.get("POSITION", np.zeros_like(positions)) for t in prim.targets])
-            positions = morph(positions, deltas, w)
-        if normals is not None and any("NORMAL" in t for t in prim.targets):
-            deltas = np.stack([t.get("NORMAL", np.zeros_like(normals)) for t in prim.targets])
-            normals = morph(normals, deltas, w)
-    skin = asset.scene.skin[node]
-    if skin >= 0 and prim.joints is not None and prim.weights is not None:
-        # glTF: a skinned mesh ignores its node's transform; joint matrices give world space.
-        mats = joint_matrices(world, asset.skins[skin])
-        positions, normals = skin_vertices(positions, normals, prim.joints, prim.weights, mats)
-        return positions, normals, np.eye(4)
-    return positions, normals, world[node]
 
 
 def draw_calls(asset, pose, view, proj, *, interpolation="perspective"):
@@ -182,7 +181,7 @@ def draw_calls(asset, pose, view, proj, *, interpolation="perspective"):
             if len(prim.indices) == 0:
                 continue
             material = asset.material(prim.material)
-            positions, normals, model = _deformed(asset, node, prim, pose, world)
+            positions, normals, _, model = deformed(asset, node, prim, pose, world)
             modelview = view @ model
             texture, uv, filt, wrap = _texture_inputs(asset, material, prim)
             shading = "unlit" if material.unlit else ("lambert" if normals is not None else "flat")
@@ -209,8 +208,29 @@ def linear_background(background=None):
     return np.concatenate([srgb_to_linear(bg[:3]), bg[3:]])
 
 
-def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, animation=None,
-                 background=None, interpolation="perspective", depth_buffer="z", threads=None):
+def _check_size(size):
+    try:
+        width, height = size
+    except (TypeError, ValueError):
+        raise RenderError(f"size must be two positive integers (width, height), got {size!r}") from None
+    if not all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and v > 0
+               for v in (width, height)):
+        raise RenderError(f"size must be two positive integers (width, height), got {size!r}")
+    return int(width), int(height)
+
+
+def _check_time(t):
+    try:
+        value = float(t)
+    except (TypeError, ValueError):
+        raise RenderError(f"t must be a number of seconds, got {t!r}") from None
+    if isinstance(t, (bool, np.bool_)) or not np.isfinite(value):
+        raise RenderError(f"t must be a finite number of seconds, got {t!r}")
+    return value
+
+
+def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, animation=None, lighting=None,
+                 aa=1, background=None, threads=None):
     """Render an animated asset at time ``t``.
 
     Parameters
@@ -221,18 +241,21 @@ def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, anim
         Seconds, clamped to the clip's range.
     size : (int, int)
         (width, height) in pixels.
-    camera : None, int or "auto"
+    camera : None, int, "auto" or (view, projection)
         See :func:`camera_matrices`: the file's camera when it has one, else an automatic
-        three-quarter view that frames the whole clip.
+        three-quarter view that frames the whole clip; or two (4, 4) matrices.
     method : str
         Rotation interpolation of LINEAR rotation channels: "slerp", "nlerp", "matrix-slerp",
         "euler" or "squad".
     animation : int or str, optional
         Which clip (index or name); default the first.
+    lighting : {None, "key", "studio", "file", "unlit"}
+        See :mod:`animkit.render.lighting`; None: the file's lights when the scene has any,
+        else "studio".
+    aa : {1, 4, 16}
+        Samples per pixel, resolved in linear light (1: OpenGL's rules at pixel centres).
     background : array_like, shape (3,) or (4,), optional
         sRGB colour in [0, 1]; default :data:`DEFAULT_BACKGROUND`.
-    interpolation, depth_buffer : str
-        Rasterizer variants (see :func:`animkit.render.rasterize`).
     threads : int, optional
         numba threads; the image does not depend on it.
 
@@ -240,15 +263,23 @@ def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, anim
     -------
     PIL.Image.Image
         RGBA, sRGB-encoded, top row first.
+
+    Raises
+    ------
+    RenderError
+        Bad size, time, method, camera, lighting or aa.
     """
-    width, height = (int(v) for v in size)
-    if width <= 0 or height <= 0:
-        raise RenderError(f"size must be two positive integers, got {size!r}")
+    width, height = _check_size(size)
+    t = _check_time(t)
+    if method not in ROTATION_METHODS:
+        raise RenderError(f"unknown method {method!r}; expected one of {', '.join(ROTATION_METHODS)}")
+    if isinstance(aa, (bool, np.bool_)) or aa not in AA_SAMPLES:
+        raise RenderError(f"aa must be one of {AA_SAMPLES} samples per pixel, got {aa!r}")
     clip = select_clip(asset, animation)
-    pose = asset.scene.rest_pose() if clip is None else clip.sample(float(t), method=method)
+    pose = asset.scene.rest_pose() if clip is None else clip.sample(t, method=method)
+    state = animated_state(asset, pose)
+    mode = resolve_mode(lighting, asset, state, asset.scene_nodes())
     view, proj = camera_matrices(asset, pose, width / height, camera, clip)
-    fb = Framebuffer(width, height, background=linear_background(background),
-                     depth_buffer=depth_buffer, srgb_output=True, threads=threads)
-    for call in draw_calls(asset, pose, view, proj, interpolation=interpolation):
-        fb.draw(**call)
-    return Image.fromarray(fb.frame().color, "RGBA")
+    rgba = render_scene(asset, state, pose, view, proj, width, height, mode=mode, samples=int(aa),
+                        background=linear_background(background), threads=threads)
+    return Image.fromarray(rgba, "RGBA")

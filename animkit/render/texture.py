@@ -26,6 +26,8 @@ __all__ = [
     "srgb_to_linear",
     "linear_to_srgb",
     "sample",
+    "sample_gl",
+    "MIN_MODES",
 ]
 
 #: Filter names accepted by ``filter=`` and their kernel codes.
@@ -273,6 +275,59 @@ def sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t):
         r1, g1, b1, a1 = _sample_level(tex, levels[l, 0], levels[l, 1], levels[l, 2], lut, fu, fv,
                                        filt != 0, wrap_s, wrap_t)
         if l == l0:
+            r, g, b, a = r1, g1, b1, a1
+        else:
+            r, g, b, a = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
+    return r, g, b, a
+
+
+#: Minification modes of :func:`sample_gl` (``min_mode``): glTF/GL minFilter -> (texel filter
+#: linear?, mip mode 0 none / 1 nearest level / 2 linear between levels).
+MIN_MODES = {9728: (False, 0), 9729: (True, 0), 9984: (False, 1), 9985: (True, 1), 9986: (False, 2),
+             9987: (True, 2), None: (True, 2)}
+
+
+@njit(cache=True, inline="always")
+def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t):
+    """Sample with OpenGL's full filter rules (OpenGL 4.6, 8.14-8.15).
+
+    ``lod <= 0`` magnifies: ``mag_linear`` on level 0.  Otherwise ``min_linear`` selects
+    nearest or bilinear texels and ``mip_mode`` the levels: 0 level 0 only, 1 the nearest level
+    (``ceil(lod + 0.5) - 1``), 2 both levels around ``lod``, blended.
+
+    Parameters
+    ----------
+    tex, levels, lut
+        As for :func:`sample`; the texture's levels are rows ``lv0 .. lv0 + n_levels - 1``.
+    u, v : float
+        glTF texture coordinates.
+    lod : float
+        ``log2`` of the larger screen-space derivative length in texels (level 0).
+
+    Returns
+    -------
+    tuple of 4 float
+        Filtered RGBA (decoded by ``lut``).
+    """
+    fu = _fold(u, wrap_s)
+    fv = _fold(v, wrap_t)
+    l0, n, f, linear = 0, 1, 0.0, mag_linear
+    if lod > 0.0:
+        linear = min_linear
+        top = n_levels - 1.0
+        if mip_mode == 1:
+            l0 = int(min(math.ceil(lod + 0.5) - 1.0, top))
+        elif mip_mode == 2:
+            d = min(lod, top)
+            l0 = int(d)
+            f = d - l0
+            if f != 0.0:
+                n = 2
+    r = g = b = a = 0.0
+    for l in range(lv0 + l0, lv0 + l0 + n):
+        r1, g1, b1, a1 = _sample_level(tex, levels[l, 0], levels[l, 1], levels[l, 2], lut, fu, fv, linear,
+                                       wrap_s, wrap_t)
+        if l == lv0 + l0:
             r, g, b, a = r1, g1, b1, a1
         else:
             r, g, b, a = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)

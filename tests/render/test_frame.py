@@ -26,23 +26,29 @@ def srgb_encode(c):
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
-def quad_gltf(tmp_path, factor, unlit=True, camera=True):
-    """A unit quad at z = 0 facing +Z, one material, optionally a camera at z = 2."""
+def quad_gltf(tmp_path, factor, unlit=True, camera=True, material=None, name="quad.gltf"):
+    """A unit quad at z = 0 facing +Z, one material, optionally a camera at z = 2.
+
+    ``material`` updates the material's JSON (e.g. metallic/roughness factors, alphaMode).
+    """
     pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    nrm = np.array([[0, 0, 1]] * 4, np.float32)
     idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
-    blob = pos.tobytes() + idx.tobytes()
+    blob = pos.tobytes() + nrm.tobytes() + idx.tobytes()
     doc = {
         "asset": {"version": "2.0"},
         "buffers": [{"byteLength": len(blob),
                      "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}],
         "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
-                        {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+                        {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                        {"buffer": 0, "byteOffset": 96, "byteLength": 12}],
         "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
                        "min": [-1, -1, 0], "max": [1, 1, 0]},
-                      {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+                      {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+                      {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}],
         "materials": [{"pbrMetallicRoughness": {"baseColorFactor": list(factor)},
-                       **({"extensions": {"KHR_materials_unlit": {}}} if unlit else {})}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}],
+                       **({"extensions": {"KHR_materials_unlit": {}}} if unlit else {}), **(material or {})}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "material": 0}]}],
         "nodes": [{"mesh": 0}],
         "scenes": [{"nodes": [0]}],
         "scene": 0,
@@ -53,7 +59,7 @@ def quad_gltf(tmp_path, factor, unlit=True, camera=True):
         doc["cameras"] = [{"type": "perspective", "perspective": {"yfov": 1.2, "znear": 0.1}}]
         doc["nodes"].append({"camera": 0, "translation": [0, 0, 2]})
         doc["scenes"][0]["nodes"].append(1)
-    path = tmp_path / "quad.gltf"
+    path = tmp_path / name
     path.write_text(json.dumps(doc))
     return path
 
@@ -70,15 +76,165 @@ def test_linear_workflow_encodes_srgb_at_output(tmp_path):
     assert np.abs(corner - np.round(np.array(DEFAULT_BACKGROUND[:3]) * 255)).max() <= 1
 
 
-def test_lit_surface_facing_the_light_is_brighter_than_unlit_ambient(tmp_path):
-    lit = np.asarray(animkit.render_frame(animkit.load(quad_gltf(tmp_path, (1, 1, 1, 1), unlit=False)),
-                                          0.0, size=(32, 24)))
-    value = lit[12, 16, 0] / 255.0
-    # Flat Lambert with the default light: ambient + diffuse * n.L, n = +Z in eye space.
-    from animkit.render.frame import _AMBIENT, _DIFFUSE, LIGHT_DIR
+def three_key(c, metallic, roughness, n, v):
+    """threeview README, ``key`` mode, written out independently: direct GGX (three's Fresnel)
+    with multi-scattering compensation + Lambert (1 - F) + ambient diffuse, per channel."""
+    from animkit.render.brdf import DFG
 
-    n_dot_l = (LIGHT_DIR / np.linalg.norm(LIGHT_DIR))[2]
-    assert value == pytest.approx(srgb_encode(min(_AMBIENT + _DIFFUSE * n_dot_l, 1.0)), abs=2 / 255)
+    l = np.array([-0.4, 0.6, 0.7]) / np.linalg.norm([-0.4, 0.6, 0.7])
+    h = (l + v) / np.linalg.norm(l + v)
+    nl, nv, nh, vh = (float(np.clip(np.dot(a, b), 0, 1)) for a, b in ((n, l), (n, v), (n, h), (v, h)))
+    rho = min(max(roughness, 0.045), 1.0)
+    # The DFG table is bilinear in (rho, n.v) at texel centres, clamped at the edges.
+    s_, t_ = np.clip(rho * 16 - 0.5, 0, 15), np.clip(nv * 16 - 0.5, 0, 15)
+    i0, j0 = int(s_), int(t_)
+    i1, j1 = min(i0 + 1, 15), min(j0 + 1, 15)
+    fs, ft = s_ - i0, t_ - j0
+    A, B = ((1 - fs) * (1 - ft) * DFG[j0, i0] + fs * (1 - ft) * DFG[j0, i1] + (1 - fs) * ft * DFG[j1, i0]
+            + fs * ft * DFG[j1, i1]).astype(float)
+    fresnel = lambda f0, x: f0 * (1 - 2 ** ((-5.55473 * x - 6.98316) * x)) + 2 ** ((-5.55473 * x - 6.98316) * x)  # noqa: E731
+    a = rho ** 2
+    D = a ** 2 / (np.pi * (nh ** 2 * (a ** 2 - 1) + 1) ** 2)
+    V = 0.5 / max(nl * np.sqrt(a ** 2 + (1 - a ** 2) * nv ** 2) + nv * np.sqrt(a ** 2 + (1 - a ** 2) * nl ** 2), 1e-6)
+    c = np.asarray(c, float)
+    f0m = 0.04 * (1 - metallic) + c * metallic
+    k_ms = 1 + f0m * (1 / (A + B) - 1)
+    direct = 3.0 * nl * (fresnel(f0m, vh) * V * D * k_ms + c * (1 - metallic) / np.pi * (1 - fresnel(0.04, vh)))
+    fss_ess = 0.04 * A + B
+    ems = 1 - (A + B)
+    favg = 0.04 + 0.96 / 21
+    ambient = 0.6 * c * (1 - metallic) / np.pi * (1 - fss_ess - favg * fss_ess / (1 - ems * favg) * ems)
+    return direct + ambient
+
+
+@pytest.mark.parametrize("metallic,roughness", [(0.0, 1.0), (0.0, 0.3), (1.0, 0.5)])
+def test_key_lighting_is_three_r187s_standard_material(tmp_path, metallic, roughness):
+    # A flat quad facing the camera head-on: at the centre pixel n = v = +Z in view space.
+    base = (0.8, 0.5, 0.2, 1.0)
+    path = quad_gltf(tmp_path, base, unlit=False,
+                     material={"pbrMetallicRoughness": {"baseColorFactor": list(base), "metallicFactor": metallic,
+                                                        "roughnessFactor": roughness}})
+    img = np.asarray(animkit.render_frame(animkit.load(path), 0.0, size=(64, 48), lighting="key"))
+    # The view vector at pixel (31, 23): its ray from the camera (z = 2, yfov 1.2) meets z = 0.
+    x, y = 2 * 31.5 / 64 - 1, 1 - 2 * 23.5 / 48
+    p = 2.0 * np.array([x * np.tan(0.6) * 64 / 48, y * np.tan(0.6), -1.0])
+    want = np.floor(srgb_encode(np.clip(three_key(base[:3], metallic, roughness, np.array([0, 0, 1.0]),
+                                                  -p / np.linalg.norm(p)), 0, 1)) * 255 + 0.5)
+    assert np.abs(img[23, 31, :3].astype(int) - want).max() <= 1
+
+
+def test_emissive_strength_and_unlit_modes(tmp_path):
+    # emissive x KHR_materials_emissive_strength adds to the lit colour; "unlit" shows the base
+    # colour only (three's MeshBasicMaterial: no emission).
+    base = (0.1, 0.1, 0.1, 1.0)
+    ext = {"emissiveFactor": [0.05, 0.1, 0.0], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}},
+           "pbrMetallicRoughness": {"baseColorFactor": list(base), "metallicFactor": 0.0}}
+    asset = animkit.load(quad_gltf(tmp_path, base, unlit=False, material=ext))
+    assert asset.materials[0].emissive_strength == 4.0
+    lit = np.asarray(animkit.render_frame(asset, 0.0, size=(32, 24), lighting="key"))[11, 15, :3]
+    want = three_key(base[:3], 0.0, 1.0, np.array([0, 0, 1.0]), np.array([0, 0, 1.0])) + 4.0 * np.array([0.05, 0.1, 0.0])
+    assert np.abs(lit.astype(int) - np.floor(srgb_encode(np.clip(want, 0, 1)) * 255 + 0.5)).max() <= 1
+    unlit = np.asarray(animkit.render_frame(asset, 0.0, size=(32, 24), lighting="unlit"))[11, 15, :3]
+    assert np.abs(unlit.astype(int) - np.floor(srgb_encode(base[:3]) * 255 + 0.5)).max() <= 1
+
+
+def test_alpha_modes(tmp_path):
+    # Over a white background: OPAQUE ignores alpha, MASK drops fragments below the cutoff and
+    # keeps the others opaque, BLEND mixes the encoded colours like three (src a + dst (1 - a)).
+    base = (0.2, 0.4, 0.6, 0.3)
+    def centre(material):
+        path = quad_gltf(tmp_path, base, material=material, name=f"q{len(material)}{material.get('alphaCutoff', 0)}.gltf")
+        return np.asarray(animkit.render_frame(animkit.load(path), 0.0, size=(32, 24), lighting="unlit",
+                                               background=(1, 1, 1)))[11, 15].astype(int)
+    enc = np.floor(srgb_encode(base[:3]) * 255 + 0.5)
+    assert np.abs(centre({})[:3] - enc).max() <= 1
+    assert np.abs(centre({"alphaMode": "MASK", "alphaCutoff": 0.25})[:3] - enc).max() <= 1
+    assert np.array_equal(centre({"alphaMode": "MASK", "alphaCutoff": 0.5})[:3], [255, 255, 255])
+    blended = centre({"alphaMode": "BLEND"})
+    assert np.abs(blended[:3] - (enc * 0.3 + 255 * 0.7)).max() <= 1
+
+
+def test_texcoord_1_and_texture_transform(tmp_path):
+    # The base colour texture reads TEXCOORD_1 when texCoord is 1, through its
+    # KHR_texture_transform: a 2x1 red|green texture, TEXCOORD_0 all at the red texel,
+    # TEXCOORD_1 at the green one, or back at the red one after an offset of -0.5 in u.
+    import io
+
+    png = io.BytesIO()
+    Image.fromarray(np.array([[[255, 0, 0, 255], [0, 255, 0, 255]]], np.uint8)).save(png, "PNG")
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    uv0 = np.full((4, 2), 0.25, np.float32)
+    uv1 = np.full((4, 2), 0.75, np.float32)
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    blob = pos.tobytes() + uv0.tobytes() + uv1.tobytes() + idx.tobytes()
+    def doc(transform):
+        info = {"index": 0, "texCoord": 1}
+        if transform:
+            info["extensions"] = {"KHR_texture_transform": {"offset": [-0.5, 0.0]}}
+        return {
+            "asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_unlit", "KHR_texture_transform"],
+            "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                         + base64.b64encode(blob).decode()}],
+            "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 32},
+                            {"buffer": 0, "byteOffset": 80, "byteLength": 32}, {"buffer": 0, "byteOffset": 112, "byteLength": 12}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]},
+                          {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+                          {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+                          {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+            "images": [{"uri": "data:image/png;base64," + base64.b64encode(png.getvalue()).decode()}],
+            "samplers": [{"magFilter": 9728, "minFilter": 9728}],
+            "textures": [{"source": 0, "sampler": 0}],
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": info}, "extensions": {"KHR_materials_unlit": {}}}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 2}, "indices": 3,
+                                        "material": 0}]}],
+            "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0, 0, 2]}],
+            "cameras": [{"type": "perspective", "perspective": {"yfov": 1.2, "znear": 0.1}}],
+            "scenes": [{"nodes": [0, 1]}], "scene": 0}
+    for transform, want in ((False, [0, 255, 0]), (True, [255, 0, 0])):
+        path = tmp_path / f"uv1_{transform}.gltf"
+        path.write_text(json.dumps(doc(transform)))
+        img = np.asarray(animkit.render_frame(animkit.load(path), 0.0, size=(16, 12)))
+        assert img[5, 7, :3].tolist() == want
+
+
+def test_camera_matrices_and_argument_errors(tmp_path):
+    asset = animkit.load(quad_gltf(tmp_path, (0.2, 0.5, 0.05, 1.0)))
+    from animkit.render.frame import camera_matrices
+
+    view, proj = camera_matrices(asset, asset.scene.rest_pose(), 4 / 3)
+    given = np.asarray(animkit.render_frame(asset, 0.0, size=(32, 24), camera=(view, proj)))
+    assert np.array_equal(given, np.asarray(animkit.render_frame(asset, 0.0, size=(32, 24))))
+    bad = [dict(size=(32.0, 24)), dict(size=(True, 24)), dict(size=(32,)), dict(aa=2), dict(aa=True),
+           dict(lighting="sunny"), dict(method="slurp"), dict(camera=(np.eye(3), proj)),
+           dict(camera=(np.full((4, 4), np.nan), proj)), dict(camera="front")]
+    for kwargs in bad:
+        with pytest.raises(RenderError):
+            animkit.render_frame(asset, 0.0, **{"size": (8, 6), **kwargs})
+    for t in (float("nan"), float("inf"), "soon", None):
+        with pytest.raises(RenderError):
+            animkit.render_frame(asset, t, size=(8, 6))
+
+
+def test_aa4_gives_partial_coverage_on_silhouette_edges(tmp_path):
+    # A slanted white unlit quad on black.  aa=1 is all or nothing; the pixels the silhouette
+    # crosses are those 16 samples see partly covered, and most of them are partial at aa=4 too.
+    asset = animkit.load(quad_gltf(tmp_path, (1, 1, 1, 1)))
+    c, s = np.cos(0.3), np.sin(0.3)
+    view = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, -3], [0, 0, 0, 1]], float)
+    from animkit.spatial import projection
+
+    proj = projection.perspective(0.9, 4 / 3, 0.1, 10.0)
+    one, four, sixteen = (np.asarray(animkit.render_frame(asset, 0.0, size=(96, 72), camera=(view, proj), aa=aa,
+                                                          background=(0, 0, 0)))[..., 0].astype(int)
+                          for aa in (1, 4, 16))
+    assert set(np.unique(one)) <= {0, 255}
+    crossed = (sixteen > 0) & (sixteen < 255)
+    partial = (four > 0) & (four < 255)
+    assert crossed.sum() > 100
+    assert (partial & crossed).sum() >= 0.75 * crossed.sum()
+    assert (partial & ~crossed).sum() <= 0.05 * partial.sum()
+    # Away from the silhouette the three agree.
+    assert np.array_equal(one[~crossed & ~partial], four[~crossed & ~partial])
 
 
 def test_camera_selection_and_errors(tmp_path):

@@ -1,0 +1,137 @@
+"""Material binding: glTF materials and textures as the tables the shading pass reads.
+
+A :class:`TextureAtlas` holds every texture a frame samples, prepared once per asset (8-bit
+texels with their mip chains, one decode table per colour space: base colour and emissive are
+sRGB, the other slots linear) with its sampler (wrap, magnification, minification).  A
+:class:`MaterialBinding` is the frozen per-frame view of the materials: one row of
+:data:`MAT` columns and one texture record per slot (:data:`SLOTS`) per material.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .texture import MIN_MODES, WRAPS, prepare_texture
+
+__all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bind_materials"]
+
+#: Texture slots in kernel order and the Material attribute of each.
+SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
+         "emissive_texture")
+#: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5).
+SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture"})
+_ALPHA = {"OPAQUE": 0.0, "MASK": 1.0, "BLEND": 2.0}
+_NEAREST = 9728
+
+
+class MAT:
+    """Columns of the material table."""
+
+    BASE, METALLIC, ROUGHNESS, NORMAL_SCALE, OCCLUSION, EMISSIVE = 0, 4, 5, 6, 7, 8
+    CUTOFF, ALPHA, UNLIT, DOUBLE_SIDED = 11, 12, 13, 14
+    SIZE = 15
+
+
+class TextureAtlas:
+    """Every (texture, colour space) a frame samples, concatenated for the kernel.
+
+    Records are added on first use (:meth:`record`) and :meth:`arrays` gives the packed
+    arrays: ``texels`` (n,) uint32, ``levels`` (L, 3) int64 (offset, width, height of every mip
+    level of every texture), ``luts`` (K, 2, 256) float32 and ``records`` (R, 8) int64 = (first
+    level row, level count, lut row, wrap_s, wrap_t, mag linear, min linear, mip mode).
+    """
+
+    def __init__(self, textures):
+        self._textures = textures
+        self._index = {}
+        self._texels, self._levels, self._luts, self._records = [], [], [], []
+        self._n_texels = 0
+        self._n_levels = 0
+        self._packed = None
+
+    def record(self, texture: int, srgb: bool) -> int:
+        """Row of ``records`` for ``textures[texture]`` decoded as sRGB or linear."""
+        key = (int(texture), bool(srgb))
+        if key not in self._index:
+            tex = self._textures[texture]
+            texels, levels, lut = prepare_texture(tex.image, srgb=srgb, mipmaps=True)
+            levels = levels.copy()
+            levels[:, 0] += self._n_texels
+            min_linear, mip = MIN_MODES.get(tex.min_filter, (True, 2))
+            self._records.append([self._n_levels, len(levels), len(self._luts), WRAPS[tex.wrap_s], WRAPS[tex.wrap_t],
+                                  int(tex.mag_filter != _NEAREST), int(min_linear), mip])
+            self._texels.append(texels)
+            self._levels.append(levels)
+            self._luts.append(lut)
+            self._n_texels += len(texels)
+            self._n_levels += len(levels)
+            self._index[key] = len(self._records) - 1
+            self._packed = None
+        return self._index[key]
+
+    def arrays(self):
+        """(texels, levels, luts, records) for :func:`~animkit.render.shading_pass.shade_pixels`."""
+        if self._packed is None:
+            if not self._records:
+                self._packed = (np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64),
+                                np.zeros((1, 2, 256), np.float32), np.zeros((1, 8), np.int64))
+            else:
+                self._packed = (np.concatenate(self._texels), np.concatenate(self._levels),
+                                np.stack(self._luts), np.array(self._records, np.int64))
+        return self._packed
+
+
+@dataclass(frozen=True)
+class MaterialBinding:
+    """The materials of one frame as kernel tables.
+
+    Attributes
+    ----------
+    table : ndarray, shape (M, MAT.SIZE), float64
+        Factors per material (see :class:`MAT`); row M - 1 is the default material.
+    textures : ndarray, shape (M, 5), int64
+        Atlas record per :data:`SLOTS` entry, -1 for none.
+    refs : tuple of tuple
+        The :class:`~animkit.io.materials.TextureRef` (or None) per material and slot, for
+        the texture coordinates each slot samples with.
+    """
+
+    table: np.ndarray
+    textures: np.ndarray
+    refs: tuple
+
+    def row(self, material: int | None) -> int:
+        """Table row of a primitive's material index (None: the default material)."""
+        return len(self.refs) - 1 if material is None else int(material)
+
+
+def bind_materials(materials, default_material, atlas: TextureAtlas) -> MaterialBinding:
+    """Tables of ``materials + [default_material]``; textures are added to ``atlas``.
+
+    A texture reference to a missing texture index is ignored (the slot stays empty).
+    """
+    mats = list(materials) + [default_material]
+    table = np.zeros((len(mats), MAT.SIZE))
+    textures = np.full((len(mats), len(SLOTS)), -1, np.int64)
+    refs = []
+    n_tex = len(atlas._textures)
+    for i, m in enumerate(mats):
+        table[i, MAT.BASE:MAT.BASE + 4] = m.base_color_factor
+        table[i, MAT.METALLIC] = m.metallic_factor
+        table[i, MAT.ROUGHNESS] = m.roughness_factor
+        slots = tuple(getattr(m, s) for s in SLOTS)
+        table[i, MAT.NORMAL_SCALE] = slots[2].scale if slots[2] is not None else 1.0
+        table[i, MAT.OCCLUSION] = slots[3].scale if slots[3] is not None else 1.0
+        table[i, MAT.EMISSIVE:MAT.EMISSIVE + 3] = np.asarray(m.emissive_factor) * m.emissive_strength
+        table[i, MAT.CUTOFF] = m.alpha_cutoff
+        table[i, MAT.ALPHA] = _ALPHA[m.alpha_mode]
+        table[i, MAT.UNLIT] = m.unlit
+        table[i, MAT.DOUBLE_SIDED] = m.double_sided
+        slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
+        for k, ref in enumerate(slots):
+            if ref is not None:
+                textures[i, k] = atlas.record(ref.index, SLOTS[k] in SRGB_SLOTS)
+        refs.append(slots)
+    return MaterialBinding(table, textures, tuple(refs))

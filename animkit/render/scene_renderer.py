@@ -1,0 +1,321 @@
+"""The frame-level scene renderer: every primitive of a posed glTF scene -> one RGBA image.
+
+Stages, in order:
+
+1. **Draws** (:func:`scene_draws`): each visible node's primitives, morphed, skinned and
+   instanced, in view space: clip position, the attribute columns of
+   :class:`~animkit.render.shading_pass.A` (normal, tangent frame, colour, one transformed UV
+   set per texture slot), its material row and flags.
+2. **Visibility** (:class:`~animkit.render.visibility.VisibilityBuffer`): opaque and MASK
+   draws into one buffer (triangle ids are global over the frame, MASK draws alpha-tested).
+3. **Shading** (:func:`~animkit.render.shading_pass.shade_pixels`): one parallel pass over
+   the visible samples, resolved in linear light and sRGB-encoded.
+4. **BLEND** draws, back to front by their node's depth (three.js sorts objects the same way),
+   each its own layer in front of the opaque depth, shaded and blended onto the image.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..anim.morph import morph
+from ..anim.skinning import joint_matrices, skin_vertices
+from ..spatial import mat4
+from .binding import SLOTS, TextureAtlas, bind_materials
+from .framebuffer import _threads
+from .lighting import lighting as frame_lighting
+from .shading_pass import A, shade_pixels
+from .tangents import generate_tangents
+from .texture import prepare_texture
+from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
+
+__all__ = ["Draw", "deformed", "scene_draws", "render_scene"]
+
+_HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO = 1, 2, 4, 8
+_NORMAL_SLOT = SLOTS.index("normal_texture")
+
+
+class _AssetCache:
+    """What a frame reuses from the last one: the texture atlas and generated tangents."""
+
+    def __init__(self, asset):
+        self.atlas = TextureAtlas(asset.textures)
+        self.tangents = {}
+        self.mask_textures = {}
+
+
+_caches: dict = {}
+
+
+def _cache(asset):
+    key = id(asset)
+    if key not in _caches:
+        _caches[key] = _AssetCache(asset)
+        weakref.finalize(asset, _caches.pop, key, None)
+    return _caches[key]
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One primitive (all its instances) ready for the visibility and shading passes.
+
+    Attributes
+    ----------
+    clip : ndarray, shape (N, 4)
+        OpenGL clip coordinates.
+    attrs : ndarray, shape (N, A.SIZE)
+        View-space attributes.
+    tris : ndarray, shape (M, 3), int64
+        Vertex indices into this draw's arrays.
+    material : int
+        Row of the frame's :class:`~animkit.render.binding.MaterialBinding`.
+    flags : int
+        Has normals, has tangents, mirrored, orthographic projection.
+    alpha_mode : str
+    double_sided : bool
+    depth_key : float
+        NDC z of the node's origin (BLEND draws are drawn far to near by it).
+    uv_base : ndarray, shape (N, 2), or None
+        Base-colour texture coordinates (the MASK test samples them).
+    """
+
+    clip: np.ndarray
+    attrs: np.ndarray
+    tris: np.ndarray
+    material: int
+    flags: int
+    alpha_mode: str
+    double_sided: bool
+    depth_key: float
+    uv_base: np.ndarray | None
+
+
+def deformed(asset, node, prim, pose, world, tangents=None):
+    """Morphed and skinned positions, normals and tangents of one primitive, and its model matrix.
+
+    Parameters
+    ----------
+    tangents : ndarray, shape (N, 4), optional
+        Tangents to deform with the normals (the file's or generated ones).
+
+    Returns
+    -------
+    positions : ndarray, shape (N, 3)
+    normals : ndarray, shape (N, 3), or None
+    tangents : ndarray, shape (N, 4), or None
+    model : ndarray, shape (4, 4)
+        Identity for skinned primitives (joint matrices give world space, per glTF).
+    """
+    positions, normals = prim.positions, prim.normals
+    weights = pose.weights.get(int(node)) if pose is not None else None
+    if prim.targets and weights is not None and np.any(weights):
+        w = weights[: len(prim.targets)]
+        if any("POSITION" in t for t in prim.targets):
+            deltas = np.stack([t.get("POSITION", np.zeros_like(positions)) for t in prim.targets])
+            positions = morph(positions, deltas, w)
+        if normals is not None and any("NORMAL" in t for t in prim.targets):
+            deltas = np.stack([t.get("NORMAL", np.zeros_like(normals)) for t in prim.targets])
+            normals = morph(normals, deltas, w)
+    skin = asset.scene.skin[node]
+    if skin >= 0 and prim.joints is not None and prim.weights is not None:
+        mats = joint_matrices(world, asset.skins[skin])
+        if tangents is None:
+            positions, normals = skin_vertices(positions, normals, prim.joints, prim.weights, mats)
+        else:
+            # Tangents are directions: skin the segment p -> p + t and take the difference.
+            n = len(positions)
+            both, normals2 = skin_vertices(np.concatenate([positions, positions + tangents[:, :3]]),
+                                           None if normals is None else np.concatenate([normals, normals]),
+                                           np.concatenate([prim.joints, prim.joints]),
+                                           np.concatenate([prim.weights, prim.weights]), mats)
+            positions, normals = both[:n], None if normals2 is None else normals2[:n]
+            tangents = np.concatenate([both[n:] - both[:n], tangents[:, 3:]], axis=1)
+        return positions, normals, tangents, np.eye(4)
+    return positions, normals, tangents, world[node]
+
+
+def _unit(v):
+    n = np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
+    return v / np.where(n > 0, n, 1.0)
+
+
+def _prim_tangents(cache, key, prim, material):
+    """The file's TANGENT, or generated ones when the material has a normal map, else None."""
+    if prim.tangents is not None:
+        return prim.tangents
+    ref = material.normal_texture
+    if ref is None or prim.normals is None or ref.texcoord >= len(prim.texcoords):
+        return None
+    if key not in cache.tangents:
+        cache.tangents[key] = generate_tangents(prim.positions, prim.normals, prim.texcoords[ref.texcoord],
+                                                prim.indices)
+    return cache.tangents[key]
+
+
+def scene_draws(asset, state, pose, world, view, proj, binding, cache):
+    """The :class:`Draw` of every visible primitive of the default scene.
+
+    Parameters
+    ----------
+    asset : Asset
+    state : AnimatedState
+        Materials and node visibility at this pose.
+    pose : Pose or None
+    world : ndarray, shape (n_nodes, 4, 4)
+    view, proj : ndarray, shape (4, 4)
+    binding : MaterialBinding
+    cache : per-asset cache (generated tangents)
+
+    Returns
+    -------
+    list of Draw
+    """
+    scene = asset.scene
+    nodes = asset.scene_nodes()
+    nodes = nodes[(scene.mesh[nodes] >= 0) & state.visible[nodes]]
+    instances = getattr(asset, "instances", {}) or {}
+    ortho = proj[3, 3] == 1.0
+    draws = []
+    for node in nodes:
+        node = int(node)
+        for j, prim in enumerate(asset.meshes[scene.mesh[node]].primitives):
+            if len(prim.indices) == 0:
+                continue
+            material = state.material(prim.material)
+            tangents = _prim_tangents(cache, (int(scene.mesh[node]), j), prim, material)
+            positions, normals, tangents, model = deformed(asset, node, prim, pose, world, tangents)
+            inst = instances.get(node)
+            skinned = scene.skin[node] >= 0 and prim.joints is not None and prim.weights is not None
+            models = model[None] if inst is None or skinned else model @ np.asarray(inst)
+            modelview = view @ models  # (K, 4, 4)
+            k, n = len(modelview), len(positions)
+            pv = (np.einsum("kij,nj->kni", modelview[:, :3, :3], positions) + modelview[:, None, :3, 3]).reshape(-1, 3)
+            attrs = np.zeros((k * n, A.SIZE))
+            attrs[:, A.POS:A.POS + 3] = pv
+            flags = _ORTHO if ortho else 0
+            if normals is not None:
+                nm = mat4.normal_matrix(modelview)
+                nv = _unit(np.einsum("kij,nj->kni", nm, normals)).reshape(-1, 3)
+                attrs[:, A.NORMAL:A.NORMAL + 3] = nv
+                flags |= _HAS_NORMALS
+                if tangents is not None:
+                    tv = _unit(np.einsum("kij,nj->kni", modelview[:, :3, :3], tangents[:, :3])).reshape(-1, 3)
+                    attrs[:, A.TANGENT:A.TANGENT + 3] = tv
+                    attrs[:, A.BITANGENT:A.BITANGENT + 3] = _unit(np.cross(nv, tv) * np.tile(tangents[:, 3:], (k, 1)))
+                    flags |= _HAS_TANGENTS
+            attrs[:, A.COLOR:A.COLOR + 4] = 1.0 if prim.colors is None else np.tile(prim.colors, (k, 1))
+            row = binding.row(prim.material)
+            uv_base = None
+            for s, ref in enumerate(binding.refs[row]):
+                uv = None if ref is None else ref.uv(prim.texcoords)
+                if uv is not None:
+                    attrs[:, A.UV + 2 * s:A.UV + 2 * s + 2] = np.tile(uv, (k, 1))
+                    if s == 0:
+                        uv_base = np.ascontiguousarray(attrs[:, A.UV:A.UV + 2])
+            if np.linalg.det(modelview[0, :3, :3]) < 0:
+                flags |= _MIRRORED
+            clip = np.concatenate([pv, np.ones((k * n, 1))], axis=1) @ proj.T
+            origin = proj @ modelview[0, :, 3]
+            tris = np.array(prim.indices, np.int64)  # writable: kernels specialize on read-only arrays
+            if k > 1:
+                tris = (tris[None] + (np.arange(k) * n)[:, None, None]).reshape(-1, 3)
+            draws.append(Draw(clip, attrs, tris, row, flags, material.alpha_mode, bool(material.double_sided),
+                              float(origin[2] / origin[3]) if origin[3] != 0 else 0.0, uv_base))
+    return draws
+
+
+def _mask(draw, binding, cache, atlas_textures):
+    """The visibility pass's AlphaMask of a MASK draw (its base-colour alpha)."""
+    table = binding.table
+    ref = binding.refs[draw.material][0]
+    tex = None
+    filt = "linear"
+    wrap = ("repeat", "repeat")
+    if ref is not None and draw.uv_base is not None:
+        texture = atlas_textures[ref.index]
+        key = ref.index
+        if key not in cache.mask_textures:
+            cache.mask_textures[key] = prepare_texture(texture.image, srgb=True, mipmaps=True)
+        tex = cache.mask_textures[key]
+        filt = "nearest" if texture.mag_filter == 9728 and texture.min_filter in (9728, 9984) else "trilinear"
+        wrap = (texture.wrap_s, texture.wrap_t)
+    return AlphaMask(cutoff=float(table[draw.material, 11]), base_alpha=float(table[draw.material, 3]),
+                     vertex_alpha=np.ascontiguousarray(draw.attrs[:, A.COLOR + 3]), uv=draw.uv_base if tex is not None else None,
+                     texture=tex, filter=filt, wrap=wrap)
+
+
+def _frame_arrays(draws):
+    """Concatenated clip, attrs, triangles (global vertex ids), per-triangle draw, draw table."""
+    v_off = np.cumsum([0] + [len(d.clip) for d in draws])
+    clip = np.concatenate([d.clip for d in draws])
+    attrs = np.concatenate([d.attrs for d in draws])
+    tris = np.concatenate([d.tris + v_off[i] for i, d in enumerate(draws)])
+    tri_draw = np.repeat(np.arange(len(draws)), [len(d.tris) for d in draws])
+    table = np.array([[d.material, d.flags] for d in draws], np.int64)
+    return clip, np.ascontiguousarray(attrs), tris, tri_draw, table, v_off
+
+
+def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples=1, background=(0, 0, 0, 1),
+                 threads=None):
+    """Render the default scene at ``pose`` seen through (view, proj).
+
+    Parameters
+    ----------
+    asset : Asset
+    state : AnimatedState
+    pose : Pose or None
+    view, proj : ndarray, shape (4, 4)
+    width, height : int
+    mode : str
+        A lighting mode (:mod:`animkit.render.lighting`).
+    samples : {1, 4, 16}
+    background : array_like, shape (4,)
+        Linear RGBA.
+    threads : int, optional
+
+    Returns
+    -------
+    ndarray, shape (height, width, 4), uint8
+        sRGB-encoded RGBA, top row first.
+    """
+    cache = _cache(asset)
+    world = asset.scene.world_matrices(pose)
+    binding = bind_materials(state.materials, state.default_material, cache.atlas)
+    draws = scene_draws(asset, state, pose, world, view, proj, binding, cache)
+    light = frame_lighting(mode, asset, state, asset.scene_nodes(), world, view)
+    texels, levels, luts, records = cache.atlas.arrays()
+    out = np.zeros((height, width, 4), np.uint8)
+    bg = np.asarray(background, np.float64)
+    if not draws:
+        out[...] = np.floor(_encode_bg(bg) * 255 + 0.5).astype(np.uint8)
+        return out
+    vis = VisibilityBuffer(width, height, samples, threads=threads)
+    clip, attrs, tris, tri_draw, table, v_off = _frame_arrays(draws)
+    t_off = np.cumsum([0] + [len(d.tris) for d in draws])
+    args = (tris, tri_draw, clip, attrs, table, binding.table, binding.textures, records, texels, levels,
+            luts, light.lights, light.ambient, light.mode, light.env_spec, light.env_diffuse, light.env_rot)
+    opaque = [i for i, d in enumerate(draws) if d.alpha_mode != "BLEND"]
+    blend = sorted((i for i, d in enumerate(draws) if d.alpha_mode == "BLEND"), key=lambda i: -draws[i].depth_key)
+    with _threads(threads):
+        for i in opaque:
+            d = draws[i]
+            mask = _mask(d, binding, cache, asset.textures) if d.alpha_mode == "MASK" else None
+            vis.draw(d.clip, d.tris, int(t_off[i]), cull=CULL_NONE if d.double_sided else CULL_BACK,
+                     front_ccw=not d.flags & _MIRRORED, mask=mask)
+        shade_pixels(vis.tri, *args, bg, False, out)
+        for i in blend:
+            d = draws[i]
+            layer = vis.layer()
+            layer.draw(d.clip, d.tris, int(t_off[i]), cull=CULL_NONE if d.double_sided else CULL_BACK,
+                       front_ccw=not d.flags & _MIRRORED, depth_write=False)
+            shade_pixels(layer.tri, *args, bg, True, out)
+    return out
+
+
+def _encode_bg(bg):
+    from .texture import linear_to_srgb
+
+    return np.concatenate([linear_to_srgb(bg[:3]), np.clip(bg[3:], 0, 1)])

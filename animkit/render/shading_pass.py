@@ -1,0 +1,440 @@
+"""The deferred shading pass: one parallel sweep over the pixels of a visibility buffer.
+
+Input is what the visibility pass leaves per sample, the global id of the visible triangle
+(-1 for none), and the frame arrays of :mod:`animkit.render.scene_renderer`: every drawn
+triangle's vertex indices and draw, every vertex's clip position and attributes (view-space
+position, normal, tangent, bitangent, colour and one transformed UV per texture slot), the
+material table of :mod:`animkit.render.binding`, the texture atlas and the lights.
+
+Per pixel, each distinct triangle among its samples is shaded once at the pixel centre and
+weighted by its sample count (multisampling), the samples are resolved in linear light, and
+the result is sRGB-encoded and stored like a GL unorm8 store.  The stages of one shade, each a
+small inlined helper named after it:
+
+    barycentrics (from the triangle's homogeneous edge planes, at the pixel and at its 2x2
+    quad neighbours, so derivatives are the GPU's quad differences) -> surface (interpolated
+    attributes, normal, geometric roughness) -> material (texture slots with analytic LOD)
+    -> lighting (:mod:`animkit.render.brdf`) -> tone mapping -> store.
+
+A BLEND layer (``blend=True``) is shaded the same way and blended onto the stored sRGB bytes
+with ``src * a + dst * (1 - a)``, as three.js blends (on encoded values).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct_terms, reflected
+from .texture import sample_gl
+
+__all__ = ["A", "LIGHT", "MODE", "shade_pixels"]
+
+
+# Columns of the per-vertex attribute array (class A below names them for Python callers).
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = 0, 3, 6, 9, 12, 16, 26
+# Columns of the light table.
+_L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
+
+
+class A:
+    """Columns of the per-vertex attribute array."""
+
+    POS, NORMAL, TANGENT, BITANGENT, COLOR, UV = _POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV
+    SIZE = _A_SIZE
+
+
+class LIGHT:
+    """Columns of the light table (view space): type 0 directional / 1 point / 2 spot,
+    position, unit vector towards the light (directional) or along the spot, linear colour x
+    intensity, range (0: infinite), spot angle scale and offset (KHR_lights_punctual)."""
+
+    TYPE, POS, DIR, COLOR, RANGE, SCALE, OFFSET = _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET
+    SIZE = _L_SIZE
+
+
+#: Lighting codes of the kernel.
+MODE = {"unlit": 0, "key": 1, "file": 2, "studio": 3}
+
+# Draw flags.
+_HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO = 1, 2, 4, 8
+_INV_PI = 1.0 / math.pi
+
+
+@njit(cache=True, inline="always")
+def _bary(c, v0, v1, v2, xn, yn):
+    """Perspective-correct barycentrics at NDC (xn, yn) from the homogeneous (x, y, w) edge
+    planes: clip = sum b_i C_i projects to (xn, yn) iff b is proportional to adj(C) (xn, yn, 1)."""
+    x0, y0, w0 = c[v0, 0], c[v0, 1], c[v0, 3]
+    x1, y1, w1 = c[v1, 0], c[v1, 1], c[v1, 3]
+    x2, y2, w2 = c[v2, 0], c[v2, 1], c[v2, 3]
+    l0 = (y1 * w2 - w1 * y2) * xn + (w1 * x2 - x1 * w2) * yn + (x1 * y2 - y1 * x2)
+    l1 = (y2 * w0 - w2 * y0) * xn + (w2 * x0 - x2 * w0) * yn + (x2 * y0 - y2 * x0)
+    l2 = (y0 * w1 - w0 * y1) * xn + (w0 * x1 - x0 * w1) * yn + (x0 * y1 - y0 * x1)
+    s = l0 + l1 + l2
+    if s == 0.0:
+        return 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0
+    return l0 / s, l1 / s, l2 / s, (x0 * (y1 * w2 - w1 * y2) + y0 * (w1 * x2 - x1 * w2) + w0 * (x1 * y2 - y1 * x2))
+
+
+@njit(cache=True, inline="always")
+def _lerp(attrs, v0, v1, v2, b0, b1, b2, k):
+    return b0 * attrs[v0, k] + b1 * attrs[v1, k] + b2 * attrs[v2, k]
+
+
+@njit(cache=True, inline="always")
+def _lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
+    return (_lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1),
+            _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 2))
+
+
+@njit(cache=True, inline="always")
+def _normalize(x, y, z):
+    n = math.sqrt(x * x + y * y + z * z)
+    if n == 0.0:
+        return 0.0, 0.0, 0.0
+    return x / n, y / n, z / n
+
+
+@njit(cache=True, inline="always")
+def _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
+    x, y, z = _lerp3(attrs, v0, v1, v2, b0, b1, b2, k)
+    return _normalize(x, y, z)
+
+
+@njit(cache=True, inline="always")
+def _sat(x):
+    return min(max(x, 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
+def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
+                  dy0, dy1, dy2, out):
+    """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
+    each with the LOD of its UV derivatives.  Without lighting only the base colour is needed.
+    One loop, so the inlined sampler exists once in the kernel."""
+    for slot in range(out.shape[0]):
+        r = mat_tex[mi, slot]
+        if r < 0 or (slot > 0 and not lit):
+            out[slot, 0] = out[slot, 1] = out[slot, 2] = out[slot, 3] = 1.0
+            continue
+        k = _UV + 2 * slot
+        u, v = _lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1)
+        dudx, dvdx = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k), _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
+        dudy, dvdy = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k), _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
+        lv0 = tex_rec[r, 0]
+        w, h = levels[lv0, 1], levels[lv0, 2]
+        rho2 = max((dudx * w) ** 2 + (dvdx * h) ** 2, (dudy * w) ** 2 + (dvdy * h) ** 2)
+        lod = 0.5 * math.log2(rho2) if rho2 > 0.0 else -1.0
+        out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = sample_gl(
+            texels, levels, luts[tex_rec[r, 2]], lv0, tex_rec[r, 1], u, v, lod, tex_rec[r, 5] != 0,
+            tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4])
+
+
+@njit(cache=True, inline="always")
+def _tonemap_neutral(r, g, b):
+    """Khronos PBR Neutral tone mapping (the reference GLSL of the Khronos PBR Neutral spec)."""
+    start, desat = 0.8 - 0.04, 0.15
+    x = min(r, g, b)
+    offset = x - 6.25 * x * x if x < 0.08 else 0.04
+    r, g, b = r - offset, g - offset, b - offset
+    peak = max(r, g, b)
+    if peak < start:
+        return r, g, b
+    d = 1.0 - start
+    new_peak = 1.0 - d * d / (peak + d - start)
+    scale = new_peak / peak
+    r, g, b = r * scale, g * scale, b * scale
+    gg = 1.0 - 1.0 / (desat * (peak - new_peak) + 1.0)
+    return r + (new_peak - r) * gg, g + (new_peak - g) * gg, b + (new_peak - b) * gg
+
+
+@njit(cache=True)
+def _env(env, nx, ny, nz):
+    """Bilinear equirectangular lookup of one (h, w, 3) environment level along world (x, y, z)."""
+    h, w = env.shape[0], env.shape[1]
+    u = math.atan2(nx, -nz) * (0.5 / math.pi) + 0.5
+    v = math.acos(min(max(ny, -1.0), 1.0)) / math.pi
+    s = u * w - 0.5
+    t = min(max(v * h - 0.5, 0.0), h - 1.0)
+    i0 = int(math.floor(s))
+    j0 = int(t)
+    a, b = s - i0, t - j0
+    i1 = (i0 + 1) % w
+    i0 = i0 % w
+    j1 = min(j0 + 1, h - 1)
+    out0 = (1 - a) * (1 - b) * env[j0, i0, 0] + a * (1 - b) * env[j0, i1, 0] + (1 - a) * b * env[j1, i0, 0] + a * b * env[j1, i1, 0]
+    out1 = (1 - a) * (1 - b) * env[j0, i0, 1] + a * (1 - b) * env[j0, i1, 1] + (1 - a) * b * env[j1, i0, 1] + a * b * env[j1, i1, 1]
+    out2 = (1 - a) * (1 - b) * env[j0, i0, 2] + a * (1 - b) * env[j0, i1, 2] + (1 - a) * b * env[j1, i0, 2] + a * b * env[j1, i1, 2]
+    return out0, out1, out2
+
+
+@njit(cache=True, inline="always")
+def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+           lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
+    """Linear RGBA of triangle t at pixel (px, py) (GL window, row 0 at the bottom); tex is
+    (5, 4) scratch for the texture samples."""
+    v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
+    d = tri_draw[t]
+    mi, flags = draws[d, 0], draws[d, 1]
+    # -- barycentrics at the pixel and its quad neighbours (for the derivatives) --
+    sx, sy = 2.0 / W, 2.0 / H
+    xn, yn = (px + 0.5) * sx - 1.0, (py + 0.5) * sy - 1.0
+    qx, qy = (px - (px & 1) + 0.5) * sx - 1.0, (py - (py & 1) + 0.5) * sy - 1.0
+    b0, b1, b2, det = _bary(clip, v0, v1, v2, xn, yn)
+    xa0, xa1, xa2, _ = _bary(clip, v0, v1, v2, qx, yn)
+    xb0, xb1, xb2, _ = _bary(clip, v0, v1, v2, qx + sx, yn)
+    ya0, ya1, ya2, _ = _bary(clip, v0, v1, v2, xn, qy)
+    yb0, yb1, yb2, _ = _bary(clip, v0, v1, v2, xn, qy + sy)
+    dx0, dx1, dx2 = xb0 - xa0, xb1 - xa1, xb2 - xa2
+    dy0, dy1, dy2 = yb0 - ya0, yb1 - ya1, yb2 - ya2
+    front = (det > 0.0) != ((flags & _MIRRORED) != 0)
+    double = mat_f[mi, 14] != 0.0
+    fd = 1.0 if (front or not double) else -1.0
+    # -- material: texture slots, base colour --
+    lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
+    _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
+                  dy0, dy1, dy2, tex)
+    cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
+    cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
+    cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
+    ca = mat_f[mi, 3] * tex[0, 3] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 3)
+    # The visibility pass has done the MASK test; only BLEND keeps its alpha.
+    if mat_f[mi, 12] != 2.0:
+        ca = 1.0
+    if not lit:
+        return cr, cg, cb, ca
+    # -- surface: view vector, normal, geometric roughness --
+    px_, py_, pz_ = _lerp3(attrs, v0, v1, v2, b0, b1, b2, _POS)
+    if flags & _ORTHO:
+        vx, vy, vz = 0.0, 0.0, 1.0
+    else:
+        vx, vy, vz = _normalize(-px_, -py_, -pz_)
+    geo = 0.0
+    if flags & _HAS_NORMALS:
+        nx, ny, nz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _NORMAL)
+        nx, ny, nz = nx * fd, ny * fd, nz * fd
+        ax, ay, az = _unit_lerp3(attrs, v0, v1, v2, xa0, xa1, xa2, _NORMAL)
+        bx, by, bz = _unit_lerp3(attrs, v0, v1, v2, xb0, xb1, xb2, _NORMAL)
+        ex, ey, ez = _unit_lerp3(attrs, v0, v1, v2, ya0, ya1, ya2, _NORMAL)
+        fx, fy, fz = _unit_lerp3(attrs, v0, v1, v2, yb0, yb1, yb2, _NORMAL)
+        geo = max(max(abs(bx - ax), abs(fx - ex)), max(abs(by - ay), abs(fy - ey)), max(abs(bz - az), abs(fz - ez)))
+    else:
+        # Flat shading (no NORMAL): the face normal from the position derivatives, as three does.
+        gx, gy, gz = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
+        hx, hy, hz = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
+        nx, ny, nz = _normalize(gy * hz - gz * hy, gz * hx - gx * hz, gx * hy - gy * hx)
+    # -- material: metallic-roughness, normal map, occlusion, emission --
+    metal = mat_f[mi, 4] * tex[1, 2]
+    rough = mat_f[mi, 5] * tex[1, 1]
+    if mat_tex[mi, 2] >= 0 and (flags & _HAS_TANGENTS):
+        scale = mat_f[mi, 6]
+        mx, my, mz = (2.0 * tex[2, 0] - 1.0) * scale, (2.0 * tex[2, 1] - 1.0) * scale, 2.0 * tex[2, 2] - 1.0
+        ttx, tty, ttz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
+        bbx, bby, bbz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
+        nx, ny, nz = _normalize(fd * (ttx * mx + bbx * my) + nx * mz, fd * (tty * mx + bby * my) + ny * mz,
+                                fd * (ttz * mx + bbz * my) + nz * mz)
+    ao = 1.0 + mat_f[mi, 7] * (tex[3, 0] - 1.0)
+    er, eg, eb = tex[4, 0] * mat_f[mi, 8], tex[4, 1] * mat_f[mi, 9], tex[4, 2] * mat_f[mi, 10]
+    # -- lighting --
+    rough = min(max(rough, 0.045) + geo, 1.0)
+    nv = _sat(nx * vx + ny * vy + nz * vz)
+    fa, fb = dfg_lookup(DFG, rough, nv)
+    f0r, f0g, f0b = (DIELECTRIC_F0 + (cr - DIELECTRIC_F0) * metal, DIELECTRIC_F0 + (cg - DIELECTRIC_F0) * metal,
+                     DIELECTRIC_F0 + (cb - DIELECTRIC_F0) * metal)
+    dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
+    inv_ess = 1.0 / (fa + fb) - 1.0
+    three = mode == 1
+    lr = lg = lb = 0.0
+    for j in range(lights.shape[0]):
+        kind = lights[j, _L_TYPE]
+        if kind == 0.0:
+            lx, ly, lz = lights[j, _L_DIR], lights[j, _L_DIR + 1], lights[j, _L_DIR + 2]
+            att = 1.0
+        else:
+            qx_, qy_, qz_ = lights[j, _L_POS] - px_, lights[j, _L_POS + 1] - py_, lights[j, _L_POS + 2] - pz_
+            dist2 = qx_ * qx_ + qy_ * qy_ + qz_ * qz_
+            lx, ly, lz = _normalize(qx_, qy_, qz_)
+            att = 1.0 / max(dist2, 1e-4)
+            rng = lights[j, _L_RANGE]
+            if rng > 0.0:
+                att *= _sat(1.0 - (dist2 / (rng * rng)) ** 2) ** 2
+            if kind == 2.0:
+                cd = -(lx * lights[j, _L_DIR] + ly * lights[j, _L_DIR + 1] + lz * lights[j, _L_DIR + 2])
+                s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
+                att *= s * s
+        nl = _sat(nx * lx + ny * ly + nz * lz)
+        if nl <= 0.0 or att <= 0.0:
+            continue
+        hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
+        nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
+        vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
+        vd, s = direct_terms(nl, nv, nh, vh, rough, three)
+        e = nl * att
+        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess)
+        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess)
+        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess)
+    wamb = ambient_diffuse_weight(DIELECTRIC_F0, fa, fb) * ao
+    ir, ig, ib = ambient[0], ambient[1], ambient[2]
+    if mode == 3:
+        # Image-based lighting: irradiance along the normal, prefiltered radiance along the
+        # reflection (split sum with the DFG table), both in world space.
+        wx = env_rot[0, 0] * nx + env_rot[0, 1] * ny + env_rot[0, 2] * nz
+        wy = env_rot[1, 0] * nx + env_rot[1, 1] * ny + env_rot[1, 2] * nz
+        wz = env_rot[2, 0] * nx + env_rot[2, 1] * ny + env_rot[2, 2] * nz
+        er0, eg0, eb0 = _env(env_diffuse, wx, wy, wz)
+        ir, ig, ib = ir + er0, ig + eg0, ib + eb0
+        rdot = 2.0 * (nx * vx + ny * vy + nz * vz)
+        rx, ry, rz = rdot * nx - vx, rdot * ny - vy, rdot * nz - vz
+        wx = env_rot[0, 0] * rx + env_rot[0, 1] * ry + env_rot[0, 2] * rz
+        wy = env_rot[1, 0] * rx + env_rot[1, 1] * ry + env_rot[1, 2] * rz
+        wz = env_rot[2, 0] * rx + env_rot[2, 1] * ry + env_rot[2, 2] * rz
+        lvl = rough * (env_spec.shape[0] - 1)
+        l0 = min(int(lvl), env_spec.shape[0] - 2)
+        f = lvl - l0
+        sr0, sg0, sb0 = _env(env_spec[l0], wx, wy, wz)
+        sr1, sg1, sb1 = _env(env_spec[l0 + 1], wx, wy, wz)
+        sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
+        lr += sr * (f0r * fa + fb) * ao
+        lg += sg * (f0g * fa + fb) * ao
+        lb += sb * (f0b * fa + fb) * ao
+    lr += ir * dr * wamb + er
+    lg += ig * dg * wamb + eg
+    lb += ib * db * wamb + eb
+    if mode == 3:
+        lr, lg, lb = _tonemap_neutral(lr, lg, lb)
+    return lr, lg, lb, ca
+
+
+def _srgb_thresholds():
+    """The 255 linear values where the stored sRGB byte steps up: ``decode((k + 0.5) / 255)``.
+
+    ``count(thresholds <= c)`` is ``round(255 encode(c))`` for linear c in [0, 1] (the sRGB
+    curve is monotonic), so a binary search stores exactly what a GL sRGB unorm8 store does
+    without a pow per channel.
+    """
+    e = (np.arange(255) + 0.5) / 255.0
+    return np.where(e <= 0.04045, e / 12.92, ((e + 0.055) / 1.055) ** 2.4)
+
+
+_SRGB_STEPS = _srgb_thresholds()
+
+
+@njit(cache=True, inline="always")
+def _encode_byte(c, steps):
+    """Clamp, sRGB-encode and round to a byte (see :func:`_srgb_thresholds`)."""
+    lo, hi = 0, 255
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if steps[mid] <= c:
+            lo = mid + 1
+        else:
+            hi = mid
+    return np.uint8(lo)
+
+
+@njit(cache=True)
+def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
+    """One image row of :func:`shade_pixels` (out of line, so the parallel kernel stays small
+    and the big shading function is compiled once, outside numba's parfor pass)."""
+    S, H, W = ids.shape
+    tex = np.empty((5, 4))
+    steps = _SRGB_STEPS
+    bg_bytes = (_encode_byte(background[0], steps), _encode_byte(background[1], steps),
+                _encode_byte(background[2], steps), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
+    py = H - 1 - row
+    for px in range(W):
+        r = g = b = a = 0.0
+        wsum = 0.0
+        for s in range(S):
+            t = ids[s, row, px]
+            if t < 0:
+                continue
+            seen = False
+            for s2 in range(s):
+                if ids[s2, row, px] == t:
+                    seen = True
+            if seen:
+                continue
+            n = 0
+            for s2 in range(s, S):
+                if ids[s2, row, px] == t:
+                    n += 1
+            cr, cg, cb, ca = _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec,
+                                    texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, tex)
+            if blend:
+                # three blends encoded values: weight each sample's encoded colour by its alpha.
+                wgt = n * ca
+                r += wgt * _encode_byte(cr, steps)
+                g += wgt * _encode_byte(cg, steps)
+                b += wgt * _encode_byte(cb, steps)
+                a += wgt
+            else:
+                r += n * min(max(cr, 0.0), 1.0)
+                g += n * min(max(cg, 0.0), 1.0)
+                b += n * min(max(cb, 0.0), 1.0)
+                a += n * ca
+                wsum += n
+        if blend:
+            if a == 0.0:
+                continue
+            k = a / S
+            o = out[row, px]
+            out[row, px, 0] = np.uint8(min(max((r / a) * k + o[0] * (1.0 - k), 0.0), 255.0) + 0.5)
+            out[row, px, 1] = np.uint8(min(max((g / a) * k + o[1] * (1.0 - k), 0.0), 255.0) + 0.5)
+            out[row, px, 2] = np.uint8(min(max((b / a) * k + o[2] * (1.0 - k), 0.0), 255.0) + 0.5)
+            out[row, px, 3] = np.uint8(min(max(k * 255.0 + o[3] * (1.0 - k), 0.0), 255.0) + 0.5)
+            continue
+        if wsum == 0.0:
+            out[row, px, 0], out[row, px, 1], out[row, px, 2], out[row, px, 3] = bg_bytes
+            continue
+        empty = S - wsum
+        r = (r + empty * background[0]) / S
+        g = (g + empty * background[1]) / S
+        b = (b + empty * background[2]) / S
+        a = (a + empty * background[3]) / S
+        out[row, px, 0] = _encode_byte(r, steps)
+        out[row, px, 1] = _encode_byte(g, steps)
+        out[row, px, 2] = _encode_byte(b, steps)
+        out[row, px, 3] = np.uint8(min(max(a, 0.0), 1.0) * 255.0 + 0.5)
+
+
+@njit(cache=True, parallel=True)
+def shade_pixels(ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+                 ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
+    """Shade, resolve and store every pixel of a visibility buffer.
+
+    Parameters
+    ----------
+    ids : ndarray, shape (S, H, W), int32
+        Global triangle id per sample (-1: empty), top row first
+        (:attr:`animkit.render.visibility.VisibilityBuffer.tri`).
+    tris : ndarray, shape (T, 3), int64
+    tri_draw : ndarray, shape (T,), int64
+        Draw (row of ``draws``) of each triangle.
+    clip : ndarray, shape (V, 4), float64
+        OpenGL clip coordinates of every vertex.
+    attrs : ndarray, shape (V, A.SIZE), float64
+    draws : ndarray, shape (D, 2), int64
+        Material row and flags per draw.
+    mat_f, mat_tex, tex_rec, texels, levels, luts
+        The material table and texture atlas (:mod:`animkit.render.binding`).
+    lights : ndarray, shape (L, LIGHT.SIZE); ambient : ndarray, shape (3,)
+    mode : int
+        :data:`MODE`.
+    env_spec : ndarray, shape (R, h, w, 3); env_diffuse : ndarray, shape (h, w, 3)
+        Prefiltered radiance levels (roughness 0..1) and irradiance, equirectangular.
+    env_rot : ndarray, shape (3, 3)
+        View -> world rotation.
+    background : ndarray, shape (4,)
+        Linear RGBA of empty samples.
+    blend : bool
+        Blend onto ``out`` (a BLEND layer) instead of resolving with the background.
+    out : ndarray, shape (H, W, 4), uint8
+    """
+    for row in prange(ids.shape[1]):
+        _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out)
