@@ -3,6 +3,7 @@ instance at times worked out here (loop modes written out with np.mod)."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 import animkit
 from animkit.anim.player import Crowd
 from animkit.anim.skinning import joint_matrices
-from animkit.errors import AnimationError
+from animkit.errors import AnimationError, AnimkitWarning
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 TOL = 1e-12
@@ -78,13 +79,21 @@ def test_crowd_of_several_clips_and_loop_modes(fox, loop):
         assert_instance(pose, i, clip.sample(clip.start + t))
 
 
-def test_sample_each_equals_sample_many(fox):
-    clip = fox.clips[2]
-    times = np.random.default_rng(4).uniform(clip.start - 1.0, clip.end + 1.0, 40)
-    each, many = clip.sample_each(times), clip.sample_many(times)
-    for i in range(times.size):
-        assert_instance(each, i, type(many)(many.translation[i], many.rotation[i], many.scale[i],
-                                            {k: v[i] for k, v in many.weights.items()}))
+@pytest.mark.parametrize("rel", ["Fox/glTF/Fox.gltf", "pointer/light_ramp.gltf", "pointer/rotation_pointer.gltf"])
+def test_sample_each_equals_sample_many(rel):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AnimkitWarning)
+        asset = animkit.load(DATA / rel)
+    for clip in asset.clips:
+        times = np.random.default_rng(4).uniform(clip.start - 1.0, clip.end + 1.0, 40)
+        each, many = clip.sample_each(times), clip.sample_many(times)
+        assert each.batch_shape == (40,)
+        for i in range(times.size):
+            assert_instance(each, i, type(many)(many.translation[i], many.rotation[i], many.scale[i],
+                                                {k: v[i] for k, v in many.weights.items()}))
+        assert each.properties.keys() == many.properties.keys()
+        for key, value in many.properties.items():
+            np.testing.assert_allclose(each.properties[key], value, rtol=0, atol=TOL, err_msg=key)
 
 
 @pytest.mark.parametrize("kwargs", [
