@@ -25,7 +25,8 @@ def test_info_json_on_every_sample(path, capsys):
         doc = json.loads(path.read_text())
         assert len(info["nodes"]) == len(doc.get("nodes", []))
         assert [a["n_channels"] for a in info["animations"]] == [
-            sum("node" in c.get("target", {}) for c in a["channels"]) for a in doc.get("animations", [])]
+            sum("node" in c.get("target", {}) or "KHR_animation_pointer" in c.get("target", {}).get("extensions", {})
+                for c in a["channels"]) for a in doc.get("animations", [])]
         assert info["extensions_used"] == doc.get("extensionsUsed", [])
     assert main(["info", str(path)]) == 0
     text = capsys.readouterr().out

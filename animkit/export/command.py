@@ -9,6 +9,7 @@ extension, or one that contradicts ``--format``, is an error naming the choices,
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
 from pathlib import Path
@@ -96,7 +97,7 @@ def run(args) -> int:
         clip_start, clip_end = frame_job.time_range()
         start = clip_start if args.start is None else args.start
         end = clip_end if args.end is None else args.end
-        if end < start:
+        if math.isfinite(start) and math.isfinite(end) and end < start:  # frame_times rejects the others
             raise ExportError(f"--end {end} is before --start {start}")
         times = frame_times(start, end, args.fps)  # checks the frame count before allocating
         warning = argtypes.outside_clip(start, end, clip_start, clip_end)

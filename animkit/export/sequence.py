@@ -293,17 +293,23 @@ def _export_locked(source, folder: Path, times, fps, workers, resume, dask, prog
     todo = [i for i in range(n) if i not in frames]
     skipped = n - len(todo)
     journal = _Journal(journal_path)
+    in_flight = None
     try:
         with Progress(n, initial=skipped, enabled=progress) as bar, \
                 closing(render_frames(source, times, todo, kind="png", workers=workers, dask=dask)) as rendered:
             for index, png in rendered:
                 name = frame_name(index)
+                in_flight = {"index": index, "file": name, "t": float(times[index]), "sha256": _sha256(png)}
                 atomic_write_bytes(folder / name, png)
-                record = {"index": index, "file": name, "t": float(times[index]), "sha256": _sha256(png)}
-                journal.append(record)
-                frames[index] = record
+                journal.append(in_flight)
+                frames[index], in_flight = in_flight, None
                 bar.update()
     except KeyboardInterrupt:
+        # A frame whose file was written when the interrupt came is journaled and counted,
+        # so the message says exactly what a resume keeps (a repeated journal line is harmless).
+        if in_flight is not None and _file_sha256(folder / in_flight["file"]) == in_flight["sha256"]:
+            journal.append(in_flight)
+            frames[in_flight["index"]] = in_flight
         raise ExportInterrupted(len(frames), n, resumable=True) from None
     finally:
         journal.close()

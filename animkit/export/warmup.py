@@ -8,10 +8,11 @@ sitting silent.
 
 numba writes one index file (``<module>.<function>-<line>.py311.nbi``) per cached function,
 beside the module in ``__pycache__``, or under ``NUMBA_CACHE_DIR`` when that is set, and
-treats it as stale once the module's source is newer.  A module with a cached kernel (one not
-inlined into its callers) is cold when it has no index at least as new as its source.  A module with
-several kernels counts as warm once one of them is cached (a kernel used only by rarer
-options compiles on its first use); editing the module makes all of them stale at once.
+treats it as stale once the module's source is newer.  The cache is cold after a fresh install
+(no index at all) and after an edit of a module whose kernels had been cached (all its indexes
+older than its source).  A module with several kernels counts as warm once one of them is
+cached, and a module never compiled in an otherwise warm install holds kernels of options not
+used so far: those compile on first use without a notice rather than announce one every run.
 """
 
 from __future__ import annotations
@@ -38,26 +39,40 @@ def _cache_dir(module: Path) -> Path:
     return module.parent / "__pycache__"
 
 
-def _cold(module: Path) -> bool:
+def _cache_state(module: Path) -> str | None:
+    """``"fresh"``, ``"stale"`` or ``"none"`` (no index yet); None without cached kernels."""
     try:
         # Functions inlined into their callers (inline="always") are never cached on their own.
         cached = [args for args in _DECORATOR.findall(module.read_text(encoding="utf-8"))
                   if re.search(r"\bcache\s*=\s*True", args) and "always" not in args]
         if not cached:
-            return False
+            return None
         source_time = module.stat().st_mtime
-        folder = _cache_dir(module)
-        return not any(index.stat().st_mtime >= source_time for index in folder.glob(f"{module.stem}.*.nbi"))
+        times = [index.stat().st_mtime for index in _cache_dir(module).glob(f"{module.stem}.*.nbi")]
     except OSError:
-        return False  # unreadable: say nothing rather than something wrong
+        return None  # unreadable: say nothing rather than something wrong
+    if not times:
+        return "none"
+    return "fresh" if max(times) >= source_time else "stale"
 
 
-def kernels_cold() -> bool:
-    """True when some animkit module with cached numba kernels has none cached yet.
+def kernels_cold(package: Path | None = None) -> bool:
+    """True when the next render will wait for numba to compile animkit's kernels.
+
+    That is a fresh install (no module has a cached kernel yet) or a module whose kernels
+    were cached but whose source changed since.  A module never compiled in a warm install
+    holds kernels for options not used so far (they compile on first use, unannounced).
+
+    Parameters
+    ----------
+    package : Path, optional
+        The package folder to look at; animkit's by default.
 
     Returns
     -------
     bool
         Reads the sources and lists the cache folders; never imports numba.
     """
-    return any(_cold(module) for module in sorted(_PACKAGE.rglob("*.py")))
+    root = _PACKAGE if package is None else Path(package)
+    states = [state for state in map(_cache_state, sorted(root.rglob("*.py"))) if state is not None]
+    return "stale" in states or (bool(states) and all(state == "none" for state in states))
