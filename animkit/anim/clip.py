@@ -162,7 +162,8 @@ class Clip:
         """The pose(s) at clamped time(s) ``t`` (float or (N,)) from ``tables``, then the
         KHR_animation_pointer properties by their samplers."""
         pose = tables.pose(t) if np.ndim(t) == 0 else tables.poses(t)
-        self._properties.write(pose, t)
+        if self._properties.samplers:
+            self._properties.write(pose, t)
         return pose
 
     @property

@@ -9,6 +9,7 @@ per-level call overhead, so one pose of a small rig costs microseconds.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -182,8 +183,6 @@ class Scene:
         """
         if pose is None and self._rest_world is not None:
             return self._rest_world
-        from .hierarchy import world_kernel  # compiled: numba only once matrices are wanted
-
         if pose is None:  # fresh copies: the kernel is compiled for writable arrays only
             rest = self.rest_pose()
             t, q, s, batch = rest.translation, rest.rotation, rest.scale, ()
@@ -192,8 +191,8 @@ class Scene:
             t, q, s, batch = pose.translation, pose.rotation, pose.scale, pose.batch_shape
         n, b = self.n_nodes, math.prod(batch)
         world = np.empty(batch + (n, 4, 4))
-        world_kernel(_rows(t, b, n, 3), _rows(q, b, n, 4), _rows(s, b, n, 3), self.parent, self._order,
-                     self.has_matrix, self.matrix, world.reshape(b, n, 4, 4))
+        _hierarchy().world_kernel(_rows(t, b, n, 3), _rows(q, b, n, 4), _rows(s, b, n, 3), self.parent,
+                                  self._order, self.has_matrix, self.matrix, world.reshape(b, n, 4, 4))
         if pose is None:
             self._rest_world = _frozen(world)
         return world
@@ -227,6 +226,15 @@ class Scene:
         for lvl in self.levels[1:]:
             mark[lvl] |= mark[self.parent[lvl]]
         return np.flatnonzero(mark)
+
+
+@functools.cache
+def _hierarchy():
+    """:mod:`animkit.scene.hierarchy`, imported on first use: numba only once matrices are wanted
+    (cached: an import statement per call would cost more than a small rig's kernel)."""
+    from . import hierarchy
+
+    return hierarchy
 
 
 def _rows(a, b: int, n: int, width: int) -> np.ndarray:
