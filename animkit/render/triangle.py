@@ -11,9 +11,11 @@ each bin), with the same output as a serial pass.
 
 from __future__ import annotations
 
-import numpy as np
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
-from numba import njit, prange
+import numpy as np
+from numba import njit
 
 __all__ = ["TILE", "CULL_NONE", "CULL_BACK", "CULL_FRONT", "bin_triangles"]
 
@@ -53,52 +55,47 @@ def _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
     return True
 
 
-@njit(cache=True, parallel=True)
-def _bin_kernel(tris, fx, fy, cull, front_ccw, width, height, reach, n_chunks):
-    # The triangles are cut into n_chunks consecutive runs, one parallel task each: each run
-    # counts its triangles per tile, the counts are turned into per-run offsets in every bin
-    # (runs in order), and each run fills its slots in order — so every bin lists its
-    # triangles in submission order, however many threads.  TILE is a compile-time power of
-    # two: the tile divisions become shifts.
-    tile = TILE
-    n = tris.shape[0]
-    tiles_x = (width + tile - 1) // tile
-    tiles_y = (height + tile - 1) // tile
-    n_tiles = tiles_x * tiles_y
-    bbox = np.zeros((n, 4), np.int32)
-    swap = np.zeros(n, np.uint8)
-    kept = np.zeros(n, np.bool_)
-    counts = np.zeros((n_chunks, n_tiles), np.int64)
-    step = (n + n_chunks - 1) // n_chunks
-    for ch in prange(n_chunks):
-        for t in range(ch * step, min(n, (ch + 1) * step)):
-            if _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
-                kept[t] = True
-                for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
-                    for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
-                        counts[ch, ty * tiles_x + tx] += 1
-    # Bin k holds runs 0, 1, ... in order: exclusive prefix sums over (tile, run).
+@njit(cache=True, nogil=True)
+def _count_run(lo, hi, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap, kept, counts):
+    """Set up triangles lo .. hi - 1 and count them in every tile their box touches."""
+    tiles_x = (width + TILE - 1) // TILE
+    for t in range(lo, hi):
+        if _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
+            kept[t] = True
+            for ty in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+                for tx in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
+                    counts[ty * tiles_x + tx] += 1
+
+
+@njit(cache=True, nogil=True)
+def _fill_run(lo, hi, width, bbox, kept, fill, tile_tris):
+    """Write triangles lo .. hi - 1 into their tiles' slots from ``fill`` on, in order."""
+    tiles_x = (width + TILE - 1) // TILE
+    for t in range(lo, hi):
+        if not kept[t]:
+            continue
+        for ty in range(bbox[t, 2] // TILE, bbox[t, 3] // TILE + 1):
+            for tx in range(bbox[t, 0] // TILE, bbox[t, 1] // TILE + 1):
+                k = ty * tiles_x + tx
+                tile_tris[fill[k]] = t
+                fill[k] += 1
+
+
+@njit(cache=True)
+def _run_offsets(counts):
+    """Exclusive prefix sums over (tile, run): bin k holds runs 0, 1, ... in order.  Turns
+    counts into each run's first slot per tile; returns tile_start."""
+    n_runs, n_tiles = counts.shape
     tile_start = np.zeros(n_tiles + 1, np.int64)
     total = 0
     for k in range(n_tiles):
         tile_start[k] = total
-        for ch in range(n_chunks):
-            c = counts[ch, k]
-            counts[ch, k] = total
+        for r in range(n_runs):
+            c = counts[r, k]
+            counts[r, k] = total
             total += c
     tile_start[n_tiles] = total
-    tile_tris = np.empty(total, np.int32)
-    for ch in prange(n_chunks):
-        fill = counts[ch]
-        for t in range(ch * step, min(n, (ch + 1) * step)):
-            if not kept[t]:
-                continue
-            for ty in range(bbox[t, 2] // tile, bbox[t, 3] // tile + 1):
-                for tx in range(bbox[t, 0] // tile, bbox[t, 1] // tile + 1):
-                    k = ty * tiles_x + tx
-                    tile_tris[fill[k]] = t
-                    fill[k] += 1
-    return tile_start, tile_tris, swap, bbox
+    return tile_start
 
 
 def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, *, multisample=False):
@@ -136,5 +133,44 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, *
     """
     reach = (0, _ONE - 1) if multisample else (_HALF, _HALF)
     # One run per thread for big meshes; small ones are not worth waking threads for.
-    n_chunks = max(1, min(numba.get_num_threads(), len(tris) // _CHUNK_MIN))
-    return _bin_kernel(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), reach, n_chunks)
+    n_runs = max(1, min(numba.get_num_threads(), len(tris) // _CHUNK_MIN))
+    return _bin(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), reach, n_runs)
+
+
+_pool = None
+
+
+def _in_parallel(fn, n_runs):
+    # The runs' kernels release the GIL: plain threads run them in parallel (a numba parallel
+    # region would cost seconds of compilation on first use).
+    global _pool
+    if n_runs == 1:
+        fn(0)
+        return
+    if _pool is None or _pool._max_workers < n_runs:
+        _pool = ThreadPoolExecutor(max_workers=n_runs, thread_name_prefix="animkit-bin")
+    list(_pool.map(fn, range(n_runs)))
+
+
+def _bin(tris, fx, fy, cull, front_ccw, width, height, reach, n_runs):
+    """The binner, with the triangles cut into ``n_runs`` consecutive runs.
+
+    Each run (a task of its own) sets up its triangles and counts them per tile; the counts
+    become per-run offsets in every bin (runs in order), and each run fills its slots in
+    order — so every bin lists its triangles in submission order, however many runs.
+    """
+    tris = np.ascontiguousarray(tris, np.int64)
+    n = len(tris)
+    n_tiles = ((width + TILE - 1) // TILE) * ((height + TILE - 1) // TILE)
+    bbox = np.zeros((n, 4), np.int32)
+    swap = np.zeros(n, np.uint8)
+    kept = np.zeros(n, np.bool_)
+    counts = np.zeros((n_runs, n_tiles), np.int64)
+    step = -(-n // n_runs)
+    _in_parallel(lambda r: _count_run(r * step, min(n, (r + 1) * step), tris, fx, fy, cull, front_ccw, width,
+                                      height, reach, bbox, swap, kept, counts[r]), n_runs)
+    tile_start = _run_offsets(counts)
+    tile_tris = np.empty(tile_start[-1], np.int32)
+    _in_parallel(lambda r: _fill_run(r * step, min(n, (r + 1) * step), width, bbox, kept, counts[r], tile_tris),
+                 n_runs)
+    return tile_start, tile_tris, swap, bbox

@@ -65,7 +65,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 from ..errors import RenderError
 from .clipping import clip_triangles
@@ -189,12 +190,35 @@ def _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels, 
     return a >= mfopt[1]
 
 
+def _alpha_test(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2):
+    """Does the fragment at screen barycentrics (b1, b2), input barycentrics (r1, r2), pass the
+    alpha test?  Always, when ``mask`` is None (resolved while compiling, see the overload)."""
+    raise NotImplementedError  # only called from compiled code
+
+
+@overload(_alpha_test, inline="always")
+def _alpha_test_impl(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1,
+                     i2):
+    if isinstance(mask, types.NoneType):
+        return lambda mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2: True
+
+    def impl(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2):
+        muv, malpha, tex, levels, lut, mopt, mfopt = mask
+        # The input barycentrics one pixel to the right and up, for the texture's lod.
+        n1, n2 = _interpolate(b1 + b1x, b2 + b2x, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
+        m1, m2 = _interpolate(b1 + b1y, b2 + b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
+        return _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels, lut, mopt, mfopt)
+
+    return impl
+
+
 @njit(cache=True)
 def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in, vbary,
-              points, tri_base, tiles_x, write_depth, otris, muv, malpha, tex, levels, lut, mopt, mfopt,
-              depth, tri_buf, bary):
+              points, tri_base, write_depth, otris, mask, depth, tri_buf, bary):
+    """Draw one tile's bin.  ``mask`` is None or the alpha test's arrays: two specializations,
+    so that draws without an alpha test do not compile the texture sampler."""
     n_samples, height, width = depth.shape
-    use_mask = mopt[4] != 0
+    tiles_x = (width + TILE - 1) // TILE
     tx0 = (k % tiles_x) * TILE
     ty0 = (k // tiles_x) * TILE
     tx1 = min(tx0 + TILE, width) - 1
@@ -229,12 +253,9 @@ def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy
                         continue
                     r1, r2 = _interpolate(b1, b2, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
                     # Alpha test (MASK materials).
-                    if use_mask:
-                        n1, n2 = _interpolate(b1 + b1x, b2 + b2x, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
-                        m1, m2 = _interpolate(b1 + b1y, b2 + b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
-                        if not _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels,
-                                             lut, mopt, mfopt):
-                            continue
+                    if not _alpha_test(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2,
+                                       r1, r2, i0, i1, i2):
+                        continue
                     # Store.
                     if write_depth:
                         depth[smp, row, px] = d
@@ -245,13 +266,11 @@ def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy
 
 @njit(cache=True, parallel=True)
 def _vis_tiles(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in, vbary, points,
-               tri_base, tiles_x, write_depth, otris, muv, malpha, tex, levels, lut, mopt, mfopt, depth, tri_buf,
-               bary, order):
+               tri_base, write_depth, otris, mask, depth, tri_buf, bary, order):
     # Each tile belongs to one thread and draws its bin in submission order.
     for k in prange(tile_start.shape[0] - 1):
         _vis_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in,
-                  vbary, points, tri_base, tiles_x, write_depth, otris, muv, malpha, tex, levels, lut, mopt,
-                  mfopt, depth, tri_buf, bary)
+                  vbary, points, tri_base, write_depth, otris, mask, depth, tri_buf, bary)
 
 
 def _code(table, value, what):
@@ -262,16 +281,14 @@ def _code(table, value, what):
 
 
 def _mask_inputs(mask, n):
-    """Kernel arrays of an AlphaMask (or the inert ones when mask is None)."""
-    # mopt: has texture, filter, wrap s, wrap t, mask on.  mfopt: base alpha, cutoff.
-    mopt = np.zeros(5, np.int64)
+    """The alpha test's kernel arrays ``(uv, vertex alpha, texels, levels, lut, mopt, mfopt)``
+    from an AlphaMask, checked."""
+    # mopt: has texture, filter, wrap s, wrap t.  mfopt: base alpha, cutoff.
+    mopt = np.zeros(4, np.int64)
     mfopt = np.zeros(2)
     muv = np.zeros((1, 2))
     malpha = np.ones((max(n, 1), 1))
     tex, levels, lut = np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64), np.zeros((2, 256), np.float32)
-    if mask is None:
-        return muv, malpha, tex, levels, lut, mopt, mfopt
-    mopt[4] = 1
     mfopt[:] = float(mask.base_alpha), float(mask.cutoff)
     if mask.vertex_alpha is not None:
         malpha = np.asarray(mask.vertex_alpha, np.float64).reshape(-1, 1)
@@ -371,13 +388,15 @@ class VisibilityBuffer:
         if int(tri_base) < 0 or int(tri_base) + len(tris) >= 2**31:
             raise RenderError(f"tri_base {tri_base} + {len(tris)} triangles does not fit int32 ids")
         W, H = self.width, self.height
-        mask_arrays = _mask_inputs(mask, n)
+        if mask is not None:
+            _mask_inputs(mask, n)  # check it before anything is drawn
         clip2, _, tris2, parent, vbary = clip_triangles(clip, np.zeros((n, 0)), tris, W, H, barycentric=True)
         wv = window_coords(clip2, W, H)
         tile_start, tile_tris, swap, bbox = bin_triangles(tris2, wv.fx, wv.fy, W, H, int(cull), bool(front_ccw),
                                                           multisample=self.samples > 1)
+        common = (tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y, wv.z, wv.inv_w, n,
+                  np.ascontiguousarray(vbary, np.float64), self._points, int(tri_base), bool(depth_write))
+        out = (self.depth, self.tri, self.bary, _tile_order(len(tile_start) - 1))
+        # Without a mask the kernel is specialized on None (compiled on first use, no sampler).
         with _threads(self.threads), _one_tile_at_a_time():
-            _vis_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y, wv.z, wv.inv_w,
-                       n, np.ascontiguousarray(vbary, np.float64), self._points, int(tri_base),
-                       (W + TILE - 1) // TILE, bool(depth_write), tris, *mask_arrays, self.depth, self.tri,
-                       self.bary, _tile_order(len(tile_start) - 1))
+            _vis_tiles(*common, tris, None if mask is None else _mask_inputs(mask, n), *out)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from animkit.render.triangle import CULL_BACK, CULL_NONE, TILE, _bin_kernel
+from animkit.render.triangle import CULL_BACK, CULL_NONE, TILE, _bin
 
 
 def _oracle(tris, fx, fy, cull, width, height):
@@ -42,7 +42,7 @@ def test_bins_list_triangles_in_submission_order_whatever_the_runs(n_chunks, cul
     fx = np.rint(pts[..., 0].reshape(-1) * 256).astype(np.int64)
     fy = np.rint(pts[..., 1].reshape(-1) * 256).astype(np.int64)
     tris = np.arange(3 * n, dtype=np.int64).reshape(n, 3)
-    tile_start, tile_tris, swap, bbox = _bin_kernel(tris, fx, fy, cull, True, W, H, (128, 128), n_chunks)
+    tile_start, tile_tris, swap, bbox = _bin(tris, fx, fy, cull, True, W, H, (128, 128), n_chunks)
     bins, keep, box, cw = _oracle(tris, fx, fy, cull, W, H)
     assert len(tile_start) == len(bins) + 1
     for k, expected in enumerate(bins):
