@@ -3,8 +3,10 @@
     python benchmarks/bench_raster.py [--scenes DIR] [--frames 10] [--no-glref]
 
 Scenes (``../shared/tools/glref/scenes.py`` beside the repository, or $GLREF_DIR/scenes.py): a full-screen
-bilinear-textured quad at 1280x720, an 81,920-triangle icosphere with per-pixel Lambert at
-1280x720, and a 1,000,000-triangle wavy sheet at 1920x1080.  Once: JIT compile time (first call
+bilinear-textured quad at 1280x720, unlit ("quad") and lit by per-pixel Lambert ("quad_lit": the
+same scene with glref's ``--shading lambert`` and its vertex normals), an 81,920-triangle
+icosphere with per-pixel Lambert at 1280x720 ("sphere", lit), and a 1,000,000-triangle wavy sheet
+at 1920x1080.  Once: JIT compile time (first call
 in a fresh process with an empty numba cache).  For each scene: the first frame in a fresh
 process with numba's on-disk cache, warm ms/frame (median) with 1 thread
 and with all threads, peak Python-heap memory of one frame (tracemalloc, NumPy buffers
@@ -31,14 +33,42 @@ sys.path.insert(0, os.path.dirname(HERE))
 GLREF_DIR = os.environ.get("GLREF_DIR", os.path.join(os.path.dirname(HERE), "..", "shared", "tools", "glref"))
 
 
-def load_scene(path):
-    """Read a glref scene .npz into a dict (0-d arrays become Python scalars/strings)."""
+#: Rows that are a glref scene file with settings changed: name -> (scene file, settings).
+#: glref gets the same settings as flags (``--shading lambert``).
+VARIANTS = {"quad_lit": ("quad", {"shading": "lambert"})}
+
+
+def vertex_normals(positions, indices):
+    """Area-weighted vertex normals, as glref computes them for lit scenes that have none."""
+    p = np.asarray(positions, np.float64)
+    t = np.asarray(indices, np.int64)
+    fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+    vn = np.zeros_like(p)
+    for k in range(3):
+        np.add.at(vn, t[:, k], fn)
+    n = np.linalg.norm(vn, axis=1, keepdims=True)
+    return (vn / np.where(n > 0, n, 1.0)).astype(np.float32)
+
+
+def load_scene(path, settings=None):
+    """Read a glref scene .npz into a dict (0-d arrays become Python scalars/strings), with
+    ``settings`` applied (and normals made for a lit scene without them)."""
     z = np.load(path, allow_pickle=False)
     out = {}
     for k in z.files:
         v = z[k]
         out[k] = v[()].item() if v.ndim == 0 and hasattr(v[()], "item") else (str(v[()]) if v.ndim == 0 else v)
+    out.update(settings or {})
+    if out.get("shading") in ("gouraud", "lambert") and "normals" not in out:
+        out["normals"] = vertex_normals(out["positions"], out["indices"])
     return out
+
+
+def scene_path(scenes, name):
+    """(.npz path, settings, glref flags) of a row."""
+    base, settings = VARIANTS.get(name, (name, {}))
+    flags = [a for k, v in settings.items() for a in (f"--{k.replace('_', '-')}", str(v))]
+    return os.path.join(scenes, base + ".npz"), settings, flags
 
 
 def scene_kwargs(sc):
@@ -68,21 +98,21 @@ def agreement(ours, gl_rgba, gl_depth):
     return float(np.mean((cov_a == cov_b) & close)), float(np.mean(cov_a == cov_b))
 
 
-def _child_compile(scene_path):
+def _child_compile(scene_path, settings):
     # Runs in a fresh interpreter: time of the first frame = imports + JIT (or cache load).
     t0 = time.perf_counter()
     from animkit.render import rasterize
 
-    kw = scene_kwargs(load_scene(scene_path))
+    kw = scene_kwargs(load_scene(scene_path, json.loads(settings)))
     rasterize(**kw)
     print(json.dumps({"first_s": time.perf_counter() - t0}))
 
 
-def compile_time(scene_path, fresh_cache):
+def compile_time(scene_path, settings, fresh_cache):
     env = dict(os.environ)
     if fresh_cache:
         env["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="animkit-numba-")
-    out = subprocess.run([sys.executable, __file__, "--child-compile", scene_path],
+    out = subprocess.run([sys.executable, __file__, "--child-compile", scene_path, "--settings", json.dumps(settings)],
                          capture_output=True, text=True, env=env)
     if out.returncode != 0:
         sys.stderr.write(out.stderr)
@@ -114,8 +144,8 @@ def peak_memory(kw):
     return peak / 2**20
 
 
-def glref_bench(scene_path, frames):
-    out = subprocess.run([sys.executable, os.path.join(GLREF_DIR, "glref.py"), "bench", scene_path,
+def glref_bench(scene_path, frames, flags=()):
+    out = subprocess.run([sys.executable, os.path.join(GLREF_DIR, "glref.py"), "bench", scene_path, *flags,
                           "--frames", str(frames), "--threads", "0,default", "--json", "/dev/stdout"],
                          capture_output=True, text=True)
     if out.returncode != 0:
@@ -125,10 +155,10 @@ def glref_bench(scene_path, frames):
     return {r["threads"]: r["draw_read_color_depth"]["median_ms"] for r in res}
 
 
-def glref_render(scene_path):
+def glref_render(scene_path, flags=()):
     with tempfile.TemporaryDirectory() as d:
         png, dep = os.path.join(d, "c.png"), os.path.join(d, "d.npy")
-        out = subprocess.run([sys.executable, os.path.join(GLREF_DIR, "glref.py"), "render", scene_path,
+        out = subprocess.run([sys.executable, os.path.join(GLREF_DIR, "glref.py"), "render", scene_path, *flags,
                               "--png", png, "--depth", dep], capture_output=True, text=True)
         if out.returncode != 0:
             return None
@@ -142,38 +172,39 @@ def main():
     ap.add_argument("--scenes", default=None, help="folder with quad/sphere/sheet .npz (made if absent)")
     ap.add_argument("--frames", type=int, default=10)
     ap.add_argument("--no-glref", action="store_true")
-    ap.add_argument("--only", default="quad,sphere,sheet")
+    ap.add_argument("--only", default="quad,quad_lit,sphere,sheet")
     ap.add_argument("--child-compile", help=argparse.SUPPRESS)
+    ap.add_argument("--settings", default="{}", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child_compile:
-        _child_compile(a.child_compile)
+        _child_compile(a.child_compile, a.settings)
         return 0
     import numba
 
     scenes = a.scenes or tempfile.mkdtemp(prefix="animkit-scenes-")
-    if not all(os.path.exists(os.path.join(scenes, n + ".npz")) for n in a.only.split(",")):
+    if not all(os.path.exists(scene_path(scenes, n)[0]) for n in a.only.split(",")):
         subprocess.run([sys.executable, os.path.join(GLREF_DIR, "scenes.py"), "all", scenes], check=True)
     have_glref = not a.no_glref and subprocess.run(
         [sys.executable, os.path.join(GLREF_DIR, "glref.py"), "info"], capture_output=True).returncode == 0
     nt = numba.config.NUMBA_NUM_THREADS
     print(f"numba threads available: {nt}; glref: {'yes' if have_glref else 'no'}; "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
-    first = os.path.join(scenes, a.only.split(",")[0] + ".npz")
-    print(f"JIT compile, first frame in a fresh process with an empty numba cache: "
-          f"{compile_time(first, fresh_cache=True):.1f} s", flush=True)
+    first = a.only.split(",")[0]
+    print(f"JIT compile, first frame ({first}) in a fresh process with an empty numba cache: "
+          f"{compile_time(*scene_path(scenes, first)[:2], fresh_cache=True):.1f} s", flush=True)
     for name in a.only.split(","):
-        path = os.path.join(scenes, name + ".npz")
-        kw = scene_kwargs(load_scene(path))
-        jit_warm = compile_time(path, fresh_cache=False)
+        path, settings, flags = scene_path(scenes, name)
+        kw = scene_kwargs(load_scene(path, settings))
+        jit_warm = compile_time(path, settings, fresh_cache=False)
         t1, c1 = time_frames(kw, a.frames, 1)
         tn, _ = time_frames(kw, a.frames, nt)
         mem = peak_memory(kw)
-        line = (f"{name:7s} {len(kw['indices']):8d} tris {kw['width']}x{kw['height']}: "
+        line = (f"{name:8s} {kw['shading']:7s} {len(kw['indices']):8d} tris {kw['width']}x{kw['height']}: "
                 f"1 thread {t1:8.2f} ms (CPU {c1:7.2f} ms) | {nt} threads {tn:8.2f} ms | first frame (cached JIT, with imports) "
                 f"{jit_warm:5.2f} s | peak {mem:6.1f} MiB")
         if have_glref:
-            g = glref_bench(path, a.frames)
-            ref = glref_render(path)
+            g = glref_bench(path, a.frames, flags)
+            ref = glref_render(path, flags)
             if g:
                 g0, gd = g.get("0"), g.get("default")
                 line += (f"\n        llvmpipe 1 core {g0:8.2f} ms (ours/llvmpipe {t1 / g0:5.2f}x) | "
@@ -184,6 +215,7 @@ def main():
                 ag, cov = agreement(rasterize(**kw), *ref)
                 line += f"\n        pixel agreement with llvmpipe {100 * ag:.3f}% (coverage {100 * cov:.3f}%)"
         print(line, flush=True)
+    # render_frame rows (R1): measured after the rasterizer rows, printed in the same style.
     return 0
 
 
