@@ -310,3 +310,65 @@ def test_select_clip_by_index_name_or_digit_string():
     assert select_clip(fox, names[2]) is fox.clips[2]
     with pytest.raises(RenderError, match="does not exist"):
         select_clip(fox, "9")
+
+
+def morph_gltf(tmp_path, n_targets=6):
+    """A quad with n_targets morph targets, each lifting it by 1 in y, played one at a time
+    (weights one-hot per key, STEP), like frame-by-frame morph clips (Parrot, Stork)."""
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    delta = np.tile(np.array([[0, 1, 0]], np.float32), (4, 1))
+    idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    times = np.arange(n_targets, dtype=np.float32)
+    weights = np.eye(n_targets, dtype=np.float32).reshape(-1)
+    blob = pos.tobytes() + delta.tobytes() + idx.tobytes() + bytes(4) + times.tobytes() + weights.tobytes()
+    views = [(0, 48), (48, 48), (96, 12), (112, 4 * n_targets), (112 + 4 * n_targets, 4 * n_targets * n_targets)]
+    doc = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(blob).decode()}],
+        "bufferViews": [{"buffer": 0, "byteOffset": o, "byteLength": n} for o, n in views],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]},
+                      {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 1, 0], "max": [0, 1, 0]},
+                      {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"},
+                      {"bufferView": 3, "componentType": 5126, "count": n_targets, "type": "SCALAR",
+                       "min": [0], "max": [n_targets - 1]},
+                      {"bufferView": 4, "componentType": 5126, "count": n_targets * n_targets, "type": "SCALAR"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 2,
+                                    "targets": [{"POSITION": 1}] * n_targets}], "weights": [0.0] * n_targets}],
+        "nodes": [{"mesh": 0}],
+        "animations": [{"samplers": [{"input": 3, "output": 4, "interpolation": "STEP"}],
+                        "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}],
+        "scenes": [{"nodes": [0]}], "scene": 0,
+    }
+    path = tmp_path / "morph.gltf"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_automatic_camera_frames_morphs_by_their_actual_weights(tmp_path):
+    from animkit.render.framing import scene_bounds
+
+    asset = animkit.load(morph_gltf(tmp_path))
+    lo, hi = scene_bounds(asset, asset.clips[0])
+    # Always exactly one target at weight 1: the quad is lifted by 1 (adding every target's
+    # reach would give a box 6 higher).
+    assert np.allclose(lo, [-1, 0, 0]) and np.allclose(hi, [1, 2, 0])
+
+
+def test_far_away_scene_gives_a_render_error_or_a_sane_camera(tmp_path):
+    path = quad_gltf(tmp_path, (1, 1, 1, 1), camera=False)
+    doc = json.loads(path.read_text())
+    # Everywhere 1e17 away: float64 cannot offset the camera from a 2-unit quad there.
+    doc["nodes"][0]["translation"] = [1e17, 1e17, 1e17]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(RenderError, match="float64"):
+        animkit.render_frame(animkit.load(path), 0.0, size=(16, 12))
+    # 1e17 along x only (the case that raised a bare ValueError from look_at): a camera.
+    doc["nodes"][0]["translation"] = [1e17, 0, 0]
+    path.write_text(json.dumps(doc))
+    assert animkit.render_frame(animkit.load(path), 0.0, size=(16, 12)).size == (16, 12)
+    # Something near the origin too: the box is huge, the camera sane, the image drawn.
+    doc["nodes"].append({"mesh": 0})
+    doc["scenes"][0]["nodes"].append(1)
+    path.write_text(json.dumps(doc))
+    assert animkit.render_frame(animkit.load(path), 0.0, size=(16, 12)).size == (16, 12)
