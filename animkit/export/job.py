@@ -17,7 +17,7 @@ from urllib.parse import unquote
 
 from ..argtypes import MAX_PIXELS
 from ..conventions import ROTATION_METHODS
-from ..errors import ExportError, RenderError
+from ..errors import AnimkitError, ExportError
 
 __all__ = ["FrameJob"]
 
@@ -118,11 +118,10 @@ class FrameJob:
         ``animation=None`` means the first animation; a file without animations gives
         ``(0.0, 0.0)``, one frame of the rest pose.
         """
-        from ..render.frame import select_clip
-
+        asset = _load_cached(self.source)
         try:
-            clip = select_clip(_load_cached(self.source), self.animation)
-        except RenderError as err:
+            clip = asset.clip(self.animation)
+        except AnimkitError as err:
             raise ExportError(f"{self.source}: {err}") from None
         if clip is None:
             return 0.0, 0.0

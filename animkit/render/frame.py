@@ -20,7 +20,7 @@ import numpy as np
 from PIL import Image
 
 from ..conventions import ROTATION_METHODS
-from ..errors import RenderError
+from ..errors import AnimkitError, RenderError
 from ..spatial import mat4
 from .animated import animated_state
 from .framing import auto_camera, scene_bounds
@@ -56,20 +56,10 @@ def select_clip(asset, animation=None):
     RenderError
         Unknown name or index out of range (the message lists what there is).
     """
-    if animation is None:
-        return asset.clips[0] if asset.clips else None
-    if isinstance(animation, str) and animation.isdigit() and all(c.name != animation for c in asset.clips):
-        animation = int(animation)
-    if isinstance(animation, (int, np.integer)):
-        if not 0 <= animation < len(asset.clips):
-            raise RenderError(f"animation {animation} does not exist: the file has "
-                              f"{len(asset.clips)} animation(s)")
-        return asset.clips[int(animation)]
-    for clip in asset.clips:
-        if clip.name == animation:
-            return clip
-    names = ", ".join(repr(c.name) for c in asset.clips) or "none"
-    raise RenderError(f"no animation named {animation!r}; the file has: {names}")
+    try:
+        return asset.clip(animation)  # Asset.clip holds the rules; here they are render arguments
+    except AnimkitError as err:
+        raise RenderError(str(err)) from None
 
 
 def _cached_bounds(asset, clip):
