@@ -1,0 +1,714 @@
+"""Error-bounded keyframe reduction, with the error measured in world space where it is seen.
+
+>>> from animkit.anim.reduce import reduce, skeleton_height
+>>> h = skeleton_height(asset.scene, clip, meshes=asset.meshes, skins=asset.skins)   # doctest: +SKIP
+>>> small = reduce(clip, asset.scene, tolerance=1e-4 * h, distance=0.017 * h,
+...                meshes=asset.meshes, skins=asset.skins)                           # doctest: +SKIP
+
+What is bounded
+    The distance between where the original and the reduced clip put, in world space, the
+    *virtual points* of every node (its origin and three points at ``distance`` along its local
+    axes, like the Animation Compression Library's virtual vertices) and, for skinned meshes,
+    every skinned vertex.  Error piling up along a bone chain counts, which per-channel
+    local-space tolerances (glTF-Transform, gltfpack) do not see.
+
+How (each stage batched over all tracks with NumPy)
+    1. *Reference.*  The clip is sampled on a grid ``G2``: every key time (plus a 60 Hz grid
+       where a track is CUBICSPLINE) and the midpoints between them.  From the world matrices
+       there, per node and time: the parent's largest stretch ``σ`` and condition number ``κ``,
+       and ``r``, how far from the node's origin the points it moves reach (its own virtual
+       points, its descendants' and the skinned vertices of its subtree's joints).
+    2. *One track at a time.*  Changing only node ``n``'s rotation from ``q`` to ``q'`` moves a
+       point at distance ``r`` from it by at most ``κ · 2 sin(θ/2) · r`` (``cos(θ/2) = |q·q'|``);
+       a translation change ``Δt`` moves every point by at most ``σ |Δt|``; a scale change by at
+       most ``κ max|Δs/s| r``; morph weights by ``Σ |Δw_k| · max|target_k|``.  Each track is
+       reduced against its own budget with a Douglas-Peucker split (every too-far segment of every
+       track split at its worst key in the same pass), keys taken from the track's own key times
+       (or the grid, for CUBICSPLINE input).  LINEAR fitting keeps the source values at the kept
+       keys and interpolates them as the file is played (slerp for rotations, never across a
+       hemisphere: a span with ``q·q' < 0`` is always split).  CUBICSPLINE fitting solves each
+       segment's out- and in-tangents by least squares on the samples inside it.
+    3. *The whole clip.*  The reduced clip is sampled on ``G2`` and the true world-space error of
+       every virtual point and skinned vertex measured; nodes (or vertices) over the tolerance
+       have the budgets of every track on their chain cut, and those tracks refined further,
+       until the maximum is within ``safety · tolerance`` and the 99th percentile within half of
+       that.
+
+STEP tracks keep every key whose value changes (exact); first and last keys never move; property
+tracks (KHR_animation_pointer) pass through unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..errors import AnimationError
+from ..spatial import quat
+from .clip import Clip
+
+__all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
+
+#: Interpolations :func:`reduce` can fit.
+FITS = ("linear", "cubic")
+_NODE_PATHS = ("translation", "rotation", "scale", "weights")
+_CUBIC_RATE = 60.0  # grid (Hz) a CUBICSPLINE source is sampled on: its candidate key times
+_RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
+
+
+# --- the scene side: virtual points, reach, skinned vertices --------------------------------------
+
+
+def _animated_nodes(scene, clip: Clip | None, skins) -> np.ndarray:
+    """Nodes the clip moves (animated ones and their descendants) and the joints of every skin."""
+    nodes = [t.node for t in clip.tracks if t.path in _NODE_PATHS and t.node >= 0] if clip is not None else []
+    for skin in skins or ():
+        nodes.extend(int(j) for j in skin.joints)
+    return scene.descendants(nodes) if nodes else np.arange(scene.n_nodes)
+
+
+def skeleton_height(scene, clip: Clip | None = None, *, meshes=None, skins=None, samples: int = 64) -> float:
+    """Size of what a clip animates: the largest extent of its bounding box over the clip.
+
+    The box holds the world origins of the nodes the clip moves (and of every skin joint) and,
+    for the unskinned meshes among them, their bounding-box corners, at ``samples`` times.
+
+    Parameters
+    ----------
+    scene : Scene
+    clip : Clip, optional
+        None: the rest pose of the whole scene.
+    meshes, skins : list, optional
+        ``asset.meshes`` / ``asset.skins``.
+    samples : int
+
+    Returns
+    -------
+    float
+        World units (1.8 for a 1.8 m character); at least the largest mesh size when the
+        nodes are few (a single animated cube).
+    """
+    nodes = _animated_nodes(scene, clip, skins)
+    if clip is None or not clip.tracks:
+        world = scene.world_matrices()[None]
+    else:
+        world = scene.world_matrices(clip.sample_many(np.linspace(clip.start, clip.end, samples)))
+    points = [world[:, nodes, :3, 3].reshape(-1, 3)]
+    for n in nodes:
+        m = int(scene.mesh[n])
+        if meshes is None or m < 0 or int(scene.skin[n]) >= 0:
+            continue
+        pos = np.concatenate([p.positions for p in meshes[m].primitives if p.positions.size] or [np.zeros((1, 3))])
+        lo, hi = pos.min(axis=0), pos.max(axis=0)
+        corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), axis=-1).reshape(-1, 3)
+        points.append((world[:, n, :3, :3] @ corners.T).transpose(0, 2, 1).reshape(-1, 3) + np.repeat(
+            world[:, n, :3, 3], 8, axis=0))
+    points = np.concatenate(points)
+    return float(np.max(points.max(axis=0) - points.min(axis=0)))
+
+
+def _column_scale(m3: np.ndarray) -> np.ndarray:
+    """Mean column length of ``(..., 3, 3)`` matrices (the scale of a similarity)."""
+    return np.sqrt(np.einsum("...ij,...ij->...", m3, m3) / 3.0)
+
+
+def virtual_points(scene, distance: float) -> np.ndarray:
+    """Virtual points of every node in its local frame: origin and ``distance`` along x, y, z.
+
+    ``distance`` is in world units at the rest pose (divided by the node's rest world scale).
+
+    Returns
+    -------
+    ndarray, shape (n_nodes, 4, 4)
+        Homogeneous points ``[x, y, z, 1]`` per node.
+    """
+    scale = _column_scale(scene.world_matrices()[:, :3, :3])
+    offset = distance / np.where(scale > 0, scale, 1.0)
+    pts = np.zeros((scene.n_nodes, 4, 4))
+    pts[:, :, 3] = 1.0
+    pts[:, 1:, :3] = np.eye(3)[None] * offset[:, None, None]
+    return pts
+
+
+def _skinned(scene, meshes, skins):
+    """``(node, skin, positions, joints, weights)`` of every skinned mesh primitive."""
+    out = []
+    if meshes is None or skins is None:
+        return out
+    for n in np.flatnonzero((scene.skin >= 0) & (scene.mesh >= 0)):
+        skin = skins[int(scene.skin[n])]
+        for p in meshes[int(scene.mesh[n])].primitives:
+            if p.joints is not None and p.weights is not None and p.positions.size:
+                out.append((int(n), skin, p.positions, p.joints, p.weights))
+    return out
+
+
+def _subsampled(skinned: list, max_vertices: int | None) -> list:
+    """Each skinned primitive with every k-th vertex, at most ``max_vertices`` (all for None)."""
+    out = []
+    for node, skin, pos, joints, weights in skinned:
+        step = 1 if max_vertices is None else max(1, -(-pos.shape[0] // max_vertices))
+        out.append((node, skin, pos[::step], joints[::step], weights[::step]))
+    return out
+
+
+def _joint_affine(world: np.ndarray, skin) -> np.ndarray:
+    """World-space joint matrices ``W[joint] @ inverseBind`` as ``(T, J, 3, 4)``."""
+    return (world[:, skin.joints] @ skin.inverse_bind_matrices)[..., :3, :]
+
+
+def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """``|Σ_k w_k ΔM_{j_k} [p, 1]|`` per time and vertex: the skinned-vertex error of joint-matrix errors.
+
+    Linear blend skinning is linear in the joint matrices, so the displacement of a vertex is
+    the blend of its joints' matrix differences ``delta`` ``(T, J, 3, 4)`` applied to it; the
+    blends of all vertices are one matrix product with the ``(N, J)`` weight matrix.
+    Returns ``(T, N)``.
+    """
+    n, t, n_joints = pos.shape[0], delta.shape[0], delta.shape[1]
+    blend_weights = np.zeros((n, n_joints))
+    np.add.at(blend_weights, (np.repeat(np.arange(n), joints.shape[1]), joints.ravel()), weights.ravel())
+    blend = (blend_weights @ delta.reshape(t, n_joints, 12)).reshape(t, n, 3, 4)
+    out = blend[..., 3] + blend[..., 0] * pos[:, 0, None] + blend[..., 1] * pos[:, 1, None] + blend[..., 2] * pos[:, 2, None]
+    return np.sqrt(np.einsum("tni,tni->tn", out, out))
+
+
+def _joint_reach(scene, skinned: list) -> np.ndarray:
+    """Per node, the farthest skinned vertex weighted to it, in its bind-local frame (0 for none)."""
+    reach = np.zeros(scene.n_nodes)
+    for _, skin, pos, joints, weights in skinned:
+        local = np.einsum("jab,nb->nja", skin.inverse_bind_matrices[:, :3, :3], pos) + skin.inverse_bind_matrices[:, :3, 3]
+        dist = np.linalg.norm(local, axis=-1)  # (N, J): vertex n in joint j's bind frame
+        used = np.zeros(dist.shape, dtype=bool)
+        np.put_along_axis(used, joints.astype(np.intp), weights > 0, axis=1)
+        far = np.where(used, dist, 0.0).max(axis=0)
+        np.maximum.at(reach, skin.joints, far)
+    return reach
+
+
+def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
+    """``(ancestor, descendant)`` index pairs, self included, sorted by ancestor."""
+    anc, desc = [np.arange(scene.n_nodes)], [np.arange(scene.n_nodes)]
+    up = scene.parent.copy()
+    while (up >= 0).any():
+        has = np.flatnonzero(up >= 0)
+        anc.append(up[has])
+        desc.append(has)
+        up = np.where(up >= 0, scene.parent[np.maximum(up, 0)], -1)
+    anc, desc = np.concatenate(anc), np.concatenate(desc)
+    order = np.argsort(anc, kind="stable")
+    return anc[order], desc[order]
+
+
+def _stretch(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Upper bounds of the largest singular value and of the condition number of ``(..., 3, 3)``.
+
+    ``σ_max² <= max row sum of |MᵀM|`` (exact for a rotation times a scale); the same for the
+    inverse gives ``κ = σ_max(M) σ_max(M⁻¹)``.
+    """
+    def bound(m):
+        return np.sqrt(np.abs(np.swapaxes(m, -1, -2) @ m).sum(axis=-1).max(axis=-1))
+
+    big = bound(m3)
+    det = np.linalg.det(m3)
+    ok = np.abs(det) > 1e-30
+    inv = np.linalg.inv(np.where(ok[..., None, None], m3, np.eye(3)))
+    return big, np.where(ok, big * bound(inv), np.inf)
+
+
+class _Reference:
+    """The original clip on the check grid, and the per-node factors of the one-track error bounds."""
+
+    def __init__(self, clip: Clip, scene, distance: float, meshes, skins, max_vertices: int, fit: str = "linear"):
+        self.scene = scene
+        self.stride = 4 if fit == "cubic" else 2  # grid rows per key interval (a cubic bends more in between)
+        self.grid = _check_grid(clip, self.stride - 1)
+        self.pose = clip.sample_many(self.grid)
+        self.world = scene.world_matrices(self.pose)
+        self.points = virtual_points(scene, distance)
+        every = _skinned(scene, meshes, skins)
+        self.skinned = _subsampled(every, max_vertices)  # the vertices checked in stage 3
+        self.world_points = self.world @ np.swapaxes(self.points, -1, -2)[None]  # (T, n, 4, 4): columns
+        self.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.skinned]
+        lin = self.world[..., :3, :3]
+        parent = np.where((scene.parent >= 0)[None, :, None, None], lin[:, np.maximum(scene.parent, 0)], np.eye(3))
+        self.sigma, self.kappa = _stretch(parent)  # (T, n): the parent's stretch and condition
+        own, _ = _stretch(lin)
+        offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
+        rho = own * np.maximum(offset, _joint_reach(scene, every))[None]  # (T, n): all vertices
+        anc, desc = _ancestor_pairs(scene)
+        origin = self.world[..., :3, 3]
+        far = np.linalg.norm(origin[:, desc] - origin[:, anc], axis=-1) + rho[:, desc]
+        starts = np.flatnonzero(np.r_[True, anc[1:] != anc[:-1]])
+        self.reach = np.maximum.reduceat(far, starts, axis=1)  # (T, n): how far node n's points reach
+        self.own_sigma = own
+        self.morph = _morph_reach(scene, meshes)
+
+    def errors(self, clip: Clip) -> tuple[np.ndarray, list]:
+        """True world-space errors of ``clip`` on the grid: points ``(T, n, 4)``, vertices ``[(T, N)]``."""
+        world = self.scene.world_matrices(clip.sample_many(self.grid))
+        pts = world @ np.swapaxes(self.points, -1, -2)[None]
+        point_err = np.linalg.norm((pts - self.world_points)[..., :3, :], axis=-2)
+        return point_err, [_vertex_error(_joint_affine(world, skin) - mats, pos, joints, weights)
+                           for (_, skin, pos, joints, weights), mats in zip(self.skinned, self.joints)]
+
+
+def _morph_reach(scene, meshes) -> dict:
+    """Per node with morph targets: the largest POSITION displacement of each target ``(n_targets,)``."""
+    out = {}
+    if meshes is None:
+        return out
+    for n in np.flatnonzero(scene.mesh >= 0):
+        mesh = meshes[int(scene.mesh[n])]
+        if not getattr(mesh, "n_targets", 0):
+            continue
+        reach = np.zeros(mesh.n_targets)
+        for p in mesh.primitives:
+            for k, target in enumerate(p.targets[:mesh.n_targets]):
+                if "POSITION" in target and target["POSITION"].size:
+                    reach[k] = max(reach[k], float(np.linalg.norm(target["POSITION"], axis=-1).max()))
+        out[int(n)] = reach
+    return out
+
+
+def _check_grid(clip: Clip, between: int = 1) -> np.ndarray:
+    """Every key time of the node tracks (a 60 Hz grid where one is CUBICSPLINE), ``between`` more per interval.
+
+    Even rows are the key times (candidates), odd ones the points between them.
+    """
+    keys = [t.times for t in clip.tracks if t.path in _NODE_PATHS]
+    if any(t.interpolation == "CUBICSPLINE" for t in clip.tracks):
+        n = int(np.ceil(clip.duration * _CUBIC_RATE)) + 1
+        keys.append(np.linspace(clip.start, clip.end, max(n, 2)))
+    g = np.unique(np.concatenate(keys)) if keys else np.array([clip.start])
+    u = np.arange(between + 1) / (between + 1)
+    return np.concatenate([(g[:-1, None] + u * (g[1:] - g[:-1])[:, None]).ravel(), g[-1:]])
+
+
+# --- one batch of tracks: the Douglas-Peucker split ----------------------------------------------
+
+
+class _Group:
+    """Tracks of one path (and component count) laid end to end on the grid, reduced together.
+
+    Samples are the grid times inside each track's range; ``keep`` marks the kept keys, which
+    hold the source values there.  A refinement pass fits the kept keys (LINEAR: nothing to
+    fit; CUBICSPLINE: each segment's tangents), measures each sample's one-track error bound and
+    splits every segment over budget at its worst sample (the nearest candidate key time), for
+    all tracks being refined at once, until none is over.
+    """
+
+    def __init__(self, ref: _Reference, tracks: list, path: str, fit: str):
+        self.tracks, self.path, self.fit = tracks, path, fit
+        grid = ref.grid
+        lo = np.searchsorted(grid, [t.start for t in tracks])
+        hi = np.searchsorted(grid, [t.end for t in tracks], side="right")
+        counts = hi - lo
+        self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self.last = self.first + counts - 1
+        self.track_of = np.repeat(np.arange(len(tracks)), counts)
+        rows = np.arange(self.track_of.size) - self.first[self.track_of] + lo[self.track_of]
+        node = np.array([t.node for t in tracks])[self.track_of]
+        self.time = grid[rows]
+        if path == "weights":
+            self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
+        else:
+            self.y = getattr(ref.pose, path)[rows, node]
+        cand = rows % ref.stride == 0  # key times of the grid, not the points between them ...
+        own = np.concatenate([np.isin(grid[a:b], t.times) for t, a, b in zip(tracks, lo, hi)])
+        cubic_source = np.array([t.interpolation == "CUBICSPLINE" for t in tracks])[self.track_of]
+        self.cand = cand & (own | cubic_source)  # ... at the track's own key times (any, for CUBICSPLINE)
+        if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
+            self.y = np.concatenate([quat.continuous(self.y[a:b + 1]) for a, b in zip(self.first, self.last)])
+            self.fac = (ref.kappa * ref.reach)[rows, node]
+        elif path == "translation":
+            self.fac = ref.sigma[rows, node]
+        elif path == "scale":
+            self.fac = (ref.kappa * ref.reach)[rows, node][:, None] / np.maximum(np.abs(self.y), 1e-12)
+        else:
+            reach = np.stack([ref.morph.get(t.node, np.zeros(self.y.shape[1])) for t in tracks])[self.track_of]
+            self.fac = ref.own_sigma[rows, node][:, None] * reach
+        weight = self.fac if self.fac.ndim == 1 else self.fac.max(axis=1)
+        self.weight = weight * weight + 1e-30  # least-squares weight of each sample: its error scale²
+        idx = np.arange(rows.size)
+        self.prev_cand = np.maximum.accumulate(np.where(self.cand, idx, -1))
+        self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1]
+        self.keep = np.zeros(rows.size, dtype=bool)
+        self.keep[self.first] = self.keep[self.last] = True
+        self.out_tangent = np.zeros(self.y.shape)  # td·b of the segment starting at a kept sample
+        self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
+        self.tau = np.zeros(len(tracks))
+        self.err = np.zeros(rows.size)
+        self.splittable = np.ones(rows.size, dtype=bool)
+        self.rows = rows  # grid row of each sample
+
+    def evaluate(self, sel: np.ndarray):
+        """Fit the tracks of samples ``sel`` (all samples of some tracks) and bound each sample's error.
+
+        Returns ``(start, end, err)``: each sample's segment (kept sample indices) and error
+        bound, also stored in ``self.err``.
+        """
+        kept = sel[self.keep[sel]]
+        last = self.last[self.track_of[sel]]
+        # segment of each sample: from the kept key at or before it (the track's last sample
+        # belongs to the segment before it) to the next kept key
+        start = kept[np.maximum(np.searchsorted(kept, sel, side="right") - 1 - (sel == last), 0)]
+        end = kept[np.searchsorted(kept, start, side="right")]
+        err = self._error(sel, self._fit(sel, start, end, kept))
+        if self.path == "rotation":  # a span across hemispheres turns the long way round: split it
+            flip = np.einsum("ij,ij->i", self.y[start], self.y[end]) < 0
+            err = np.where(flip & (end - start > 1), np.inf, err)
+        self.err[sel] = err
+        _, _, lo_ok, hi_ok = self._room(sel)
+        self.splittable[sel] = lo_ok | hi_ok  # where a key can still be added
+        return start, end, err
+
+    def _room(self, at: np.ndarray):
+        """The candidates nearest each sample ``at`` on either side, and whether each can be kept.
+
+        A candidate can be kept when it lies strictly between the kept keys around ``at``
+        (inside the sample's own track); for a sample on a kept key, the keys before and after
+        it bound the search.
+        """
+        kept = np.flatnonzero(self.keep)
+        n = self.y.shape[0]
+        track = self.track_of[at]
+        before = kept[np.maximum(np.searchsorted(kept, at, side="left") - 1, 0)]
+        after = kept[np.minimum(np.searchsorted(kept, at, side="right"), kept.size - 1)]
+        on_key = self.keep[at]
+        lo = self.prev_cand[np.where(on_key, np.maximum(at - 1, 0), at)]
+        hi = self.next_cand[np.where(on_key, np.minimum(at + 1, n - 1), at)]
+        lo_ok = (lo > before) & (lo >= self.first[track]) & (lo < at + (~on_key))
+        hi_ok = (hi < after) & (hi <= self.last[track]) & (hi > at - (~on_key))
+        return lo, hi, lo_ok, hi_ok
+
+    def split(self, at: np.ndarray) -> np.ndarray:
+        """Keep the candidate nearest each sample ``at`` that is not kept yet; return them."""
+        lo, hi, lo_ok, hi_ok = self._room(at)
+        pick = np.where(lo_ok & (~hi_ok | (at - lo <= hi - at)), lo, hi)[lo_ok | hi_ok]
+        self.keep[pick] = True
+        return pick
+
+    def segment_of(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kept samples before and after each sample ``idx`` (its segment)."""
+        kept = np.flatnonzero(self.keep)
+        pos = np.searchsorted(kept, idx, side="right") - 1
+        pos = np.where(kept[pos] == self.last[self.track_of[idx]], pos - 1, pos)
+        return kept[pos], kept[pos + 1]
+
+    def refine(self, tau: np.ndarray, tracks: np.ndarray) -> None:
+        """Reduce ``tracks`` (indices into this group) until every segment is within ``tau[track]``."""
+        self.tau[tracks] = tau
+        sel = np.flatnonzero(np.isin(self.track_of, tracks))
+        while True:
+            start, end, err = self.evaluate(sel)
+            over = err > self.tau[self.track_of[sel]]
+            if not over.any():
+                return
+            # per failing segment, its worst sample (first on ties)
+            seg_of = np.searchsorted(np.flatnonzero(self.keep), start)
+            worst = np.full(seg_of.max() + 1, -1.0)
+            np.maximum.at(worst, seg_of, np.where(over, err, -1.0))
+            hit = np.flatnonzero(over & (err >= worst[seg_of]))
+            hit = hit[np.unique(seg_of[hit], return_index=True)[1]]
+            a, b = start[hit], end[hit]
+            at = np.where(np.isinf(err[hit]), (a + b) // 2, sel[hit])
+            if self.split(at).size == 0:
+                return  # what is over budget lies between candidate times: nothing left to split
+
+    def _fit(self, sel, start, end, kept):
+        """Fit the kept keys of the selected samples' tracks; return the curve at every sample."""
+        u = (self.time[sel] - self.time[start]) / (self.time[end] - self.time[start])
+        if self.fit == "cubic":
+            return self._hermite(sel, start, end, u, kept)
+        va, vb = self.y[start], self.y[end]
+        if self.path == "rotation":
+            return quat.slerp(va, vb, u)
+        return va + u[:, None] * (vb - va)
+
+    def _hermite(self, sel, start, end, u, kept):
+        """Least-squares out/in tangents of each segment (Appendix C's Hermite basis), then the curve."""
+        seg, n = np.searchsorted(kept, start), kept.size
+        ya, yb = self.y[start], self.y[end]
+        u2, u3 = u * u, u * u * u
+        h00, h01 = 2 * u3 - 3 * u2 + 1, 3 * u2 - 2 * u3
+        h10, h11 = u3 - 2 * u2 + u, u3 - u2
+        resid = self.y[sel] - h00[:, None] * ya - h01[:, None] * yb
+        s11 = np.bincount(seg, h10 * h10, n) + _RIDGE
+        s12 = np.bincount(seg, h10 * h11, n)
+        s22 = np.bincount(seg, h11 * h11, n) + _RIDGE
+        chord = self.y[kept[np.minimum(np.arange(n) + 1, n - 1)]] - self.y[kept]  # pulls a lone segment straight
+        r1 = np.stack([np.bincount(seg, h10 * resid[:, j], n) for j in range(resid.shape[1])], axis=1) + _RIDGE * chord
+        r2 = np.stack([np.bincount(seg, h11 * resid[:, j], n) for j in range(resid.shape[1])], axis=1) + _RIDGE * chord
+        det = (s11 * s22 - s12 * s12)[:, None]
+        out_t, in_t = (s22[:, None] * r1 - s12[:, None] * r2) / det, (s11[:, None] * r2 - s12[:, None] * r1) / det
+        real = np.flatnonzero(~np.isin(kept[:-1], self.last))  # segment k runs from kept[k] to kept[k + 1]
+        self.out_tangent[kept[real]] = out_t[real]
+        self.in_tangent[kept[real + 1]] = in_t[real]
+        p = h00[:, None] * ya + h10[:, None] * out_t[seg] + h01[:, None] * yb + h11[:, None] * in_t[seg]
+        if self.path == "rotation":
+            p = p / np.linalg.norm(p, axis=-1, keepdims=True)
+        return p
+
+    def _error(self, sel, approx):
+        y, fac = self.y[sel], self.fac[sel]
+        if self.path == "rotation":
+            dot = np.abs(np.einsum("ij,ij->i", y, approx))
+            return fac * 2.0 * np.sqrt(np.maximum(1.0 - dot * dot, 0.0))
+        if self.path == "translation":
+            return fac * np.linalg.norm(y - approx, axis=-1)
+        if self.path == "scale":
+            return (np.abs(y - approx) * fac).max(axis=-1)
+        return (np.abs(y - approx) * fac).sum(axis=-1)
+
+    def reduced(self) -> list:
+        """The reduced tracks, in group order."""
+        out = []
+        for k, t in enumerate(self.tracks):
+            idx = np.flatnonzero(self.keep[self.first[k]:self.last[k] + 1]) + self.first[k]
+            times = self.time[idx]
+            if self.fit == "cubic":
+                td = np.diff(times)[:, None]
+                cubic = np.zeros((idx.size, 3, self.y.shape[1]))
+                cubic[:, 1] = self.y[idx]
+                cubic[:-1, 2] = self.out_tangent[idx[:-1]] / td
+                cubic[1:, 0] = self.in_tangent[idx[1:]] / td
+                out.append(replace(t, times=times, values=cubic, interpolation="CUBICSPLINE"))
+            else:
+                out.append(replace(t, times=times, values=self.y[idx], interpolation="LINEAR"))
+        return out
+
+
+# --- the clip ------------------------------------------------------------------------------------
+
+
+def _exact_step(track):
+    """A STEP track without the keys that repeat the previous value (plays the same)."""
+    v = track.values
+    if v.shape[0] <= 2:
+        return track
+    same = np.all(v[1:] == v[:-1], axis=tuple(range(1, v.ndim)))
+    keep = np.concatenate([[True], ~same[:-1], [True]])
+    return replace(track, times=track.times[keep], values=v[keep])
+
+
+def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None, fit: str = "linear",
+           meshes=None, skins=None, safety: float = 0.9, tail: float = 0.5, max_vertices: int = 2048,
+           max_rounds: int = 60, progress=None) -> Clip:
+    """The clip with the fewest keys this method finds that keep the world-space error within ``tolerance``.
+
+    Parameters
+    ----------
+    clip : Clip
+    scene : Scene
+    tolerance : float
+        Largest allowed distance (world units) between where the original and the reduced clip
+        put any virtual point or skinned vertex, at any time.
+    distance : float, optional
+        Offset of the virtual points from their node (world units at rest); default 1.7% of
+        :func:`skeleton_height`.
+    fit : str
+        ``"linear"`` (LINEAR keys, slerp for rotations) or ``"cubic"`` (CUBICSPLINE keys with
+        least-squares tangents).
+    meshes, skins : list, optional
+        ``asset.meshes`` and ``asset.skins``: skinned vertices and morph targets join the error.
+    safety : float
+        The grid's maximum must stay within ``safety · tolerance`` (the grid has two samples
+        per key interval; between them the error can be a little larger).
+    tail : float
+        And its 99th percentile within ``tail · safety · tolerance``.
+    max_vertices : int
+        Skinned vertices per primitive the reducer checks (every k-th one beyond it; the bound
+        of stage 2 covers all of them).
+    max_rounds : int
+        Rounds of stage 3 at most.
+    progress : callable, optional
+        ``progress(done, total)`` after each round of stage 3.
+
+    Returns
+    -------
+    Clip
+        Same name, rest pose and track order; node tracks LINEAR or CUBICSPLINE (STEP ones
+        STEP), starting and ending where they did.
+
+    Raises
+    ------
+    AnimationError
+        For a bad ``fit``, a tolerance that is not a positive number.
+    """
+    if fit not in FITS:
+        raise AnimationError(f"fit must be one of {FITS}, got {fit!r}")
+    tolerance = float(tolerance)
+    if not np.isfinite(tolerance) or tolerance <= 0:
+        raise AnimationError(f"tolerance must be a positive number, got {tolerance!r}")
+    if distance is None:
+        distance = 0.017 * skeleton_height(scene, clip, meshes=meshes, skins=skins)
+    tracks = list(clip.tracks)
+    free = [k for k, t in enumerate(tracks) if t.path in _NODE_PATHS and t.node >= 0
+            and t.interpolation != "STEP" and t.times.size > 2]
+    for k, t in enumerate(tracks):
+        if t.interpolation == "STEP":
+            tracks[k] = _exact_step(t)
+    if not free:
+        return Clip(clip.name, tracks, clip.rest)
+    ref = _Reference(clip, scene, distance, meshes, skins, max_vertices, fit)
+    members: dict[tuple, list] = {}
+    for k in free:
+        members.setdefault((tracks[k].path, tracks[k].values.shape[-1]), []).append(k)
+    groups = [(_Group(ref, [tracks[k] for k in ks], key[0], fit), np.array(ks)) for key, ks in members.items()]
+    for group, ks in groups:  # stage 2: every track within the tolerance on its own
+        group.refine(np.full(ks.size, tolerance), np.arange(ks.size))
+    blame = _Blame(scene, ref, groups, len(tracks))
+    limit = safety * tolerance
+    for round_ in range(max_rounds):  # stage 3: the whole clip, true errors
+        for group, ks in groups:
+            for k, t in zip(ks, group.reduced()):
+                tracks[k] = t
+        result = Clip(clip.name, tracks, clip.rest)
+        point_err, vertex_err = ref.errors(result)
+        worst = max([point_err.max()] + [v.max() for v in vertex_err])
+        p99 = np.quantile(np.concatenate([point_err.ravel()] + [v.ravel() for v in vertex_err]), 0.99)
+        if progress is not None:
+            progress(round_ + 1, max_rounds)
+        if worst <= limit and p99 <= tail * limit:
+            break
+        if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
+            break  # nothing left to split (the error lies between candidate key times)
+    if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
+        over = blame.violations(point_err, vertex_err, limit)[1]
+        chain = set(blame.anc[np.isin(blame.desc, over)].tolist())
+        for k in free:
+            if tracks[k].node in chain:
+                tracks[k] = clip.tracks[k]
+        result = Clip(clip.name, tracks, clip.rest)
+    return result
+
+
+class _Blame:
+    """Stage 3's step: at every (time, node) over the limit, a key for the track most to blame.
+
+    The culprit is the track, on the chain from the node up to its root, whose one-track
+    error bound at that time is largest; a skinned vertex over the limit blames the chains of
+    the joints it is weighted to.  One new key per track segment and round (the worst one).
+    """
+
+    def __init__(self, scene, ref: _Reference, groups: list, n_tracks: int):
+        self.ref, self.groups = ref, groups
+        anc, desc = _ancestor_pairs(scene)
+        order = np.argsort(desc, kind="stable")
+        self.anc, self.desc = anc[order], desc[order]
+        self.first_pair = np.searchsorted(self.desc, np.arange(scene.n_nodes))
+        self.n_pairs = np.bincount(self.desc, minlength=scene.n_nodes)
+        # per node, the free tracks that move it (column = path), -1 for none
+        slots = {"translation": 0, "rotation": 1, "scale": 2, "weights": 3}
+        self.node_tracks = np.full((scene.n_nodes, 4), -1)
+        self.where = []  # free track -> (group, track in group)
+        for g, (group, ks) in enumerate(groups):
+            for j, t in enumerate(group.tracks):
+                self.node_tracks[t.node, slots[t.path]] = len(self.where)
+                self.where.append((g, j))
+
+    def _table(self) -> np.ndarray:
+        """One-track error bound of every free track at every grid time, ``(T, n_free + 1)``.
+
+        ``-inf`` where the track cannot take another key (and in the last column, for "none").
+        """
+        table = np.full((self.ref.grid.size, len(self.where) + 1), -np.inf)
+        base = 0
+        for group, _ in self.groups:
+            table[group.rows, base + group.track_of] = np.where(group.splittable, group.err, -np.inf)
+            base += len(group.tracks)
+        return table
+
+    def violations(self, point_err: np.ndarray, vertex_err: list, limit: float):
+        """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints."""
+        t_idx, nodes = np.nonzero((point_err > limit).any(axis=2))
+        err = point_err.max(axis=2)[t_idx, nodes]
+        t_list, n_list, e_list = [t_idx], [nodes], [err]
+        for verr, (_, skin, pos, joints, weights) in zip(vertex_err, self.ref.skinned):
+            vt, vv = np.nonzero(verr > limit)
+            j, w = joints[vv], weights[vv]
+            use = w > 0
+            t_list.append(np.repeat(vt, use.sum(axis=1)))
+            n_list.append(skin.joints[j[use]])
+            e_list.append(np.repeat(verr[vt, vv], use.sum(axis=1)))
+        return np.concatenate(t_list), np.concatenate(n_list), np.concatenate(e_list)
+
+    def split(self, point_err: np.ndarray, vertex_err: list, limit: float) -> bool:
+        """Add a key, for each violation of ``limit``, to the track most to blame; False if none could be."""
+        t_idx, nodes, err = self.violations(point_err, vertex_err, limit)
+        if t_idx.size == 0:
+            return False
+        # every (violation, ancestor-or-self) pair, then the tracks of that ancestor
+        count = self.n_pairs[nodes]
+        rep = np.repeat(np.arange(t_idx.size), count)
+        pair = np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count) + self.first_pair[nodes][rep]
+        cand = self.node_tracks[self.anc[pair]]  # (P, 4)
+        table = self._table()
+        bound = table[t_idx[rep][:, None], np.where(cand >= 0, cand, table.shape[1] - 1)]
+        best = np.full(t_idx.size, -np.inf)
+        np.maximum.at(best, rep, bound.max(axis=1))
+        row, col = np.nonzero((bound >= best[rep][:, None]) & np.isfinite(bound) & (cand >= 0))
+        if row.size == 0:
+            return False
+        _, first = np.unique(rep[row], return_index=True)
+        culprit, viol = cand[row[first], col[first]], rep[row[first]]
+        added = False
+        for g, (group, _) in enumerate(self.groups):
+            mine = np.flatnonzero(np.array([self.where[c][0] == g for c in culprit]))
+            if mine.size == 0:
+                continue
+            local = np.array([self.where[c][1] for c in culprit[mine]])
+            rows = t_idx[viol[mine]]
+            at = group.first[local] + rows - group.rows[group.first[local]]
+            inside = (at >= group.first[local]) & (at <= group.last[local])
+            at, sev = at[inside], err[viol[mine]][inside]
+            if at.size == 0:
+                continue
+            start, end = group.segment_of(at)
+            order = np.lexsort((-sev, start))  # the worst violation of each segment
+            keep = order[np.r_[True, start[order][1:] != start[order][:-1]]]
+            if group.split(at[keep]).size:
+                added = True
+                group.evaluate(np.flatnonzero(np.isin(group.track_of, np.unique(local))))
+        return added
+
+
+def measure(original: Clip, reduced: Clip, scene, *, distance: float, meshes=None, skins=None,
+            oversample: int = 8) -> dict:
+    """World-space error of ``reduced`` against ``original`` on a dense grid of their own sampling.
+
+    Both clips are sampled with ``Clip.sample_many`` at ``oversample`` times per interval of
+    the union of their key times; their world matrices, virtual points (:func:`virtual_points`)
+    and skinned vertices (every vertex) are compared.
+
+    Returns
+    -------
+    dict
+        ``points_max``, ``points_p99``, ``vertices_max``, ``vertices_p99`` (world units; the
+        vertex entries are 0.0 without skinned meshes) and ``samples`` (times).
+    """
+    keys = np.unique(np.concatenate([t.times for c in (original, reduced) for t in c.tracks
+                                     if t.path in _NODE_PATHS] or [np.array([original.start])]))
+    if keys.size > 1:
+        u = np.arange(oversample) / oversample
+        times = np.concatenate([(keys[:-1, None] + u * np.diff(keys)[:, None]).ravel(), keys[-1:]])
+    else:
+        times = keys
+    pts = virtual_points(scene, distance)
+    skinned = _skinned(scene, meshes, skins)
+    out = {"samples": int(times.size)}
+    worlds = []
+    for clip in (original, reduced):
+        worlds.append(scene.world_matrices(clip.sample_many(times)))
+    p = [w @ np.swapaxes(pts, -1, -2)[None] for w in worlds]
+    e = np.linalg.norm((p[0] - p[1])[..., :3, :], axis=-2)
+    out["points_max"], out["points_p99"] = float(e.max()), float(np.quantile(e, 0.99))
+    if skinned:
+        ev = np.concatenate([_vertex_error(_joint_affine(worlds[1], skin) - _joint_affine(worlds[0], skin), pos,
+                                           joints, weights).ravel() for _, skin, pos, joints, weights in skinned])
+        out["vertices_max"], out["vertices_p99"] = float(ev.max()), float(np.quantile(ev, 0.99))
+    else:
+        out["vertices_max"] = out["vertices_p99"] = 0.0
+    return out

@@ -1,0 +1,130 @@
+"""anim.reduce: the world-space bound holds when measured independently, in the written file too."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.anim import edit
+from animkit.anim.clip import Clip
+from animkit.anim.reduce import _vertex_error, measure, reduce, skeleton_height, virtual_points
+from animkit.anim.skinning import joint_matrices, skin_vertices
+from animkit.errors import AnimationError, AnimkitWarning
+from animkit.io.writer import write
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def load(path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AnimkitWarning)
+        return animkit.load(path)
+
+
+@pytest.fixture(scope="module")
+def man():
+    return load(DATA / "CesiumMan/glTF/CesiumMan.gltf")
+
+
+@pytest.fixture(scope="module")
+def interp():
+    return load(DATA / "InterpolationTest/glTF/InterpolationTest.gltf")
+
+
+def keys(clip):
+    return sum(t.times.size for t in clip.tracks)
+
+
+def dense_errors(asset, original, reduced, distance, n=481):
+    """Errors on a uniform grid of ``n`` times, skinned with animkit.anim.skinning (not the reducer's)."""
+    t = np.linspace(original.start, original.end, n)
+    w0, w1 = (asset.scene.world_matrices(c.sample_many(t)) for c in (original, reduced))
+    pts = virtual_points(asset.scene, distance)
+    p0, p1 = (w @ np.swapaxes(pts, -1, -2)[None] for w in (w0, w1))
+    point = np.linalg.norm((p0 - p1)[..., :3, :], axis=-2).ravel()
+    vert = []
+    for node in np.flatnonzero(asset.scene.skin >= 0):
+        skin = asset.skins[asset.scene.skin[node]]
+        for prim in asset.meshes[asset.scene.mesh[node]].primitives:
+            v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
+                      for w in (w0[::4], w1[::4]))
+            vert.append(np.linalg.norm(v0 - v1, axis=-1).ravel())
+    return point, np.concatenate(vert) if vert else np.zeros(1)
+
+
+@pytest.mark.parametrize("fit", ["linear", "cubic"])
+def test_bound_holds_on_a_baked_character(man, tmp_path, fit):
+    baked = edit.resample(man.clips[0], 30)
+    h = skeleton_height(man.scene, baked, meshes=man.meshes, skins=man.skins)
+    tol, d = 1e-4 * h, 0.017 * h
+    small = reduce(baked, man.scene, tol, distance=d, fit=fit, meshes=man.meshes, skins=man.skins)
+    assert keys(small) < 0.5 * keys(baked)
+    assert small.start == baked.start and small.end == baked.end
+    # written, re-loaded (float32 keys) and re-sampled densely by the clip sampler
+    write(man, tmp_path / "small.glb", clips=[small])
+    again = load(tmp_path / "small.glb")
+    points, verts = dense_errors(again, baked, again.clips[0], d)
+    assert points.max() <= tol and np.quantile(points, 0.99) <= tol / 2
+    assert verts.max() <= tol and np.quantile(verts, 0.99) <= tol / 2
+    m = measure(baked, again.clips[0], again.scene, distance=d, meshes=again.meshes, skins=again.skins)
+    assert m["vertices_max"] == pytest.approx(max(m["vertices_max"], verts.max()), rel=0.5)
+    for track in small.tracks:
+        assert track.interpolation == ("CUBICSPLINE" if fit == "cubic" and track.times.size > 2 else
+                                       track.interpolation)
+        if track.path == "rotation":  # one hemisphere: consecutive keys never flip
+            v = track.values[:, 1] if track.values.ndim == 3 else track.values
+            assert np.all(np.einsum("ij,ij->i", v[:-1], v[1:]) >= 0)
+
+
+def test_cubic_needs_fewer_keys():
+    fox = load(DATA / "Fox/glTF/Fox.gltf")
+    baked = edit.resample(fox.clips[0], 30)  # "Survey": slow, smooth motion
+    h = skeleton_height(fox.scene, baked, meshes=fox.meshes, skins=fox.skins)
+    args = dict(distance=0.017 * h, meshes=fox.meshes, skins=fox.skins)
+    linear = reduce(baked, fox.scene, 1e-4 * h, **args)
+    cubic = reduce(baked, fox.scene, 1e-4 * h, fit="cubic", **args)
+    assert keys(cubic) <= 0.6 * keys(linear)
+    m = measure(baked, cubic, fox.scene, **args)
+    assert max(m["points_max"], m["vertices_max"]) <= 1e-4 * h
+
+
+def test_step_exact_and_others(interp):
+    for clip in interp.clips:
+        h = skeleton_height(interp.scene, clip, meshes=interp.meshes)
+        baked = edit.resample(clip, 30)
+        small = reduce(baked, interp.scene, 1e-4 * h, meshes=interp.meshes)
+        for a, b in zip(clip.tracks, small.tracks):
+            assert (a.start, a.end) == (b.start, b.end)
+            if a.interpolation == "STEP":
+                assert b.interpolation == "STEP" and np.array_equal(a.times, b.times)
+        t = np.linspace(clip.start, clip.end, 400)
+        m = measure(baked, small, interp.scene, distance=0.017 * h)
+        assert m["points_max"] <= 1e-4 * h
+        assert np.isfinite(small.sample_many(t).rotation).all()
+
+
+def test_vertex_error_is_linear_blend_skinning(man):
+    """The reducer's blended joint-matrix differences equal skinning with them (skin_vertices)."""
+    rng = np.random.default_rng(3)
+    prim = man.meshes[0].primitives[0]
+    skin = man.skins[0]
+    delta = rng.normal(size=(3, skin.joints.size, 3, 4))
+    mats = np.zeros((3, skin.joints.size, 4, 4))
+    mats[..., :3, :] = delta
+    mats[..., 3, 3] = 1.0
+    expected = np.linalg.norm(skin_vertices(prim.positions, None, prim.joints, prim.weights, mats)[0], axis=-1)
+    np.testing.assert_allclose(_vertex_error(delta, prim.positions, prim.joints, prim.weights), expected, rtol=1e-9)
+
+
+def test_bad_arguments(man):
+    clip = man.clips[0]
+    with pytest.raises(AnimationError):
+        reduce(clip, man.scene, 0.0)
+    with pytest.raises(AnimationError):
+        reduce(clip, man.scene, 1e-4, fit="bezier")
+    empty = Clip("e", [], clip.rest)
+    assert reduce(empty, man.scene, 1e-4).tracks == []
