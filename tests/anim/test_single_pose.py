@@ -171,3 +171,36 @@ def test_bad_method_and_nan_batches_raise_animation_error():
     with pytest.raises(AnimkitError, match="NaN"):
         clip.sample_many([0.0, np.nan])
     assert issubclass(AnimationError, ValueError)  # what these raised before
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_clips_of_every_kind(seed):
+    """Seeded random clips: every path and interpolation, one- and two-key tracks, shared and
+    separate key times, channels driven twice; single poses equal the batched ones."""
+    rng = np.random.default_rng(seed)
+    n_nodes = 6
+    rest = Pose(rng.normal(size=(n_nodes, 3)), _unit(rng.normal(size=(n_nodes, 4))), rng.uniform(0.5, 2, (n_nodes, 3)),
+                {2: rng.uniform(size=3), 4: rng.uniform(size=2)})
+    shared = np.sort(rng.uniform(0.0, 3.0, 7))
+    tracks = []
+    for _ in range(14):
+        path = str(rng.choice(["translation", "rotation", "scale", "weights"]))
+        interpolation = str(rng.choice(["STEP", "LINEAR", "CUBICSPLINE"]))
+        node = int(rng.choice([2, 4])) if path == "weights" else int(rng.integers(n_nodes))
+        times = shared if rng.random() < 0.5 else np.sort(rng.uniform(-0.5, 3.5, int(rng.choice([1, 2, 5]))))
+        width = {"translation": 3, "rotation": 4, "scale": 3, "weights": rest.weights.get(node, np.zeros(0)).size}[path]
+        shape = (times.size, 3, width) if interpolation == "CUBICSPLINE" else (times.size, width)
+        values = rng.normal(size=shape)
+        if path == "rotation" and interpolation != "CUBICSPLINE":
+            values = _unit(values)
+        tracks.append(Track(node, path, times, values, interpolation))
+    clip = Clip("random", tracks, rest)
+    assert clip.tables is not None and clip.tables.channels.shape[0] == len(tracks)
+    times = np.concatenate([rng.uniform(-1.0, 4.0, 12), shared[:4], [clip.start, clip.end]])
+    many = clip.sample_many(times)
+    for i, t in enumerate(times):
+        assert_same_pose(clip.sample(t), many, i, f"seed {seed} t={t!r}")
+
+
+def _unit(q):
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
