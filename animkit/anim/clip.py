@@ -10,7 +10,7 @@ from ..errors import AnimationError
 from .pose import Pose
 from .properties import PropertyTable, write_property
 from .rotation import check_method
-from .sampler import Sampler, build_samplers, locate
+from .sampler import Sampler, build_samplers, locate, seconds, seconds_array
 from .track import Track
 
 __all__ = ["Clip", "clips_of", "sample_clips"]
@@ -204,30 +204,6 @@ class Clip:
 
 
 _NODE_PATHS = ("translation", "rotation", "scale", "weights")
-
-
-def seconds(t) -> float:
-    """``t`` as float seconds; :class:`~animkit.errors.AnimationError` for NaN or a non-number."""
-    try:
-        value = float(t)
-    except (TypeError, ValueError):
-        raise AnimationError(f"time must be a number of seconds, got {t!r}") from None
-    if value != value:
-        raise AnimationError("time is NaN; expected a number of seconds")
-    return value
-
-
-def seconds_array(times) -> np.ndarray:
-    """``times`` as a float64 array of seconds; :class:`~animkit.errors.AnimationError` for NaN
-    or non-numbers."""
-    try:
-        times = np.asarray(times, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise AnimationError(f"times must be numbers of seconds, got {times!r}") from None
-    if np.isnan(times).any():
-        raise AnimationError(f"times contain NaN at index {np.flatnonzero(np.isnan(times))[0]}; "
-                             "expected numbers of seconds")
-    return times
 
 
 def clips_of(animations: Iterable[tuple[str, Sequence[Track]]], rest: Pose) -> list:

@@ -28,11 +28,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spatial import quat
 from ..errors import AnimationError
-from .clip import Clip, seconds
+from ..spatial import quat
+from .clip import Clip
 from .pose import Pose
 from .rotation import check_method
+from .sampler import seconds
 
 __all__ = ["LOOP_MODES", "wrap_time", "Action", "Player", "Crowd"]
 

@@ -27,7 +27,7 @@ from ..errors import AnimationError
 from .rotation import check_method, make_kernel
 from .track import Track
 
-__all__ = ["Sampler", "build_samplers", "locate"]
+__all__ = ["Sampler", "build_samplers", "locate", "seconds", "seconds_array"]
 
 
 def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +59,30 @@ def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
     t0 = times.take(seg)
     # Division rather than a precomputed reciprocal so that u is exactly 1 on the last key.
     return seg, (tc - t0) / (times.take(seg + 1) - t0)
+
+
+def seconds(t) -> float:
+    """``t`` as float seconds; :class:`~animkit.errors.AnimationError` for NaN or a non-number."""
+    try:
+        value = float(t)
+    except (TypeError, ValueError):
+        raise AnimationError(f"time must be a number of seconds, got {t!r}") from None
+    if value != value:
+        raise AnimationError("time is NaN; expected a number of seconds")
+    return value
+
+
+def seconds_array(times) -> np.ndarray:
+    """``times`` as a float64 array of seconds; :class:`~animkit.errors.AnimationError` for NaN
+    or non-numbers."""
+    try:
+        times = np.asarray(times, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise AnimationError(f"times must be numbers of seconds, got {times!r}") from None
+    if np.isnan(times).any():
+        raise AnimationError(f"times contain NaN at index {np.flatnonzero(np.isnan(times))[0]}; "
+                             "expected numbers of seconds")
+    return times
 
 
 class Sampler:
@@ -153,7 +177,7 @@ class Sampler:
             the number of morph targets (weights).
         """
         check_method(method)
-        t = np.asarray(t, dtype=np.float64)
+        t = seconds_array(t)
         seg, u = locate(self.times, t)
         return self.evaluate(t, seg, u, method, euler_seq=euler_seq)
 

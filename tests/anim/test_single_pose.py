@@ -170,6 +170,8 @@ def test_bad_method_and_nan_batches_raise_animation_error():
         clip.sample(0.5, method="bogus")
     with pytest.raises(AnimkitError, match="NaN"):
         clip.sample_many([0.0, np.nan])
+    with pytest.raises(AnimkitError, match="NaN"):
+        clip.samplers[0].sample(np.array([0.5, np.nan]))
     assert issubclass(AnimationError, ValueError)  # what these raised before
 
 
