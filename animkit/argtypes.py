@@ -12,10 +12,24 @@ import re
 
 from PIL import ImageColor
 
-__all__ = ["MAX_PIXELS", "size", "color", "camera", "outside_clip"]
+__all__ = ["MAX_PIXELS", "LIGHTING_MODES", "AA_SAMPLES", "size", "color", "camera", "outside_clip", "add_look_arguments"]
 
 #: Most pixels of one frame (8192x8192).
 MAX_PIXELS = 1 << 26
+#: ``--lighting`` and ``--aa`` choices (render_frame's; spelled out here so that building the
+#: parser does not import the renderer; tests/render/test_frame.py checks they agree).
+LIGHTING_MODES = ("studio", "key", "file", "unlit")
+AA_SAMPLES = (1, 4, 16)
+
+
+def add_look_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--lighting`` and ``--aa`` of ``render``, ``play`` and ``demo``."""
+    parser.add_argument("--lighting", choices=LIGHTING_MODES, default=None,
+                        help="studio (image-based, tone mapped), key (three.js-comparable key light), file "
+                             "(the file's KHR_lights_punctual lights) or unlit (default: file when the "
+                             "scene has lights, else studio)")
+    parser.add_argument("--aa", type=int, choices=AA_SAMPLES, default=4,
+                        help="anti-aliasing samples per pixel (default 4; 1 = exact OpenGL pixel centres)")
 
 
 def size(text: str) -> tuple[int, int]:

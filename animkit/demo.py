@@ -60,6 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=float, default=15.0, help="frames per second (default 15)")
     parser.add_argument("--format", choices=("gif", "apng", "webp"), default="gif",
                         help="animated image format (default gif)")
+    argtypes.add_look_arguments(parser)
     parser.add_argument("--workers", type=int, default=None, help="render processes (default: all cores)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -71,7 +72,7 @@ def run(args) -> int:
     rows = []
     started = time.perf_counter()
     for info in list_clips():
-        job = FrameJob(str(info.path), size=size)
+        job = FrameJob(str(info.path), size=size, lighting=args.lighting, aa=args.aa)
         start, end = job.time_range()
         target = out / f"{info.name}.{args.format}"
         result = export(job, target, times=frame_times(start, end, args.fps), format=args.format,

@@ -320,9 +320,9 @@ def test_run_terminal_prints_ten_frames(capsys):
     statuses = [re.search(r"t +([\d.]+)/4\.00 s +slerp +repeat", f) for f in frames]
     times = [float(m.group(1)) for m in statuses]
     assert times[0] == 0.0 and all(0.0 <= t <= 4.0 for t in times)
-    # The first frame is the clip start, exactly as render_frame draws it.
+    # The first frame is the clip start, exactly as render_frame draws it (play's default aa=4).
     asset = animkit.load(clip_path("robot_arm"))
-    want = np.asarray(animkit.render_frame(asset, asset.clips[0].start, size=(24, 16)).convert("RGB"))
+    want = np.asarray(animkit.render_frame(asset, asset.clips[0].start, size=(24, 16), aa=4).convert("RGB"))
     np.testing.assert_array_equal(decode_frame(frames[0]), want)
 
 

@@ -42,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera", type=argtypes.camera, default=None,
                         help="glTF camera index or 'auto' (default: the file's camera, else auto)")
     parser.add_argument("--background", type=argtypes.color, default=None, help="background colour")
+    argtypes.add_look_arguments(parser)
     parser.add_argument("--format", choices=FORMATS, default=None,
                         help="png (a folder of frames), gif, apng, webp or mp4 (default: from -o, else png)")
     parser.add_argument("--workers", type=int, default=None, help="render processes (default: all cores)")
@@ -81,7 +82,7 @@ def run(args) -> int:
 
     def job(animation):
         return FrameJob(source, animation=animation, size=args.size, method=args.method,
-                        camera=args.camera, background=args.background)
+                        camera=args.camera, background=args.background, lighting=args.lighting, aa=args.aa)
 
     if args.animation == "all":
         from ..asset import load

@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from urllib.parse import unquote
 
-from ..argtypes import MAX_PIXELS
+from ..argtypes import AA_SAMPLES, LIGHTING_MODES, MAX_PIXELS
 from ..conventions import ROTATION_METHODS
 from ..errors import AnimkitError, ExportError
 
@@ -78,6 +78,10 @@ class FrameJob:
         Passed to ``render_frame(camera=...)`` unchanged (``None``: its default camera).
     background : tuple of float, optional
         RGBA in [0, 1], passed to ``render_frame(background=...)`` when given.
+    lighting : str, optional
+        ``render_frame(lighting=...)`` (None: the file's lights when it has them, else studio).
+    aa : int
+        ``render_frame(aa=...)``: samples per pixel, 1, 4 (default) or 16.
     """
 
     source: str
@@ -86,6 +90,8 @@ class FrameJob:
     method: str = "slerp"
     camera: object = None
     background: tuple[float, ...] | None = None
+    lighting: str | None = None
+    aa: int = 4
 
     def __post_init__(self):
         object.__setattr__(self, "source", os.fspath(self.source))
@@ -100,12 +106,17 @@ class FrameJob:
             raise ExportError(f"method must be one of {ROTATION_METHODS}, got {self.method!r}")
         if self.background is not None:
             object.__setattr__(self, "background", tuple(float(v) for v in self.background))
+        if self.lighting not in (None, *LIGHTING_MODES):
+            raise ExportError(f"lighting must be one of {LIGHTING_MODES} or None, got {self.lighting!r}")
+        if isinstance(self.aa, bool) or self.aa not in AA_SAMPLES:
+            raise ExportError(f"aa must be one of {AA_SAMPLES} samples per pixel, got {self.aa!r}")
 
     def render(self, t: float):
         """Render the frame at ``t`` seconds; returns a ``PIL.Image`` of ``size``."""
         from .. import render_frame
 
-        options = {"size": self.size, "camera": self.camera, "method": self.method}
+        options = {"size": self.size, "camera": self.camera, "method": self.method, "lighting": self.lighting,
+                   "aa": self.aa}
         if self.animation is not None:
             options["animation"] = self.animation
         if self.background is not None:

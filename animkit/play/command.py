@@ -11,6 +11,7 @@ from ..anim.player import LOOP_MODES
 from ..bundled import open_asset
 from ..conventions import ROTATION_METHODS
 from ..errors import AnimkitError
+from ..export.warmup import NOTICE, kernels_cold
 from .state import PlaybackState
 from .terminal import play_terminal
 from .window import open_tk, play_tk
@@ -42,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--fps", type=_positive(float), default=30.0, help="target frame rate (default 30)")
     parser.add_argument("--size", type=argtypes.size, metavar="WxH",
                         help="image size in pixels (default: 640x360 in a window, the terminal's size)")
+    argtypes.add_look_arguments(parser)
     parser.add_argument("--loop", choices=LOOP_MODES, default="repeat", help="loop mode (default repeat)")
     parser.add_argument("--mode", choices=MODES, default="auto",
                         help="tk window, terminal, or auto: a window when a display is available")
@@ -60,13 +62,16 @@ class FrameCache:
     asset : Asset
     animation : int or str or None
         Passed on to ``render_frame(animation=...)``.
+    lighting, aa
+        Passed on to ``render_frame(lighting=..., aa=...)``.
     """
 
-    def __init__(self, asset, animation):
+    def __init__(self, asset, animation, lighting=None, aa=4):
         from ..render.frame import render_frame
 
         self._render = render_frame
         self.asset, self.animation = asset, animation
+        self.lighting, self.aa = lighting, aa
         self._key, self._image = None, None
 
     def __call__(self, state: PlaybackState, size):
@@ -74,7 +79,8 @@ class FrameCache:
         key = (state.clip_time, state.method, tuple(size))
         if key != self._key:
             self._image = self._render(self.asset, state.clip_time, size=size, method=state.method,
-                                       animation=self.animation).convert("RGB")
+                                       animation=self.animation, lighting=self.lighting,
+                                       aa=self.aa).convert("RGB")
             self._key = key
         return self._image
 
@@ -91,13 +97,15 @@ def run(args) -> int:
     path, asset = open_asset(args.file)
     animation = args.animation
     clip = asset.clip(animation)
+    if kernels_cold():  # the first frame waits for numba: say so rather than sit silent
+        print(NOTICE, file=sys.stderr, flush=True)
     state = PlaybackState(0.0 if clip is None else clip.duration, start=0.0 if clip is None else clip.start,
                           fps=args.fps, method=args.method, loop=args.loop)
     root = None if args.mode == "terminal" else open_tk()
     if args.mode == "tk" and root is None:
         raise AnimkitError("--mode tk needs a display: DISPLAY is unset, tkinter is missing or Tk "
                            "could not open a window; use --mode terminal")
-    render = FrameCache(asset, animation)
+    render = FrameCache(asset, animation, getattr(args, "lighting", None), getattr(args, "aa", 4))
     try:
         if root is not None:
             play_tk(root, render, state, args.size, args.frames, title=Path(path).name)

@@ -60,7 +60,7 @@ def test_render_loads_once_and_passes_the_settings(calls):
     assert [im.size for im in images] == [(16, 12)] * 3
     asset, t, size, camera, method, kw = calls["render"][1]
     assert t == 0.5 and size == (16, 12) and camera is None and method == "nlerp"
-    assert kw == {"animation": 0, "background": (1.0, 0.0, 0.0, 1.0)}
+    assert kw == {"animation": 0, "background": (1.0, 0.0, 0.0, 1.0), "lighting": None, "aa": 4}
     assert len(asset.clips) == 1
 
 
@@ -118,5 +118,6 @@ def test_export_with_a_frame_job_records_its_settings(calls, tmp_path):
     export(job, tmp_path / "out", times=times, fps=30, workers=1, progress=False)
     manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
     assert manifest["source"]["sha256"] == hashlib.sha256(ARM.read_bytes()).hexdigest()
-    assert manifest["source"]["settings"] == {"animation": "wave", "size": [16, 12], "method": "slerp", "camera": None, "background": None}
+    assert manifest["source"]["settings"] == {"animation": "wave", "size": [16, 12], "method": "slerp", "camera": None, "background": None,
+                                                 "lighting": None, "aa": 4}
     assert len(manifest["frames"]) == len(times) == 7

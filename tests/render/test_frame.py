@@ -372,3 +372,12 @@ def test_far_away_scene_gives_a_render_error_or_a_sane_camera(tmp_path):
     doc["scenes"][0]["nodes"].append(1)
     path.write_text(json.dumps(doc))
     assert animkit.render_frame(animkit.load(path), 0.0, size=(16, 12)).size == (16, 12)
+
+
+def test_cli_choices_are_render_frames():
+    from animkit import argtypes
+    from animkit.render.frame import AA_SAMPLES
+    from animkit.render.lighting import LIGHTING_MODES
+
+    assert set(argtypes.LIGHTING_MODES) == set(LIGHTING_MODES)
+    assert tuple(argtypes.AA_SAMPLES) == tuple(AA_SAMPLES)
