@@ -1,0 +1,61 @@
+"""render_frame against three.js r187 (threeview) on real glTF samples, ``key`` and ``unlit``.
+
+Each case is rendered by threeview once per lighting mode (all its times in one call, two calls
+at a time) and by animkit with the camera matrices threeview reports, at aa=1 (three without
+MSAA samples pixel centres too).  The figures are issue 10's: SSIM mean and minimum, the
+foreground mean absolute difference per channel in every frame, and the share of foreground
+pixels within 4 levels over all frames.
+"""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import animkit
+
+from threeview import CASES, SIZE, available, figures, frame_camera, render_three
+
+pytest.importorskip("skimage")
+
+#: lighting: (mean SSIM, min SSIM, max foreground MAE per frame, share of pixels within 4 levels)
+LIMITS = {"key": (0.975, 0.96, 3.0, 0.90), "unlit": (0.99, 0.98, 2.0, 0.95)}
+
+
+@pytest.fixture(scope="module")
+def three_frames(tmp_path_factory):
+    why = available()
+    if why:
+        pytest.skip(f"threeview unavailable: {why}")
+    missing = [c.label for c in CASES if not c.path.exists()]
+    if missing:
+        pytest.skip(f"../shared samples missing: {missing}")
+    root = tmp_path_factory.mktemp("threeview")
+    jobs = [(c, lighting) for c in CASES for lighting in LIMITS]
+    with ThreadPoolExecutor(2) as pool:
+        results = pool.map(lambda job: render_three(job[0], job[1], root / job[0].label / job[1]), jobs)
+        return {(c.label, lighting): r for (c, lighting), r in zip(jobs, results)}
+
+
+@pytest.mark.parametrize("lighting", sorted(LIMITS))
+def test_frames_match_three_js(three_frames, lighting):
+    mean_ssim, min_ssim, max_mae, share = LIMITS[lighting]
+    rows, ssims, n_fg, n_within = [], [], 0, 0
+    for case in CASES:
+        asset = animkit.load(case.path)
+        images, info = three_frames[(case.label, lighting)]
+        for ref, frame in zip(images, info["frames"]):
+            img = animkit.render_frame(asset, frame["time"], size=SIZE, camera=frame_camera(frame),
+                                       lighting=lighting, aa=1, background=(0, 0, 0), animation=case.animation)
+            s, mae, n, within = figures(ref, np.asarray(img.convert("RGB")))
+            rows.append((case.label, frame["time"], s, mae, within / max(n, 1)))
+            ssims.append(s)
+            n_fg += n
+            n_within += within
+    table = "\n".join(f"{label:28s} t={t:5.2f} ssim={s:.4f} mae={m:5.2f} within4={w:.3f}"
+                      for label, t, s, m, w in rows)
+    print(f"\n{lighting}: mean SSIM {np.mean(ssims):.4f}, within 4 levels {n_within / n_fg:.4f}\n{table}")
+    assert np.mean(ssims) >= mean_ssim, table
+    assert min(ssims) >= min_ssim, table
+    assert max(r[3] for r in rows) <= max_mae, table
+    assert n_within / n_fg >= share, table
