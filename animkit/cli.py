@@ -85,6 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
         command = sub.add_parser(name, help=text)
         module.add_arguments(command)
         command.set_defaults(func=module.run)
+    from . import optimize as optimize_command
+
+    optimize = sub.add_parser("optimize", help="error-bounded keyframe reduction (world space) of the animations")
+    optimize_command.add_arguments(optimize)
+    optimize.set_defaults(func=optimize_command.run)
     for name, command in sub.choices.items():
         if name != "clips":  # every command that loads a file
             command.add_argument("--strict", action="store_true",

@@ -220,9 +220,11 @@ def _stretch(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class _Reference:
     """The original clip on the check grid, and the per-node factors of the one-track error bounds."""
 
-    def __init__(self, clip: Clip, scene, distance: float, meshes, skins, max_vertices: int, fit: str = "linear"):
+    def __init__(self, clip: Clip, scene, distance: float, meshes, skins, max_vertices: int, fit: str = "linear",
+                 between: int | None = None):
         self.scene = scene
-        self.stride = 4 if fit == "cubic" else 2  # grid rows per key interval (a cubic bends more in between)
+        # grid rows per key interval (a cubic bends more in between)
+        self.stride = (4 if fit == "cubic" else 2) if between is None else between + 1
         self.grid = _check_grid(clip, self.stride - 1)
         self.pose = clip.sample_many(self.grid)
         self.world = scene.world_matrices(self.pose)
@@ -575,6 +577,11 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
             break
         if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
             break  # nothing left to split (the error lies between candidate key times)
+    if fit == "cubic":  # a cubic can bend between the grid's points: look closer
+        dense = _Reference(clip, scene, distance, meshes, skins, max_vertices, fit, between=7)
+        point_err, vertex_err = dense.errors(result)
+        worst = max([point_err.max()] + [v.max() for v in vertex_err])
+        blame = _Blame(scene, dense, [], len(tracks))
     if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
         over = blame.violations(point_err, vertex_err, limit)[1]
         chain = set(blame.anc[np.isin(blame.desc, over)].tolist())
