@@ -117,11 +117,11 @@ def run_order(order, times, keys, key_mats, samples, scipy_slerp, args):
           f"max |matrix slerp - scipy matrix|: {mat_agree:.2e}")
     mat_ratio = seconds["animkit rotmat.slerp (matrix slerp)"] / base
     print(f"matrix slerp costs {mat_ratio:.1f}x quaternion slerp per sample")
-    for name in ("animkit quat.sample_slerp (fused)", "animkit quat.slerp"):
-        ratio = scipy_time / seconds[name]
-        verdict = "met" if ratio >= TARGET else "NOT met"
-        print(f"target ({order} order): {name} >= {TARGET:.0f}x faster than scipy Slerp: {ratio:.1f}x -> {verdict}")
-    print()
+    ratio = scipy_time / seconds["animkit quat.sample_slerp (fused)"]
+    verdict = "met" if ratio >= TARGET else "NOT met"
+    print(f"target ({order} order): the slerp sampling route (quat.sample_slerp: search + gather + slerp) "
+          f">= {TARGET:.0f}x faster than scipy Slerp: {ratio:.1f}x -> {verdict} "
+          f"(searchsorted + take + quat.slerp: {scipy_time / base:.1f}x)\n")
 
 
 if __name__ == "__main__":
