@@ -13,11 +13,12 @@ from __future__ import annotations
 
 from .api import FORMATS, export, infer_format
 from .job import FrameJob
-from .result import ExportResult
+from .result import ExportInterrupted, ExportResult
 from .timeline import frame_count, frame_durations_ms, frame_times
 
 __all__ = [
     "FORMATS",
+    "ExportInterrupted",
     "ExportResult",
     "FrameJob",
     "export",
