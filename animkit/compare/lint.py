@@ -31,32 +31,27 @@ Findings, per rotation channel:
 with a sign flip are sign-aligned (each key's sign chosen against the previous one) and
 normalized.  Slerp, nlerp, squad and Euler all take the shortest arc, so the copy samples to
 the same poses up to quaternion sign.  CUBICSPLINE keys are reported, never changed (a sign
-change there moves the curve).  The copy is self-contained: all buffers are merged into one
-(the GLB BIN chunk for ``.glb``, a ``data:`` URI for ``.gltf``) and external images are
-embedded in buffer views; the fixed keys go to new float accessors.  It is written atomically
-(temporary file, then ``os.replace``).
+change there moves the curve).  The copy is written by :func:`animkit.io.writer.write`, which
+keeps everything else as it was; it is self-contained (all buffers merged into the GLB BIN
+chunk, or a ``data:`` URI for ``.gltf``; external images embedded) and written atomically.
 """
 
 from __future__ import annotations
 
-import base64
-import copy
 import json
 import os
-import struct
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from ..anim.properties import WARNING_CODES as POINTER_WARNINGS, channel_pointer
 from ..errors import AnimkitWarning
 from ..io.accessors import Accessors
-from ..io.container import BUFFER_MIME_TYPES, IMAGE_MIME_TYPES, Budget, read_container, read_uri
+from ..io.container import Budget, read_container
 from ..io.nodes import UNIT_TOLERANCE
 from ..spatial import quat
 from ..bundled import resolve
-from .report import write_atomic
 
 __all__ = ["Finding", "RotationChannel", "lint", "fix", "add_arguments", "run",
            "HALF_TURN_TOLERANCE_DEG", "TANGENT_TOLERANCE"]
@@ -253,99 +248,49 @@ def lint(path) -> tuple[list[RotationChannel], list[Finding]]:
     return channels, pointers + [f for ch in channels for f in _channel_findings(ch)]
 
 
-def _pad(data: bytes, align: int = 4, fill: bytes = b"\0") -> bytes:
-    return data + fill * (-len(data) % align)
-
-
-def _merged_document(container, budget, doc):
-    """Rewrite ``doc`` to one buffer holding every buffer and external image; return its bytes."""
-    blobs, base = [], []
-    size = 0
-    for i, buf in enumerate(doc.get("buffers", [])):
-        uri = buf.get("uri")
-        data = container.glb_bin if uri is None else read_uri(uri, container.base_dir, f"/buffers/{i}/uri",
-                                                             BUFFER_MIME_TYPES, budget)[0]
-        data = _pad(bytes(data[: buf["byteLength"]]))
-        base.append(size)
-        blobs.append(data)
-        size += len(data)
-    for view in doc.get("bufferViews", []):
-        view["byteOffset"] = view.get("byteOffset", 0) + base[view["buffer"]]
-        view["buffer"] = 0
-    for i, image in enumerate(doc.get("images", [])):
-        uri = image.get("uri")
-        if uri is None or uri.startswith("data:"):
-            continue
-        data, _ = read_uri(uri, container.base_dir, f"/images/{i}/uri", IMAGE_MIME_TYPES, budget)
-        image.pop("uri")
-        image["mimeType"] = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else "image/jpeg"
-        image["bufferView"] = len(doc.setdefault("bufferViews", []))
-        doc["bufferViews"].append({"buffer": 0, "byteOffset": size, "byteLength": len(data)})
-        data = _pad(data)
-        blobs.append(data)
-        size += len(data)
-    return blobs, size
-
-
 def fix(path, out) -> int:
     """Write a copy of ``path`` with sign-aligned, normalized LINEAR/STEP rotation keys.
+
+    A short client of :func:`animkit.io.writer.write`: the fixed tracks get new float
+    accessors, everything else is kept as it was.
 
     Parameters
     ----------
     path : str or PathLike
         Input ``.gltf`` or ``.glb``.
     out : str or PathLike
-        Output file; ``.glb`` writes a binary glTF, anything else a ``.gltf`` with the merged
-        buffer as a ``data:`` URI.
+        Output file; ``.glb`` writes a binary glTF, anything else a self-contained ``.gltf``
+        (its buffer as a ``data:`` URI).
 
     Returns
     -------
     int
         Number of keys whose sign was flipped.
     """
-    container, acc, budget = _read(path)
-    channels = rotation_channels(container, acc)
-    doc = copy.deepcopy(container.document)
-    blobs, size = _merged_document(container, budget, doc)
-    flipped = 0
-    done: dict[tuple[int, int], int] = {}
-    for ch in channels:
-        if ch.interpolation == "CUBICSPLINE":
-            continue
-        fixed = quat.continuous(ch.values / np.linalg.norm(ch.values, axis=-1, keepdims=True))
-        n_flip = int(np.sum(np.einsum("ij,ij->i", fixed, ch.values) < 0))
-        if n_flip == 0 and np.all(np.abs(np.linalg.norm(ch.values, axis=-1) - 1.0) <= UNIT_TOLERANCE):
-            continue
-        a, s = (int(p) for p in ch.sampler_pointer.split("/")[2::2])
-        if (a, s) in done:
-            continue
-        data = fixed.astype("<f4").tobytes()
-        views = doc.setdefault("bufferViews", [])
-        accessors = doc.setdefault("accessors", [])
-        views.append({"buffer": 0, "byteOffset": size, "byteLength": len(data)})
-        accessors.append({"bufferView": len(views) - 1, "componentType": 5126, "count": int(fixed.shape[0]),
-                          "type": "VEC4"})
-        blobs.append(_pad(data))
-        size += len(blobs[-1])
-        doc["animations"][a]["samplers"][s]["output"] = len(accessors) - 1
-        done[a, s] = n_flip
-        flipped += n_flip
-    binary = b"".join(blobs)
-    out = os.fspath(out)
-    if out.lower().endswith(".glb"):
-        doc["buffers"] = [{"byteLength": len(binary)}] if binary else []
-        body = _pad(json.dumps(doc, separators=(",", ":")).encode("utf-8"), 4, b" ")
-        chunks = struct.pack("<II", len(body), 0x4E4F534A) + body
-        if binary:
-            chunks += struct.pack("<II", len(binary), 0x004E4942) + binary
-        write_atomic(out, struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks)
-    else:
-        if binary:
-            doc["buffers"] = [{"byteLength": len(binary),
-                               "uri": "data:application/octet-stream;base64," + base64.b64encode(binary).decode("ascii")}]
-        else:
-            doc.pop("buffers", None)
-        write_atomic(out, json.dumps(doc, indent=1))
+    from ..anim.clip import Clip
+    from ..asset import load
+    from ..io.writer import write
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AnimkitWarning)  # lint reports them; the copy repairs them
+        asset = load(path)
+    container, acc, _ = _read(path)
+    stored = {ch.pointer: ch.values for ch in rotation_channels(container, acc) if ch.interpolation != "CUBICSPLINE"}
+    flipped, clips = 0, []
+    for clip in asset.clips:
+        tracks = []
+        for track in clip.tracks:
+            keys = stored.get(track.pointer)
+            if keys is not None and track.path == "rotation":
+                # the loader's keys are the stored ones normalized, with the stored signs
+                fixed = quat.continuous(track.values)
+                n_flip = int(np.sum(np.einsum("ij,ij->i", fixed, keys) < 0))
+                if n_flip or np.any(np.abs(np.linalg.norm(keys, axis=-1) - 1.0) > UNIT_TOLERANCE):
+                    track = replace(track, values=fixed)
+                    flipped += n_flip
+            tracks.append(track)
+        clips.append(Clip(clip.name, tracks, clip.rest))
+    write(asset, out, clips=clips, embed=True)
     return flipped
 
 

@@ -12,8 +12,9 @@ meshes, materials, names, ``extras``, unknown extensions, accessor types and nor
 sparse accessors and image bytes are written as they were.  Only the animations are rewritten,
 and only when ``clips`` is given:
 
-* a track whose key times and values are those the file stores keeps its accessors byte for
-  byte (copied into views of their own, so the old animation data can be dropped);
+* a track whose key times and values are the arrays the loader decoded (the same objects: an
+  untouched track, or one rebuilt around them) keeps its accessors byte for byte (copied into
+  views of their own, so the old animation data can be dropped);
 * an edited track gets new accessors appended after the kept data, in the format of the
   accessor it replaces (float, or the same normalized integer type for rotations and weights
   when its values fit that type's range), the key times as float32 with ``min``/``max``;
@@ -32,6 +33,7 @@ know, in which case they stay, unused but valid.  Files are written atomically
 
 from __future__ import annotations
 
+import base64
 import copy
 import json
 import os
@@ -69,7 +71,7 @@ _RANGE = {5120: (-1.0, 1.0), 5121: (0.0, 1.0), 5122: (-1.0, 1.0), 5123: (0.0, 1.
 _INT_DTYPES = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2"}
 
 
-def write(asset, path, *, clips=None) -> Path:
+def write(asset, path, *, clips=None, embed: bool = False) -> Path:
     """Write ``asset`` to ``path``: ``.glb`` (binary) or anything else as ``.gltf`` + ``.bin``.
 
     Parameters
@@ -82,6 +84,9 @@ def write(asset, path, *, clips=None) -> Path:
         The animations to write, in order, replacing the file's (``None``: the file's
         animations exactly as loaded).  Tracks keep their glTF channel via ``Track.pointer``;
         see the module docstring for what is kept and what is new.
+    embed : bool
+        For ``.gltf``: the buffer as a base64 ``data:`` URI inside the file instead of a
+        ``.bin`` beside it (one self-contained file).
 
     Returns
     -------
@@ -109,7 +114,7 @@ def write(asset, path, *, clips=None) -> Path:
         if set(doc.get("extensionsUsed", [])) <= COMPACTION_SAFE_EXTENSIONS:
             _drop_unused(doc, old_accessors, views)
     blob = _merge(doc, source, views, budget)
-    _write_file(doc, blob, path)
+    _write_file(doc, blob, path, embed)
     return path
 
 
@@ -219,8 +224,8 @@ class _AnimationWriter:
         else:
             target = channel.setdefault("target", {})
             target["node"], target["path"] = int(track.node), track.path
-        if (loaded is not None and loaded.interpolation == track.interpolation
-                and np.array_equal(loaded.times, track.times) and np.array_equal(loaded.values, track.values)):
+        if loaded is not None and loaded.interpolation == track.interpolation and (
+                loaded is track or (loaded.times is track.times and loaded.values is track.values)):
             sampler["input"], sampler["output"] = self._copy(sampler["input"]), self._copy(sampler["output"])
         else:
             sampler["input"] = self._times_accessor(np.asarray(track.times, dtype=np.float64), track.pointer)
@@ -409,7 +414,7 @@ def _merge(doc: dict, source, views: list, budget: Budget) -> bytes:
     return b"".join(parts)
 
 
-def _write_file(doc: dict, blob: bytes, path: Path) -> None:
+def _write_file(doc: dict, blob: bytes, path: Path, embed: bool) -> None:
     first = dict(doc.get("buffers", [{}])[0]) if doc.get("buffers") else {}
     first.pop("uri", None)
     if not blob:
@@ -424,7 +429,10 @@ def _write_file(doc: dict, blob: bytes, path: Path) -> None:
             chunks += _CHUNK_HEADER.pack(len(blob), _CHUNK_BIN) + blob
         atomic_write_bytes(path, _GLB_HEADER.pack(b"glTF", 2, _GLB_HEADER.size + len(chunks)) + chunks)
         return
-    if blob:
+    if blob and embed:
+        doc["buffers"] = [dict(first, byteLength=len(blob),
+                               uri="data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii"))]
+    elif blob:
         bin_path = path.with_name(path.stem + ".bin")
         if bin_path == path:
             raise ExportError(f"cannot write {path}: its buffer file would have the same name")
