@@ -9,8 +9,10 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -243,13 +245,36 @@ def test_compare_reports_hold_no_absolute_paths(tmp_path):
         assert str(ROOT) not in text and str(tmp_path) not in text and str(Path.home()) + "/" not in text
 
 
-def test_dask_at_an_unreachable_address_fails_fast_naming_it(tmp_path):
+@pytest.fixture
+def not_a_scheduler():
+    """A local TCP server that answers every connection with bytes that are no Dask message."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def answer():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            with conn:
+                conn.sendall(b"\xff" * 64)
+
+    threading.Thread(target=answer, daemon=True).start()
+    yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+
+
+@pytest.mark.parametrize("where", ["nobody listening", "not a scheduler"])
+def test_dask_at_an_unreachable_address_fails_fast_naming_it(tmp_path, where, request):
     pytest.importorskip("distributed")
+    address = "tcp://127.0.0.1:9" if where == "nobody listening" else request.getfixturevalue("not_a_scheduler")
     # distributed's own connect timeout is 30 s; the subprocess timeout fails the test long before.
-    done = animkit_cli("render", CLIP, "--fps", 1, "--size", "16x9", "--quiet", "--dask", "tcp://127.0.0.1:9",
+    done = animkit_cli("render", CLIP, "--fps", 1, "--size", "16x9", "--quiet", "--dask", address,
                        "-o", "d", cwd=tmp_path, timeout=15)
     assert done.returncode == 1
-    assert "tcp://127.0.0.1:9" in done.stderr.strip().splitlines()[-1] and "Traceback" not in done.stderr
+    assert f"cannot connect to the Dask scheduler at '{address}'" in one_line(done.stderr)
 
 
 # --- item 12: warnings that mean lost data -----------------------------------------------------------

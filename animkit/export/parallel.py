@@ -56,8 +56,8 @@ _PR_SET_PDEATHSIG = 1
 _PARENT_POLL = 0.5
 # Seconds a terminated worker gets to exit before the parent moves on.
 _STOP_WAIT = 0.5
-# Seconds to reach a Dask scheduler before giving up.
-DASK_CONNECT_TIMEOUT = 4.0
+# Seconds to reach a Dask scheduler before giving up (distributed's own default is 30).
+DASK_CONNECT_TIMEOUT = 3.0
 
 
 def check_workers(workers) -> int:
@@ -264,6 +264,9 @@ def _render_dask(source, items, kind, address):
     except (OSError, TimeoutError) as err:
         raise ExportError(f"cannot connect to the Dask scheduler at {address!r} "
                           f"(no answer within {DASK_CONNECT_TIMEOUT:g} s): {err}") from err
+    except Exception as err:  # something answered that is no scheduler (distributed fails in any way)
+        raise ExportError(f"cannot connect to the Dask scheduler at {address!r}: the peer there does not "
+                          f"speak Dask's protocol ({type(err).__name__})") from err
     try:
         slots = max(1, sum(client.nthreads().values()))
         futures = [
