@@ -12,7 +12,9 @@ process with numba's on-disk cache, warm ms/frame (median) with 1 thread
 and with all threads, peak Python-heap memory of one frame (tracemalloc, NumPy buffers
 included), pixel agreement with llvmpipe (identical coverage and colour within 1/255), and
 llvmpipe's draw+read colour+depth time with LP_NUM_THREADS=0 (one core) and default threads,
-measured in the same run, with ratios.
+measured in the same run, with ratios.  Then ``render_frame`` rows (``--no-frames`` skips them):
+CesiumMan, CesiumMilkTruck and WaterBottle from ../shared at 640x360, ``lighting="key"``, one
+thread, warm, at aa=1 and aa=4 with the aa=4/aa=1 ratio.
 """
 
 from __future__ import annotations
@@ -172,6 +174,7 @@ def main():
     ap.add_argument("--scenes", default=None, help="folder with quad/sphere/sheet .npz (made if absent)")
     ap.add_argument("--frames", type=int, default=10)
     ap.add_argument("--no-glref", action="store_true")
+    ap.add_argument("--no-frames", action="store_true", help="skip the render_frame rows")
     ap.add_argument("--only", default="quad,quad_lit,sphere,sheet")
     ap.add_argument("--child-compile", help=argparse.SUPPRESS)
     ap.add_argument("--settings", default="{}", help=argparse.SUPPRESS)
@@ -216,7 +219,40 @@ def main():
                 line += f"\n        pixel agreement with llvmpipe {100 * ag:.3f}% (coverage {100 * cov:.3f}%)"
         print(line, flush=True)
     # render_frame rows (R1): measured after the rasterizer rows, printed in the same style.
+    if not a.no_frames:
+        frame_rows(a.frames)
     return 0
+
+
+#: render_frame rows: glTF samples beside the repository (../shared), the time rendered.
+FRAME_MODELS = {"CesiumMan": ("gltf-samples/CesiumMan/glTF/CesiumMan.gltf", 0.5),
+                "CesiumMilkTruck": ("gltf-samples/CesiumMilkTruck/glTF/CesiumMilkTruck.gltf", 0.5),
+                "WaterBottle": ("gltf-samples-pbr-draco/WaterBottle/glTF/WaterBottle.gltf", 0.0)}
+
+
+def frame_rows(frames):
+    """``render_frame`` at 640x360, lighting="key", one thread, warm: aa=1 and aa=4 (its peer)."""
+    import animkit
+
+    shared = os.path.join(os.path.dirname(HERE), "..", "shared")
+    for name, (rel, t) in FRAME_MODELS.items():
+        path = os.path.join(shared, rel)
+        if not os.path.exists(path):
+            print(f"render_frame {name}: {path} missing, skipped")
+            continue
+        asset = animkit.load(path)
+        ms = {}
+        for aa in (1, 4):
+            animkit.render_frame(asset, t, size=(640, 360), lighting="key", aa=aa, threads=1)
+            ts, cs = [], []
+            for k in range(frames):
+                t0, c0 = time.perf_counter(), time.process_time()
+                animkit.render_frame(asset, t + 1e-3 * k, size=(640, 360), lighting="key", aa=aa, threads=1)
+                ts.append(time.perf_counter() - t0)
+                cs.append(time.process_time() - c0)
+            ms[aa] = 1e3 * float(np.median(ts)), 1e3 * float(np.median(cs))
+        print(f"render_frame {name:16s} 640x360 key 1 thread: aa=1 {ms[1][0]:7.2f} ms (CPU {ms[1][1]:7.2f} ms) | "
+              f"aa=4 {ms[4][0]:7.2f} ms (CPU {ms[4][1]:7.2f} ms, aa4/aa1 {ms[4][0] / ms[1][0]:4.2f}x)", flush=True)
 
 
 if __name__ == "__main__":
