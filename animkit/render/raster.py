@@ -2,20 +2,24 @@
 
 ``raster_tiles`` deals screen tiles to threads (numba ``prange``); ``_draw_tile`` draws one
 tile.  Every tile is owned by exactly one thread and draws its bin's triangles in submission
-order, so the image does not depend on the number of threads.  Per triangle and tile row, the covered span is solved exactly from the integer
-edge functions (no per-pixel edge tests), then each covered pixel goes through the rest of the
-pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the buffers are
+order, so the image does not depend on the number of threads.  Per triangle and tile row, the
+covered span is solved exactly from the integer edge functions (no per-pixel edge tests), then
+each covered pixel goes through the rest of the pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the buffers are
 stored top row first, so the one flip happens at the store (buffer row ``H - 1 - py``).
 
 Options arrive as two small arrays (``iopt`` ints, ``fopt`` floats) so that one compiled
-specialization serves every combination.  The most common textured case (perspective, z-buffer,
-unlit, no blending, nearest or bilinear, no debug buffers; see ``_hoisted``) has its own tile
-function, ``_draw_tile_hoisted``, with the mode branches hoisted out of the pixels and each row
-span run in passes (coverage + depth, divides, texel addresses, fetches + stores) so that
-independent pixels overlap.  Its arithmetic is ``_draw_tile``'s operation for operation, so
-the two produce identical images; the triangle setup and span solver are shared helpers.
-Sampling must stay inlined: an out-of-line njit call with array arguments costs an atomic
-incref/decref of each array per pixel.
+specialization serves every combination.  The common cases (perspective, z-buffer, unlit or
+per-pixel Lambert, no blending or discard, untextured or a nearest/bilinear texture, no debug
+buffers; see ``_hoisted``) have their own tile function, ``_draw_tile_hoisted``: the mode
+branches are hoisted out of the pixels and each row span runs in stages (coverage and depth,
+perspective division, base colour, texel addresses, texel fetches and filtering, light, store),
+each a loop the compiler can vectorize where it has no divisions or gathers (it vectorizes no
+gathers on x86, so loads get loops of their own).  Spans of a few pixels take one fused loop of
+the same helpers.  Its arithmetic is ``_draw_tile``'s operation for operation (a linear texture
+is decoded by arithmetic that equals the decode table, :data:`_LINEAR_DECODE_EXACT`), so the
+two produce the same images; the triangle setup and span solver are shared helpers.  Sampling
+must stay inlined: an out-of-line njit call with array arguments costs an atomic incref/decref
+of each array per pixel.
 
 numba's on-disk cache (``cache=True``) is keyed on this file only: after editing the inlined
 helpers in :mod:`animkit.render.texture` alone, delete ``animkit/render/__pycache__/*.nb?``.
@@ -126,7 +130,10 @@ def _store(c, srgb):
 
 @njit(cache=True, inline="always")
 def _persp(b1, b2, iw0, iw1, iw2):
-    """Perspective-correct barycentrics of v1, v2 from screen-space ones (1 / w interpolated)."""
+    """Perspective-correct barycentrics of v1, v2 from screen-space ones (1 / w interpolated);
+    with the same w at all three vertices (orthographic views) they are the screen-space ones."""
+    if iw0 == iw1 and iw1 == iw2:
+        return b1, b2
     r = 1.0 / (iw0 + b1 * (iw1 - iw0) + b2 * (iw2 - iw0))
     return b1 * iw1 * r, b2 * iw2 * r
 
@@ -216,6 +223,13 @@ def _span_depth(lo, hi, fy_, x0, b1x, b1y, b2x, b2y, d0, dd1, dd2, depth, row, s
 @njit(cache=True, inline="always")
 def _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1, s_q2):
     """Perspective-correct barycentrics of v1 and v2 (as :func:`_persp`)."""
+    if iw0 == iw1 and iw1 == iw2:
+        # As _persp, without the division (and so vectorized).
+        for i in range(m):
+            fx_ = s_px[i] + 0.5 - x0
+            s_q1[i] = b1x * fx_ + b1y * fy_
+            s_q2[i] = b2x * fx_ + b2y * fy_
+        return
     for i in range(m):
         fx_ = s_px[i] + 0.5 - x0
         s_q1[i], s_q2[i] = _persp(b1x * fx_ + b1y * fy_, b2x * fx_ + b2y * fy_, iw0, iw1, iw2)
@@ -383,11 +397,9 @@ def _corner_attrs(attrs, off, width, v0, v1, v2):
 def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
                        tex, levels, lut, linear_tex, iopt, fopt, color32, depth):
     """:func:`_draw_tile` for the case :func:`_hoisted` accepts: each row span runs in stages
-    (coverage and depth, perspective divides, base colour, texture, light, store), each a
-    branch-free loop over the span's visible pixels that the compiler vectorizes, with the
-    mode branches outside the loops.  The arithmetic is the general kernel's, so the two
-    agree to the last bit except where an operation order differs (the light's reciprocal
-    square root; within one 8-bit level)."""
+    (coverage and depth, perspective division, base colour, texture, light, store), each a
+    loop over the span's visible pixels with the mode branches outside it; short spans take
+    one fused loop.  The arithmetic is the general kernel's, operation for operation."""
     shading, amode, filt = iopt[I_SHADING], iopt[I_ALPHA], iopt[I_FILTER]
     wrap_s, wrap_t = iopt[I_WRAP_S], iopt[I_WRAP_T]
     oc, ou, on, has_tex = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_HAS_TEX] != 0
