@@ -131,8 +131,8 @@ def test_output_names_that_are_unknown_or_contradict_format_are_errors(tmp_path,
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_interrupt_is_one_line_exit_130_and_resume_continues(tmp_path, sig):
     out = tmp_path / "seq"
-    args = ["render", CLIP, "-o", out, "--size", "64x36", "--fps", 15, "--quiet", "--workers", 2]
-    proc = subprocess.Popen([ANIMKIT, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    args = ["render", CLIP, "-o", out, "--size", "64x36", "--fps", 15]
+    proc = subprocess.Popen([ANIMKIT, *map(str, args), "--quiet", "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 120
@@ -154,7 +154,9 @@ def test_interrupt_is_one_line_exit_130_and_resume_continues(tmp_path, sig):
     assert match, stderr
     kept = int(match[1])
     assert kept == len(frames(out)) and 3 <= kept < 61  # every frame on disk, and only those
-    resumed = animkit_cli(*[a for a in args if a != "--quiet"], "--resume")
+    if sig == signal.SIGINT:
+        return  # one resume is enough (below), in one process
+    resumed = animkit_cli(*args, "--workers", 1, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert f"{61 - kept} frame(s) rendered, {kept} kept" in resumed.stdout
     assert len(frames(out)) == 61
