@@ -85,10 +85,12 @@ def test_resume_with_other_settings_is_refused_and_force_starts_over(tmp_path):
     base = ["render", CLIP, "-o", out, "--fps", 2, *SMALL]
     assert animkit_cli(*base).returncode == 0
     before = frames(out)
-    refused = animkit_cli(*base, "--resume", "--method", "nlerp", "--size", "20x10")
+    refused = animkit_cli(*base, "--resume", "--method", "nlerp", "--size", "20x10", "--aa", 1, "--lighting", "key")
     assert refused.returncode == 1
     line = one_line(refused.stderr)
-    assert "method 'slerp' -> 'nlerp'" in line and "size [16, 9] -> [20, 10]" in line and "--force" in line
+    for change in ("method 'slerp' -> 'nlerp'", "size [16, 9] -> [20, 10]", "aa 4 -> 1", "lighting None -> 'key'"):
+        assert change in line
+    assert "--force" in line
     assert frames(out) == before  # nothing thrown away
     forced = animkit_cli(*[a for a in base if a != "--quiet"], "--resume", "--force", "--method", "nlerp")
     assert forced.returncode == 0, forced.stderr
