@@ -54,8 +54,9 @@ _PALETTE_PIXELS = 1 << 20
 
 
 # Bytes held per pixel of every frame until a file is encoded: the RGBA frames (4) plus
-# Pillow's copy of every frame, palette images for GIF (1) and RGBA images otherwise (4).
-_HELD_BYTES_PER_PIXEL = {"gif": 5, "apng": 8, "webp": 8}
+# Pillow's copy of every frame, RGBA images for APNG and WebP (4), palette images for GIF (1,
+# with 1 more for its opacity masks).
+_HELD_BYTES_PER_PIXEL = {"gif": 6, "apng": 8, "webp": 8}
 
 
 def memory_limit() -> int:
