@@ -2,17 +2,18 @@
 
 The frames are rendered (in parallel if asked), put back in index order, encoded in memory
 with Pillow and written with one atomic replace, so the final name never holds a partial file.
-Pillow's GIF, APNG and WebP writers hold every frame until the file is written, so the memory
-that needs (:func:`check_memory`) is checked before anything is rendered and an export that
-would not fit in half the RAM is refused with the size it needs.  MP4 is streamed: frames go to
-ffmpeg (from the ``imageio-ffmpeg`` package, the ``video`` extra) in index order as they are
-rendered, into a temporary file beside the target that is renamed when ffmpeg has finished.
+Pillow's GIF and WebP writers hold every frame until the file is written, so the memory that
+needs (:func:`check_memory`) is checked before anything is rendered and an export that would
+not fit in half the RAM is refused with the size it needs.  APNG and MP4 are streamed: frames
+are written in index order as they are rendered (APNG chunk by chunk, MP4 through ffmpeg from
+the ``imageio-ffmpeg`` package, the ``video`` extra) into a temporary file beside the target
+that is renamed when the last frame is in.
 
 Frame durations follow :func:`~animkit.export.timeline.frame_durations_ms`: whole ticks of the
 container (centiseconds for GIF, milliseconds for APNG and WebP) whose total matches
-``n / fps`` seconds.  All three containers loop forever (``loop=0``).  Pillow merges a frame
-identical to the one before it into that frame, adding the durations, so an animation that
-holds still may read back with fewer frames but the same total time.
+``n / fps`` seconds.  All three containers loop forever (``loop=0``).  For GIF and WebP Pillow
+merges a frame identical to the one before it into that frame, adding the durations, so an
+animation that holds still may read back with fewer frames but the same total time.
 
 GIF has one 256-colour palette: animkit builds a single adaptive palette from the frames
 (shared, so colours do not flicker between frames), maps pixels to it without dithering (so
@@ -25,8 +26,10 @@ from __future__ import annotations
 import errno
 import io
 import os
+import struct
 import subprocess
 import tempfile
+import zlib
 from contextlib import closing
 from pathlib import Path
 from typing import Sequence
@@ -35,7 +38,7 @@ import numpy as np
 from PIL import Image
 
 from ..errors import ExportError
-from .atomic import atomic_path, atomic_write_bytes, ensure_folder, export_error
+from .atomic import atomic_path, atomic_stream, atomic_write_bytes, ensure_folder, export_error
 from .parallel import render_frames
 from .progress import Progress
 from .result import ExportInterrupted, ExportResult
@@ -46,6 +49,7 @@ __all__ = ["ANIMATED_FORMATS", "check_memory", "memory_limit", "export_animated"
 #: Single-file formats this module writes.
 ANIMATED_FORMATS = ("gif", "apng", "webp", "mp4")
 
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _GIF_TRANSPARENT = 255
 _GIF_ALPHA_CUTOFF = 128
 # Palette estimation looks at up to this many frames and pixels; more adds time, not colours.
@@ -54,9 +58,9 @@ _PALETTE_PIXELS = 1 << 20
 
 
 # Bytes held per pixel of every frame until a file is encoded: the RGBA frames (4) plus
-# Pillow's copy of every frame, RGBA images for APNG and WebP (4), palette images for GIF (1,
-# with 1 more for its opacity masks).
-_HELD_BYTES_PER_PIXEL = {"gif": 6, "apng": 8, "webp": 8}
+# Pillow's copy of every frame, RGBA images for WebP (4), palette images for GIF (1, with 1
+# more for its opacity masks).  APNG and MP4 are streamed.
+_HELD_BYTES_PER_PIXEL = {"gif": 6, "webp": 8}
 
 
 def memory_limit() -> int:
@@ -80,7 +84,7 @@ def check_memory(n: int, size, format: str, limit: int | None = None) -> None:
     size : (int, int)
         ``(width, height)`` of each frame.
     format : {"gif", "apng", "webp", "mp4"}
-        MP4 is streamed and always fits.
+        APNG and MP4 are streamed and always fit.
     limit : int, optional
         Bytes; :func:`memory_limit` by default.
 
@@ -98,7 +102,7 @@ def check_memory(n: int, size, format: str, limit: int | None = None) -> None:
         raise ExportError(
             f"a {n}-frame {width}x{height} {format.upper()} needs about {need / 1e9:.3g} GB of memory "
             f"(its frames are held until the file is encoded) but the limit here is {limit / 1e9:.3g} GB, "
-            "half the RAM: lower the size or the frame count, or export PNG frames or MP4 (both streamed)")
+            "half the RAM: lower the size or the frame count, or export PNG frames, APNG or MP4 (streamed)")
 
 
 def _in_order(source, times, *, workers, dask, progress):
@@ -186,16 +190,11 @@ def _encode_gif(frames: list[np.ndarray], fps: float) -> bytes:
                      optimize=True, disposal=2, **extra)
 
 
-def _encode_apng(frames: list[np.ndarray], fps: float) -> bytes:
-    # APNG_DISPOSE_OP_NONE with APNG_BLEND_OP_SOURCE: each frame replaces the region, alpha too.
-    return _save_all(_rgba_images(frames), "PNG", frame_durations_ms(len(frames), fps), disposal=0, blend=0)
-
-
 def _encode_webp(frames: list[np.ndarray], fps: float) -> bytes:
     return _save_all(_rgba_images(frames), "WEBP", frame_durations_ms(len(frames), fps), lossless=True)
 
 
-_ENCODERS = {"gif": _encode_gif, "apng": _encode_apng, "webp": _encode_webp}
+_ENCODERS = {"gif": _encode_gif, "webp": _encode_webp}
 
 
 def _video_rgb(frame: np.ndarray) -> np.ndarray:
@@ -208,6 +207,70 @@ def _video_rgb(frame: np.ndarray) -> np.ndarray:
     if pad_h or pad_w:
         rgb = np.pad(rgb, ((0, pad_h), (0, pad_w), (0, 0)), mode="edge")
     return np.ascontiguousarray(rgb)
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def _png_chunks(png: bytes):
+    """``(type, data)`` of each chunk of a PNG file."""
+    at = len(_PNG_SIGNATURE)
+    while at < len(png):
+        (length,) = struct.unpack_from(">I", png, at)
+        yield png[at + 4 : at + 8], png[at + 8 : at + 8 + length]
+        at += 12 + length
+
+
+def _changed_box(frame: np.ndarray, previous: np.ndarray | None) -> tuple[int, int, int, int]:
+    """``(x, y, width, height)`` of the pixels that differ from ``previous`` (1x1 if none)."""
+    if previous is None:
+        return 0, 0, frame.shape[1], frame.shape[0]
+    rows, cols = np.nonzero((frame != previous).any(axis=-1))
+    if rows.size == 0:  # an identical frame still needs a region: one pixel, unchanged
+        return 0, 0, 1, 1
+    x, y = int(cols.min()), int(rows.min())
+    return x, y, int(cols.max()) + 1 - x, int(rows.max()) + 1 - y
+
+
+def _write_apng(frames, n: int, path: Path, fps: float) -> None:
+    """Stream ``(index, rgba)`` frames in index order into an animated PNG at ``path``.
+
+    Each frame after the first is only the box of pixels that changed, drawn with
+    APNG_DISPOSE_OP_NONE and APNG_BLEND_OP_SOURCE (the box replaces what was there, alpha
+    too), so the file stays small and only the previous frame is held in memory.  Pillow
+    encodes each box as a PNG image; its IDAT data becomes the frame's IDAT (first frame) or
+    fdAT chunks.  One frame is a plain PNG image.
+    """
+    durations = frame_durations_ms(n, fps)
+    previous = None
+    sequence = 0
+    with atomic_stream(path) as out:
+        for index, rgba in frames:
+            x, y, width, height = _changed_box(rgba, previous)
+            buf = io.BytesIO()
+            Image.fromarray(np.ascontiguousarray(rgba[y : y + height, x : x + width]), "RGBA").save(buf, format="PNG")
+            chunks = list(_png_chunks(buf.getvalue()))
+            if previous is None:
+                out.write(_PNG_SIGNATURE + _png_chunk(b"IHDR", dict(chunks)[b"IHDR"]))
+                if n > 1:
+                    out.write(_png_chunk(b"acTL", struct.pack(">II", n, 0)))  # n frames, loop forever
+            if n > 1:
+                # Delays are fractions of a second: milliseconds while they fit 16 bits.
+                delay = (int(durations[index]), 1000) if durations[index] < 1 << 16 else \
+                    (int(round(durations[index] / 1000)), 1)
+                out.write(_png_chunk(b"fcTL", struct.pack(">IIIIIHHBB", sequence, width, height, x, y, *delay, 0, 0)))
+                sequence += 1
+            for kind, data in chunks:
+                if kind != b"IDAT":
+                    continue
+                if previous is None:
+                    out.write(_png_chunk(b"IDAT", data))
+                else:
+                    out.write(_png_chunk(b"fdAT", struct.pack(">I", sequence) + data))
+                    sequence += 1
+            previous = rgba
+        out.write(_png_chunk(b"IEND", b""))
 
 
 def _imageio_ffmpeg():
@@ -318,6 +381,8 @@ def export_animated(
     try:
         if format == "mp4":
             _write_mp4(ffmpeg, _in_order(source, times, **options), path, fps)
+        elif format == "apng":
+            _write_apng(_in_order(source, times, **options), len(times), path, fps)
         else:
             atomic_write_bytes(path, _ENCODERS[format](_collect(source, times, format, **options), fps))
     except KeyboardInterrupt:

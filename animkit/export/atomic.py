@@ -26,6 +26,7 @@ from ..errors import ExportError
 __all__ = [
     "atomic_write_bytes",
     "atomic_path",
+    "atomic_stream",
     "export_error",
     "is_temp_name",
     "remove_temp_files",
@@ -251,3 +252,30 @@ def atomic_path(path: os.PathLike | str, *, suffix: str = "") -> Iterator[Path]:
             pass  # never created, or already gone
         raise
     _fsync_folder(path.parent)
+
+
+@contextmanager
+def atomic_stream(path: os.PathLike | str) -> Iterator:
+    """Yield a binary file to write ``path`` piece by piece; it appears whole or not at all.
+
+    For writers that stream (an animated PNG written frame by frame).  Like
+    :func:`atomic_write_bytes`: a temporary file beside ``path``, fsynced and renamed over it
+    when the block ends; an existing device (``/dev/stdout``) is written directly.
+
+    Raises
+    ------
+    ExportError
+        On any OS error while writing (full disk, permission); the temporary file is removed.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ExportError(f"cannot write {path}: it is a folder, not a file")
+    try:
+        if _is_special(path):
+            with open(path, "wb") as stream:
+                yield stream
+            return
+        with atomic_path(path) as tmp, open(tmp, "xb") as stream:
+            yield stream
+    except OSError as err:
+        raise export_error(err, path) from err

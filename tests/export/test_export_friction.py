@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -229,12 +230,35 @@ def test_frame_count_is_limited_before_anything_is_allocated():
 
 
 def test_animated_images_refuse_what_would_not_fit_and_say_how_much_it_needs():
-    # 16 frames at 4096x4096 hold 16 * 4096**2 * (4 + 4) bytes in an APNG encoder.
+    # 16 frames at 4096x4096 hold 16 * 4096**2 * (4 + 4) bytes in a WebP encoder.
     need = 16 * 4096 * 4096 * 8
-    with pytest.raises(ExportError, match=rf"16-frame 4096x4096 APNG needs about {need / 1e9:.3g} GB"):
-        check_memory(16, (4096, 4096), "apng", limit=need - 1)
-    check_memory(16, (4096, 4096), "apng", limit=need)
-    check_memory(10**6, (4096, 4096), "mp4", limit=1)  # streamed: no limit
+    with pytest.raises(ExportError, match=rf"16-frame 4096x4096 WEBP needs about {need / 1e9:.3g} GB"):
+        check_memory(16, (4096, 4096), "webp", limit=need - 1)
+    check_memory(16, (4096, 4096), "webp", limit=need)
+    for streamed in ("apng", "mp4"):
+        check_memory(10**6, (4096, 4096), streamed, limit=1)
+
+
+def test_apng_is_streamed_holding_one_frame(tmp_path):
+    # Frames reach the writer one by one; each is released once the next one is written.
+    from animkit.export import animated
+
+    times = frame_times(0.0, 1.0, 10)
+    frames = ((i, np.asarray(MovingRect().render(t))) for i, t in enumerate(times))
+    alive = []
+
+    def tracked():
+        for index, rgba in frames:
+            alive.append(weakref.ref(rgba))
+            yield index, rgba
+            assert sum(ref() is not None for ref in alive) <= 2  # this frame and the previous one
+
+    animated._write_apng(tracked(), len(times), tmp_path / "a.png", 10)
+    with Image.open(tmp_path / "a.png") as im:
+        assert im.n_frames == len(times)
+        for i, t in enumerate(times):
+            im.seek(i)
+            np.testing.assert_array_equal(np.asarray(im.convert("RGBA"))[..., 3], np.asarray(MovingRect().render(t))[..., 3])
 
 
 def test_export_checks_memory_before_rendering(tmp_path, monkeypatch):
