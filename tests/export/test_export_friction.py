@@ -4,6 +4,7 @@ of the sampled times, interrupts, dead parents, concurrent exports, damaged jour
 import io
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -317,3 +318,15 @@ def test_eta_is_measured_after_the_first_frame(monkeypatch):
     assert lines[0] == "frames 1/10 (first frames done; measuring the rate)"
     # 3 frames in the 3 s since the first: 1 frame/s and 6 s to go, not 4/23 frames/s and ~35 s.
     assert lines[-1] == "frames 4/10 (1.0 frames/s, ETA 6.0 s)"
+
+
+def test_streamed_apng_decodes_in_ffmpeg(tmp_path):
+    # A second decoder besides Pillow: ffmpeg's APNG demuxer counts every frame and the duration.
+    ffmpeg = pytest.importorskip("imageio_ffmpeg").get_ffmpeg_exe()
+    out = tmp_path / "a.apng"
+    export(MovingRect(), out, times=frame_times(0.0, 1.0, 10), workers=1, progress=False)
+    done = subprocess.run([ffmpeg, "-hide_banner", "-i", str(out), "-f", "null", "-"], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    progress = done.stderr.strip().splitlines()[-1]
+    assert re.search(r"frame=\s*11\b", progress) and "time=00:00:01.10" in progress
