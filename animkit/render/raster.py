@@ -166,6 +166,21 @@ def _tri_planes(t, tris, swap, fx, fy, wx, wy):
 
 
 @njit(cache=True, inline="always")
+def _tile_box(k, tiles_x, tile, width, height):
+    """Pixel bounds (x0, y0, x1, y1), inclusive, of tile k (row-major from the lower left)."""
+    tx0 = (k % tiles_x) * tile
+    ty0 = (k // tiles_x) * tile
+    return tx0, ty0, min(tx0 + tile, width) - 1, min(ty0 + tile, height) - 1
+
+
+@njit(cache=True, inline="always")
+def _plane(val, v0, v1, v2):
+    """A per-vertex value at v0 and its differences at v1 and v2 (a screen-space plane)."""
+    a = val[v0]
+    return a, val[v1] - a, val[v2] - a
+
+
+@njit(cache=True, inline="always")
 def _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2):
     """The triangle's rows within the tile, its column range and the inverted edge steps."""
     ya = max(int(bbox[t, 2]), ty0)
@@ -423,15 +438,11 @@ def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, w
     s_p = np.empty((4, tile), np.int32)
     tex32 = tex.view(np.int32)
     s_word = np.empty(tile, np.uint32)
-    tx0 = (k % tiles_x) * tile
-    ty0 = (k // tiles_x) * tile
-    tx1 = min(tx0 + tile, width) - 1
-    ty1 = min(ty0 + tile, height) - 1
+    tx0, ty0, tx1, ty1 = _tile_box(k, tiles_x, tile, width, height)
     for s in range(tile_start[k], tile_start[k + 1]):
         t = tile_tris[s]
         v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
-        d0 = dval[v0]
-        dd1, dd2 = dval[v1] - d0, dval[v2] - d0
+        d0, dd1, dd2 = _plane(dval, v0, v1, v2)
         iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
         c0, c1, c2 = _corner_attrs(attrs, oc, 4, v0, v1, v2)
         uv0, uv1, uv2 = _corner_attrs(attrs, ou, 2, v0, v1, v2)
@@ -500,17 +511,12 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
     ambient, diffuse, specular, shininess = fopt[F_AMBIENT], fopt[F_DIFFUSE], fopt[F_SPECULAR], fopt[F_SHININESS]
     cutoff = fopt[F_CUTOFF]
     write_depth = amode != 3
-    tx0 = (k % tiles_x) * tile
-    ty0 = (k // tiles_x) * tile
-    tx1 = min(tx0 + tile, width) - 1
-    ty1 = min(ty0 + tile, color.shape[0]) - 1
+    tx0, ty0, tx1, ty1 = _tile_box(k, tiles_x, tile, width, height)
     for s in range(tile_start[k], tile_start[k + 1]):
         t = tile_tris[s]
         v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
-        d0 = dval[v0]
-        dd1, dd2 = dval[v1] - d0, dval[v2] - d0
-        z0 = wz[v0]
-        dz1, dz2 = wz[v1] - z0, wz[v2] - z0
+        d0, dd1, dd2 = _plane(dval, v0, v1, v2)
+        z0, dz1, dz2 = _plane(wz, v0, v1, v2)
         iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
         p = parent[t]
         fl_d = tri_light[p, 0] if shading == 1 else 0.0

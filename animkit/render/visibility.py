@@ -71,7 +71,7 @@ from numba.extending import overload
 from ..errors import RenderError
 from .clipping import clip_triangles
 from .framebuffer import _one_tile_at_a_time, _threads, _tile_order
-from .raster import _ONE, _persp, _row_span, _tri_planes, _tri_rows
+from .raster import _ONE, _persp, _plane, _row_span, _tile_box, _tri_planes, _tri_rows
 from .texture import FILTERS, WRAPS, sample
 from .triangle import CULL_BACK, CULL_FRONT, CULL_NONE, TILE, bin_triangles
 from .viewport import window_coords
@@ -218,16 +218,11 @@ def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy
     """Draw one tile's bin.  ``mask`` is None or the alpha test's arrays: two specializations,
     so that draws without an alpha test do not compile the texture sampler."""
     n_samples, height, width = depth.shape
-    tiles_x = (width + TILE - 1) // TILE
-    tx0 = (k % tiles_x) * TILE
-    ty0 = (k // tiles_x) * TILE
-    tx1 = min(tx0 + TILE, width) - 1
-    ty1 = min(ty0 + TILE, height) - 1
+    tx0, ty0, tx1, ty1 = _tile_box(k, (width + TILE - 1) // TILE, TILE, width, height)
     for s in range(tile_start[k], tile_start[k + 1]):
         t = tile_tris[s]
         v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y = _tri_planes(t, tris, swap, fx, fy, wx, wy)
-        d0 = wz[v0]
-        dd1, dd2 = wz[v1] - d0, wz[v2] - d0
+        d0, dd1, dd2 = _plane(wz, v0, v1, v2)
         iw0, iw1, iw2 = inv_w[v0], inv_w[v1], inv_w[v2]
         a0, c0, da1, dc1, da2, dc2 = _corners(t, tris, swap, n_in, vbary)
         p = parent[t]
