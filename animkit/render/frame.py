@@ -70,7 +70,7 @@ def _cached_bounds(asset, clip):
     return _bounds_cache[key]
 
 
-def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
+def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl", *, cameras=None):
     """View and projection matrices for one frame.
 
     Parameters
@@ -88,6 +88,9 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
     clip : Clip, optional
         The clip whose whole range the automatic camera frames.
     depth : {"gl", "dx", "reversed"}
+    cameras : list of Camera, optional
+        The cameras at this pose (``animated_state(asset, pose).cameras``: yfov, planes and
+        magnifications animated by KHR_animation_pointer); default ``asset.cameras``.
 
     Returns
     -------
@@ -113,7 +116,7 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl"):
         raise RenderError(f"camera {camera} is not attached to any node")
     node = int(in_scene[0] if len(in_scene) else users[0])
     view = scene.view_matrix(node, pose)
-    return view, asset.cameras[camera].projection(aspect=aspect, depth=depth)
+    return view, (asset.cameras if cameras is None else cameras)[camera].projection(aspect=aspect, depth=depth)
 
 
 def _camera_pair(camera):
@@ -269,7 +272,7 @@ def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, anim
     pose = asset.scene.rest_pose() if clip is None else clip.sample(t, method=method)
     state = animated_state(asset, pose)
     mode = resolve_mode(lighting, asset, state, asset.scene_nodes())
-    view, proj = camera_matrices(asset, pose, width / height, camera, clip)
+    view, proj = camera_matrices(asset, pose, width / height, camera, clip, cameras=state.cameras)
     rgba = render_scene(asset, state, pose, view, proj, width, height, mode=mode, samples=int(aa),
                         background=linear_background(background), threads=threads)
     return Image.fromarray(rgba, "RGBA")

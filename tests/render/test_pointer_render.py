@@ -196,8 +196,6 @@ def test_rendered_hidden_node_and_its_child_vanish():
     np.testing.assert_array_equal(_render(asset, 2.5), shown)  # shown again
 
 
-@pytest.mark.xfail(strict=True, reason="render_frame's camera_matrices projects with asset.cameras, not "
-                   "animated_state(...).cameras (render/frame.py, R1)")
 def test_rendered_camera_zoom_follows_the_animated_yfov():
     asset = load("camera_zoom.gltf")
     centres = (np.arange(SIZE) + 0.5) / SIZE * 2 - 1  # pixel centres in NDC
