@@ -144,12 +144,30 @@ def _skinned(scene, meshes, skins):
     return out
 
 
-def _subsampled(skinned: list, max_vertices: int | None) -> list:
-    """Each skinned primitive with every k-th vertex, at most ``max_vertices`` (all for None)."""
+def _bind_distances(skin, pos, joints, weights) -> tuple[np.ndarray, np.ndarray]:
+    """``(N, J)`` distance of every vertex from every joint in its bind frame, and which are weighted to it."""
+    ibm = skin.inverse_bind_matrices
+    dist = np.linalg.norm(np.einsum("jab,nb->nja", ibm[:, :3, :3], pos) + ibm[:, :3, 3], axis=-1)
+    used = np.zeros(dist.shape, dtype=bool)
+    np.put_along_axis(used, joints.astype(np.intp), weights > 0, axis=1)
+    return dist, used
+
+
+def _subsampled(skinned: list, per_joint: int | None) -> list:
+    """Each skinned primitive with only its vertices farthest from their joints (all for None).
+
+    Per joint, the ``per_joint`` vertices weighted to it that lie farthest from it in its bind
+    frame: the ones a joint's rotation error moves most.  The one-track bounds of stage 2 cover
+    every vertex (through the joints' reach); this set is what stage 3 measures.
+    """
+    if per_joint is None:
+        return skinned
     out = []
     for node, skin, pos, joints, weights in skinned:
-        step = 1 if max_vertices is None else max(1, -(-pos.shape[0] // max_vertices))
-        out.append((node, skin, pos[::step], joints[::step], weights[::step]))
+        dist, used = _bind_distances(skin, pos, joints, weights)
+        far = np.argsort(-np.where(used, dist, -1.0), axis=0)[:per_joint]  # (k, J)
+        pick = np.unique(far[np.take_along_axis(used, far, axis=0)])
+        out.append((node, skin, pos[pick], joints[pick], weights[pick]))
     return out
 
 
@@ -178,10 +196,7 @@ def _joint_reach(scene, skinned: list) -> np.ndarray:
     """Per node, the farthest skinned vertex weighted to it, in its bind-local frame (0 for none)."""
     reach = np.zeros(scene.n_nodes)
     for _, skin, pos, joints, weights in skinned:
-        local = np.einsum("jab,nb->nja", skin.inverse_bind_matrices[:, :3, :3], pos) + skin.inverse_bind_matrices[:, :3, 3]
-        dist = np.linalg.norm(local, axis=-1)  # (N, J): vertex n in joint j's bind frame
-        used = np.zeros(dist.shape, dtype=bool)
-        np.put_along_axis(used, joints.astype(np.intp), weights > 0, axis=1)
+        dist, used = _bind_distances(skin, pos, joints, weights)
         far = np.where(used, dist, 0.0).max(axis=0)
         np.maximum.at(reach, skin.joints, far)
     return reach
@@ -220,7 +235,7 @@ def _stretch(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class _Reference:
     """The original clip on the check grid, and the per-node factors of the one-track error bounds."""
 
-    def __init__(self, clip: Clip, scene, distance: float, meshes, skins, max_vertices: int, fit: str = "linear",
+    def __init__(self, clip: Clip, scene, distance: float, meshes, skins, per_joint: int, fit: str = "linear",
                  between: int | None = None):
         self.scene = scene
         # grid rows per key interval (a cubic bends more in between)
@@ -230,7 +245,7 @@ class _Reference:
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
         every = _skinned(scene, meshes, skins)
-        self.skinned = _subsampled(every, max_vertices)  # the vertices checked in stage 3
+        self.skinned = _subsampled(every, per_joint)  # the vertices checked in stage 3
         self.world_points = self.world @ np.swapaxes(self.points, -1, -2)[None]  # (T, n, 4, 4): columns
         self.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.skinned]
         lin = self.world[..., :3, :3]
@@ -407,7 +422,7 @@ class _Group:
             start, end, err = self.evaluate(sel)
             over = err > self.tau[self.track_of[sel]]
             if not over.any():
-                return
+                break
             # per failing segment, its worst sample (first on ties)
             seg_of = np.searchsorted(np.flatnonzero(self.keep), start)
             worst = np.full(seg_of.max() + 1, -1.0)
@@ -417,7 +432,7 @@ class _Group:
             a, b = start[hit], end[hit]
             at = np.where(np.isinf(err[hit]), (a + b) // 2, sel[hit])
             if self.split(at).size == 0:
-                return  # what is over budget lies between candidate times: nothing left to split
+                break  # what is over budget lies between candidate times: nothing left to split
 
     def _fit(self, sel, start, end, kept):
         """Fit the kept keys of the selected samples' tracks; return the curve at every sample."""
@@ -496,7 +511,7 @@ def _exact_step(track):
 
 
 def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None, fit: str = "linear",
-           meshes=None, skins=None, safety: float = 0.9, tail: float = 0.5, max_vertices: int = 2048,
+           meshes=None, skins=None, safety: float = 0.9, tail: float = 0.5, per_joint: int = 24,
            max_rounds: int = 60, progress=None) -> Clip:
     """The clip with the fewest keys this method finds that keep the world-space error within ``tolerance``.
 
@@ -520,9 +535,9 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         per key interval; between them the error can be a little larger).
     tail : float
         And its 99th percentile within ``tail · safety · tolerance``.
-    max_vertices : int
-        Skinned vertices per primitive the reducer checks (every k-th one beyond it; the bound
-        of stage 2 covers all of them).
+    per_joint : int
+        Skinned vertices per joint that stage 3 checks (the farthest from the joint; the bounds
+        of stage 2 cover all of them).
     max_rounds : int
         Rounds of stage 3 at most.
     progress : callable, optional
@@ -554,7 +569,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
             tracks[k] = _exact_step(t)
     if not free:
         return Clip(clip.name, tracks, clip.rest)
-    ref = _Reference(clip, scene, distance, meshes, skins, max_vertices, fit)
+    ref = _Reference(clip, scene, distance, meshes, skins, per_joint, fit)
     members: dict[tuple, list] = {}
     for k in free:
         members.setdefault((tracks[k].path, tracks[k].values.shape[-1]), []).append(k)
@@ -578,7 +593,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
             break  # nothing left to split (the error lies between candidate key times)
     if fit == "cubic":  # a cubic can bend between the grid's points: look closer
-        dense = _Reference(clip, scene, distance, meshes, skins, max_vertices, fit, between=7)
+        dense = _Reference(clip, scene, distance, meshes, skins, per_joint, fit, between=7)
         point_err, vertex_err = dense.errors(result)
         worst = max([point_err.max()] + [v.max() for v in vertex_err])
         blame = _Blame(scene, dense, [], len(tracks))
