@@ -92,7 +92,8 @@ class MaterialBinding:
     table : ndarray, shape (M, MAT.SIZE), float64
         Factors per material (see :class:`MAT`); row M - 1 is the default material.
     textures : ndarray, shape (M, 5), int64
-        Atlas record per :data:`SLOTS` entry, -1 for none.
+        Atlas record per :data:`SLOTS` entry, -1 for none, ``-2 - j`` for the same record at the
+        same coordinates as slot j (sampled once).
     refs : tuple of tuple
         The :class:`~animkit.io.materials.TextureRef` (or None) per material and slot, for
         the texture coordinates each slot samples with.
@@ -105,6 +106,13 @@ class MaterialBinding:
     def row(self, material: int | None) -> int:
         """Table row of a primitive's material index (None: the default material)."""
         return len(self.refs) - 1 if material is None else int(material)
+
+
+def _same_coords(a, b) -> bool:
+    """Whether two texture references sample at the same coordinates."""
+    if a.texcoord != b.texcoord or (a.transform is None) != (b.transform is None):
+        return False
+    return a.transform is None or np.array_equal(a.transform.matrix(), b.transform.matrix())
 
 
 def bind_materials(materials, default_material, atlas: TextureAtlas) -> MaterialBinding:
@@ -133,5 +141,8 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         for k, ref in enumerate(slots):
             if ref is not None:
                 textures[i, k] = atlas.record(ref.index, SLOTS[k] in SRGB_SLOTS)
+                same = [j for j in range(k) if textures[i, j] == textures[i, k] and _same_coords(slots[j], ref)]
+                if same:
+                    textures[i, k] = -2 - same[0]
         refs.append(slots)
     return MaterialBinding(table, textures, tuple(refs))

@@ -247,6 +247,31 @@ def _mask(draw, binding, cache, atlas_textures):
                      texture=tex, filter=filt, wrap=wrap)
 
 
+def _cull_key(draw):
+    return (draw.double_sided, bool(draw.flags & _MIRRORED))
+
+
+def _visibility_order(draws):
+    """Opaque draws grouped by culling (stable), then MASK, then BLEND draws."""
+    rank = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
+    return sorted(draws, key=lambda d: (rank[d.alpha_mode], _cull_key(d) if d.alpha_mode == "OPAQUE" else ()))
+
+
+def _opaque_batches(draws):
+    """``(first, end)`` draw ranges for the visibility pass: runs of OPAQUE draws with the same
+    culling, each MASK draw on its own (it has its own alpha test)."""
+    out = []
+    for i, d in enumerate(draws):
+        if d.alpha_mode == "BLEND":
+            break
+        if out and d.alpha_mode == "OPAQUE" and draws[out[-1][0]].alpha_mode == "OPAQUE" \
+                and _cull_key(draws[out[-1][0]]) == _cull_key(d):
+            out[-1][1] = i + 1
+        else:
+            out.append([i, i + 1])
+    return out
+
+
 def _frame_arrays(draws):
     """Concatenated clip, attrs, triangles (global vertex ids), per-triangle draw, draw table."""
     v_off = np.cumsum([0] + [len(d.clip) for d in draws])
@@ -292,19 +317,22 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     if not draws:
         out[...] = np.floor(_encode_bg(bg) * 255 + 0.5).astype(np.uint8)
         return out
+    draws = _visibility_order(draws)
     vis = VisibilityBuffer(width, height, samples, threads=threads)
     clip, attrs, tris, tri_draw, table, v_off = _frame_arrays(draws)
     t_off = np.cumsum([0] + [len(d.tris) for d in draws])
     args = (tris, tri_draw, clip, attrs, table, binding.table, binding.textures, records, texels, levels,
             luts, light.lights, light.ambient, light.mode, light.env_spec, light.env_diffuse, light.env_rot)
-    opaque = [i for i, d in enumerate(draws) if d.alpha_mode != "BLEND"]
     blend = sorted((i for i, d in enumerate(draws) if d.alpha_mode == "BLEND"), key=lambda i: -draws[i].depth_key)
     with _threads(threads):
-        for i in opaque:
+        for i, j in _opaque_batches(draws):
             d = draws[i]
             mask = _mask(d, binding, cache, asset.textures) if d.alpha_mode == "MASK" else None
-            vis.draw(d.clip, d.tris, int(t_off[i]), cull=CULL_NONE if d.double_sided else CULL_BACK,
-                     front_ccw=not d.flags & _MIRRORED, mask=mask)
+            # One visibility draw for a run of draws with the same culling: the frame arrays
+            # are already consecutive, so the run is one slice of them.
+            vs, ve = v_off[i], v_off[j]
+            vis.draw(clip[vs:ve], tris[t_off[i]:t_off[j]] - vs, int(t_off[i]),
+                     cull=CULL_NONE if d.double_sided else CULL_BACK, front_ccw=not d.flags & _MIRRORED, mask=mask)
         shade_pixels(vis.tri, *args, bg, False, out)
         for i in blend:
             d = draws[i]

@@ -117,8 +117,14 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
     One loop, so the inlined sampler exists once in the kernel."""
     for slot in range(out.shape[0]):
         r = mat_tex[mi, slot]
-        if r < 0 or (slot > 0 and not lit):
+        if r == -1 or (slot > 0 and not lit):
             out[slot, 0] = out[slot, 1] = out[slot, 2] = out[slot, 3] = 1.0
+            continue
+        if r < -1:
+            # The same texture at the same coordinates as an earlier slot (occlusion packed
+            # with metallic-roughness, say): reuse that sample.
+            j = -r - 2
+            out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = out[j, 0], out[j, 1], out[j, 2], out[j, 3]
             continue
         k = _UV + 2 * slot
         u, v = _lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1)
@@ -229,7 +235,7 @@ def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, 
     # -- material: metallic-roughness, normal map, occlusion, emission --
     metal = mat_f[mi, 4] * tex[1, 2]
     rough = mat_f[mi, 5] * tex[1, 1]
-    if mat_tex[mi, 2] >= 0 and (flags & _HAS_TANGENTS):
+    if mat_tex[mi, 2] != -1 and (flags & _HAS_TANGENTS):
         scale = mat_f[mi, 6]
         mx, my, mz = (2.0 * tex[2, 0] - 1.0) * scale, (2.0 * tex[2, 1] - 1.0) * scale, 2.0 * tex[2, 2] - 1.0
         ttx, tty, ttz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
