@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -24,9 +25,14 @@ def test_info_json_on_every_sample(path, capsys):
     if path.suffix == ".gltf":
         doc = json.loads(path.read_text())
         assert len(info["nodes"]) == len(doc.get("nodes", []))
+        # Channels that target a node or a KHR_animation_pointer, less those the loader skipped
+        # (each named by its JSON pointer in a warning).
+        skipped = {m.group(0) for w in info["warnings"] for m in [re.match(r"/animations/\d+/channels/\d+", w)]
+                   if m and w.endswith("skipped")}
         assert [a["n_channels"] for a in info["animations"]] == [
-            sum("node" in c.get("target", {}) or "KHR_animation_pointer" in c.get("target", {}).get("extensions", {})
-                for c in a["channels"]) for a in doc.get("animations", [])]
+            sum(("node" in c.get("target", {}) or "KHR_animation_pointer" in c.get("target", {}).get("extensions", {}))
+                and f"/animations/{i}/channels/{j}" not in skipped for j, c in enumerate(a["channels"]))
+            for i, a in enumerate(doc.get("animations", []))]
         assert info["extensions_used"] == doc.get("extensionsUsed", [])
     assert main(["info", str(path)]) == 0
     text = capsys.readouterr().out
