@@ -219,17 +219,30 @@ def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
 def _stretch(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Upper bounds of the largest singular value and of the condition number of ``(..., 3, 3)``.
 
-    ``σ_max² <= max row sum of |MᵀM|`` (exact for a rotation times a scale); the same for the
-    inverse gives ``κ = σ_max(M) σ_max(M⁻¹)``.
+    Gershgorin's discs of ``A = MᵀM`` bound its eigenvalues ``σ²``:
+    ``σ_max² <= max_i Σ_j |A_ij|`` and ``σ_min² >= min_i (A_ii - Σ_{j≠i} |A_ij|)``, both exact
+    for a rotation times a uniform scale (``A`` diagonal); ``κ = inf`` where the lower bound
+    is not positive (a degenerate or strongly sheared matrix: every key of what it moves stays).
     """
-    def bound(m):
-        return np.sqrt(np.abs(np.swapaxes(m, -1, -2) @ m).sum(axis=-1).max(axis=-1))
+    a = np.swapaxes(m3, -1, -2) @ m3
+    off = np.abs(a).sum(axis=-1) - 2 * np.abs(np.diagonal(a, axis1=-2, axis2=-1))  # Σ_{j≠i} |A_ij| - |A_ii|
+    big = np.sqrt(np.max(np.abs(a).sum(axis=-1), axis=-1))
+    small2 = np.min(-off, axis=-1)  # min_i (A_ii - Σ_{j≠i} |A_ij|); A_ii >= 0
+    return big, np.where(small2 > 0, big / np.sqrt(np.maximum(small2, 1e-300)), np.inf)
 
-    big = bound(m3)
-    det = np.linalg.det(m3)
-    ok = np.abs(det) > 1e-30
-    inv = np.linalg.inv(np.where(ok[..., None, None], m3, np.eye(3)))
-    return big, np.where(ok, big * bound(inv), np.inf)
+
+def _reach(scene, origin: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """How far from each node its subtree's points reach: ``r_n = max(ρ_n, max_c |O_c - O_n| + r_c)``.
+
+    ``origin`` ``(T, n, 3)`` world origins, ``rho`` ``(T, n)`` each node's own reach; one pass
+    per depth level from the leaves up (the triangle inequality along each chain).
+    """
+    reach = rho.copy()
+    for level in scene.levels[:0:-1]:
+        parent = scene.parent[level]
+        far = np.linalg.norm(origin[:, level] - origin[:, parent], axis=-1) + reach[:, level]
+        np.maximum.at(reach.T, parent, far.T)
+    return reach
 
 
 class _Reference:
@@ -248,17 +261,14 @@ class _Reference:
         self.skinned = _subsampled(every, per_joint)  # the vertices checked in stage 3
         self.world_points = self.world @ np.swapaxes(self.points, -1, -2)[None]  # (T, n, 4, 4): columns
         self.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.skinned]
-        lin = self.world[..., :3, :3]
-        parent = np.where((scene.parent >= 0)[None, :, None, None], lin[:, np.maximum(scene.parent, 0)], np.eye(3))
-        self.sigma, self.kappa = _stretch(parent)  # (T, n): the parent's stretch and condition
-        own, _ = _stretch(lin)
+        own, own_kappa = _stretch(self.world[..., :3, :3])  # (T, n)
+        root = scene.parent < 0
+        up = np.maximum(scene.parent, 0)
+        self.sigma = np.where(root, 1.0, own[:, up])  # the parent's stretch and condition
+        self.kappa = np.where(root, 1.0, own_kappa[:, up])
         offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
         rho = own * np.maximum(offset, _joint_reach(scene, every))[None]  # (T, n): all vertices
-        anc, desc = _ancestor_pairs(scene)
-        origin = self.world[..., :3, 3]
-        far = np.linalg.norm(origin[:, desc] - origin[:, anc], axis=-1) + rho[:, desc]
-        starts = np.flatnonzero(np.r_[True, anc[1:] != anc[:-1]])
-        self.reach = np.maximum.reduceat(far, starts, axis=1)  # (T, n): how far node n's points reach
+        self.reach = _reach(scene, self.world[..., :3, 3], rho)  # (T, n): how far node n's points reach
         self.own_sigma = own
         self.morph = _morph_reach(scene, meshes)
 
