@@ -31,9 +31,10 @@ import math
 import sys
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
-from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, _sample_level, sample
+from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, sample
 
 __all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
 
@@ -341,6 +342,31 @@ def _span_texel_fetch_linear(m, tex, toff, tw0, bilinear, s_i, s_j, s_wa, s_wb, 
                 s_rgba[c, i] *= _unorm_decode(s_p[0, i], sh)
 
 
+def _texture_span(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
+    """Multiply the span's colours by the texture at barycentrics (s_q1, s_q2); nothing when
+    ``texs`` is None.  Resolved while compiling (see the overload), so an untextured draw
+    compiles no sampler; out of line (one call per span), which halves the kernel's compile
+    time."""
+    raise NotImplementedError  # only called from compiled code
+
+
+@overload(_texture_span)
+def _texture_span_impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
+    if isinstance(texs, types.NoneType):
+        return lambda texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba: None
+
+    def impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
+        tex, tex32, lut64, toff, tw0, th0, filt, wrap_s, wrap_t, linear = texs
+        _span_texel_addresses(m, s_q1, s_q2, uv0[0], uv1[0], uv2[0], uv0[1], uv1[1], uv2[1], tw0, th0, filt != 0,
+                              wrap_s, wrap_t, s_i, s_j, s_wa, s_wb)
+        if linear:
+            _span_texel_fetch_linear(m, tex32, toff, tw0, filt != 0, s_i, s_j, s_wa, s_wb, s_p, s_rgba)
+        else:
+            _span_texel_fetch(m, tex, toff, tw0, lut64, filt != 0, s_i, s_j, s_wa, s_wb, s_rgba)
+
+    return impl
+
+
 @njit(cache=True, inline="always")
 def _lambert(nx, ny, nz, lx, ly, lz, ambient, diffuse):
     """ambient + diffuse * max(n.L, 0) for an unnormalized normal (zero normal: n.L = 0)."""
@@ -410,22 +436,20 @@ def _corner_attrs(attrs, off, width, v0, v1, v2):
 
 @njit(cache=True)
 def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
-                       tex, levels, lut, linear_tex, iopt, fopt, color32, depth):
+                       texs, iopt, fopt, color32, depth):
     """:func:`_draw_tile` for the case :func:`_hoisted` accepts: each row span runs in stages
     (coverage and depth, perspective division, base colour, texture, light, store), each a
     loop over the span's visible pixels with the mode branches outside it; short spans take
-    one fused loop.  The arithmetic is the general kernel's, operation for operation."""
-    shading, amode, filt = iopt[I_SHADING], iopt[I_ALPHA], iopt[I_FILTER]
-    wrap_s, wrap_t = iopt[I_WRAP_S], iopt[I_WRAP_T]
-    oc, ou, on, has_tex = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL], iopt[I_HAS_TEX] != 0
+    one fused loop.  The arithmetic is the general kernel's, operation for operation.
+    ``texs`` is None (untextured: one specialization without the sampler) or the prepared
+    texture (see :func:`raster_tiles`)."""
+    shading, amode = iopt[I_SHADING], iopt[I_ALPHA]
+    oc, ou, on = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL]
     tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT] != 0
     height, width = color32.shape
     base = fopt[F_BASE:F_BASE + 4].copy()
     lx, ly, lz = fopt[F_LIGHT], fopt[F_LIGHT + 1], fopt[F_LIGHT + 2]
     ambient, diffuse = fopt[F_AMBIENT], fopt[F_DIFFUSE]
-    toff, tw0, th0 = levels[0, 0], levels[0, 1], levels[0, 2]
-    # The decode table in float64 (exact): the filter works in float64 anyway.
-    lut64 = lut.astype(np.float64)
     # Per-span scratch (a span lies within one tile row).
     s_px = np.empty(tile, np.int64)
     s_q1 = np.empty(tile, np.float64)
@@ -436,7 +460,6 @@ def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, w
     s_wa = np.empty(tile, np.float64)
     s_wb = np.empty(tile, np.float64)
     s_p = np.empty((4, tile), np.int32)
-    tex32 = tex.view(np.int32)
     s_word = np.empty(tile, np.uint32)
     tx0, ty0, tx1, ty1 = _tile_box(k, tiles_x, tile, width, height)
     for s in range(tile_start[k], tile_start[k + 1]):
@@ -460,35 +483,27 @@ def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, w
             if m == 0:
                 continue
             if m <= _SHORT_SPAN:
-                # Few pixels (small triangles): one fused loop costs less than the stage loops'
+                # Few pixels (small triangles): fused loops cost less than the stage loops'
                 # set-up; the same helpers, so the same results.
                 for i in range(m):
-                    px = s_px[i]
-                    fx_ = px + 0.5 - x0
+                    fx_ = s_px[i] + 0.5 - x0
                     q1, q2 = _persp(b1x * fx_ + b1y * fy_, b2x * fx_ + b2y * fy_, iw0, iw1, iw2)
-                    r, g, b, a = (_base(q1, q2, oc, base, c0, c1, c2, 0), _base(q1, q2, oc, base, c0, c1, c2, 1),
-                                  _base(q1, q2, oc, base, c0, c1, c2, 2), _base(q1, q2, oc, base, c0, c1, c2, 3))
-                    if has_tex:
-                        sr_, sg_, sb_, sa_ = _sample_level(tex, toff, tw0, th0, lut64,
-                                                           _fold(_lerp(q1, q2, uv0[0], uv1[0], uv2[0]), wrap_s),
-                                                           _fold(_lerp(q1, q2, uv0[1], uv1[1], uv2[1]), wrap_t),
-                                                           filt != 0, wrap_s, wrap_t)
-                        r, g, b, a = r * sr_, g * sg_, b * sb_, a * sa_
+                    s_q1[i], s_q2[i] = q1, q2
+                    for c in range(4):
+                        s_rgba[c, i] = _base(q1, q2, oc, base, c0, c1, c2, c)
+                _texture_span(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba)
+                for i in range(m):
+                    r, g, b, a = s_rgba[0, i], s_rgba[1, i], s_rgba[2, i], s_rgba[3, i]
                     if shading == 3:
+                        q1, q2 = s_q1[i], s_q2[i]
                         dif = _lambert(_lerp(q1, q2, n0[0], n1[0], n2[0]), _lerp(q1, q2, n0[1], n1[1], n2[1]),
                                        _lerp(q1, q2, n0[2], n1[2], n2[2]), lx, ly, lz, ambient, diffuse)
                         r, g, b = r * dif, g * dif, b * dif
-                    color32[row, px] = _pack_rgba8(r, g, b, a, srgb_out, amode == 1)
+                    color32[row, s_px[i]] = _pack_rgba8(r, g, b, a, srgb_out, amode == 1)
                 continue
             _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1, s_q2)
             _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba)
-            if has_tex:
-                _span_texel_addresses(m, s_q1, s_q2, uv0[0], uv1[0], uv2[0], uv0[1], uv1[1], uv2[1], tw0, th0,
-                                      filt != 0, wrap_s, wrap_t, s_i, s_j, s_wa, s_wb)
-                if linear_tex:
-                    _span_texel_fetch_linear(m, tex32, toff, tw0, filt != 0, s_i, s_j, s_wa, s_wb, s_p, s_rgba)
-                else:
-                    _span_texel_fetch(m, tex, toff, tw0, lut64, filt != 0, s_i, s_j, s_wa, s_wb, s_rgba)
+            _texture_span(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba)
             if shading == 3:
                 _span_light(m, s_q1, s_q2, n0, n1, n2, lx, ly, lz, ambient, diffuse, s_rgba)
             _span_store(m, hi - lo + 1, lo, s_px, s_rgba, amode == 1, srgb_out, s_word, color32, row)
@@ -678,11 +693,11 @@ def _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx,
 
 
 @njit(cache=True, parallel=True)
-def _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, tex,
-                    levels, lut, linear_tex, iopt, fopt, color32, depth, order):
+def _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, texs, iopt,
+                    fopt, color32, depth, order):
     for k in prange(tile_start.shape[0] - 1):
         _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
-                           dval, attrs, tex, levels, lut, linear_tex, iopt, fopt, color32, depth)
+                           dval, attrs, texs, iopt, fopt, color32, depth)
 
 
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
@@ -735,9 +750,16 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
     # Two separately compiled kernels: each is compiled on its first use only.
     if _hoisted(iopt):
         color32 = color.view(np.uint32).reshape(color.shape[:2])
-        linear_tex = bool(_LINEAR_DECODE_EXACT and np.array_equal(lut[0], _LINEAR_LUT) and np.array_equal(lut[1], _LINEAR_LUT))
-        _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, tex,
-                        levels, lut, linear_tex, iopt, fopt, color32, depth, order)
+        texs = None
+        if iopt[I_HAS_TEX]:
+            # (texels, as int32, the decode table in float64 (exact), level 0's offset, width and
+            # height, filter, wrap s, wrap t, whether the table is linear so arithmetic can decode)
+            linear = bool(_LINEAR_DECODE_EXACT and np.array_equal(lut[0], _LINEAR_LUT)
+                          and np.array_equal(lut[1], _LINEAR_LUT))
+            texs = (tex, tex.view(np.int32), lut.astype(np.float64), int(levels[0, 0]), int(levels[0, 1]),
+                    int(levels[0, 2]), int(iopt[I_FILTER]), int(iopt[I_WRAP_S]), int(iopt[I_WRAP_T]), linear)
+        _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, texs, iopt,
+                        fopt, color32, depth, order)
     else:
         _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
                         attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
