@@ -46,6 +46,9 @@ from ..spatial import quat
 __all__ = ["MethodMetrics", "ChannelMetrics", "RotationMethodsTable", "rotation_methods",
            "rotation_channels", "angular_velocity_vector"]
 
+# The w >= 0 hemisphere is the identity's: relative rotations there have angles in [0, pi].
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+
 # Step in the segment parameter of the one-sided velocity estimates at keys: the extrapolated
 # estimate's truncation error is O(ε²) and its rounding error ~1e-16 / ε, both far below any
 # jump worth reporting.
@@ -72,8 +75,7 @@ def angular_velocity_vector(q0, q1, dt):
         ``2 log(q1 q0*) / dt`` with the relative rotation taken on the ``w >= 0`` hemisphere
         (its angle in [0, π]): axis times rad/s, the axis in world (parent) coordinates.
     """
-    rel = quat.mul(q1, quat.conj(q0))
-    rel = np.where(rel[..., 3:4] < 0, -rel, rel)
+    rel = quat.align(quat.mul(q1, quat.conj(q0)), _IDENTITY)
     return 2.0 * quat.log(rel) / np.asarray(dt, dtype=np.float64)[..., None]
 
 
