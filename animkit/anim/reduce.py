@@ -371,12 +371,12 @@ class _Group:
         self.rows = rows  # grid row of each sample
 
     def evaluate(self, sel: np.ndarray):
-        """Fit the tracks of samples ``sel`` (all samples of some tracks) and bound each sample's error.
+        """Fit the segments of samples ``sel`` (every sample of each segment) and bound each sample's error.
 
         Returns ``(start, end, err)``: each sample's segment (kept sample indices) and error
         bound, also stored in ``self.err``.
         """
-        kept = sel[self.keep[sel]]
+        kept = np.flatnonzero(self.keep)
         last = self.last[self.track_of[sel]]
         # segment of each sample: from the kept key at or before it (the track's last sample
         # belongs to the segment before it) to the next kept key
@@ -410,12 +410,13 @@ class _Group:
         hi_ok = (hi < after) & (hi <= self.last[track]) & (hi > at - (~on_key))
         return lo, hi, lo_ok, hi_ok
 
-    def split(self, at: np.ndarray) -> np.ndarray:
-        """Keep the candidate nearest each sample ``at`` that is not kept yet; return them."""
+    def split(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Keep the candidate nearest each sample ``at`` that is not kept yet; return them and which ``at`` got one."""
         lo, hi, lo_ok, hi_ok = self._room(at)
-        pick = np.where(lo_ok & (~hi_ok | (at - lo <= hi - at)), lo, hi)[lo_ok | hi_ok]
+        ok = lo_ok | hi_ok
+        pick = np.where(lo_ok & (~hi_ok | (at - lo <= hi - at)), lo, hi)[ok]
         self.keep[pick] = True
-        return pick
+        return pick, ok
 
     def segment_of(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Kept samples before and after each sample ``idx`` (its segment)."""
@@ -428,7 +429,7 @@ class _Group:
         """Reduce ``tracks`` (indices into this group) until every segment is within ``tau[track]``."""
         self.tau[tracks] = tau
         sel = np.flatnonzero(np.isin(self.track_of, tracks))
-        while True:
+        while True:  # only the segments split in the last pass change: the others are done
             start, end, err = self.evaluate(sel)
             over = err > self.tau[self.track_of[sel]]
             if not over.any():
@@ -441,8 +442,10 @@ class _Group:
             hit = hit[np.unique(seg_of[hit], return_index=True)[1]]
             a, b = start[hit], end[hit]
             at = np.where(np.isinf(err[hit]), (a + b) // 2, sel[hit])
-            if self.split(at).size == 0:
+            pick, ok = self.split(at)
+            if pick.size == 0:
                 break  # what is over budget lies between candidate times: nothing left to split
+            sel = sel[np.isin(start, a[ok])]
 
     def _fit(self, sel, start, end, kept):
         """Fit the kept keys of the selected samples' tracks; return the curve at every sample."""
@@ -470,7 +473,8 @@ class _Group:
         r2 = np.stack([np.bincount(seg, h11 * resid[:, j], n) for j in range(resid.shape[1])], axis=1) + _RIDGE * chord
         det = (s11 * s22 - s12 * s12)[:, None]
         out_t, in_t = (s22[:, None] * r1 - s12[:, None] * r2) / det, (s11[:, None] * r2 - s12[:, None] * r1) / det
-        real = np.flatnonzero(~np.isin(kept[:-1], self.last))  # segment k runs from kept[k] to kept[k + 1]
+        present = np.unique(seg)  # only the segments fitted here: the others keep their tangents
+        real = present[~np.isin(kept[present], self.last)]
         self.out_tangent[kept[real]] = out_t[real]
         self.in_tangent[kept[real + 1]] = in_t[real]
         p = h00[:, None] * ya + h10[:, None] * out_t[seg] + h01[:, None] * yb + h11[:, None] * in_t[seg]
@@ -635,18 +639,19 @@ class _Blame:
         # per node, the free tracks that move it (column = path), -1 for none
         slots = {"translation": 0, "rotation": 1, "scale": 2, "weights": 3}
         self.node_tracks = np.full((scene.n_nodes, 4), -1)
-        self.where = []  # free track -> (group, track in group)
+        where = []  # free track -> (group, track in group)
         for g, (group, ks) in enumerate(groups):
             for j, t in enumerate(group.tracks):
-                self.node_tracks[t.node, slots[t.path]] = len(self.where)
-                self.where.append((g, j))
+                self.node_tracks[t.node, slots[t.path]] = len(where)
+                where.append((g, j))
+        self.group_of, self.local_of = np.array(where, dtype=np.int64).reshape(-1, 2).T
 
     def _table(self) -> np.ndarray:
         """One-track error bound of every free track at every grid time, ``(T, n_free + 1)``.
 
         ``-inf`` where the track cannot take another key (and in the last column, for "none").
         """
-        table = np.full((self.ref.grid.size, len(self.where) + 1), -np.inf)
+        table = np.full((self.ref.grid.size, self.group_of.size + 1), -np.inf)
         base = 0
         for group, _ in self.groups:
             table[group.rows, base + group.track_of] = np.where(group.splittable, group.err, -np.inf)
@@ -688,10 +693,10 @@ class _Blame:
         culprit, viol = cand[row[first], col[first]], rep[row[first]]
         added = False
         for g, (group, _) in enumerate(self.groups):
-            mine = np.flatnonzero(np.array([self.where[c][0] == g for c in culprit]))
+            mine = np.flatnonzero(self.group_of[culprit] == g)
             if mine.size == 0:
                 continue
-            local = np.array([self.where[c][1] for c in culprit[mine]])
+            local = self.local_of[culprit[mine]]
             rows = t_idx[viol[mine]]
             at = group.first[local] + rows - group.rows[group.first[local]]
             inside = (at >= group.first[local]) & (at <= group.last[local])
@@ -701,7 +706,7 @@ class _Blame:
             start, end = group.segment_of(at)
             order = np.lexsort((-sev, start))  # the worst violation of each segment
             keep = order[np.r_[True, start[order][1:] != start[order][:-1]]]
-            if group.split(at[keep]).size:
+            if group.split(at[keep])[0].size:
                 added = True
                 group.evaluate(np.flatnonzero(np.isin(group.track_of, np.unique(local))))
         return added
