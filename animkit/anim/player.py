@@ -317,16 +317,34 @@ def _blend(poses: list[Pose], weights: np.ndarray) -> Pose:
     translation = (wv * np.stack([p.translation for p in poses])).sum(axis=0)
     scale = (wv * np.stack([p.scale for p in poses])).sum(axis=0)
     rot = np.stack([p.rotation for p in poses])
-    heaviest = np.argmax(w, axis=0)[None, ..., None, None]
-    ref = np.take_along_axis(rot, np.broadcast_to(heaviest, (1,) + rot.shape[1:]), axis=0)
-    rot = np.where(np.einsum("p...i,p...i->p...", rot, ref)[..., None] < 0, -rot, rot)
-    rotation = quat.normalize((wv * rot).sum(axis=0))
+    heaviest = np.argmax(w, axis=0)
+    ref = np.take_along_axis(rot, np.broadcast_to(heaviest[None, ..., None, None], (1,) + rot.shape[1:]), axis=0)
+    rotation = quat.normalize((wv * quat.align(rot, ref)).sum(axis=0))
     morph = {}
     for node in set().union(*(p.weights for p in poses)):
         like = next(p.weights[node] for p in poses if node in p.weights)
         stacked = np.stack([p.weights.get(node, np.zeros_like(like)) for p in poses])
         morph[node] = (w[..., None] * stacked).sum(axis=0)
-    return Pose(translation, rotation, scale, morph)
+    return Pose(translation, rotation, scale, morph, _blend_properties(poses, w, heaviest))
+
+
+def _blend_properties(poses: list[Pose], w: np.ndarray, heaviest: np.ndarray) -> dict:
+    """Pointer-animated properties of a blend: float values weighted like translations, other
+    values (booleans such as KHR_node_visibility) taken from the heaviest pose; a property
+    animated by some poses only keeps their values."""
+    out = {}
+    for key in set().union(*(p.properties for p in poses)):
+        have = [k for k, p in enumerate(poses) if key in p.properties]
+        stacked = np.stack([poses[k].properties[key] for k in have])
+        if np.issubdtype(stacked.dtype, np.floating):
+            wk = w[have]
+            wk = (wk / wk.sum(axis=0)).reshape(wk.shape + (1,) * (stacked.ndim - wk.ndim))
+            out[key] = (wk * stacked).sum(axis=0)
+        else:
+            pick = np.searchsorted(have, heaviest).clip(0, len(have) - 1)
+            pick = pick.reshape((1,) + pick.shape + (1,) * (stacked.ndim - 1 - pick.ndim))
+            out[key] = np.take_along_axis(stacked, np.broadcast_to(pick, (1,) + stacked.shape[1:]), axis=0)[0]
+    return out
 
 
 def _add(out: Pose, pose: Pose, ref: Pose, weight) -> None:

@@ -154,3 +154,26 @@ def test_batched_wall_times_equal_scalar_calls():
         np.testing.assert_allclose(batch.translation[i], one.translation, atol=1e-12)
         np.testing.assert_allclose(batch.rotation[i], one.rotation, atol=1e-12)
         np.testing.assert_allclose(batch.weights[1][i], one.weights[1], atol=1e-12)
+
+
+def test_blend_keeps_pointer_animated_properties():
+    # Two actions of one KHR_animation_pointer clip: float properties blend like translations,
+    # booleans (node visibility) come from the heavier action.
+    import animkit
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[1] / "data" / "pointer"
+    for name, wa in (("color_step.gltf", 0.25), ("visibility.gltf", 0.75)):
+        clip = animkit.load(data / name).clips[0]
+        player = Player(clip.rest)
+        player.play(clip, weight=wa, offset=0.0)
+        player.play(clip, weight=1.0 - wa, offset=clip.duration * 0.6)
+        pose = player.pose(0.1)
+        pa, pb = clip.sample(clip.start + 0.1), clip.sample(clip.start + 0.1 + clip.duration * 0.6)
+        assert pose.properties.keys() == pa.properties.keys() and pa.properties
+        for key, va in pa.properties.items():
+            vb = pb.properties[key]
+            if np.issubdtype(np.asarray(va).dtype, np.floating):
+                np.testing.assert_allclose(pose.properties[key], wa * va + (1.0 - wa) * vb, atol=1e-12)
+            else:
+                np.testing.assert_array_equal(pose.properties[key], va if wa > 0.5 else vb)
