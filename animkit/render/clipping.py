@@ -47,20 +47,29 @@ def guard_band(width, height):
 
 
 @njit(cache=True, inline="always")
-def _plane_dist(c, k, g):
+def _plane_dist(c, i, k, g):
+    """Signed distance (inside >= 0) of row i of c (x, y, z, w, ...) to clip plane k."""
+    x, y, z, w = c[i, 0], c[i, 1], c[i, 2], c[i, 3]
     if k == 0:
-        return c[2] + c[3]
+        return z + w
     if k == 1:
-        return c[3] - c[2]
+        return w - z
     if k == 2:
-        return c[3] - W_MIN
+        return w - W_MIN
     if k == 3:
-        return g * c[3] + c[0]
+        return g * w + x
     if k == 4:
-        return g * c[3] - c[0]
+        return g * w - x
     if k == 5:
-        return g * c[3] + c[1]
-    return g * c[3] - c[1]
+        return g * w + y
+    return g * w - y
+
+
+@njit(cache=True, inline="always")
+def _lerp_row(dst, m, src, i, j, s):
+    """Row m of dst = row i + s (row j - row i) of src (element by element)."""
+    for c in range(src.shape[1]):
+        dst[m, c] = src[i, c] + s * (src[j, c] - src[i, c])
 
 
 @njit(cache=True)
@@ -70,7 +79,7 @@ def _outcodes(clip, g):
     for i in range(n):
         code = 0
         for k in range(N_PLANES):
-            if _plane_dist(clip[i], k, g) < 0.0:
+            if _plane_dist(clip, i, k, g) < 0.0:
                 code |= 1 << k
         oc[i] = code
     return oc
@@ -121,8 +130,10 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
             continue
         for j in range(3):
             v = tris[t, j]
-            poly_a[j, :4] = clip[v]
-            poly_a[j, 4:nb] = attrs[v]
+            for c in range(4):
+                poly_a[j, c] = clip[v, c]
+            for c in range(n_attr):
+                poly_a[j, 4 + c] = attrs[v, c]
             poly_a[j, nb] = 1.0 if j == 1 else 0.0
             poly_a[j, nb + 1] = 1.0 if j == 2 else 0.0
         cnt = 3
@@ -135,22 +146,20 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
                 continue
             m = 0
             for i in range(cnt):
-                a = src[i]
-                b = src[(i + 1) % cnt]
-                da = _plane_dist(a, k, g)
-                db = _plane_dist(b, k, g)
+                j = (i + 1) % cnt
+                da = _plane_dist(src, i, k, g)
+                db = _plane_dist(src, j, k, g)
                 if da >= 0.0:
-                    dst[m] = a
+                    for c in range(src.shape[1]):
+                        dst[m, c] = src[i, c]
                     m += 1
                 if (da >= 0.0) != (db >= 0.0):
                     # Interpolate from the inside vertex so an edge shared by two triangles
                     # gets bit-identical new vertices whichever way it is walked.
                     if da >= 0.0:
-                        s = da / (da - db)
-                        dst[m] = a + s * (b - a)
+                        _lerp_row(dst, m, src, i, j, da / (da - db))
                     else:
-                        s = db / (db - da)
-                        dst[m] = b + s * (a - b)
+                        _lerp_row(dst, m, src, j, i, db / (db - da))
                     m += 1
             cnt = m
             src, dst = dst, src
@@ -158,9 +167,12 @@ def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
             continue
         base = nv_new
         for i in range(cnt):
-            new_clip[nv_new] = src[i, :4]
-            new_attr[nv_new] = src[i, 4:nb]
-            new_bary[nv_new] = src[i, nb:]
+            for c in range(4):
+                new_clip[nv_new, c] = src[i, c]
+            for c in range(n_attr):
+                new_attr[nv_new, c] = src[i, 4 + c]
+            new_bary[nv_new, 0] = src[i, nb]
+            new_bary[nv_new, 1] = src[i, nb + 1]
             nv_new += 1
         for i in range(1, cnt - 1):
             out_tris[nt, 0] = n_vert + base
