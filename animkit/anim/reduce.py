@@ -525,7 +525,7 @@ def _exact_step(track):
 
 
 def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None, fit: str = "linear",
-           meshes=None, skins=None, safety: float = 0.9, tail: float = 0.5, per_joint: int = 24,
+           meshes=None, skins=None, safety: float = 0.9, tail: float = 0.5, per_joint: int = 8,
            max_rounds: int = 60, progress=None) -> Clip:
     """The clip with the fewest keys this method finds that keep the world-space error within ``tolerance``.
 
