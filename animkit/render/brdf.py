@@ -1,6 +1,6 @@
 """The metallic-roughness BRDF of glTF 2.0 (Appendix B) as three.js r187 evaluates it.
 
-Scalar numba helpers, inlined into the shading kernel, each one named after its term:
+Scalar numba helpers of the shading kernel, each one named after its term:
 
 ``D = a2 / (pi ((n.h)^2 (a2 - 1) + 1)^2)``                          GGX (Trowbridge-Reitz), ``a = rho^2``
 ``V = 0.5 / ((n.l) sqrt(a2 + (1 - a2)(n.v)^2) + (n.v) sqrt(a2 + (1 - a2)(n.l)^2))``   Smith, height-correlated
@@ -61,7 +61,7 @@ DFG = np.frombuffer(bytes.fromhex("".join(_DFG_HEX)), dtype=">u2").astype(np.uin
     .astype(np.float32).reshape(16, 16, 2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def fresnel_weight(x, three):
     """Schlick's weight ``s`` of ``F = f0 (1 - s) + f90 s`` at ``x = v.h`` (or n.v)."""
     if three:
@@ -71,7 +71,7 @@ def fresnel_weight(x, three):
     return m2 * m2 * m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def d_ggx(alpha, nh):
     """GGX normal distribution, alpha = roughness^2."""
     a2 = alpha * alpha
@@ -79,7 +79,7 @@ def d_ggx(alpha, nh):
     return a2 / (math.pi * d * d)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def v_smith(alpha, nl, nv):
     """Height-correlated Smith visibility ``G / (4 n.l n.v)``."""
     a2 = alpha * alpha
@@ -88,7 +88,7 @@ def v_smith(alpha, nl, nv):
     return 0.5 / max(gv + gl, 1e-6)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def dfg_lookup(dfg, roughness, nv):
     """``(A, B)`` of the DFG table, bilinear with clamp to edge like a LINEAR GL texture."""
     s = min(max(roughness * 16.0 - 0.5, 0.0), 15.0)
@@ -102,7 +102,7 @@ def dfg_lookup(dfg, roughness, nv):
     return fa, fb
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def direct_terms(nl, nv, nh, vh, roughness, three):
     """The colour-independent factors of one light's reflection: (``V D``, ``s``).
 
@@ -113,7 +113,7 @@ def direct_terms(nl, nv, nh, vh, roughness, three):
     return v_smith(alpha, nl, nv) * d_ggx(alpha, nh), fresnel_weight(vh, three)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def reflected(c, metallic, vd, s, inv_ess):
     """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
 
@@ -137,7 +137,7 @@ def reflected(c, metallic, vd, s, inv_ess):
     return specular + c * (1.0 - metallic) / math.pi * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ambient_diffuse_weight(f0, fa, fb):
     """``1 - FssEss - Fms Ems``: the share of uniform ambient light left to the diffuse layer
     (f90 = 1), per colour channel of the dielectric ``f0``."""

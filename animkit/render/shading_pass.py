@@ -9,7 +9,7 @@ material table of :mod:`animkit.render.binding`, the texture atlas and the light
 Per pixel, each distinct triangle among its samples is shaded once at the pixel centre and
 weighted by its sample count (multisampling), the samples are resolved in linear light, and
 the result is sRGB-encoded and stored like a GL unorm8 store.  The stages of one shade, each a
-small inlined helper named after it:
+small helper named after it:
 
     barycentrics (from the triangle's homogeneous edge planes, at the pixel and at its 2x2
     quad neighbours, so derivatives are the GPU's quad differences) -> surface (interpolated
@@ -18,6 +18,11 @@ small inlined helper named after it:
 
 A BLEND layer (``blend=True``) is shaded the same way and blended onto the stored sRGB bytes
 with ``src * a + dst * (1 - a)``, as three.js blends (on encoded values).
+
+Compile time: no helper is inlined by numba (``inline="always"``), each is compiled once (LLVM
+still inlines the small ones).  numba's IR inlining re-types the caller at every call site:
+inlining them all cost 5x the cold compile time and was slower at run time too (register
+pressure); the per-call cost of the array arguments does not show next to a shade.
 """
 
 from __future__ import annotations
@@ -63,7 +68,7 @@ _HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO = 1, 2, 4, 8
 _INV_PI = 1.0 / math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bary(c, v0, v1, v2, xn, yn):
     """Perspective-correct barycentrics at NDC (xn, yn) from the homogeneous (x, y, w) edge
     planes: clip = sum b_i C_i projects to (xn, yn) iff b is proportional to adj(C) (xn, yn, 1)."""
@@ -79,18 +84,18 @@ def _bary(c, v0, v1, v2, xn, yn):
     return l0 / s, l1 / s, l2 / s, (x0 * (y1 * w2 - w1 * y2) + y0 * (w1 * x2 - x1 * w2) + w0 * (x1 * y2 - y1 * x2))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lerp(attrs, v0, v1, v2, b0, b1, b2, k):
     return b0 * attrs[v0, k] + b1 * attrs[v1, k] + b2 * attrs[v2, k]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     return (_lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1),
             _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 2))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _normalize(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
@@ -98,23 +103,23 @@ def _normalize(x, y, z):
     return x / n, y / n, z / n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     x, y, z = _lerp3(attrs, v0, v1, v2, b0, b1, b2, k)
     return _normalize(x, y, z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sat(x):
     return min(max(x, 0.0), 1.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
                   dy0, dy1, dy2, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
     each with the LOD of its UV derivatives.  Without lighting only the base colour is needed.
-    One loop, so the inlined sampler exists once in the kernel."""
+    One loop, so the inlined sampler exists once."""
     for slot in range(out.shape[0]):
         r = mat_tex[mi, slot]
         if r == -1 or (slot > 0 and not lit):
@@ -139,7 +144,7 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
             tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tonemap_neutral(r, g, b):
     """Khronos PBR Neutral tone mapping (the reference GLSL of the Khronos PBR Neutral spec)."""
     start, desat = 0.8 - 0.04, 0.15
@@ -177,7 +182,7 @@ def _env(env, nx, ny, nz):
     return out0, out1, out2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
            lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
     """Linear RGBA of triangle t at pixel (px, py) (GL window, row 0 at the bottom); tex is
@@ -328,7 +333,7 @@ def _srgb_thresholds():
 _SRGB_STEPS = _srgb_thresholds()
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _encode_byte(c, steps):
     """Clamp, sRGB-encode and round to a byte (see :func:`_srgb_thresholds`)."""
     lo, hi = 0, 255
@@ -345,7 +350,7 @@ def _encode_byte(c, steps):
 def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
                ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
     """One image row of :func:`shade_pixels` (out of line, so the parallel kernel stays small
-    and the big shading function is compiled once, outside numba's parfor pass)."""
+    and the shading functions are compiled outside numba's parfor pass)."""
     S, H, W = ids.shape
     tex = np.empty((5, 4))
     steps = _SRGB_STEPS
