@@ -22,6 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from ..spatial import quat
 from .clip import Clip
@@ -37,7 +38,10 @@ def _clip(clip: Clip, tracks, name: str | None = None) -> Clip:
 
 
 def _finite(value, what: str) -> float:
-    value = float(value)
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise AnimationError(f"{what} must be a number, got {value!r}") from None
     if not np.isfinite(value):
         raise AnimationError(f"{what} must be a finite number, got {value!r}")
     return value
@@ -188,7 +192,7 @@ def resample(clip: Clip, fps: float) -> Clip:
         raise AnimationError(f"fps must be > 0, got {fps}")
     n = int(np.floor(clip.duration * fps + 1e-9)) + 1
     grid = clip.start + np.arange(n) / fps
-    baked = [t for t in clip.tracks if t.interpolation != "STEP" and t.path in _NODE_PATHS]
+    baked = [t for t in clip.tracks if t.interpolation != "STEP" and t.path in TARGET_PATHS]
     if not baked:
         return _clip(clip, clip.tracks)
     ends = np.array([[t.start, t.end] for t in baked])
@@ -197,7 +201,7 @@ def resample(clip: Clip, fps: float) -> Clip:
     pose = clip.sample_many(times)  # one sampling of every track at every new time
     tracks = []
     for t in clip.tracks:
-        if t.interpolation == "STEP" or t.path not in _NODE_PATHS:
+        if t.interpolation == "STEP" or t.path not in TARGET_PATHS:
             tracks.append(t)
             continue
         rows = np.flatnonzero((on_grid & (times > t.start) & (times < t.end)) | (times == t.start) | (times == t.end))
@@ -206,9 +210,6 @@ def resample(clip: Clip, fps: float) -> Clip:
             values = quat.continuous(values)
         tracks.append(replace(t, times=times[rows], values=values, interpolation="LINEAR"))
     return _clip(clip, tracks)
-
-
-_NODE_PATHS = ("translation", "rotation", "scale", "weights")
 
 
 def _pose_values(pose, track: Track, rows: np.ndarray) -> np.ndarray:
@@ -273,7 +274,7 @@ def drop_constant(clip: Clip, atol: float = 0.0) -> Clip:
     """
     kept = []
     for t in clip.tracks:
-        if t.path not in _NODE_PATHS:
+        if t.path not in TARGET_PATHS:
             kept.append(t)
             continue
         rest = clip.rest.weights.get(t.node) if t.path == "weights" else getattr(clip.rest, t.path)[t.node]
@@ -309,7 +310,7 @@ def make_additive(clip: Clip, reference: Clip | None = None, time: float = 0.0) 
     ref = (clip if reference is None else reference).sample(_finite(time, "time"))
     tracks = []
     for t in clip.tracks:
-        if t.path not in _NODE_PATHS:
+        if t.path not in TARGET_PATHS:
             tracks.append(t)
             continue
         r = ref.weights[t.node] if t.path == "weights" else getattr(ref, t.path)[t.node]

@@ -44,6 +44,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from ..spatial import quat
 from .clip import Clip
@@ -52,7 +53,6 @@ __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
 #: Interpolations :func:`reduce` can fit.
 FITS = ("linear", "cubic")
-_NODE_PATHS = ("translation", "rotation", "scale", "weights")
 _CUBIC_RATE = 60.0  # grid (Hz) a CUBICSPLINE source is sampled on: its candidate key times
 _RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
 
@@ -62,7 +62,7 @@ _RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
 
 def _animated_nodes(scene, clip: Clip | None, skins) -> np.ndarray:
     """Nodes the clip moves (animated ones and their descendants) and the joints of every skin."""
-    nodes = [t.node for t in clip.tracks if t.path in _NODE_PATHS and t.node >= 0] if clip is not None else []
+    nodes = [t.node for t in clip.tracks if t.path in TARGET_PATHS and t.node >= 0] if clip is not None else []
     for skin in skins or ():
         nodes.extend(int(j) for j in skin.joints)
     return scene.descendants(nodes) if nodes else np.arange(scene.n_nodes)
@@ -304,7 +304,7 @@ def _check_grid(clip: Clip, between: int = 1) -> np.ndarray:
 
     Even rows are the key times (candidates), odd ones the points between them.
     """
-    keys = [t.times for t in clip.tracks if t.path in _NODE_PATHS]
+    keys = [t.times for t in clip.tracks if t.path in TARGET_PATHS]
     if any(t.interpolation == "CUBICSPLINE" for t in clip.tracks):
         n = int(np.ceil(clip.duration * _CUBIC_RATE)) + 1
         keys.append(np.linspace(clip.start, clip.end, max(n, 2)))
@@ -356,8 +356,6 @@ class _Group:
         else:
             reach = np.stack([ref.morph.get(t.node, np.zeros(self.y.shape[1])) for t in tracks])[self.track_of]
             self.fac = ref.own_sigma[rows, node][:, None] * reach
-        weight = self.fac if self.fac.ndim == 1 else self.fac.max(axis=1)
-        self.weight = weight * weight + 1e-30  # least-squares weight of each sample: its error scale²
         idx = np.arange(rows.size)
         self.prev_cand = np.maximum.accumulate(np.where(self.cand, idx, -1))
         self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1]
@@ -576,7 +574,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     if distance is None:
         distance = 0.017 * skeleton_height(scene, clip, meshes=meshes, skins=skins)
     tracks = list(clip.tracks)
-    free = [k for k, t in enumerate(tracks) if t.path in _NODE_PATHS and t.node >= 0
+    free = [k for k, t in enumerate(tracks) if t.path in TARGET_PATHS and t.node >= 0
             and t.interpolation != "STEP" and t.times.size > 2]
     for k, t in enumerate(tracks):
         if t.interpolation == "STEP":
@@ -727,7 +725,7 @@ def measure(original: Clip, reduced: Clip, scene, *, distance: float, meshes=Non
         vertex entries are 0.0 without skinned meshes) and ``samples`` (times).
     """
     keys = np.unique(np.concatenate([t.times for c in (original, reduced) for t in c.tracks
-                                     if t.path in _NODE_PATHS] or [np.array([original.start])]))
+                                     if t.path in TARGET_PATHS] or [np.array([original.start])]))
     if keys.size > 1:
         u = np.arange(oversample) / oversample
         times = np.concatenate([(keys[:-1, None] + u * np.diff(keys)[:, None]).ravel(), keys[-1:]])

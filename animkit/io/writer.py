@@ -36,7 +36,6 @@ from __future__ import annotations
 import base64
 import copy
 import json
-import os
 import struct
 import urllib.parse
 from pathlib import Path
