@@ -53,7 +53,11 @@ Example
 -------
 >>> vb = VisibilityBuffer(640, 360, samples=4)                  # doctest: +SKIP
 >>> vb.draw(clip, tris, 0, cull=CULL_BACK, front_ccw=True)     # doctest: +SKIP
->>> covered = vb.tri >= 0                                       # (4, 360, 640)
+>>> covered = vb.tri >= 0                     # doctest: +SKIP   (4, 360, 640) bool
+
+Every tile belongs to one thread and draws its triangles in submission order, so the buffers do
+not depend on the number of threads.  :attr:`VisibilityBuffer.points` gives the sample positions
+within the pixel (x right, y down, in pixels from its top-left corner) for resolving.
 
 numba's on-disk cache is keyed on this file; the inlined helpers come from :mod:`.raster` and
 :mod:`.texture` (after editing only those, delete ``animkit/render/__pycache__/*.nb?``).
