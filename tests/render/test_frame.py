@@ -76,12 +76,14 @@ def test_linear_workflow_encodes_srgb_at_output(tmp_path):
     assert np.abs(corner - np.round(np.array(DEFAULT_BACKGROUND[:3]) * 255)).max() <= 1
 
 
-def three_key(c, metallic, roughness, n, v):
+def three_key(c, metallic, roughness, n, v, l=(-0.4, 0.6, 0.7), e_direct=3.0, e_ambient=0.6, three=True):
     """threeview README, ``key`` mode, written out independently: direct GGX (three's Fresnel)
-    with multi-scattering compensation + Lambert (1 - F) + ambient diffuse, per channel."""
+    with multi-scattering compensation + Lambert (1 - F) + ambient diffuse, per channel.
+    ``l``, ``e_direct``, ``e_ambient`` and ``three`` (Fresnel approximation or the spec's
+    (1 - x)^5) describe other lights the same way."""
     from animkit.render.brdf import DFG
 
-    l = np.array([-0.4, 0.6, 0.7]) / np.linalg.norm([-0.4, 0.6, 0.7])
+    l = np.asarray(l, float) / np.linalg.norm(l)
     h = (l + v) / np.linalg.norm(l + v)
     nl, nv, nh, vh = (float(np.clip(np.dot(a, b), 0, 1)) for a, b in ((n, l), (n, v), (n, h), (v, h)))
     rho = min(max(roughness, 0.045), 1.0)
@@ -92,18 +94,19 @@ def three_key(c, metallic, roughness, n, v):
     fs, ft = s_ - i0, t_ - j0
     A, B = ((1 - fs) * (1 - ft) * DFG[j0, i0] + fs * (1 - ft) * DFG[j0, i1] + (1 - fs) * ft * DFG[j1, i0]
             + fs * ft * DFG[j1, i1]).astype(float)
-    fresnel = lambda f0, x: f0 * (1 - 2 ** ((-5.55473 * x - 6.98316) * x)) + 2 ** ((-5.55473 * x - 6.98316) * x)  # noqa: E731
+    weight = (lambda x: 2 ** ((-5.55473 * x - 6.98316) * x)) if three else (lambda x: (1 - x) ** 5)
+    fresnel = lambda f0, x: f0 * (1 - weight(x)) + weight(x)  # noqa: E731
     a = rho ** 2
     D = a ** 2 / (np.pi * (nh ** 2 * (a ** 2 - 1) + 1) ** 2)
     V = 0.5 / max(nl * np.sqrt(a ** 2 + (1 - a ** 2) * nv ** 2) + nv * np.sqrt(a ** 2 + (1 - a ** 2) * nl ** 2), 1e-6)
     c = np.asarray(c, float)
     f0m = 0.04 * (1 - metallic) + c * metallic
     k_ms = 1 + f0m * (1 / (A + B) - 1)
-    direct = 3.0 * nl * (fresnel(f0m, vh) * V * D * k_ms + c * (1 - metallic) / np.pi * (1 - fresnel(0.04, vh)))
+    direct = e_direct * nl * (fresnel(f0m, vh) * V * D * k_ms + c * (1 - metallic) / np.pi * (1 - fresnel(0.04, vh)))
     fss_ess = 0.04 * A + B
     ems = 1 - (A + B)
     favg = 0.04 + 0.96 / 21
-    ambient = 0.6 * c * (1 - metallic) / np.pi * (1 - fss_ess - favg * fss_ess / (1 - ems * favg) * ems)
+    ambient = e_ambient * c * (1 - metallic) / np.pi * (1 - fss_ess - favg * fss_ess / (1 - ems * favg) * ems)
     return direct + ambient
 
 
@@ -381,3 +384,58 @@ def test_cli_choices_are_render_frames():
 
     assert set(argtypes.LIGHTING_MODES) == set(LIGHTING_MODES)
     assert tuple(argtypes.AA_SAMPLES) == tuple(AA_SAMPLES)
+
+
+@pytest.mark.parametrize("kind", ["directional", "point", "spot"])
+def test_file_lights_follow_khr_lights_punctual(tmp_path, kind):
+    # One light of the file on a rough dielectric quad, seen head-on: directional E = I n.l;
+    # point E = I / d^2 n.l, windowed by (1 - (d/range)^4)^2; spot additionally by the
+    # extension's smooth cone falloff.  Plus the file mode's ambient.  None picks "file".
+    from animkit.render.lighting import FILE_AMBIENT
+
+    base = (0.6, 0.6, 0.6, 1.0)
+    path = quad_gltf(tmp_path, base, unlit=False,
+                     material={"pbrMetallicRoughness": {"baseColorFactor": list(base), "metallicFactor": 0.0}})
+    doc = json.loads(path.read_text())
+    light = {"type": kind, "intensity": 2.0, "color": [1.0, 0.9, 0.8]}
+    pos = np.array([0.5, 0.7, 1.5])  # world; the quad's centre is the origin, the camera at z = 2
+    if kind != "directional":
+        light["range"] = 4.0
+    if kind == "spot":
+        light["spot"] = {"innerConeAngle": 0.05, "outerConeAngle": 0.4}
+    # The light's -Z axis points from pos at the quad's centre, slightly off for the spot cone.
+    aim = -pos / np.linalg.norm(pos)
+    if kind == "spot":
+        aim = (aim + np.array([0.15, 0.0, 0.0])) / np.linalg.norm(aim + np.array([0.15, 0.0, 0.0]))
+    z = -aim
+    x = np.cross([0, 1, 0], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    from animkit.spatial import quat
+
+    q = quat.from_matrix(np.stack([x, y, z], axis=1))
+    doc["extensionsUsed"] = doc.get("extensionsUsed", []) + ["KHR_lights_punctual"]
+    doc["extensions"] = {"KHR_lights_punctual": {"lights": [light]}}
+    doc["nodes"].append({"translation": pos.tolist(), "rotation": q.tolist(),
+                         "extensions": {"KHR_lights_punctual": {"light": 0}}})
+    doc["scenes"][0]["nodes"].append(len(doc["nodes"]) - 1)
+    path.write_text(json.dumps(doc))
+    img = np.asarray(animkit.render_frame(animkit.load(path), 0.0, size=(64, 48)))
+    # View space = world moved by -2 in z (the camera at z = 2 looks down -Z).
+    x_ndc, y_ndc = 2 * 31.5 / 64 - 1, 1 - 2 * 23.5 / 48
+    p = 2.0 * np.array([x_ndc * np.tan(0.6) * 64 / 48, y_ndc * np.tan(0.6), -1.0])
+    light_view = pos - np.array([0, 0, 2.0])
+    to_light = light_view - p
+    d = np.linalg.norm(to_light)
+    e = 2.0 * np.array([1.0, 0.9, 0.8])
+    if kind == "directional":
+        to_light = -aim
+    else:
+        e = e / d ** 2 * np.clip(1 - (d / 4.0) ** 4, 0, 1) ** 2
+    if kind == "spot":
+        cd = np.dot(-to_light / d, aim)
+        t = np.clip((cd - np.cos(0.4)) / (np.cos(0.05) - np.cos(0.4)), 0, 1)
+        e = e * t * t
+    want = np.array([three_key(base[c:c + 1], 0.0, 1.0, np.array([0, 0, 1.0]), -p / np.linalg.norm(p), l=to_light,
+                               e_direct=e[c], e_ambient=FILE_AMBIENT, three=False)[0] for c in range(3)])
+    assert np.abs(img[23, 31, :3].astype(int) - np.floor(srgb_encode(np.clip(want, 0, 1)) * 255 + 0.5)).max() <= 1
