@@ -12,7 +12,8 @@ reducer starts from the same float32 keys):
   every skinned vertex), not by the reducer's own estimate;
 * glTF-Transform ``resample()`` with default settings (node, ``tests/node/resample.mjs``) on
   the same baked file, its result measured the same way; then animkit again at a tolerance
-  equal to glTF-Transform's measured maximum error ("at equal or lower max error").
+  equal to glTF-Transform's measured maximum error ("at equal or lower max error"; only the
+  maximum is bounded there, as glTF-Transform bounds no percentile).
 
 Errors are printed in units of the tolerance.  Throughput (input keys per second of
 ``reduce``) is printed for the whole set and for one long clip (CesiumMan's walk baked and
@@ -65,12 +66,13 @@ def p99(m) -> float:
     return max(m["points_p99"], m["vertices_p99"])
 
 
-def reduce_file(src, tolerances, fit, folder, tag):
+def reduce_file(src, tolerances, fit, folder, tag, **options):
     """Reduce every clip of ``src`` (an Asset) at its tolerance; write, re-load, measure."""
     clips, seconds = [], 0.0
     for clip, tol, d in zip(src.clips, tolerances, distances(src)):
         start = time.perf_counter()
-        clips.append(reduce(clip, src.scene, tol, distance=d, fit=fit, meshes=src.meshes, skins=src.skins))
+        clips.append(reduce(clip, src.scene, tol, distance=d, fit=fit, meshes=src.meshes, skins=src.skins,
+                            **options))
         seconds += time.perf_counter() - start
     out = folder / f"{tag}.glb"
     write(src, out, clips=clips)
@@ -113,6 +115,7 @@ def main() -> None:
     secs = 0.0
     print(f"{'file':18s} {'clip':14s} {'src':5s} {'keys':>6s} | {'linear':>6s} {'max':>5s} {'p99':>5s} | "
           f"{'cubic':>6s} {'max':>5s} | {'GT':>6s} {'max':>5s} | {'@GTerr':>6s} {'max':>5s}  (errors / tolerance)")
+    matched_err_ok = True
     for name, path in FILES.items():
         if not path.exists():
             print(f"{name}: missing ({path})")
@@ -135,9 +138,12 @@ def main() -> None:
                     gt_m = [measure(c, g, gt.scene, distance=d, meshes=gt.meshes, skins=gt.skins)
                             for c, g, d in zip(src.clips, gt.clips, distances(src))]
                     gt_rows = list(zip(gt.clips, gt_m))
-                    # animkit at glTF-Transform's own measured error (its float noise floor: 1e-3 tol)
+                    # animkit bounded by glTF-Transform's own measured maximum error (floored at float
+                    # noise, 1e-3 tol), its maximum only (glTF-Transform bounds no percentile), with
+                    # a wider margin for what lies between the grid's samples
                     match_tol = [max(worst(m), 1e-3 * t) for m, t in zip(gt_m, tols)]
-                    mc, mm, _ = reduce_file(src, match_tol, "linear", folder, f"{name}_matched")
+                    mc, mm, _ = reduce_file(src, match_tol, "linear", folder, f"{name}_matched", tail=1.0,
+                                            safety=0.85)
                     matched = list(zip(mc, mm))
             secs += lin_s
             for k, clip in enumerate(src.clips):
@@ -149,6 +155,7 @@ def main() -> None:
                     g, gm = gt_rows[k]
                     mc, mm = matched[k]
                     line += f" {keys(g):6d} {worst(gm) / tol:5.2f} | {keys(mc):6d} {worst(mm) / tol:5.2f}"
+                    matched_err_ok &= worst(mm) <= max(worst(gm), 1e-3 * tol)
                     total["gt"] += keys(g)
                     total["matched"] += keys(mc)
                 print(line)
@@ -163,7 +170,7 @@ def main() -> None:
     if total["gt"]:
         print(f"glTF-Transform resample(): {total['gt']} keys; animkit at tolerance 1e-4 h: {total['linear']} "
               f"({total['linear'] / total['gt']:.2f}x); animkit at glTF-Transform's max error: {total['matched']} "
-              f"({total['matched'] / total['gt']:.2f}x)")
+              f"({total['matched'] / total['gt']:.2f}x; its max error <= glTF-Transform's on every clip: {matched_err_ok})")
     print(f"throughput, all files (LINEAR): {total['in_keys'] / secs:,.0f} input keys/s ({total['in_keys']} keys, {secs:.2f} s)")
     man = load(FILES["CesiumMan"])
     big = long_clip(man)

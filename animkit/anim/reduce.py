@@ -29,10 +29,12 @@ How (each stage batched over all tracks with NumPy)
        hemisphere: a span with ``q·q' < 0`` is always split).  CUBICSPLINE fitting solves each
        segment's out- and in-tangents by least squares on the samples inside it.
     3. *The whole clip.*  The reduced clip is sampled on ``G2`` and the true world-space error of
-       every virtual point and skinned vertex measured; nodes (or vertices) over the tolerance
-       have the budgets of every track on their chain cut, and those tracks refined further,
-       until the maximum is within ``safety · tolerance`` and the 99th percentile within half of
-       that.
+       every virtual point and skinned vertex measured (first the vertices farthest from each
+       joint, then all of them; a cubic fit also on a grid four times finer).  Wherever a node or
+       a vertex is over the limit, the track most to blame on its chain (largest one-track bound
+       there) gets a key, until the maximum is within ``safety · tolerance`` and the 99th
+       percentile within ``tail`` of that; a chain that still cannot get there keeps its source
+       tracks.
 
 STEP tracks keep every key whose value changes (exact); first and last keys never move; property
 tracks (KHR_animation_pointer) pass through unchanged.
@@ -588,9 +590,35 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     groups = [(_Group(ref, [tracks[k] for k in ks], key[0], fit), np.array(ks)) for key, ks in members.items()]
     for group, ks in groups:  # stage 2: every track within the tolerance on its own
         group.refine(np.full(ks.size, tolerance), np.arange(ks.size))
-    blame = _Blame(scene, ref, groups, len(tracks))
     limit = safety * tolerance
-    for round_ in range(max_rounds):  # stage 3: the whole clip, true errors
+    settle = dict(limit=limit, tail=tail, max_rounds=max_rounds, progress=progress)
+    result, worst, errors = _settle(clip, tracks, groups, ref, _Blame(scene, ref, groups), **settle)
+    # Stage 3 watched the vertices farthest from each joint; now every vertex, and for a cubic,
+    # which can bend between the grid's points, on a grid four times finer.
+    final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7 if fit == "cubic" else None)
+    if fit == "cubic":
+        blame = _Blame(scene, final, [])
+        errors = final.errors(result)
+        worst = max(e.max() for e in [errors[0]] + errors[1])
+    else:
+        blame = _Blame(scene, final, groups)
+        result, worst, errors = _settle(clip, tracks, groups, final, blame, **settle)
+    if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
+        chain = set(blame.anc[np.isin(blame.desc, blame.violations(*errors, limit)[1])].tolist())
+        for k in free:
+            if tracks[k].node in chain:
+                tracks[k] = clip.tracks[k]
+        result = Clip(clip.name, tracks, clip.rest)
+    return result
+
+
+def _settle(clip, tracks, groups, ref, blame, *, limit, tail, max_rounds, progress):
+    """Stage 3: add keys where the true error is over the limit until it is not (or nothing can).
+
+    ``tracks`` (the clip's list, reduced in place) takes each group's reduced tracks every round.
+    Returns ``(clip, worst error, (point errors, vertex errors))`` of the last round.
+    """
+    for round_ in range(max_rounds):
         for group, ks in groups:
             for k, t in zip(ks, group.reduced()):
                 tracks[k] = t
@@ -604,19 +632,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
             break
         if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
             break  # nothing left to split (the error lies between candidate key times)
-    if fit == "cubic":  # a cubic can bend between the grid's points: look closer
-        dense = _Reference(clip, scene, distance, meshes, skins, per_joint, fit, between=7)
-        point_err, vertex_err = dense.errors(result)
-        worst = max([point_err.max()] + [v.max() for v in vertex_err])
-        blame = _Blame(scene, dense, [], len(tracks))
-    if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
-        over = blame.violations(point_err, vertex_err, limit)[1]
-        chain = set(blame.anc[np.isin(blame.desc, over)].tolist())
-        for k in free:
-            if tracks[k].node in chain:
-                tracks[k] = clip.tracks[k]
-        result = Clip(clip.name, tracks, clip.rest)
-    return result
+    return result, worst, (point_err, vertex_err)
 
 
 class _Blame:
@@ -627,7 +643,7 @@ class _Blame:
     the joints it is weighted to.  One new key per track segment and round (the worst one).
     """
 
-    def __init__(self, scene, ref: _Reference, groups: list, n_tracks: int):
+    def __init__(self, scene, ref: _Reference, groups: list):
         self.ref, self.groups = ref, groups
         anc, desc = _ancestor_pairs(scene)
         order = np.argsort(desc, kind="stable")
