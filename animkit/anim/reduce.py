@@ -57,6 +57,7 @@ __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 FITS = ("linear", "cubic")
 _CUBIC_RATE = 60.0  # grid (Hz) a CUBICSPLINE source is sampled on: its candidate key times
 _RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
+_CHUNK = 2_000_000  # float64 values per block of skinned-vertex work (16 MB)
 
 
 # --- the scene side: virtual points, reach, skinned vertices --------------------------------------
@@ -189,9 +190,14 @@ def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weight
     n, t, n_joints = pos.shape[0], delta.shape[0], delta.shape[1]
     blend_weights = np.zeros((n, n_joints))
     np.add.at(blend_weights, (np.repeat(np.arange(n), joints.shape[1]), joints.ravel()), weights.ravel())
-    blend = (blend_weights @ delta.reshape(t, n_joints, 12)).reshape(t, n, 3, 4)
-    out = blend[..., 3] + blend[..., 0] * pos[:, 0, None] + blend[..., 1] * pos[:, 1, None] + blend[..., 2] * pos[:, 2, None]
-    return np.sqrt(np.einsum("tni,tni->tn", out, out))
+    out = np.empty((t, n))
+    step = max(1, _CHUNK // max(12 * n, 1))  # times per chunk: the blends of one chunk stay small
+    for a in range(0, t, step):
+        blend = (blend_weights @ delta[a:a + step].reshape(-1, n_joints, 12)).reshape(-1, n, 3, 4)
+        moved = (blend[..., 3] + blend[..., 0] * pos[:, 0, None] + blend[..., 1] * pos[:, 1, None]
+                 + blend[..., 2] * pos[:, 2, None])
+        out[a:a + step] = np.sqrt(np.einsum("tni,tni->tn", moved, moved))
+    return out
 
 
 def _joint_reach(scene, skinned: list) -> np.ndarray:
