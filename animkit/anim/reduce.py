@@ -42,6 +42,7 @@ tracks (KHR_animation_pointer) pass through unchanged.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import replace
 
 import numpy as np
@@ -265,7 +266,7 @@ class _Reference:
         self.pose = clip.sample_many(self.grid)
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
-        every = _skinned(scene, meshes, skins)
+        self.every = every = _skinned(scene, meshes, skins)
         self.skinned = _subsampled(every, per_joint)  # the vertices checked in stage 3
         self.world_points = self.world @ np.swapaxes(self.points, -1, -2)[None]  # (T, n, 4, 4): columns
         self.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.skinned]
@@ -279,6 +280,13 @@ class _Reference:
         self.reach = _reach(scene, self.world[..., :3, 3], rho)  # (T, n): how far node n's points reach
         self.own_sigma = own
         self.morph = _morph_reach(scene, meshes)
+
+    def every_vertex(self) -> "_Reference":
+        """The same reference watching every skinned vertex (it shares everything else)."""
+        other = copy.copy(self)
+        other.skinned = self.every
+        other.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.every]
+        return other
 
     def errors(self, clip: Clip) -> tuple[np.ndarray, list]:
         """True world-space errors of ``clip`` on the grid: points ``(T, n, 4)``, vertices ``[(T, N)]``."""
@@ -601,7 +609,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     result, worst, errors = _settle(clip, tracks, groups, ref, _Blame(scene, ref, groups), **settle)
     # Stage 3 watched the vertices farthest from each joint; now every vertex, and for a cubic,
     # which can bend between the grid's points, on a grid four times finer.
-    final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7 if fit == "cubic" else None)
+    final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7) if fit == "cubic" else ref.every_vertex()
     if fit == "cubic":
         blame = _Blame(scene, final, [])
         errors = final.errors(result)
