@@ -52,7 +52,8 @@ class Lighting:
     ambient : ndarray, shape (3,)
         Uniform ambient irradiance (linear RGB, no pi).
     env_spec, env_diffuse : ndarray
-        Environment levels (studio; 1x1 placeholders otherwise).
+        Prefiltered environment levels and irradiance coefficients (studio; zero placeholders
+        otherwise).
     env_rot : ndarray, shape (3, 3)
         View -> world rotation (for the environment lookups).
     """
@@ -126,18 +127,19 @@ def lighting(mode, asset, state, nodes, world, view):
     view : ndarray, shape (4, 4)
     """
     none = np.zeros((1, 1, 3))
+    no_sh = np.zeros((9, 3))
     rot = view[:3, :3].T.copy()
     if mode == "key":
         rows = np.zeros((1, LIGHT.SIZE))
         rows[0, LIGHT.DIR:LIGHT.DIR + 3] = KEY_DIRECTION
         rows[0, LIGHT.COLOR:LIGHT.COLOR + 3] = KEY_INTENSITY
-        return Lighting(MODE["key"], rows, np.full(3, KEY_AMBIENT), none[None], none, rot)
+        return Lighting(MODE["key"], rows, np.full(3, KEY_AMBIENT), none[None], no_sh, rot)
     if mode == "file":
         rows = _light_rows(scene_lights(asset, state, nodes), world, view)
-        return Lighting(MODE["file"], rows, np.full(3, FILE_AMBIENT), none[None], none, rot)
+        return Lighting(MODE["file"], rows, np.full(3, FILE_AMBIENT), none[None], no_sh, rot)
     if mode == "studio":
         from .environment import studio_environment
 
         spec, diffuse = studio_environment()
         return Lighting(MODE["studio"], np.zeros((0, LIGHT.SIZE)), np.zeros(3), spec, diffuse, rot)
-    return Lighting(MODE["unlit"], np.zeros((0, LIGHT.SIZE)), np.zeros(3), none[None], none, rot)
+    return Lighting(MODE["unlit"], np.zeros((0, LIGHT.SIZE)), np.zeros(3), none[None], no_sh, rot)

@@ -163,23 +163,54 @@ def _tonemap_neutral(r, g, b):
 
 
 @njit(cache=True)
-def _env(env, nx, ny, nz):
-    """Bilinear equirectangular lookup of one (h, w, 3) environment level along world (x, y, z)."""
-    h, w = env.shape[0], env.shape[1]
-    u = math.atan2(nx, -nz) * (0.5 / math.pi) + 0.5
-    v = math.acos(min(max(ny, -1.0), 1.0)) / math.pi
-    s = u * w - 0.5
-    t = min(max(v * h - 0.5, 0.0), h - 1.0)
-    i0 = int(math.floor(s))
-    j0 = int(t)
-    a, b = s - i0, t - j0
-    i1 = (i0 + 1) % w
-    i0 = i0 % w
-    j1 = min(j0 + 1, h - 1)
-    out0 = (1 - a) * (1 - b) * env[j0, i0, 0] + a * (1 - b) * env[j0, i1, 0] + (1 - a) * b * env[j1, i0, 0] + a * b * env[j1, i1, 0]
-    out1 = (1 - a) * (1 - b) * env[j0, i0, 1] + a * (1 - b) * env[j0, i1, 1] + (1 - a) * b * env[j1, i0, 1] + a * b * env[j1, i1, 1]
-    out2 = (1 - a) * (1 - b) * env[j0, i0, 2] + a * (1 - b) * env[j0, i1, 2] + (1 - a) * b * env[j1, i0, 2] + a * b * env[j1, i1, 2]
+def _env(env, x, y, z):
+    """Bilinear lookup of one (n, n, 3) octahedral environment level along world (x, y, z)
+    (:func:`animkit.render.environment.direction_of`; clamped at the square's edges)."""
+    n = env.shape[0]
+    s = abs(x) + abs(y) + abs(z)
+    a, b = x / s, z / s
+    if y < 0.0:
+        a, b = (1.0 - abs(b)) * (1.0 if a >= 0.0 else -1.0), (1.0 - abs(a)) * (1.0 if b >= 0.0 else -1.0)
+    fu = min(max((a * 0.5 + 0.5) * n - 0.5, 0.0), n - 1.0)
+    fv = min(max((b * 0.5 + 0.5) * n - 0.5, 0.0), n - 1.0)
+    i0, j0 = int(fu), int(fv)
+    i1, j1 = min(i0 + 1, n - 1), min(j0 + 1, n - 1)
+    wa, wb = fu - i0, fv - j0
+    w00, w10, w01, w11 = (1 - wa) * (1 - wb), wa * (1 - wb), (1 - wa) * wb, wa * wb
+    out0 = w00 * env[j0, i0, 0] + w10 * env[j0, i1, 0] + w01 * env[j1, i0, 0] + w11 * env[j1, i1, 0]
+    out1 = w00 * env[j0, i0, 1] + w10 * env[j0, i1, 1] + w01 * env[j1, i0, 1] + w11 * env[j1, i1, 1]
+    out2 = w00 * env[j0, i0, 2] + w10 * env[j0, i1, 2] + w01 * env[j1, i0, 2] + w11 * env[j1, i1, 2]
     return out0, out1, out2
+
+
+@njit(cache=True)
+def _sh_irradiance(sh, x, y, z):
+    """Irradiance along world (x, y, z) from 9 spherical-harmonic coefficients per channel
+    (:func:`animkit.render.environment.irradiance_sh`)."""
+    r = g = b = 0.0
+    for k in range(9):
+        if k == 0:
+            y_k = 0.282095
+        elif k == 1:
+            y_k = 0.488603 * y
+        elif k == 2:
+            y_k = 0.488603 * z
+        elif k == 3:
+            y_k = 0.488603 * x
+        elif k == 4:
+            y_k = 1.092548 * x * y
+        elif k == 5:
+            y_k = 1.092548 * y * z
+        elif k == 6:
+            y_k = 0.315392 * (3.0 * z * z - 1.0)
+        elif k == 7:
+            y_k = 1.092548 * x * z
+        else:
+            y_k = 0.546274 * (x * x - y * y)
+        r += sh[k, 0] * y_k
+        g += sh[k, 1] * y_k
+        b += sh[k, 2] * y_k
+    return r, g, b
 
 
 @njit(cache=True)
@@ -295,7 +326,7 @@ def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, 
         wx = env_rot[0, 0] * nx + env_rot[0, 1] * ny + env_rot[0, 2] * nz
         wy = env_rot[1, 0] * nx + env_rot[1, 1] * ny + env_rot[1, 2] * nz
         wz = env_rot[2, 0] * nx + env_rot[2, 1] * ny + env_rot[2, 2] * nz
-        er0, eg0, eb0 = _env(env_diffuse, wx, wy, wz)
+        er0, eg0, eb0 = _sh_irradiance(env_diffuse, wx, wy, wz)
         ir, ig, ib = ir + er0, ig + eg0, ib + eb0
         rdot = 2.0 * (nx * vx + ny * vy + nz * vz)
         rx, ry, rz = rdot * nx - vx, rdot * ny - vy, rdot * nz - vz
@@ -436,8 +467,9 @@ def shade_pixels(ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_re
     lights : ndarray, shape (L, LIGHT.SIZE); ambient : ndarray, shape (3,)
     mode : int
         :data:`MODE`.
-    env_spec : ndarray, shape (R, h, w, 3); env_diffuse : ndarray, shape (h, w, 3)
-        Prefiltered radiance levels (roughness 0..1) and irradiance, equirectangular.
+    env_spec : ndarray, shape (R, n, n, 3); env_diffuse : ndarray, shape (9, 3)
+        Prefiltered radiance levels (roughness 0..1, octahedral) and the irradiance's
+        spherical-harmonic coefficients (:mod:`animkit.render.environment`).
     env_rot : ndarray, shape (3, 3)
         View -> world rotation.
     background : ndarray, shape (4,)
