@@ -354,9 +354,12 @@ def _texture_span(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p,
 def _texture_span_impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
     if isinstance(texs, types.NoneType):
         return lambda texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba: None
+    # texs = (texels, texels as int32 or None, float64 decode table or None, ...): a linear
+    # texture is decoded by arithmetic, an sRGB one by the table; each compiles on first use.
+    linear = not isinstance(texs.types[1], types.NoneType)
 
     def impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
-        tex, tex32, lut64, toff, tw0, th0, filt, wrap_s, wrap_t, linear = texs
+        tex, tex32, lut64, toff, tw0, th0, filt, wrap_s, wrap_t = texs
         _span_texel_addresses(m, s_q1, s_q2, uv0[0], uv1[0], uv2[0], uv0[1], uv1[1], uv2[1], tw0, th0, filt != 0,
                               wrap_s, wrap_t, s_i, s_j, s_wa, s_wb)
         if linear:
@@ -752,12 +755,13 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         color32 = color.view(np.uint32).reshape(color.shape[:2])
         texs = None
         if iopt[I_HAS_TEX]:
-            # (texels, as int32, the decode table in float64 (exact), level 0's offset, width and
-            # height, filter, wrap s, wrap t, whether the table is linear so arithmetic can decode)
+            # (texels, as int32 when the decode table is linear so arithmetic can decode, else
+            # the table in float64 (exact), level 0's offset, width and height, filter, wraps)
             linear = bool(_LINEAR_DECODE_EXACT and np.array_equal(lut[0], _LINEAR_LUT)
                           and np.array_equal(lut[1], _LINEAR_LUT))
-            texs = (tex, tex.view(np.int32), lut.astype(np.float64), int(levels[0, 0]), int(levels[0, 1]),
-                    int(levels[0, 2]), int(iopt[I_FILTER]), int(iopt[I_WRAP_S]), int(iopt[I_WRAP_T]), linear)
+            texs = (tex, tex.view(np.int32) if linear else None, None if linear else lut.astype(np.float64),
+                    int(levels[0, 0]), int(levels[0, 1]), int(levels[0, 2]), int(iopt[I_FILTER]),
+                    int(iopt[I_WRAP_S]), int(iopt[I_WRAP_T]))
         _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, texs, iopt,
                         fopt, color32, depth, order)
     else:
