@@ -24,6 +24,10 @@ and only when ``clips`` is given:
 
 All buffers are merged into one (the GLB ``BIN`` chunk, or ``<name>.bin`` beside a ``.gltf``)
 and images stored as external files are embedded in buffer views, so the output stands alone.
+``EXT_meshopt_compression`` views stay compressed, as the spec lays them out: their compressed
+bytes go into the merged buffer (the extension's ``buffer``/``byteOffset``), and a view whose
+own buffer had no data (a ``fallback`` buffer) keeps its place in one data-less fallback buffer
+after it, so a reader without the extension still sees the same layout.
 Buffer views each keep their offset modulo 4, which keeps every accessor aligned.  Accessors
 and buffer views that only the replaced animation data used are dropped (with every index into
 them renumbered) unless the document uses an extension whose references the writer does not
@@ -44,6 +48,7 @@ import numpy as np
 
 from ..errors import ExportError, GltfError
 from ..export.atomic import atomic_write_bytes
+from . import meshopt
 from .accessors import COMPONENT_DTYPES, NORMALIZED_DIVISORS
 from .container import BUFFER_MIME_TYPES, IMAGE_MIME_TYPES, Budget, read_uri
 
@@ -58,6 +63,7 @@ COMPACTION_SAFE_EXTENSIONS = frozenset({
     "KHR_materials_clearcoat", "KHR_materials_sheen", "KHR_materials_iridescence", "KHR_materials_anisotropy",
     "KHR_materials_dispersion", "KHR_materials_variants", "KHR_lights_punctual", "KHR_animation_pointer",
     "KHR_node_visibility", "KHR_texture_basisu", "EXT_texture_webp", "EXT_mesh_gpu_instancing",
+    "EXT_meshopt_compression",  # names buffers (rewritten by the merge), no accessor or view
 })
 
 _GLB_HEADER = struct.Struct("<4sII")
@@ -112,24 +118,55 @@ def write(asset, path, *, clips=None, embed: bool = False) -> Path:
             del doc["animations"]
         if set(doc.get("extensionsUsed", [])) <= COMPACTION_SAFE_EXTENSIONS:
             _drop_unused(doc, old_accessors, views)
-    blob = _merge(doc, source, views, budget)
-    _write_file(doc, blob, path, embed)
+    blob, fallback = _merge(doc, source, views, budget)
+    _write_file(doc, blob, fallback, path, embed)
     return path
 
 
 # --- reading what the file has ------------------------------------------------------------------
 
 
-def _view_bytes(source, doc: dict, budget: Budget) -> list[bytes]:
-    """The bytes of every buffer view of ``doc``, in order."""
+class _Compressed:
+    """An ``EXT_meshopt_compression`` view: its own bytes (``None`` in a data-less fallback
+    buffer), its compressed bytes, and the decoded bytes its accessors read."""
+
+    __slots__ = ("stored", "compressed", "decoded")
+
+    def __init__(self, stored: bytes | None, compressed: bytes, decoded: bytes):
+        self.stored, self.compressed, self.decoded = stored, compressed, decoded
+
+
+def _data(view) -> bytes:
+    """The bytes accessors read from a view (decoded, for a compressed one)."""
+    return view.decoded if type(view) is _Compressed else view
+
+
+def _view_bytes(source, doc: dict, budget: Budget) -> list:
+    """Every buffer view of ``doc``, in order: its bytes, or a :class:`_Compressed`."""
     buffers = []
     for i, buf in enumerate(doc.get("buffers", [])):
         uri = buf.get("uri")
+        if uri is None and (i != 0 or source.glb_bin is None):
+            buffers.append(None)  # a meshopt fallback buffer without data (the loader checked it)
+            continue
         data = source.glb_bin if uri is None else read_uri(uri, source.base_dir, f"/buffers/{i}/uri",
                                                            BUFFER_MIME_TYPES, budget)[0]
         buffers.append(memoryview(data)[:buf["byteLength"]])
-    return [bytes(buffers[v["buffer"]][v.get("byteOffset", 0):v.get("byteOffset", 0) + v["byteLength"]])
-            for v in doc.get("bufferViews", [])]
+
+    def stored(b: int, offset: int, length: int) -> bytes | None:
+        return None if buffers[b] is None else bytes(buffers[b][offset:offset + length])
+
+    views = []
+    for i, v in enumerate(doc.get("bufferViews", [])):
+        own = stored(v["buffer"], v.get("byteOffset", 0), v["byteLength"])
+        ext = v.get("extensions", {}).get(meshopt.EXTENSION)
+        if ext is None:
+            views.append(own)
+            continue
+        decoded = meshopt.decode_view(ext, f"/bufferViews/{i}/extensions/{meshopt.EXTENSION}", buffers,
+                                      v["byteLength"], v.get("byteStride"), budget)
+        views.append(_Compressed(own, stored(ext["buffer"], ext.get("byteOffset", 0), ext["byteLength"]), decoded))
+    return views
 
 
 def _animation_accessors(doc: dict) -> set[int]:
@@ -247,7 +284,7 @@ class _AnimationWriter:
                 size = (COMPONENT_DTYPES[accessor["componentType"]].itemsize * _COMPONENTS[accessor["type"]]
                         * accessor["count"])
                 start = accessor.get("byteOffset", 0)
-                data = self.views[accessor["bufferView"]][start:start + size]
+                data = _data(self.views[accessor["bufferView"]])[start:start + size]
                 copied = {k: v for k, v in accessor.items() if k not in ("bufferView", "byteOffset")}
                 self._copies[index] = self._append(data, copied)
         return self._copies[index]
@@ -374,11 +411,20 @@ def _image_mime(data: bytes, fallback: str | None) -> str:
     return fallback or "application/octet-stream"
 
 
-def _merge(doc: dict, source, views: list, budget: Budget) -> bytes:
-    """Lay every buffer view (and every external image) out in one buffer; return its bytes.
+def _merge(doc: dict, source, views: list, budget: Budget) -> tuple[bytes, int]:
+    """Lay every buffer view (and every external image) out in one buffer.
 
     Each view keeps its byte offset modulo 4, so accessor alignment (offset of accessor plus
-    view a multiple of the component size) is unchanged.
+    view a multiple of the component size) is unchanged.  A compressed view's compressed bytes
+    follow its own, 4-byte aligned; a compressed view without data of its own is laid out the
+    same way in the fallback buffer (buffer 1).
+
+    Returns
+    -------
+    blob : bytes
+        The merged buffer.
+    fallback_length : int
+        The byte length of the data-less fallback buffer (0: none).
     """
     doc_views = doc.setdefault("bufferViews", [])
     for i, image in enumerate(doc.get("images", [])):
@@ -399,28 +445,53 @@ def _merge(doc: dict, source, views: list, budget: Budget) -> bytes:
     for key in ("accessors", "bufferViews"):
         if key in doc and not doc[key]:
             del doc[key]  # glTF arrays are never empty
-    parts, size = [], 0
+    parts, size, fallback = [], 0, 0
+
+    def place(data: bytes, offset: int) -> int:
+        nonlocal size
+        pad = (offset - size) % 4
+        parts.append(b"\0" * pad + data)
+        size += pad + len(data)
+        return size - len(data)
+
     for view, data in zip(doc_views, views):
-        pad = (view.get("byteOffset", 0) - size) % 4
-        parts.append(b"\0" * pad)
-        size += pad
-        view["buffer"], view["byteOffset"] = 0, size
+        if type(data) is _Compressed:
+            if data.stored is None:
+                fallback += (view.get("byteOffset", 0) - fallback) % 4
+                view["buffer"], view["byteOffset"] = 1, fallback
+                fallback += view["byteLength"]
+            else:
+                view["buffer"], view["byteOffset"] = 0, place(data.stored, view.get("byteOffset", 0))
+            ext = view["extensions"][meshopt.EXTENSION]
+            ext["buffer"], ext["byteOffset"] = 0, place(data.compressed, 0)
+            if ext["byteOffset"] == 0:
+                del ext["byteOffset"]
+        else:
+            view["buffer"], view["byteOffset"] = 0, place(data, view.get("byteOffset", 0))
         if view["byteOffset"] == 0:
             del view["byteOffset"]
-        parts.append(data)
-        size += len(data)
     parts.append(b"\0" * (-size % 4))
-    return b"".join(parts)
+    return b"".join(parts), fallback
 
 
-def _write_file(doc: dict, blob: bytes, path: Path, embed: bool) -> None:
-    first = dict(doc.get("buffers", [{}])[0]) if doc.get("buffers") else {}
+def _write_file(doc: dict, blob: bytes, fallback: int, path: Path, embed: bool) -> None:
+    """Write ``doc`` with ``blob`` as its buffer 0 (and a data-less meshopt fallback buffer 1 of
+    ``fallback`` bytes, when not 0), both keeping the name and extras of the file's first such."""
+    old = doc.get("buffers", [])
+    kinds = [meshopt.is_fallback(buf, f"/buffers/{i}") for i, buf in enumerate(old)]
+    first = next((dict(buf) for buf, kind in zip(old, kinds) if not kind), {})
     first.pop("uri", None)
     if not blob:
         doc.pop("buffers", None)
+    extra = []
+    if fallback:
+        marked = next((dict(buf) for buf, kind in zip(old, kinds) if kind),
+                      {"extensions": {meshopt.EXTENSION: {"fallback": True}}})
+        marked.pop("uri", None)
+        extra = [dict(marked, byteLength=fallback)]
     if path.suffix.lower() == ".glb":
         if blob:
-            doc["buffers"] = [dict(first, byteLength=len(blob))]
+            doc["buffers"] = [dict(first, byteLength=len(blob))] + extra
         body = json.dumps(doc, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
         body += b" " * (-len(body) % 4)
         chunks = _CHUNK_HEADER.pack(len(body), _CHUNK_JSON) + body
@@ -430,11 +501,11 @@ def _write_file(doc: dict, blob: bytes, path: Path, embed: bool) -> None:
         return
     if blob and embed:
         doc["buffers"] = [dict(first, byteLength=len(blob),
-                               uri="data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii"))]
+                               uri="data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii"))] + extra
     elif blob:
         bin_path = path.with_name(path.stem + ".bin")
         if bin_path == path:
             raise ExportError(f"cannot write {path}: its buffer file would have the same name")
-        doc["buffers"] = [dict(first, byteLength=len(blob), uri=urllib.parse.quote(bin_path.name))]
+        doc["buffers"] = [dict(first, byteLength=len(blob), uri=urllib.parse.quote(bin_path.name))] + extra
         atomic_write_bytes(bin_path, blob)
     atomic_write_bytes(path, json.dumps(doc, indent=1, ensure_ascii=False).encode("utf-8"))

@@ -213,3 +213,70 @@ def test_errors(tmp_path):
     asset.source = None
     with pytest.raises(ExportError):
         write(asset, tmp_path / "none.glb")
+
+
+COMPRESSED = sorted(p for pattern in ("*/glTF-Meshopt/*.glb", "*/glTF-Draco/*.gltf", "*/glTF-WebP/*.glb")
+                    for p in DATA.glob(pattern))
+
+
+def _same_contents_and_poses(path: Path, target: Path, asset, rewritten: bool) -> None:
+    (before, images), (after, images2) = raw_contents(path), raw_contents(target)
+    if rewritten:  # written through clips=: the animation accessors are new copies at the end
+        animation = _animation_accessors(path)
+        before = [a for i, a in enumerate(before) if i not in animation]
+        after = after[:len(before)]
+    assert len(after) == len(before) and images2 == images, target
+    for i, (a, b) in enumerate(zip(before, after)):
+        assert a.dtype == b.dtype and np.array_equal(a, b), f"{target}: accessor {i}"
+    again = quiet_load(target)
+    for clip, clip2 in zip(asset.clips, again.clips, strict=True):
+        times = np.linspace(clip.start, clip.end, 50)
+        p, q = clip.sample_many(times), clip2.sample_many(times)
+        for name in ("translation", "rotation", "scale"):
+            assert np.array_equal(getattr(p, name), getattr(q, name)), f"{target}: {clip.name} {name}"
+        assert all(np.array_equal(p.weights[k], q.weights[k]) for k in p.weights)
+
+
+def test_compressed_variants_round_trip(tmp_path):
+    """meshopt views stay compressed over a data-less fallback buffer; Draco and WebP are kept."""
+    assert len(COMPRESSED) == 4
+    outputs = []
+    for k, path in enumerate(COMPRESSED):
+        asset = quiet_load(path)
+        for suffix, clips in ((".glb", None), (".gltf", asset.clips)):
+            target = write(asset, tmp_path / f"{k}_{path.stem}{suffix}", clips=clips)
+            _same_contents_and_poses(path, target, asset, clips is not None)
+            outputs.append((path, target))
+            if "Meshopt" in path.parts[-2]:
+                doc = read_container(target, Budget(2**31)).document
+                compressed = [v for v in doc["bufferViews"] if "EXT_meshopt_compression" in v.get("extensions", {})]
+                assert compressed and all(v["buffer"] == 1 for v in compressed)
+                assert doc["buffers"][1]["extensions"]["EXT_meshopt_compression"]["fallback"] is True
+                assert "uri" not in doc["buffers"][1] and "EXT_meshopt_compression" in doc["extensionsRequired"]
+    if _node_ready():  # the Khronos validator: no error the input did not have
+        paths = [str(p) for pair in outputs for p in pair]
+        run = subprocess.run(["node", str(NODE_DIR / "validate.mjs"), *paths], capture_output=True, text=True,
+                             timeout=300, check=True)
+        report = json.loads(run.stdout)
+        for path, target in outputs:
+            assert not set(report[str(target)]["codes"]) - set(report[str(path)]["codes"]), target
+
+
+def test_meshopt_file_with_an_edited_clip(tmp_path):
+    """An edited track of a meshopt file gets plain accessors; the compressed mesh data stays."""
+    path = DATA / "BoxAnimated" / "glTF-Meshopt" / "BoxAnimated.glb"
+    asset = quiet_load(path)
+    clip = asset.clips[0]
+    shifted = Clip(clip.name, [replace(t, times=t.times + 0.5) for t in clip.tracks], clip.rest)
+    again = quiet_load(write(asset, tmp_path / "edited.glb", clips=[shifted]))
+    for track, track2 in zip(shifted.tracks, again.clips[0].tracks, strict=True):
+        assert np.allclose(track2.times, track.times, atol=1e-6)
+        assert np.allclose(track2.values, track.values, atol=1e-4)  # rotations may be quantized
+    meshes, meshes2 = raw_contents(path)[0], raw_contents(tmp_path / "edited.glb")[0]
+    doc, doc2 = (read_container(p, Budget(2**31)).document for p in (path, tmp_path / "edited.glb"))
+    for mesh, mesh2 in zip(doc["meshes"], doc2["meshes"], strict=True):  # indices renumbered, data equal
+        for prim, prim2 in zip(mesh["primitives"], mesh2["primitives"], strict=True):
+            assert prim["attributes"].keys() == prim2["attributes"].keys()
+            for name in prim["attributes"]:
+                assert np.array_equal(meshes[prim["attributes"][name]], meshes2[prim2["attributes"][name]])
+            assert np.array_equal(meshes[prim["indices"]], meshes2[prim2["indices"]])
