@@ -20,6 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .runs import over_ranges, run_count
+
 __all__ = ["clip_triangles", "guard_band"]
 
 #: Number of clip planes (near, far, w > 0, and four guard-band planes).
@@ -72,16 +74,20 @@ def _lerp_row(dst, m, src, i, j, s):
         dst[m, c] = src[i, c] + s * (src[j, c] - src[i, c])
 
 
-@njit(cache=True)
-def _outcodes(clip, g):
-    n = clip.shape[0]
-    oc = np.zeros(n, np.int32)
-    for i in range(n):
+@njit(cache=True, nogil=True)
+def _outcodes_run(lo, hi, clip, g, oc):
+    # Bit k of oc[i]: vertex i is outside clip plane k; vertices lo .. hi - 1.
+    for i in range(lo, hi):
         code = 0
         for k in range(N_PLANES):
             if _plane_dist(clip, i, k, g) < 0.0:
                 code |= 1 << k
         oc[i] = code
+
+
+def _outcodes(clip, g):
+    oc = np.zeros(clip.shape[0], np.int32)
+    over_ranges(lambda lo, hi: _outcodes_run(lo, hi, clip, g, oc), clip.shape[0], run_count(clip.shape[0]))
     return oc
 
 

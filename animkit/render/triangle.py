@@ -11,11 +11,10 @@ each bin), with the same output as a serial pass.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
-import numba
 import numpy as np
 from numba import njit
+
+from .runs import in_parallel, run_count
 
 __all__ = ["TILE", "CULL_NONE", "CULL_BACK", "CULL_FRONT", "bin_triangles"]
 
@@ -133,23 +132,8 @@ def bin_triangles(tris, fx, fy, width, height, cull=CULL_NONE, front_ccw=True, *
     """
     reach = (0, _ONE - 1) if multisample else (_HALF, _HALF)
     # One run per thread for big meshes; small ones are not worth waking threads for.
-    n_runs = max(1, min(numba.get_num_threads(), len(tris) // _CHUNK_MIN))
+    n_runs = run_count(len(tris), _CHUNK_MIN)
     return _bin(tris, fx, fy, int(cull), bool(front_ccw), int(width), int(height), reach, n_runs)
-
-
-_pool = None
-
-
-def _in_parallel(fn, n_runs):
-    # The runs' kernels release the GIL: plain threads run them in parallel (a numba parallel
-    # region would cost seconds of compilation on first use).
-    global _pool
-    if n_runs == 1:
-        fn(0)
-        return
-    if _pool is None or _pool._max_workers < n_runs:
-        _pool = ThreadPoolExecutor(max_workers=n_runs, thread_name_prefix="animkit-bin")
-    list(_pool.map(fn, range(n_runs)))
 
 
 def _bin(tris, fx, fy, cull, front_ccw, width, height, reach, n_runs):
@@ -167,10 +151,10 @@ def _bin(tris, fx, fy, cull, front_ccw, width, height, reach, n_runs):
     kept = np.zeros(n, np.bool_)
     counts = np.zeros((n_runs, n_tiles), np.int64)
     step = -(-n // n_runs)
-    _in_parallel(lambda r: _count_run(r * step, min(n, (r + 1) * step), tris, fx, fy, cull, front_ccw, width,
-                                      height, reach, bbox, swap, kept, counts[r]), n_runs)
+    in_parallel(lambda r: _count_run(r * step, min(n, (r + 1) * step), tris, fx, fy, cull, front_ccw, width,
+                                     height, reach, bbox, swap, kept, counts[r]), n_runs)
     tile_start = _run_offsets(counts)
     tile_tris = np.empty(tile_start[-1], np.int32)
-    _in_parallel(lambda r: _fill_run(r * step, min(n, (r + 1) * step), width, bbox, kept, counts[r], tile_tris),
-                 n_runs)
+    in_parallel(lambda r: _fill_run(r * step, min(n, (r + 1) * step), width, bbox, kept, counts[r], tile_tris),
+                n_runs)
     return tile_start, tile_tris, swap, bbox

@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import RenderError
+from .runs import over_ranges, run_count
 
 __all__ = ["clip_coords"]
 
@@ -37,15 +38,16 @@ def clip_coords(positions, mvp):
         raise RenderError(f"mvp must have shape (4, 4), got {m.shape}")
     if not np.all(np.isfinite(p)) or not np.all(np.isfinite(m)):
         raise RenderError("positions and mvp must be finite")
-    return _transform(np.ascontiguousarray(p), np.ascontiguousarray(m))
+    p, m = np.ascontiguousarray(p), np.ascontiguousarray(m)
+    out = np.empty((p.shape[0], 4))
+    over_ranges(lambda lo, hi: _transform(lo, hi, p, m, out), p.shape[0], run_count(p.shape[0]))
+    return out
 
 
-@njit(cache=True)
-def _transform(p, m):
-    n = p.shape[0]
-    out = np.empty((n, 4))
-    for i in range(n):
+@njit(cache=True, nogil=True)
+def _transform(lo, hi, p, m, out):
+    # Rows lo .. hi - 1.
+    for i in range(lo, hi):
         x, y, z = p[i, 0], p[i, 1], p[i, 2]
         for r in range(4):
             out[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
-    return out

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .runs import over_ranges, run_count
+
 __all__ = ["SUBPIXEL_BITS", "WindowVertices", "window_coords"]
 
 #: Sub-pixel precision of the snapped vertex positions (1/256 pixel).
@@ -43,18 +45,12 @@ class WindowVertices:
     fy: np.ndarray
 
 
-@njit(cache=True)
-def _window_kernel(clip, width, height):
-    n = clip.shape[0]
-    xw = np.zeros(n)
-    yw = np.zeros(n)
-    zw = np.zeros(n)
-    inv_w = np.zeros(n)
-    fx = np.zeros(n, np.int64)
-    fy = np.zeros(n, np.int64)
+@njit(cache=True, nogil=True)
+def _window_run(lo, hi, clip, width, height, xw, yw, zw, inv_w, fx, fy):
+    # Vertices lo .. hi - 1; the outputs start zeroed (w <= 0 or far outside stay zero).
     sx, sy = 0.5 * width, 0.5 * height
     one = float(1 << SUBPIXEL_BITS)
-    for i in range(n):
+    for i in range(lo, hi):
         w64 = clip[i, 3]
         if not w64 > 0.0:
             continue
@@ -73,7 +69,6 @@ def _window_kernel(clip, width, height):
         inv_w[i] = 1.0 / w64
         fx[i] = np.int64(np.rint(x * one))
         fy[i] = np.int64(np.rint(y * one))
-    return xw, yw, zw, inv_w, fx, fy
 
 
 def window_coords(clip, width, height):
@@ -91,4 +86,8 @@ def window_coords(clip, width, height):
     -------
     WindowVertices
     """
-    return WindowVertices(*_window_kernel(np.ascontiguousarray(clip, np.float64), float(width), float(height)))
+    clip = np.ascontiguousarray(clip, np.float64)
+    n = clip.shape[0]
+    out = [np.zeros(n) for _ in range(4)] + [np.zeros(n, np.int64) for _ in range(2)]
+    over_ranges(lambda lo, hi: _window_run(lo, hi, clip, float(width), float(height), *out), n, run_count(n))
+    return WindowVertices(*out)
