@@ -1,12 +1,16 @@
 """Triangle setup and binning: the parallel binner against a plain NumPy oracle, for any
-number of parallel runs."""
+number of parallel runs; the other parallel runs (vertex, outcodes, window) against one run."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 
+from animkit.render.clipping import _outcodes, guard_band
 from animkit.render.triangle import CULL_BACK, CULL_NONE, TILE, _bin
+from animkit.render.vertex import clip_coords
+from animkit.render.viewport import window_coords
 
 
 def _oracle(tris, fx, fy, cull, width, height):
@@ -50,3 +54,24 @@ def test_bins_list_triangles_in_submission_order_whatever_the_runs(n_chunks, cul
     np.testing.assert_array_equal(bbox[keep], box[keep])
     np.testing.assert_array_equal(swap[keep], cw[keep])
     assert keep.sum() > n // 3 and sum(map(len, bins)) > keep.sum()
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
+def test_vertex_runs_give_the_same_arrays_on_one_and_two_threads():
+    rng = np.random.default_rng(5)
+    pos = rng.normal(0, 2, (150_000, 3))  # > 2 runs' minimum, so two threads split it
+    mvp = np.array([[1.2, 0, 0.1, 0], [0, 1.5, 0, 0.2], [0, 0, -1.1, -0.3], [0, 0, -1, 3]])
+    old = numba.get_num_threads()
+    results = []
+    try:
+        for n in (1, 2):
+            numba.set_num_threads(n)
+            clip = clip_coords(pos, mvp)
+            wv = window_coords(clip, 640, 360)
+            results.append([clip, _outcodes(clip, guard_band(640, 360)), wv.x, wv.y, wv.z, wv.inv_w, wv.fx, wv.fy])
+    finally:
+        numba.set_num_threads(old)
+    for a, b in zip(*results):
+        np.testing.assert_array_equal(a, b)
+    # The transform itself, independently.
+    np.testing.assert_allclose(results[0][0], np.c_[pos, np.ones(len(pos))] @ mvp.T, rtol=1e-12, atol=1e-12)
