@@ -30,6 +30,7 @@ __all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "fresnel_weight", "d_ggx", "
 MIN_ROUGHNESS = 0.045
 #: Specular reflectance at normal incidence of glTF dielectrics (ior 1.5).
 DIELECTRIC_F0 = 0.04
+_LN2 = math.log(2.0)
 
 # three r187 DFGLUTData.js: 16x16 texels of (A, B) half floats, row = n.v, column = roughness.
 _DFG_HEX = (
@@ -65,7 +66,7 @@ DFG = np.frombuffer(bytes.fromhex("".join(_DFG_HEX)), dtype=">u2").astype(np.uin
 def fresnel_weight(x, three):
     """Schlick's weight ``s`` of ``F = f0 (1 - s) + f90 s`` at ``x = v.h`` (or n.v)."""
     if three:
-        return 2.0 ** ((-5.55473 * x - 6.98316) * x)
+        return math.exp(((-5.55473 * x - 6.98316) * x) * _LN2)  # 2^(...): exp is cheaper than pow
     m = 1.0 - x
     m2 = m * m
     return m2 * m2 * m

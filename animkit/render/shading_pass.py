@@ -354,27 +354,30 @@ def _srgb_thresholds():
     """The 255 linear values where the stored sRGB byte steps up: ``decode((k + 0.5) / 255)``.
 
     ``count(thresholds <= c)`` is ``round(255 encode(c))`` for linear c in [0, 1] (the sRGB
-    curve is monotonic), so a binary search stores exactly what a GL sRGB unorm8 store does
-    without a pow per channel.
+    curve is monotonic), so counting stores exactly what a GL sRGB unorm8 store does without a
+    pow per channel.
     """
     e = (np.arange(255) + 0.5) / 255.0
     return np.where(e <= 0.04045, e / 12.92, ((e + 0.055) / 1.055) ** 2.4)
 
 
 _SRGB_STEPS = _srgb_thresholds()
+#: Thresholds at or below each of 4096 equal buckets' lower end: the count starts there and at
+#: most a step or two (the steps are never closer than a bucket's width) remain to be counted.
+_SRGB_BUCKETS = np.searchsorted(_SRGB_STEPS, np.arange(4096) / 4096.0, side="right").astype(np.int64)
 
 
 @njit(cache=True)
-def _encode_byte(c, steps):
+def _encode_byte(c, steps, buckets):
     """Clamp, sRGB-encode and round to a byte (see :func:`_srgb_thresholds`)."""
-    lo, hi = 0, 255
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if steps[mid] <= c:
-            lo = mid + 1
-        else:
-            hi = mid
-    return np.uint8(lo)
+    if not c > 0.0:
+        return np.uint8(0)
+    if c >= 1.0:
+        return np.uint8(255)
+    n = buckets[int(c * 4096.0)]
+    while n < 255 and steps[n] <= c:
+        n += 1
+    return np.uint8(n)
 
 
 @njit(cache=True)
@@ -384,9 +387,9 @@ def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex
     and the shading functions are compiled outside numba's parfor pass)."""
     S, H, W = ids.shape
     tex = np.empty((5, 4))
-    steps = _SRGB_STEPS
-    bg_bytes = (_encode_byte(background[0], steps), _encode_byte(background[1], steps),
-                _encode_byte(background[2], steps), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
+    steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
+    bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
+                _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
     py = H - 1 - row
     for px in range(W):
         r = g = b = a = 0.0
@@ -410,9 +413,9 @@ def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex
             if blend:
                 # three blends encoded values: weight each sample's encoded colour by its alpha.
                 wgt = n * ca
-                r += wgt * _encode_byte(cr, steps)
-                g += wgt * _encode_byte(cg, steps)
-                b += wgt * _encode_byte(cb, steps)
+                r += wgt * _encode_byte(cr, steps, buckets)
+                g += wgt * _encode_byte(cg, steps, buckets)
+                b += wgt * _encode_byte(cb, steps, buckets)
                 a += wgt
             else:
                 r += n * min(max(cr, 0.0), 1.0)
@@ -438,9 +441,9 @@ def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex
         g = (g + empty * background[1]) / S
         b = (b + empty * background[2]) / S
         a = (a + empty * background[3]) / S
-        out[row, px, 0] = _encode_byte(r, steps)
-        out[row, px, 1] = _encode_byte(g, steps)
-        out[row, px, 2] = _encode_byte(b, steps)
+        out[row, px, 0] = _encode_byte(r, steps, buckets)
+        out[row, px, 1] = _encode_byte(g, steps, buckets)
+        out[row, px, 2] = _encode_byte(b, steps, buckets)
         out[row, px, 3] = np.uint8(min(max(a, 0.0), 1.0) * 255.0 + 0.5)
 
 
