@@ -12,7 +12,7 @@ What is bounded
     every skinned vertex.  Error piling up along a bone chain counts, which per-channel
     local-space tolerances (glTF-Transform, gltfpack) do not see.
 
-How (each stage batched over all tracks with NumPy)
+How (each stage batched over all tracks with NumPy; the dense checks compiled, :mod:`.reduce_kernels`)
     1. *Reference.*  The clip is sampled on a grid ``G2``: every key time (plus a 60 Hz grid
        where a track is CUBICSPLINE) and the midpoints between them.  From the world matrices
        there, per node and time: the parent's largest stretch ``σ`` and condition number ``κ``,
@@ -28,7 +28,8 @@ How (each stage batched over all tracks with NumPy)
        keys and interpolates them as the file is played (slerp for rotations, never across a
        hemisphere: a span with ``q·q' < 0`` is always split).  CUBICSPLINE fitting solves each
        segment's out- and in-tangents by least squares on the samples inside it.
-    3. *The whole clip.*  The reduced clip is sampled on ``G2`` and the true world-space error of
+    3. *The whole clip.*  The reduced clip on ``G2`` (the reference pose with the fitted curves
+       the groups already evaluated there, no re-sampling) and the true world-space error of
        every virtual point and skinned vertex measured (first the vertices farthest from each
        joint, then all of them; a cubic fit also on a grid four times finer).  Wherever a node or
        a vertex is over the limit, the track most to blame on its chain (largest one-track bound
@@ -51,6 +52,8 @@ from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from ..spatial import quat
 from .clip import Clip
+from .pose import Pose
+from .reduce_kernels import skinned_vertex_errors, virtual_point_errors
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -136,7 +139,10 @@ def virtual_points(scene, distance: float) -> np.ndarray:
 
 
 def _skinned(scene, meshes, skins):
-    """``(node, skin, positions, joints, weights)`` of every skinned mesh primitive."""
+    """``(node, skin, positions, joints, weights)`` of every skinned mesh primitive.
+
+    Positions and weights as contiguous float64, joints as intp (what the kernels take).
+    """
     out = []
     if meshes is None or skins is None:
         return out
@@ -144,17 +150,23 @@ def _skinned(scene, meshes, skins):
         skin = skins[int(scene.skin[n])]
         for p in meshes[int(scene.mesh[n])].primitives:
             if p.joints is not None and p.weights is not None and p.positions.size:
-                out.append((int(n), skin, p.positions, p.joints, p.weights))
+                out.append((int(n), skin, np.ascontiguousarray(p.positions, dtype=np.float64),
+                            np.ascontiguousarray(p.joints, dtype=np.intp),
+                            np.ascontiguousarray(p.weights, dtype=np.float64)))
     return out
 
 
-def _bind_distances(skin, pos, joints, weights) -> tuple[np.ndarray, np.ndarray]:
-    """``(N, J)`` distance of every vertex from every joint in its bind frame, and which are weighted to it."""
-    ibm = skin.inverse_bind_matrices
-    dist = np.linalg.norm(np.einsum("jab,nb->nja", ibm[:, :3, :3], pos) + ibm[:, :3, 3], axis=-1)
-    used = np.zeros(dist.shape, dtype=bool)
-    np.put_along_axis(used, joints.astype(np.intp), weights > 0, axis=1)
-    return dist, used
+def _bind_distances(skin, pos, joints, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every weighted (vertex, joint) influence and the vertex's distance from that joint in its bind frame.
+
+    Returns ``(vertex, joint, distance)``, one entry per influence with a positive weight
+    (``joint`` indexes ``skin.joints``).
+    """
+    vertex, k = np.nonzero(weights > 0)
+    joint = joints[vertex, k]
+    ibm = skin.inverse_bind_matrices[joint]
+    local = np.einsum("nab,nb->na", ibm[:, :3, :3], pos[vertex]) + ibm[:, :3, 3]
+    return vertex, joint, np.sqrt(np.einsum("na,na->n", local, local))
 
 
 def _subsampled(skinned: list, per_joint: int | None) -> list:
@@ -168,9 +180,12 @@ def _subsampled(skinned: list, per_joint: int | None) -> list:
         return skinned
     out = []
     for node, skin, pos, joints, weights in skinned:
-        dist, used = _bind_distances(skin, pos, joints, weights)
-        far = np.argsort(-np.where(used, dist, -1.0), axis=0)[:per_joint]  # (k, J)
-        pick = np.unique(far[np.take_along_axis(used, far, axis=0)])
+        vertex, joint, dist = _bind_distances(skin, pos, joints, weights)
+        order = np.lexsort((-dist, joint))  # by joint, farthest first
+        joint = joint[order]
+        start = np.flatnonzero(np.r_[True, joint[1:] != joint[:-1]])
+        rank = np.arange(joint.size) - np.repeat(start, np.diff(np.r_[start, joint.size]))
+        pick = np.unique(vertex[order][rank < per_joint])
         out.append((node, skin, pos[pick], joints[pick], weights[pick]))
     return out
 
@@ -205,9 +220,8 @@ def _joint_reach(scene, skinned: list) -> np.ndarray:
     """Per node, the farthest skinned vertex weighted to it, in its bind-local frame (0 for none)."""
     reach = np.zeros(scene.n_nodes)
     for _, skin, pos, joints, weights in skinned:
-        dist, used = _bind_distances(skin, pos, joints, weights)
-        far = np.where(used, dist, 0.0).max(axis=0)
-        np.maximum.at(reach, skin.joints, far)
+        _, joint, dist = _bind_distances(skin, pos, joints, weights)
+        np.maximum.at(reach, skin.joints[joint], dist)
     return reach
 
 
@@ -268,8 +282,6 @@ class _Reference:
         self.points = virtual_points(scene, distance)
         self.every = every = _skinned(scene, meshes, skins)
         self.skinned = _subsampled(every, per_joint)  # the vertices checked in stage 3
-        self.world_points = self.world @ np.swapaxes(self.points, -1, -2)[None]  # (T, n, 4, 4): columns
-        self.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.skinned]
         own, own_kappa = _stretch(self.world[..., :3, :3])  # (T, n)
         root = scene.parent < 0
         up = np.maximum(scene.parent, 0)
@@ -285,16 +297,33 @@ class _Reference:
         """The same reference watching every skinned vertex (it shares everything else)."""
         other = copy.copy(self)
         other.skinned = self.every
-        other.joints = [_joint_affine(self.world, skin) for _, skin, _, _, _ in self.every]
         return other
 
-    def errors(self, clip: Clip) -> tuple[np.ndarray, list]:
-        """True world-space errors of ``clip`` on the grid: points ``(T, n, 4)``, vertices ``[(T, N)]``."""
-        world = self.scene.world_matrices(clip.sample_many(self.grid))
-        pts = world @ np.swapaxes(self.points, -1, -2)[None]
-        point_err = np.linalg.norm((pts - self.world_points)[..., :3, :], axis=-2)
-        return point_err, [_vertex_error(_joint_affine(world, skin) - mats, pos, joints, weights)
-                           for (_, skin, pos, joints, weights), mats in zip(self.skinned, self.joints)]
+    def fitted_pose(self, groups: list) -> Pose:
+        """The reduced clip on the grid: the reference pose with every group's fitted curve in its rows.
+
+        Outside a track's own range its reduced version holds the same first and last keys, so
+        those rows are the reference's; morph weights move no point (and are not copied).
+        """
+        pose = Pose(self.pose.translation.copy(), self.pose.rotation.copy(), self.pose.scale.copy())
+        for group, _ in groups:
+            if group.path != "weights":
+                getattr(pose, group.path)[group.rows, group.node] = group.approx
+        return pose
+
+    def errors(self, pose: Pose) -> tuple[np.ndarray, list]:
+        """True world-space errors of ``pose`` (a clip on the grid): points ``(T, n, 4)``, vertices ``[(T, N)]``."""
+        world = self.scene.world_matrices(pose)
+        point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
+        virtual_point_errors(world, self.world, self.points, point_err)
+        vertex_err = []
+        for _, skin, pos, joints, weights in self.skinned:
+            out = np.empty((world.shape[0], pos.shape[0]))
+            skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
+                                  np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos, joints,
+                                  weights, out)
+            vertex_err.append(out)
+        return point_err, vertex_err
 
 
 def _morph_reach(scene, meshes) -> dict:
@@ -332,6 +361,20 @@ def _check_grid(clip: Clip, between: int = 1) -> np.ndarray:
 # --- one batch of tracks: the Douglas-Peucker split ----------------------------------------------
 
 
+def _continuous_runs(q: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """:func:`quat.continuous` of each run of ``q`` ``(S, 4)`` starting at the indices ``first``, in one pass.
+
+    Each quaternion takes the sign that puts it in the previous one's hemisphere; the first of
+    each run is kept (the parity of the sign flips restarts there).
+    """
+    flips = np.r_[False, np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0]
+    flips[first] = False
+    parity = np.cumsum(flips)
+    run = np.repeat(np.arange(first.size), np.diff(np.r_[first, q.shape[0]]))
+    parity -= parity[first][run]
+    return np.where((parity % 2 == 1)[:, None], -q, q)
+
+
 class _Group:
     """Tracks of one path (and component count) laid end to end on the grid, reduced together.
 
@@ -352,18 +395,23 @@ class _Group:
         self.last = self.first + counts - 1
         self.track_of = np.repeat(np.arange(len(tracks)), counts)
         rows = np.arange(self.track_of.size) - self.first[self.track_of] + lo[self.track_of]
-        node = np.array([t.node for t in tracks])[self.track_of]
+        self.node = node = np.array([t.node for t in tracks])[self.track_of]
         self.time = grid[rows]
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
         else:
             self.y = getattr(ref.pose, path)[rows, node]
         cand = rows % ref.stride == 0  # key times of the grid, not the points between them ...
-        own = np.concatenate([np.isin(grid[a:b], t.times) for t, a, b in zip(tracks, lo, hi)])
+        own = np.zeros(rows.size, dtype=bool)  # the grid rows at each track's own key times
+        key_times = np.concatenate([t.times for t in tracks])
+        key_track = np.repeat(np.arange(len(tracks)), [t.times.size for t in tracks])
+        at = np.minimum(np.searchsorted(grid, key_times), grid.size - 1)
+        on = (grid[at] == key_times) & (at >= lo[key_track]) & (at < hi[key_track])
+        own[(self.first[key_track] + at - lo[key_track])[on]] = True
         cubic_source = np.array([t.interpolation == "CUBICSPLINE" for t in tracks])[self.track_of]
         self.cand = cand & (own | cubic_source)  # ... at the track's own key times (any, for CUBICSPLINE)
         if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
-            self.y = np.concatenate([quat.continuous(self.y[a:b + 1]) for a, b in zip(self.first, self.last)])
+            self.y = _continuous_runs(self.y, self.first)
             self.fac = (ref.kappa * ref.reach)[rows, node]
         elif path == "translation":
             self.fac = ref.sigma[rows, node]
@@ -381,6 +429,7 @@ class _Group:
         self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(rows.size)
+        self.approx = self.y.copy()  # the fitted curve at every sample (evaluate() keeps it current)
         self.splittable = np.ones(rows.size, dtype=bool)
         self.rows = rows  # grid row of each sample
 
@@ -396,7 +445,8 @@ class _Group:
         # belongs to the segment before it) to the next kept key
         start = kept[np.maximum(np.searchsorted(kept, sel, side="right") - 1 - (sel == last), 0)]
         end = kept[np.searchsorted(kept, start, side="right")]
-        err = self._error(sel, self._fit(sel, start, end, kept))
+        self.approx[sel] = approx = self._fit(sel, start, end, kept)
+        err = self._error(sel, approx)
         if self.path == "rotation":  # a span across hemispheres turns the long way round: split it
             flip = np.einsum("ij,ij->i", self.y[start], self.y[end]) < 0
             err = np.where(flip & (end - start > 1), np.inf, err)
@@ -612,7 +662,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7) if fit == "cubic" else ref.every_vertex()
     if fit == "cubic":
         blame = _Blame(scene, final, [])
-        errors = final.errors(result)
+        errors = final.errors(result.sample_many(final.grid))
         worst = max(e.max() for e in [errors[0]] + errors[1])
     else:
         blame = _Blame(scene, final, groups)
@@ -629,24 +679,23 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
 def _settle(clip, tracks, groups, ref, blame, *, limit, tail, max_rounds, progress):
     """Stage 3: add keys where the true error is over the limit until it is not (or nothing can).
 
-    ``tracks`` (the clip's list, reduced in place) takes each group's reduced tracks every round.
+    ``tracks`` (the clip's list, reduced in place) takes each group's reduced tracks at the end.
     Returns ``(clip, worst error, (point errors, vertex errors))`` of the last round.
     """
     for round_ in range(max_rounds):
-        for group, ks in groups:
-            for k, t in zip(ks, group.reduced()):
-                tracks[k] = t
-        result = Clip(clip.name, tracks, clip.rest)
-        point_err, vertex_err = ref.errors(result)
+        point_err, vertex_err = ref.errors(ref.fitted_pose(groups))
         worst = max([point_err.max()] + [v.max() for v in vertex_err])
-        p99 = np.quantile(np.concatenate([point_err.ravel()] + [v.ravel() for v in vertex_err]), 0.99)
         if progress is not None:
             progress(round_ + 1, max_rounds)
-        if worst <= limit and p99 <= tail * limit:
+        if worst <= limit and np.quantile(np.concatenate([point_err.ravel()] + [v.ravel() for v in vertex_err]),
+                                          0.99) <= tail * limit:
             break
         if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
             break  # nothing left to split (the error lies between candidate key times)
-    return result, worst, (point_err, vertex_err)
+    for group, ks in groups:
+        for k, t in zip(ks, group.reduced()):
+            tracks[k] = t
+    return Clip(clip.name, tracks, clip.rest), worst, (point_err, vertex_err)
 
 
 class _Blame:

@@ -12,6 +12,7 @@ import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
 from animkit.anim.reduce import _vertex_error, measure, reduce, skeleton_height, virtual_points
+from animkit.anim.reduce_kernels import skinned_vertex_errors, virtual_point_errors
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
 from animkit.io.writer import write
@@ -118,6 +119,29 @@ def test_vertex_error_is_linear_blend_skinning(man):
     mats[..., 3, 3] = 1.0
     expected = np.linalg.norm(skin_vertices(prim.positions, None, prim.joints, prim.weights, mats)[0], axis=-1)
     np.testing.assert_allclose(_vertex_error(delta, prim.positions, prim.joints, prim.weights), expected, rtol=1e-9)
+
+
+def test_error_kernels_against_skinning_and_matrices(man):
+    """The compiled stage-3 checks: skinned vertices against skin_vertices of both joint sets,
+    virtual points against the matrix products, on random (non-rigid) world matrices."""
+    rng = np.random.default_rng(5)
+    prim, skin = man.meshes[0].primitives[0], man.skins[0]
+    n = man.scene.n_nodes
+    world, ref_world = (np.tile(np.eye(4), (3, n, 1, 1)) for _ in range(2))
+    world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
+    ref_world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
+    out = np.empty((3, prim.positions.shape[0]))
+    skinned_vertex_errors(world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
+                          prim.positions.astype(np.float64), prim.joints.astype(np.intp),
+                          prim.weights.astype(np.float64), out)
+    v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
+              for w in (world, ref_world))
+    np.testing.assert_allclose(out, np.linalg.norm(v0 - v1, axis=-1), rtol=1e-9, atol=1e-12)
+    pts = virtual_points(man.scene, 0.05)
+    out = np.empty((3, n, 4))
+    virtual_point_errors(world, ref_world, pts, out)
+    expected = np.linalg.norm(np.einsum("tnij,npj->tnpi", world - ref_world, pts)[..., :3], axis=-1)
+    np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-15)
 
 
 def test_bad_arguments(man):
