@@ -27,14 +27,13 @@ from ..spatial import mat4
 from .binding import SLOTS, TextureAtlas, bind_materials
 from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
-from .shading_pass import A, shade_pixels
+from .shading_pass import GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, shade_pixels
 from .tangents import generate_tangents
 from .texture import prepare_texture
 from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
 
 __all__ = ["Draw", "deformed", "scene_draws", "render_scene"]
 
-_HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO = 1, 2, 4, 8
 _NORMAL_SLOT = SLOTS.index("normal_texture")
 
 
@@ -195,17 +194,17 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
             pv = (np.einsum("kij,nj->kni", modelview[:, :3, :3], positions) + modelview[:, None, :3, 3]).reshape(-1, 3)
             attrs = np.zeros((k * n, A.SIZE))
             attrs[:, A.POS:A.POS + 3] = pv
-            flags = _ORTHO if ortho else 0
+            flags = ORTHO if ortho else 0
             if normals is not None:
                 nm = mat4.normal_matrix(modelview)
                 nv = _unit(np.einsum("kij,nj->kni", nm, normals)).reshape(-1, 3)
                 attrs[:, A.NORMAL:A.NORMAL + 3] = nv
-                flags |= _HAS_NORMALS
+                flags |= HAS_NORMALS
                 if tangents is not None:
                     tv = _unit(np.einsum("kij,nj->kni", modelview[:, :3, :3], tangents[:, :3])).reshape(-1, 3)
                     attrs[:, A.TANGENT:A.TANGENT + 3] = tv
                     attrs[:, A.BITANGENT:A.BITANGENT + 3] = _unit(np.cross(nv, tv) * np.tile(tangents[:, 3:], (k, 1)))
-                    flags |= _HAS_TANGENTS
+                    flags |= HAS_TANGENTS if prim.tangents is not None else HAS_TANGENTS | GENERATED_TANGENTS
             attrs[:, A.COLOR:A.COLOR + 4] = 1.0 if prim.colors is None else np.tile(prim.colors, (k, 1))
             row = binding.row(prim.material)
             uv_base = None
@@ -216,7 +215,7 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
                     if s == 0:
                         uv_base = np.ascontiguousarray(attrs[:, A.UV:A.UV + 2])
             if np.linalg.det(modelview[0, :3, :3]) < 0:
-                flags |= _MIRRORED
+                flags |= MIRRORED
             clip = np.concatenate([pv, np.ones((k * n, 1))], axis=1) @ proj.T
             origin = proj @ modelview[0, :, 3]
             tris = np.array(prim.indices, np.int64)  # writable: kernels specialize on read-only arrays
@@ -248,7 +247,7 @@ def _mask(draw, binding, cache, atlas_textures):
 
 
 def _cull_key(draw):
-    return (draw.double_sided, bool(draw.flags & _MIRRORED))
+    return (draw.double_sided, bool(draw.flags & MIRRORED))
 
 
 def _visibility_order(draws):
@@ -332,13 +331,13 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
             # are already consecutive, so the run is one slice of them.
             vs, ve = v_off[i], v_off[j]
             vis.draw(clip[vs:ve], tris[t_off[i]:t_off[j]] - vs, int(t_off[i]),
-                     cull=CULL_NONE if d.double_sided else CULL_BACK, front_ccw=not d.flags & _MIRRORED, mask=mask)
+                     cull=CULL_NONE if d.double_sided else CULL_BACK, front_ccw=not d.flags & MIRRORED, mask=mask)
         shade_pixels(vis.tri, *args, bg, False, out)
         for i in blend:
             d = draws[i]
             layer = vis.layer()
             layer.draw(d.clip, d.tris, int(t_off[i]), cull=CULL_NONE if d.double_sided else CULL_BACK,
-                       front_ccw=not d.flags & _MIRRORED, depth_write=False)
+                       front_ccw=not d.flags & MIRRORED, depth_write=False)
             shade_pixels(layer.tri, *args, bg, True, out)
     return out
 

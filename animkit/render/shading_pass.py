@@ -35,7 +35,8 @@ from numba import njit, prange
 from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct_terms, reflected
 from .texture import sample_gl
 
-__all__ = ["A", "LIGHT", "MODE", "shade_pixels"]
+__all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
+           "shade_pixels"]
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers).
@@ -63,8 +64,10 @@ class LIGHT:
 #: Lighting codes of the kernel.
 MODE = {"unlit": 0, "key": 1, "file": 2, "studio": 3}
 
-# Draw flags.
-_HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO = 1, 2, 4, 8
+#: Draw flags: NORMAL present, a tangent frame (the file's TANGENT or generated ones), a
+#: mirroring model-view, an orthographic projection, tangents generated (not the file's).
+HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, GENERATED_TANGENTS = 1, 2, 4, 8, 16
+_HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO, _GENERATED = HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, GENERATED_TANGENTS
 _INV_PI = 1.0 / math.pi
 
 
@@ -214,6 +217,25 @@ def _sh_irradiance(sh, x, y, z):
 
 
 @njit(cache=True)
+def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz):
+    """three r187's getTangentFrame: tangent and bitangent from the quad derivatives of the
+    view-space position (q0, q1) and of the normal map's UV (st0, st1), around normal n."""
+    q0x, q0y, q0z = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
+    q1x, q1y, q1z = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
+    k = _UV + 4
+    s0, t0 = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k), _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
+    s1, t1 = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k), _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
+    # q1perp = cross(q1, n), q0perp = cross(n, q0)
+    ax, ay, az = q1y * nz - q1z * ny, q1z * nx - q1x * nz, q1x * ny - q1y * nx
+    bx, by, bz = ny * q0z - nz * q0y, nz * q0x - nx * q0z, nx * q0y - ny * q0x
+    tx, ty, tz = ax * s0 + bx * s1, ay * s0 + by * s1, az * s0 + bz * s1
+    ux, uy, uz = ax * t0 + bx * t1, ay * t0 + by * t1, az * t0 + bz * t1
+    det = max(tx * tx + ty * ty + tz * tz, ux * ux + uy * uy + uz * uz)
+    scale = 0.0 if det == 0.0 else 1.0 / math.sqrt(det)
+    return tx * scale, ty * scale, tz * scale, ux * scale, uy * scale, uz * scale
+
+
+@njit(cache=True)
 def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
            lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
     """Linear RGBA of triangle t at pixel (px, py) (GL window, row 0 at the bottom); tex is
@@ -271,11 +293,19 @@ def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, 
     # -- material: metallic-roughness, normal map, occlusion, emission --
     metal = mat_f[mi, 4] * tex[1, 2]
     rough = mat_f[mi, 5] * tex[1, 1]
-    if mat_tex[mi, 2] != -1 and (flags & _HAS_TANGENTS):
+    derivative_frame = mode == 1 and (flags & _HAS_TANGENTS == 0 or flags & _GENERATED != 0)
+    if mat_tex[mi, 2] != -1 and (flags & _HAS_TANGENTS or derivative_frame):
         scale = mat_f[mi, 6]
         mx, my, mz = (2.0 * tex[2, 0] - 1.0) * scale, (2.0 * tex[2, 1] - 1.0) * scale, 2.0 * tex[2, 2] - 1.0
-        ttx, tty, ttz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
-        bbx, bby, bbz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
+        if derivative_frame:
+            # Without the file's TANGENT, three (key mode) builds the frame from screen-space
+            # derivatives (normal_pars_fragment getTangentFrame) and GLTFLoader negates
+            # normalScale.y for it.
+            ttx, tty, ttz, bbx, bby, bbz = _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz)
+            my = -my
+        else:
+            ttx, tty, ttz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
+            bbx, bby, bbz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
         nx, ny, nz = _normalize(fd * (ttx * mx + bbx * my) + nx * mz, fd * (tty * mx + bby * my) + ny * mz,
                                 fd * (ttz * mx + bbz * my) + nz * mz)
     ao = 1.0 + mat_f[mi, 7] * (tex[3, 0] - 1.0)

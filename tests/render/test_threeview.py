@@ -1,12 +1,15 @@
 """render_frame against three.js r187 (threeview) on real glTF samples, ``key`` and ``unlit``.
 
-Each case is rendered by threeview once per lighting mode (all its times in one call, two calls
+Each case (and WaterBottle without its TANGENTs, for three's derivative tangent frame) is
+rendered by threeview once per lighting mode (all its times in one call, two calls
 at a time) and by animkit with the camera matrices threeview reports, at aa=1 (three without
 MSAA samples pixel centres too).  The figures are issue 10's: SSIM mean and minimum, the
 foreground mean absolute difference per channel in every frame, and the share of foreground
 pixels within 4 levels over all frames.
 """
 
+import json
+import shutil
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -14,7 +17,7 @@ import pytest
 
 import animkit
 
-from threeview import CASES, SIZE, available, figures, frame_camera, render_three
+from threeview import CASES, SIZE, Case, available, figures, frame_camera, render_three
 
 pytest.importorskip("skimage")
 
@@ -22,26 +25,45 @@ pytest.importorskip("skimage")
 LIMITS = {"key": (0.975, 0.96, 3.0, 0.90), "unlit": (0.99, 0.98, 2.0, 0.95)}
 
 
+def without_tangents(case, folder):
+    """A copy of a .gltf case with its TANGENT attributes removed: three then builds the normal
+    map's frame from screen-space derivatives (and so must animkit's key mode)."""
+    shutil.copytree(case.path.parent, folder)
+    doc = json.loads((folder / case.path.name).read_text())
+    for mesh in doc["meshes"]:
+        for prim in mesh["primitives"]:
+            prim["attributes"].pop("TANGENT", None)
+    path = folder / f"{case.path.stem}_no_tangents.gltf"
+    path.write_text(json.dumps(doc))
+    return Case(f"{case.name}-no-tangents", path, case.times, case.animation)
+
+
 @pytest.fixture(scope="module")
-def three_frames(tmp_path_factory):
+def cases(tmp_path_factory):
     why = available()
     if why:
         pytest.skip(f"threeview unavailable: {why}")
     missing = [c.label for c in CASES if not c.path.exists()]
     if missing:
         pytest.skip(f"../shared samples missing: {missing}")
+    bottle = next(c for c in CASES if c.name == "WaterBottle")
+    return CASES + [without_tangents(bottle, tmp_path_factory.mktemp("no_tangents") / "WaterBottle")]
+
+
+@pytest.fixture(scope="module")
+def three_frames(cases, tmp_path_factory):
     root = tmp_path_factory.mktemp("threeview")
-    jobs = [(c, lighting) for c in CASES for lighting in LIMITS]
+    jobs = [(c, lighting) for c in cases for lighting in LIMITS]
     with ThreadPoolExecutor(2) as pool:
         results = pool.map(lambda job: render_three(job[0], job[1], root / job[0].label / job[1]), jobs)
         return {(c.label, lighting): r for (c, lighting), r in zip(jobs, results)}
 
 
 @pytest.mark.parametrize("lighting", sorted(LIMITS))
-def test_frames_match_three_js(three_frames, lighting):
+def test_frames_match_three_js(cases, three_frames, lighting):
     mean_ssim, min_ssim, max_mae, share = LIMITS[lighting]
     rows, ssims, n_fg, n_within = [], [], 0, 0
-    for case in CASES:
+    for case in cases:
         asset = animkit.load(case.path)
         images, info = three_frames[(case.label, lighting)]
         for ref, frame in zip(images, info["frames"]):
