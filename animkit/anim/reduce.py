@@ -22,17 +22,20 @@ How (each stage batched over all tracks with NumPy; the dense checks compiled, :
        point at distance ``r`` from it by at most ``κ · 2 sin(θ/2) · r`` (``cos(θ/2) = |q·q'|``);
        a translation change ``Δt`` moves every point by at most ``σ |Δt|``; a scale change by at
        most ``κ max|Δs/s| r``; morph weights by ``Σ |Δw_k| · max|target_k|``.  Each track is
-       reduced against its own budget with a Douglas-Peucker split (every too-far segment of every
-       track split at its worst key in the same pass), keys taken from the track's own key times
-       (or the grid, for CUBICSPLINE input).  LINEAR fitting keeps the source values at the kept
-       keys and interpolates them as the file is played (slerp for rotations, never across a
-       hemisphere: a span with ``q·q' < 0`` is always split).  CUBICSPLINE fitting solves each
-       segment's out- and in-tangents by least squares on the samples inside it.
+       reduced against its own budget, keys taken from the track's own key times (or the grid,
+       for CUBICSPLINE input): LINEAR by a compiled greedy forward scan (from each key, the
+       farthest next key whose span stays within the budget), CUBICSPLINE by a Douglas-Peucker
+       split (every too-far segment of every track split at its worst key in the same pass).
+       LINEAR fitting keeps the source values at the kept keys and interpolates them as the
+       file is played (slerp for rotations, never across a hemisphere: a span with
+       ``q·q' < 0`` is always split).  CUBICSPLINE fitting solves each segment's out- and
+       in-tangents by least squares on the samples inside it.
     3. *The whole clip.*  The reduced clip on ``G2`` (the reference pose with the fitted curves
        the groups already evaluated there, no re-sampling) and the true world-space error of
        every virtual point and skinned vertex measured (first the vertices farthest from each
-       joint, then all of them; a cubic fit also on a grid four times finer).  Wherever a node or
-       a vertex is over the limit, the track most to blame on its chain (largest one-track bound
+       joint, then all of them; a cubic fit also on a grid four times finer; a vertex whose
+       cheap bound from its joints' matrix differences is conclusive is not blended exactly).
+       Wherever a node or a vertex is over the limit, the track most to blame on its chain (largest one-track bound
        there) gets a key, until the maximum is within ``safety · tolerance`` and the 99th
        percentile within ``tail`` of that; a chain that still cannot get there keeps its source
        tracks.
@@ -53,7 +56,8 @@ from ..errors import AnimationError
 from ..spatial import quat
 from .clip import Clip
 from .pose import Pose
-from .reduce_kernels import skinned_vertex_errors, virtual_point_errors
+from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, greedy_linear_keys, skinned_vertex_errors,
+                             virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -61,6 +65,7 @@ __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 FITS = ("linear", "cubic")
 _CUBIC_RATE = 60.0  # grid (Hz) a CUBICSPLINE source is sampled on: its candidate key times
 _RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
+_MODES = {"rotation": ROTATION, "translation": TRANSLATION, "scale": SCALE, "weights": WEIGHTS}
 _CHUNK = 2_000_000  # float64 values per block of skinned-vertex work (16 MB)
 
 
@@ -156,6 +161,13 @@ def _skinned(scene, meshes, skins):
     return out
 
 
+def _influence_distances(skin, pos, joints) -> np.ndarray:
+    """``(N, K)``: each vertex's distance from each of its joints, in that joint's bind frame."""
+    ibm = skin.inverse_bind_matrices[joints]  # (N, K, 4, 4)
+    local = np.einsum("nkab,nb->nka", ibm[..., :3, :3], pos) + ibm[..., :3, 3]
+    return np.sqrt(np.einsum("nka,nka->nk", local, local))
+
+
 def _bind_distances(skin, pos, joints, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every weighted (vertex, joint) influence and the vertex's distance from that joint in its bind frame.
 
@@ -163,10 +175,7 @@ def _bind_distances(skin, pos, joints, weights) -> tuple[np.ndarray, np.ndarray,
     (``joint`` indexes ``skin.joints``).
     """
     vertex, k = np.nonzero(weights > 0)
-    joint = joints[vertex, k]
-    ibm = skin.inverse_bind_matrices[joint]
-    local = np.einsum("nab,nb->na", ibm[:, :3, :3], pos[vertex]) + ibm[:, :3, 3]
-    return vertex, joint, np.sqrt(np.einsum("na,na->n", local, local))
+    return vertex, joints[vertex, k], _influence_distances(skin, pos, joints)[vertex, k]
 
 
 def _subsampled(skinned: list, per_joint: int | None) -> list:
@@ -311,17 +320,25 @@ class _Reference:
                 getattr(pose, group.path)[group.rows, group.node] = group.approx
         return pose
 
-    def errors(self, pose: Pose) -> tuple[np.ndarray, list]:
-        """True world-space errors of ``pose`` (a clip on the grid): points ``(T, n, 4)``, vertices ``[(T, N)]``."""
+    def errors(self, pose: Pose, conclusive: float = 0.0) -> tuple[np.ndarray, list]:
+        """True world-space errors of ``pose`` (a clip on the grid): points ``(T, n, 4)``, vertices ``[(T, N)]``.
+
+        A skinned vertex whose cheap bound (:func:`.reduce_kernels.skinned_vertex_errors`) is
+        within ``conclusive`` gets that bound instead of its exact error: every error over
+        ``conclusive`` is exact.
+        """
         world = self.scene.world_matrices(pose)
         point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
         virtual_point_errors(world, self.world, self.points, point_err)
         vertex_err = []
-        for _, skin, pos, joints, weights in self.skinned:
+        if getattr(self, "_influence", (None,))[0] is not self.skinned:  # per-influence distances, once per set
+            self._influence = (self.skinned, [_influence_distances(skin, pos, joints)
+                                              for _, skin, pos, joints, _ in self.skinned])
+        for (_, skin, pos, joints, weights), reach in zip(self.skinned, self._influence[1]):
             out = np.empty((world.shape[0], pos.shape[0]))
             skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
                                   np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos, joints,
-                                  weights, out)
+                                  weights, reach, conclusive, out)
             vertex_err.append(out)
         return point_err, vertex_err
 
@@ -490,9 +507,20 @@ class _Group:
         return kept[pos], kept[pos + 1]
 
     def refine(self, tau: np.ndarray, tracks: np.ndarray) -> None:
-        """Reduce ``tracks`` (indices into this group) until every segment is within ``tau[track]``."""
+        """Reduce ``tracks`` (indices into this group) until every segment is within ``tau[track]``.
+
+        LINEAR: a compiled greedy forward scan (:func:`.reduce_kernels.greedy_linear_keys`);
+        CUBICSPLINE: Douglas-Peucker splits, refitting the tangents after each pass.
+        """
         self.tau[tracks] = tau
         sel = np.flatnonzero(np.isin(self.track_of, tracks))
+        if self.fit == "linear":
+            keys = np.flatnonzero(self.cand | self.keep)  # candidates and each track's ends
+            greedy_linear_keys(self.y, self.fac.reshape(self.y.shape[0], -1), self.time, keys,
+                               np.searchsorted(keys, self.first[tracks]), np.searchsorted(keys, self.last[tracks]),
+                               self.tau[tracks], _MODES[self.path], self.keep)
+            self.evaluate(sel)
+            return
         while True:  # only the segments split in the last pass change: the others are done
             start, end, err = self.evaluate(sel)
             over = err > self.tau[self.track_of[sel]]
@@ -662,7 +690,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7) if fit == "cubic" else ref.every_vertex()
     if fit == "cubic":
         blame = _Blame(scene, final, [])
-        errors = final.errors(result.sample_many(final.grid))
+        errors = final.errors(result.sample_many(final.grid), limit)
         worst = max(e.max() for e in [errors[0]] + errors[1])
     else:
         blame = _Blame(scene, final, groups)
@@ -683,12 +711,11 @@ def _settle(clip, tracks, groups, ref, blame, *, limit, tail, max_rounds, progre
     Returns ``(clip, worst error, (point errors, vertex errors))`` of the last round.
     """
     for round_ in range(max_rounds):
-        point_err, vertex_err = ref.errors(ref.fitted_pose(groups))
+        point_err, vertex_err = ref.errors(ref.fitted_pose(groups), tail * limit)
         worst = max([point_err.max()] + [v.max() for v in vertex_err])
         if progress is not None:
             progress(round_ + 1, max_rounds)
-        if worst <= limit and np.quantile(np.concatenate([point_err.ravel()] + [v.ravel() for v in vertex_err]),
-                                          0.99) <= tail * limit:
+        if worst <= limit and _p99_within(point_err, vertex_err, tail * limit):
             break
         if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
             break  # nothing left to split (the error lies between candidate key times)
@@ -696,6 +723,17 @@ def _settle(clip, tracks, groups, ref, blame, *, limit, tail, max_rounds, progre
         for k, t in zip(ks, group.reduced()):
             tracks[k] = t
     return Clip(clip.name, tracks, clip.rest), worst, (point_err, vertex_err)
+
+
+def _p99_within(point_err: np.ndarray, vertex_err: list, limit: float) -> bool:
+    """Whether the 99th percentile (``np.quantile``'s linear one) of all errors is surely within ``limit``.
+
+    Counts instead of sorting: with ``m`` of the ``n`` errors over ``limit``, the two sorted
+    values the percentile interpolates lie within it when ``m <= n - 2 - floor(0.99 (n - 1))``.
+    """
+    n = point_err.size + sum(v.size for v in vertex_err)
+    over = np.count_nonzero(point_err > limit) + sum(np.count_nonzero(v > limit) for v in vertex_err)
+    return n == 1 and over == 0 or over <= n - 2 - int(np.floor(0.99 * (n - 1)))
 
 
 class _Blame:

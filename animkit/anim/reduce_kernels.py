@@ -49,8 +49,28 @@ def _blend_distance(delta, px, py, pz, joints_v, weights_v):
 
 
 @njit(cache=True)
-def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, joints, weights, out):
+def _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch):
+    """Stage 0: per joint, ``|ΔW[:3, 3]|`` and the Frobenius norm of ``ΔW[:3, :3]`` (``ΔW = world - ref_world``)."""
+    for j in range(joint_nodes.size):
+        n = joint_nodes[j]
+        s = f = 0.0
+        for r in range(3):
+            d = world[t, n, r, 3] - ref_world[t, n, r, 3]
+            s += d * d
+            for c in range(3):
+                d = world[t, n, r, c] - ref_world[t, n, r, c]
+                f += d * d
+        shift[j], stretch[j] = np.sqrt(s), np.sqrt(f)
+
+
+@njit(cache=True)
+def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, joints, weights, reach, conclusive, out):
     """Distance between the skinned vertices of two batches of world matrices, per time and vertex.
+
+    First a bound: with ``l`` the vertex in joint ``j``'s bind frame, ``ΔM_j [p, 1] =
+    ΔW_j [l, 1]``, whose length is at most ``|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F |l|``; blended with
+    the weights, that bounds the vertex's error.  Where the bound is within ``conclusive`` it
+    is the result (the exact error is no larger); elsewhere the exact blend is computed.
 
     Parameters
     ----------
@@ -64,13 +84,30 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
     joints : ndarray of intp, shape (N, K)
         Each vertex's joints (indices into ``joint_nodes``).
     weights : ndarray, shape (N, K)
+    reach : ndarray, shape (N, K)
+        ``|l|``: each vertex's distance from each of its joints in the joint's bind frame.
+    conclusive : float
+        Bounds within it are returned as they are (0: every error exact).
     out : ndarray, shape (T, N)
-        Receives the distances.
+        Receives the distances (or bounds within ``conclusive``).
     """
-    delta = np.empty((joint_nodes.size, 3, 4))
+    n_joints = joint_nodes.size
+    delta = np.empty((n_joints, 3, 4))
+    shift, stretch = np.empty(n_joints), np.empty(n_joints)
     for t in range(world.shape[0]):
-        _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta)
+        _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
+        computed = False  # the joints' exact differences, only once a vertex needs them
         for v in range(pos.shape[0]):
+            bound = 0.0
+            for k in range(joints.shape[1]):
+                j = joints[v, k]
+                bound += abs(weights[v, k]) * (shift[j] + stretch[j] * reach[v, k])
+            if bound <= conclusive:
+                out[t, v] = bound
+                continue
+            if not computed:
+                _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta)
+                computed = True
             out[t, v] = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
 
 
@@ -96,3 +133,108 @@ def virtual_point_errors(world, ref_world, points, out):
                         d += (world[t, n, r, c] - ref_world[t, n, r, c]) * points[n, p, c]
                     sq += d * d
                 out[t, n, p] = np.sqrt(sq)
+
+
+# --- stage 2 of a LINEAR fit: the greedy key placement ---------------------------------------------
+
+#: ``mode`` of :func:`greedy_linear_keys`: how a sample's one-track error bound is formed.
+ROTATION, TRANSLATION, SCALE, WEIGHTS = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def _slerp_error(y, fac, a, b, i, u):
+    """One-track bound at sample ``i`` of the slerp from key ``a`` to ``b``: ``fac · 2 sin(θ/2)``."""
+    d = y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3]
+    if d > 0.9995:  # nearly parallel: normalized lerp (what slerp tends to)
+        wa, wb = 1.0 - u, u
+    else:
+        theta = np.arccos(min(d, 1.0))
+        s = np.sin(theta)
+        wa, wb = np.sin((1.0 - u) * theta) / s, np.sin(u * theta) / s
+    q0, q1 = wa * y[a, 0] + wb * y[b, 0], wa * y[a, 1] + wb * y[b, 1]
+    q2, q3 = wa * y[a, 2] + wb * y[b, 2], wa * y[a, 3] + wb * y[b, 3]
+    norm = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    c = abs(y[i, 0] * q0 + y[i, 1] * q1 + y[i, 2] * q2 + y[i, 3] * q3) / norm
+    return fac[i, 0] * 2.0 * np.sqrt(max(1.0 - c * c, 0.0))
+
+
+@njit(cache=True)
+def _lerp_error(y, fac, a, b, i, u, mode):
+    """One-track bound at sample ``i`` of the lerp from key ``a`` to ``b`` (translation, scale, weights)."""
+    total = 0.0
+    for c in range(y.shape[1]):
+        d = y[i, c] - (y[a, c] + u * (y[b, c] - y[a, c]))
+        if mode == TRANSLATION:
+            total += d * d
+        elif mode == SCALE:
+            total = max(total, abs(d) * fac[i, c])
+        else:
+            total += abs(d) * fac[i, c]
+    return fac[i, 0] * np.sqrt(total) if mode == TRANSLATION else total
+
+
+@njit(cache=True)
+def _segment_fits(y, fac, time, a, b, tau, mode):
+    """Whether every sample strictly between keys ``a`` and ``b`` is within ``tau`` of their interpolation."""
+    if mode == ROTATION and b - a > 1:  # a span across hemispheres turns the long way round
+        if y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3] < 0.0:
+            return False
+    span = time[b] - time[a]
+    for i in range(a + 1, b):
+        u = (time[i] - time[a]) / span
+        err = _slerp_error(y, fac, a, b, i, u) if mode == ROTATION else _lerp_error(y, fac, a, b, i, u, mode)
+        if err > tau:
+            return False
+    return True
+
+
+@njit(cache=True)
+def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
+    """Keep, along each track, keys as far apart as its budget allows (a greedy forward scan).
+
+    From each kept key the next one is the farthest candidate key such that every sample in
+    between stays within the track's budget, found by doubling the step and then bisecting
+    (``O(w log w)`` for a segment of ``w`` samples); the next candidate is kept when not even
+    that one fits (what is over budget then lies between candidate times).
+
+    Parameters
+    ----------
+    y : ndarray, shape (S, C)
+        Samples of the tracks laid end to end (rotations in one hemisphere along each track).
+    fac : ndarray, shape (S, 1) or (S, C)
+        Per-sample factors of the one-track error bound (see :mod:`animkit.anim.reduce`).
+    time : ndarray, shape (S,)
+    keys : ndarray of intp
+        The samples that may become keys, sorted, each track's first and last among them.
+    first, last : ndarray of intp, shape (K,)
+        Positions in ``keys`` of the first and last sample of each track to reduce (always kept).
+    tau : ndarray, shape (K,)
+        Each track's budget.
+    mode : int
+        ROTATION, TRANSLATION, SCALE or WEIGHTS.
+    keep : ndarray of bool, shape (S,)
+        Set to the kept keys within each track's samples (cleared there first).
+    """
+    for k in range(first.size):
+        p, end = first[k], last[k]
+        keep[keys[p]:keys[end] + 1] = False
+        keep[keys[p]] = keep[keys[end]] = True
+        while p < end:
+            good, step = p + 1, 1  # the next candidate is always possible
+            bad = end + 1
+            while good < end:  # doubling: the first step that does not fit
+                c = min(good + step, end)
+                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode):
+                    good = c
+                    step *= 2
+                else:
+                    bad = c
+                    break
+            while bad - good > 1:  # bisect between what fits and what does not
+                c = (good + bad) // 2
+                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode):
+                    good = c
+                else:
+                    bad = c
+            keep[keys[good]] = True
+            p = good

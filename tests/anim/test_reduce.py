@@ -11,7 +11,7 @@ import pytest
 import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
-from animkit.anim.reduce import _vertex_error, measure, reduce, skeleton_height, virtual_points
+from animkit.anim.reduce import _influence_distances, _vertex_error, measure, reduce, skeleton_height, virtual_points
 from animkit.anim.reduce_kernels import skinned_vertex_errors, virtual_point_errors
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
@@ -130,13 +130,19 @@ def test_error_kernels_against_skinning_and_matrices(man):
     world, ref_world = (np.tile(np.eye(4), (3, n, 1, 1)) for _ in range(2))
     world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
     ref_world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
-    out = np.empty((3, prim.positions.shape[0]))
-    skinned_vertex_errors(world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
-                          prim.positions.astype(np.float64), prim.joints.astype(np.intp),
-                          prim.weights.astype(np.float64), out)
+    joints = prim.joints.astype(np.intp)
+    reach = _influence_distances(skin, prim.positions, joints)
     v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
               for w in (world, ref_world))
-    np.testing.assert_allclose(out, np.linalg.norm(v0 - v1, axis=-1), rtol=1e-9, atol=1e-12)
+    expected = np.linalg.norm(v0 - v1, axis=-1)
+    for conclusive in (0.0, np.median(expected)):  # exact, then bounds where they are conclusive
+        out = np.empty((3, prim.positions.shape[0]))
+        skinned_vertex_errors(world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
+                              prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
+                              conclusive, out)
+        exact = out > conclusive
+        assert np.all(out >= expected * (1 - 1e-9)) and (conclusive == 0 or not exact.all())
+        np.testing.assert_allclose(out[exact], expected[exact], rtol=1e-9, atol=1e-12)
     pts = virtual_points(man.scene, 0.05)
     out = np.empty((3, n, 4))
     virtual_point_errors(world, ref_world, pts, out)
