@@ -57,7 +57,7 @@ from ..spatial import quat
 from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, greedy_linear_keys, skinned_vertex_errors,
-                             virtual_point_errors)
+                             stretch_bounds, subtree_reach, virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -248,32 +248,26 @@ def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
     return anc[order], desc[order]
 
 
-def _stretch(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Upper bounds of the largest singular value and of the condition number of ``(..., 3, 3)``.
+def _stretch(world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the largest stretch ``σ`` and the condition number ``κ`` of ``(T, n, 4, 4)`` matrices.
 
-    Gershgorin's discs of ``A = MᵀM`` bound its eigenvalues ``σ²``:
-    ``σ_max² <= max_i Σ_j |A_ij|`` and ``σ_min² >= min_i (A_ii - Σ_{j≠i} |A_ij|)``, both exact
-    for a rotation times a uniform scale (``A`` diagonal); ``κ = inf`` where the lower bound
-    is not positive (a degenerate or strongly sheared matrix: every key of what it moves stays).
+    See :func:`.reduce_kernels.stretch_bounds`; returns two ``(T, n)`` arrays.
     """
-    a = np.swapaxes(m3, -1, -2) @ m3
-    off = np.abs(a).sum(axis=-1) - 2 * np.abs(np.diagonal(a, axis1=-2, axis2=-1))  # Σ_{j≠i} |A_ij| - |A_ii|
-    big = np.sqrt(np.max(np.abs(a).sum(axis=-1), axis=-1))
-    small2 = np.min(-off, axis=-1)  # min_i (A_ii - Σ_{j≠i} |A_ij|); A_ii >= 0
-    return big, np.where(small2 > 0, big / np.sqrt(np.maximum(small2, 1e-300)), np.inf)
+    flat = np.ascontiguousarray(world).reshape(-1, 4, 4)
+    big, kappa = np.empty(flat.shape[0]), np.empty(flat.shape[0])
+    stretch_bounds(flat, big, kappa)
+    return big.reshape(world.shape[:-2]), kappa.reshape(world.shape[:-2])
 
 
 def _reach(scene, origin: np.ndarray, rho: np.ndarray) -> np.ndarray:
-    """How far from each node its subtree's points reach: ``r_n = max(ρ_n, max_c |O_c - O_n| + r_c)``.
+    """How far from each node its subtree's points reach (:func:`.reduce_kernels.subtree_reach`).
 
-    ``origin`` ``(T, n, 3)`` world origins, ``rho`` ``(T, n)`` each node's own reach; one pass
-    per depth level from the leaves up (the triangle inequality along each chain).
+    ``origin`` ``(T, n, 3)`` world origins, ``rho`` ``(T, n)`` each node's own reach: the
+    triangle inequality along each chain, children folded into parents from the leaves up.
     """
-    reach = rho.copy()
-    for level in scene.levels[:0:-1]:
-        parent = scene.parent[level]
-        far = np.linalg.norm(origin[:, level] - origin[:, parent], axis=-1) + reach[:, level]
-        np.maximum.at(reach.T, parent, far.T)
+    reach = np.empty(rho.shape)
+    subtree_reach(np.ascontiguousarray(origin), np.ascontiguousarray(rho, dtype=np.float64),
+                  np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp), reach)
     return reach
 
 
@@ -291,7 +285,7 @@ class _Reference:
         self.points = virtual_points(scene, distance)
         self.every = every = _skinned(scene, meshes, skins)
         self.skinned = _subsampled(every, per_joint)  # the vertices checked in stage 3
-        own, own_kappa = _stretch(self.world[..., :3, :3])  # (T, n)
+        own, own_kappa = _stretch(self.world)  # (T, n)
         root = scene.parent < 0
         up = np.maximum(scene.parent, 0)
         self.sigma = np.where(root, 1.0, own[:, up])  # the parent's stretch and condition

@@ -238,3 +238,73 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
                     bad = c
             keep[keys[good]] = True
             p = good
+
+
+# --- stage 1: per-node factors of the one-track bounds ---------------------------------------------
+
+
+@njit(cache=True)
+def stretch_bounds(matrices, big, kappa):
+    """Upper bounds of the largest singular value and of the condition number of each ``[:3, :3]``.
+
+    Gershgorin's discs of ``A = MᵀM`` bound its eigenvalues ``σ²``:
+    ``σ_max² <= max_i Σ_j |A_ij|`` and ``σ_min² >= min_i (A_ii - Σ_{j≠i} |A_ij|)``, both exact
+    for a rotation times a uniform scale (``A`` diagonal); ``κ = inf`` where the lower bound
+    is not positive (a degenerate or strongly sheared matrix).
+
+    Parameters
+    ----------
+    matrices : ndarray, shape (B, 4, 4)
+    big, kappa : ndarray, shape (B,)
+        Receive ``σ_max`` and ``κ`` bounds.
+    """
+    a = np.empty((3, 3))
+    for b in range(matrices.shape[0]):
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for r in range(3):
+                    acc += matrices[b, r, i] * matrices[b, r, j]
+                a[i, j] = acc
+        row_max, small2 = 0.0, np.inf
+        for i in range(3):
+            off = 0.0
+            for j in range(3):
+                if j != i:
+                    off += abs(a[i, j])
+            row_max = max(row_max, abs(a[i, i]) + off)
+            small2 = min(small2, a[i, i] - off)
+        big[b] = np.sqrt(row_max)
+        kappa[b] = big[b] / np.sqrt(small2) if small2 > 0 else np.inf
+
+
+@njit(cache=True)
+def subtree_reach(origin, rho, parent, order, reach):
+    """How far from each node its subtree's points reach: ``r_n = max(ρ_n, max_c |O_c - O_n| + r_c)``.
+
+    Parameters
+    ----------
+    origin : ndarray, shape (T, n, 3)
+        World origins.
+    rho : ndarray, shape (T, n)
+        Each node's own reach.
+    parent : ndarray of intp, shape (n,)
+        -1 for roots.
+    order : ndarray of intp, shape (n,)
+        The nodes parents first (children are folded into their parents in reverse).
+    reach : ndarray, shape (T, n)
+        Receives the reaches.
+    """
+    for t in range(origin.shape[0]):
+        for n in range(origin.shape[1]):
+            reach[t, n] = rho[t, n]
+        for k in range(order.size - 1, -1, -1):
+            c = order[k]
+            p = parent[c]
+            if p < 0:
+                continue
+            sq = 0.0
+            for i in range(3):
+                d = origin[t, c, i] - origin[t, p, i]
+                sq += d * d
+            reach[t, p] = max(reach[t, p], np.sqrt(sq) + reach[t, c])
