@@ -168,35 +168,37 @@ def _influence_distances(skin, pos, joints) -> np.ndarray:
     return np.sqrt(np.einsum("nka,nka->nk", local, local))
 
 
-def _bind_distances(skin, pos, joints, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _bind_distances(joints, weights, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every weighted (vertex, joint) influence and the vertex's distance from that joint in its bind frame.
 
-    Returns ``(vertex, joint, distance)``, one entry per influence with a positive weight
-    (``joint`` indexes ``skin.joints``).
+    ``reach`` is :func:`_influence_distances`.  Returns ``(vertex, joint, distance)``, one entry
+    per influence with a positive weight (``joint`` indexes ``skin.joints``).
     """
     vertex, k = np.nonzero(weights > 0)
-    return vertex, joints[vertex, k], _influence_distances(skin, pos, joints)[vertex, k]
+    return vertex, joints[vertex, k], reach[vertex, k]
 
 
-def _subsampled(skinned: list, per_joint: int | None) -> list:
+def _subsampled(skinned: list, reach: list, per_joint: int | None) -> tuple[list, list]:
     """Each skinned primitive with only its vertices farthest from their joints (all for None).
 
     Per joint, the ``per_joint`` vertices weighted to it that lie farthest from it in its bind
     frame: the ones a joint's rotation error moves most.  The one-track bounds of stage 2 cover
-    every vertex (through the joints' reach); this set is what stage 3 measures.
+    every vertex (through the joints' reach); this set is what stage 3 measures.  Returns the
+    primitives and their :func:`_influence_distances` (``reach``, subsampled alike).
     """
     if per_joint is None:
-        return skinned
-    out = []
-    for node, skin, pos, joints, weights in skinned:
-        vertex, joint, dist = _bind_distances(skin, pos, joints, weights)
+        return skinned, reach
+    out, out_reach = [], []
+    for (node, skin, pos, joints, weights), dist_nk in zip(skinned, reach):
+        vertex, joint, dist = _bind_distances(joints, weights, dist_nk)
         order = np.lexsort((-dist, joint))  # by joint, farthest first
         joint = joint[order]
         start = np.flatnonzero(np.r_[True, joint[1:] != joint[:-1]])
         rank = np.arange(joint.size) - np.repeat(start, np.diff(np.r_[start, joint.size]))
         pick = np.unique(vertex[order][rank < per_joint])
         out.append((node, skin, pos[pick], joints[pick], weights[pick]))
-    return out
+        out_reach.append(dist_nk[pick])
+    return out, out_reach
 
 
 def _joint_affine(world: np.ndarray, skin) -> np.ndarray:
@@ -225,11 +227,11 @@ def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weight
     return out
 
 
-def _joint_reach(scene, skinned: list) -> np.ndarray:
+def _joint_reach(scene, skinned: list, influence: list) -> np.ndarray:
     """Per node, the farthest skinned vertex weighted to it, in its bind-local frame (0 for none)."""
     reach = np.zeros(scene.n_nodes)
-    for _, skin, pos, joints, weights in skinned:
-        _, joint, dist = _bind_distances(skin, pos, joints, weights)
+    for (_, skin, _, joints, weights), dist_nk in zip(skinned, influence):
+        _, joint, dist = _bind_distances(joints, weights, dist_nk)
         np.maximum.at(reach, skin.joints[joint], dist)
     return reach
 
@@ -284,14 +286,16 @@ class _Reference:
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
         self.every = every = _skinned(scene, meshes, skins)
-        self.skinned = _subsampled(every, per_joint)  # the vertices checked in stage 3
+        self.every_reach = [_influence_distances(skin, pos, joints) for _, skin, pos, joints, _ in every]
+        # the vertices checked in stage 3, and their distances from their joints
+        self.skinned, self.skinned_reach = _subsampled(every, self.every_reach, per_joint)
         own, own_kappa = _stretch(self.world)  # (T, n)
         root = scene.parent < 0
         up = np.maximum(scene.parent, 0)
         self.sigma = np.where(root, 1.0, own[:, up])  # the parent's stretch and condition
         self.kappa = np.where(root, 1.0, own_kappa[:, up])
         offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
-        rho = own * np.maximum(offset, _joint_reach(scene, every))[None]  # (T, n): all vertices
+        rho = own * np.maximum(offset, _joint_reach(scene, every, self.every_reach))[None]  # (T, n): all vertices
         self.reach = _reach(scene, self.world[..., :3, 3], rho)  # (T, n): how far node n's points reach
         self.own_sigma = own
         self.morph = _morph_reach(scene, meshes)
@@ -299,7 +303,7 @@ class _Reference:
     def every_vertex(self) -> "_Reference":
         """The same reference watching every skinned vertex (it shares everything else)."""
         other = copy.copy(self)
-        other.skinned = self.every
+        other.skinned, other.skinned_reach = self.every, self.every_reach
         return other
 
     def fitted_pose(self, groups: list) -> Pose:
@@ -325,10 +329,7 @@ class _Reference:
         point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
         virtual_point_errors(world, self.world, self.points, point_err)
         vertex_err = []
-        if getattr(self, "_influence", (None,))[0] is not self.skinned:  # per-influence distances, once per set
-            self._influence = (self.skinned, [_influence_distances(skin, pos, joints)
-                                              for _, skin, pos, joints, _ in self.skinned])
-        for (_, skin, pos, joints, weights), reach in zip(self.skinned, self._influence[1]):
+        for (_, skin, pos, joints, weights), reach in zip(self.skinned, self.skinned_reach):
             out = np.empty((world.shape[0], pos.shape[0]))
             skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
                                   np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos, joints,
@@ -678,17 +679,19 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         group.refine(np.full(ks.size, tolerance), np.arange(ks.size))
     limit = safety * tolerance
     settle = dict(limit=limit, tail=tail, max_rounds=max_rounds, progress=progress)
-    result, worst, errors = _settle(clip, tracks, groups, ref, _Blame(scene, ref, groups), **settle)
+    worst, errors = _settle(groups, ref, _Blame(scene, ref, groups), **settle)
     # Stage 3 watched the vertices farthest from each joint; now every vertex, and for a cubic,
     # which can bend between the grid's points, on a grid four times finer.
     final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7) if fit == "cubic" else ref.every_vertex()
     if fit == "cubic":
         blame = _Blame(scene, final, [])
+        result = _assemble(clip, tracks, groups)
         errors = final.errors(result.sample_many(final.grid), limit)
         worst = max(e.max() for e in [errors[0]] + errors[1])
     else:
         blame = _Blame(scene, final, groups)
-        result, worst, errors = _settle(clip, tracks, groups, final, blame, **settle)
+        worst, errors = _settle(groups, final, blame, **settle)
+        result = _assemble(clip, tracks, groups)
     if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
         chain = set(blame.anc[np.isin(blame.desc, blame.violations(*errors, limit)[1])].tolist())
         for k in free:
@@ -698,11 +701,18 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     return result
 
 
-def _settle(clip, tracks, groups, ref, blame, *, limit, tail, max_rounds, progress):
+def _assemble(clip, tracks, groups) -> Clip:
+    """The clip with each group's reduced tracks in their places (``tracks``, the clip's list, updated)."""
+    for group, ks in groups:
+        for k, t in zip(ks, group.reduced()):
+            tracks[k] = t
+    return Clip(clip.name, tracks, clip.rest)
+
+
+def _settle(groups, ref, blame, *, limit, tail, max_rounds, progress):
     """Stage 3: add keys where the true error is over the limit until it is not (or nothing can).
 
-    ``tracks`` (the clip's list, reduced in place) takes each group's reduced tracks at the end.
-    Returns ``(clip, worst error, (point errors, vertex errors))`` of the last round.
+    Returns ``(worst error, (point errors, vertex errors))`` of the last round.
     """
     for round_ in range(max_rounds):
         point_err, vertex_err = ref.errors(ref.fitted_pose(groups), tail * limit)
@@ -713,10 +723,7 @@ def _settle(clip, tracks, groups, ref, blame, *, limit, tail, max_rounds, progre
             break
         if not blame.split(point_err, vertex_err, limit if worst > limit else tail * limit):
             break  # nothing left to split (the error lies between candidate key times)
-    for group, ks in groups:
-        for k, t in zip(ks, group.reduced()):
-            tracks[k] = t
-    return Clip(clip.name, tracks, clip.rest), worst, (point_err, vertex_err)
+    return worst, (point_err, vertex_err)
 
 
 def _p99_within(point_err: np.ndarray, vertex_err: list, limit: float) -> bool:
