@@ -12,7 +12,7 @@ import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
 from animkit.anim.reduce import _influence_distances, _vertex_error, measure, reduce, skeleton_height, virtual_points
-from animkit.anim.reduce_kernels import skinned_vertex_errors, virtual_point_errors
+from animkit.anim.reduce_kernels import TRANSLATION, greedy_linear_keys, skinned_vertex_errors, virtual_point_errors
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
 from animkit.io.writer import write
@@ -158,3 +158,29 @@ def test_bad_arguments(man):
         reduce(clip, man.scene, 1e-4, fit="bezier")
     empty = Clip("e", [], clip.rest)
     assert reduce(empty, man.scene, 1e-4).tracks == []
+
+
+def test_greedy_linear_keys_finds_the_kinks_and_respects_each_budget():
+    """On piecewise-linear tracks the scan keeps exactly the kinks (and ends); on noisy ones every
+    kept span stays within the track's budget, checked by interpolating it here."""
+    rng = np.random.default_rng(11)
+    n, kinks = 200, [0, 37, 90, 91, 150, 199]
+    time = np.sort(rng.uniform(0, 10, n))
+    time[0], time[-1] = 0.0, 10.0
+    knots = rng.normal(size=(len(kinks), 3))
+    line = np.stack([np.interp(time, time[kinks], knots[:, c]) for c in range(3)], axis=1)
+    noisy = line + rng.normal(scale=1e-3, size=line.shape)
+    y = np.concatenate([line, noisy])
+    t2 = np.concatenate([time, time])
+    fac = np.ones((2 * n, 1))
+    keep = np.zeros(2 * n, dtype=bool)
+    keys = np.arange(2 * n)
+    tau = np.array([1e-9, 5e-3])
+    greedy_linear_keys(y, fac, t2, keys, np.array([0, n]), np.array([n - 1, 2 * n - 1]), tau, TRANSLATION, keep)
+    assert np.flatnonzero(keep[:n]).tolist() == kinks
+    kept = np.flatnonzero(keep[n:]) + n
+    assert kept[0] == n and kept[-1] == 2 * n - 1 and kept.size < n // 4
+    for a, b in zip(kept[:-1], kept[1:]):
+        u = (t2[a:b + 1] - t2[a]) / (t2[b] - t2[a])
+        err = np.linalg.norm(y[a:b + 1] - (y[a] + u[:, None] * (y[b] - y[a])), axis=1)
+        assert err.max() <= tau[1] or b == a + 1
