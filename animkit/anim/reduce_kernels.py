@@ -142,20 +142,34 @@ ROTATION, TRANSLATION, SCALE, WEIGHTS = 0, 1, 2, 3
 
 
 @njit(cache=True)
+def _half_angle(a0, a1, a2, a3, b0, b1, b2, b3):
+    """The angle between two unit 4-vectors, ``2 atan2(|a - b|, |a + b|)`` (accurate near 0)."""
+    d0, d1, d2, d3 = a0 - b0, a1 - b1, a2 - b2, a3 - b3
+    s0, s1, s2, s3 = a0 + b0, a1 + b1, a2 + b2, a3 + b3
+    return 2.0 * np.arctan2(np.sqrt(d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3),
+                            np.sqrt(s0 * s0 + s1 * s1 + s2 * s2 + s3 * s3))
+
+
+@njit(cache=True)
 def _slerp_error(y, fac, a, b, i, u):
-    """One-track bound at sample ``i`` of the slerp from key ``a`` to ``b``: ``fac · 2 sin(θ/2)``."""
-    d = y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3]
-    if d > 0.9995:  # nearly parallel: normalized lerp (what slerp tends to)
+    """One-track bound at sample ``i`` of the slerp from key ``a`` to ``b``: ``fac · 2 sin(θ/2)``.
+
+    ``θ/2`` is the angle between ``y[i]`` and the slerp (as 4-vectors, the nearer sign); both
+    angles come from :func:`_half_angle`, so an exact slerp measures as 0, not as float noise.
+    """
+    theta = _half_angle(y[a, 0], y[a, 1], y[a, 2], y[a, 3], y[b, 0], y[b, 1], y[b, 2], y[b, 3])
+    if theta < 1e-9:  # (sin(uθ)/sin θ = u to within θ²)
         wa, wb = 1.0 - u, u
     else:
-        theta = np.arccos(min(d, 1.0))
         s = np.sin(theta)
         wa, wb = np.sin((1.0 - u) * theta) / s, np.sin(u * theta) / s
     q0, q1 = wa * y[a, 0] + wb * y[b, 0], wa * y[a, 1] + wb * y[b, 1]
     q2, q3 = wa * y[a, 2] + wb * y[b, 2], wa * y[a, 3] + wb * y[b, 3]
     norm = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-    c = abs(y[i, 0] * q0 + y[i, 1] * q1 + y[i, 2] * q2 + y[i, 3] * q3) / norm
-    return fac[i, 0] * 2.0 * np.sqrt(max(1.0 - c * c, 0.0))
+    q0, q1, q2, q3 = q0 / norm, q1 / norm, q2 / norm, q3 / norm
+    if y[i, 0] * q0 + y[i, 1] * q1 + y[i, 2] * q2 + y[i, 3] * q3 < 0.0:
+        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
+    return fac[i, 0] * 2.0 * np.sin(_half_angle(y[i, 0], y[i, 1], y[i, 2], y[i, 3], q0, q1, q2, q3))
 
 
 @njit(cache=True)
