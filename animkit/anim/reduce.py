@@ -227,6 +227,15 @@ def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weight
     return out
 
 
+def _per_joint_reach(joints, weights, reach, n_joints: int) -> tuple[np.ndarray, float]:
+    """The largest bind distance of the vertices weighted to each joint ``(J,)``, and the largest
+    sum of a vertex's absolute weights (what a whole time's vertex bound needs)."""
+    out = np.zeros(n_joints)
+    used = weights != 0
+    np.maximum.at(out, joints[used], reach[used])
+    return out, float(np.abs(weights).sum(axis=1).max(initial=0.0))
+
+
 def _joint_reach(scene, skinned: list, influence: list) -> np.ndarray:
     """Per node, the farthest skinned vertex weighted to it, in its bind-local frame (0 for none)."""
     reach = np.zeros(scene.n_nodes)
@@ -329,11 +338,16 @@ class _Reference:
         point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
         virtual_point_errors(world, self.world, self.points, point_err)
         vertex_err = []
-        for (_, skin, pos, joints, weights), reach in zip(self.skinned, self.skinned_reach):
+        if getattr(self, "_joint_reach_of", None) is not self.skinned:  # once per vertex set
+            self._joint_reach_of, self._joint_reach = self.skinned, [
+                _per_joint_reach(joints, weights, reach, skin.joints.size)
+                for (_, skin, _, joints, weights), reach in zip(self.skinned, self.skinned_reach)]
+        for (_, skin, pos, joints, weights), reach, (joint_reach, weight_sum) in zip(
+                self.skinned, self.skinned_reach, self._joint_reach):
             out = np.empty((world.shape[0], pos.shape[0]))
             skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
                                   np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos, joints,
-                                  weights, reach, conclusive, out)
+                                  weights, reach, joint_reach, weight_sum, conclusive, out)
             vertex_err.append(out)
         return point_err, vertex_err
 

@@ -64,13 +64,16 @@ def _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch):
 
 
 @njit(cache=True)
-def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, joints, weights, reach, conclusive, out):
+def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, joints, weights, reach, joint_reach,
+                          weight_sum, conclusive, out):
     """Distance between the skinned vertices of two batches of world matrices, per time and vertex.
 
     First a bound: with ``l`` the vertex in joint ``j``'s bind frame, ``ΔM_j [p, 1] =
     ΔW_j [l, 1]``, whose length is at most ``|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F |l|``; blended with
     the weights, that bounds the vertex's error.  Where the bound is within ``conclusive`` it
-    is the result (the exact error is no larger); elsewhere the exact blend is computed.
+    is the result (the exact error is no larger); elsewhere the exact blend is computed.  A
+    time at which even the largest joint's bound is conclusive (``weight_sum · max_j
+    (|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F · joint_reach_j)``) gives that bound to every vertex.
 
     Parameters
     ----------
@@ -86,6 +89,10 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
     weights : ndarray, shape (N, K)
     reach : ndarray, shape (N, K)
         ``|l|``: each vertex's distance from each of its joints in the joint's bind frame.
+    joint_reach : ndarray, shape (J,)
+        The largest ``reach`` of the vertices weighted to each joint.
+    weight_sum : float
+        The largest sum of a vertex's absolute weights.
     conclusive : float
         Bounds within it are returned as they are (0: every error exact).
     out : ndarray, shape (T, N)
@@ -96,6 +103,13 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
     shift, stretch = np.empty(n_joints), np.empty(n_joints)
     for t in range(world.shape[0]):
         _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
+        row = 0.0
+        for j in range(n_joints):
+            row = max(row, shift[j] + stretch[j] * joint_reach[j])
+        row *= weight_sum
+        if row <= conclusive:  # every vertex at this time: conclusive without looking at it
+            out[t, :] = row
+            continue
         computed = False  # the joints' exact differences, only once a vertex needs them
         for v in range(pos.shape[0]):
             bound = 0.0

@@ -11,7 +11,7 @@ import pytest
 import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
-from animkit.anim.reduce import _influence_distances, _vertex_error, measure, reduce, skeleton_height, virtual_points
+from animkit.anim.reduce import _influence_distances, _per_joint_reach, _vertex_error, measure, reduce, skeleton_height, virtual_points
 from animkit.anim.reduce_kernels import TRANSLATION, greedy_linear_keys, skinned_vertex_errors, virtual_point_errors
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
@@ -130,6 +130,7 @@ def test_error_kernels_against_skinning_and_matrices(man):
     world, ref_world = (np.tile(np.eye(4), (3, n, 1, 1)) for _ in range(2))
     world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
     ref_world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
+    world[2] = ref_world[2] + np.pad(rng.normal(scale=1e-6, size=(n, 3, 4)), ((0, 0), (0, 1), (0, 0)))  # all tiny
     joints = prim.joints.astype(np.intp)
     reach = _influence_distances(skin, prim.positions, joints)
     v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
@@ -139,9 +140,11 @@ def test_error_kernels_against_skinning_and_matrices(man):
         out = np.empty((3, prim.positions.shape[0]))
         skinned_vertex_errors(world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
                               prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
-                              conclusive, out)
+                              *_per_joint_reach(joints, prim.weights, reach, skin.joints.size), conclusive, out)
         exact = out > conclusive
         assert np.all(out >= expected * (1 - 1e-9)) and (conclusive == 0 or not exact.all())
+        if conclusive:  # the tiny time is conclusive as a whole: one bound for every vertex
+            assert np.all(out[2] == out[2, 0]) and out[2, 0] <= conclusive
         np.testing.assert_allclose(out[exact], expected[exact], rtol=1e-9, atol=1e-12)
     pts = virtual_points(man.scene, 0.05)
     out = np.empty((3, n, 4))
