@@ -180,7 +180,9 @@ class Clip:
                 try:
                     self._tables = ClipTables(self._groups, self.rest)
                 except ValueError:
-                    pass
+                    # Weight tracks wider than the node's morph targets: the batched path
+                    # handles (and reports) those, so single poses take it too.
+                    self._tables = False
         return self._tables or None
 
     def sample_many(self, times, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
