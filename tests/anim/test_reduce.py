@@ -11,7 +11,8 @@ import pytest
 import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
-from animkit.anim.reduce import _influence_distances, _per_joint_reach, _vertex_error, measure, reduce, skeleton_height, virtual_points
+from animkit.anim.reduce import (_influence_distances, _per_joint_reach, _vertex_error, measure, reduce, skeleton_height,
+                                 virtual_points)
 from animkit.anim.reduce_kernels import (TRANSLATION, greedy_linear_keys, skinned_vertex_errors,
                                          virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
