@@ -161,6 +161,8 @@ def _view_bytes(source, doc: dict, budget: Budget) -> list:
         own = stored(v["buffer"], v.get("byteOffset", 0), v["byteLength"])
         ext = v.get("extensions", {}).get(meshopt.EXTENSION)
         if ext is None:
+            if own is None:  # nothing read it, so the loader let it be; the merged buffer cannot hold it
+                raise ExportError(f"/bufferViews/{i}: its buffer {v['buffer']} has no data to write")
             views.append(own)
             continue
         decoded = meshopt.decode_view(ext, f"/bufferViews/{i}/extensions/{meshopt.EXTENSION}", buffers,

@@ -280,3 +280,22 @@ def test_meshopt_file_with_an_edited_clip(tmp_path):
             for name in prim["attributes"]:
                 assert np.array_equal(meshes[prim["attributes"][name]], meshes2[prim2["attributes"][name]])
             assert np.array_equal(meshes[prim["indices"]], meshes2[prim2["indices"]])
+
+
+def test_view_over_a_buffer_without_data_is_an_export_error(tmp_path):
+    """A plain view over the data-less fallback buffer (nothing reads it, so it loads) cannot be
+    merged: an ExportError naming the view, and no file."""
+    data = (DATA / "BoxAnimated" / "glTF-Meshopt" / "BoxAnimated.glb").read_bytes()
+    length = int.from_bytes(data[12:16], "little")
+    doc = json.loads(data[20:20 + length])
+    doc["bufferViews"].append({"buffer": 1, "byteLength": 4})
+    body = json.dumps(doc).encode()
+    body += b" " * (-len(body) % 4)
+    rest = data[20 + length:]
+    chunks = len(body).to_bytes(4, "little") + b"JSON" + body + rest
+    path = tmp_path / "odd.glb"
+    path.write_bytes(b"glTF" + (2).to_bytes(4, "little") + (12 + len(chunks)).to_bytes(4, "little") + chunks)
+    asset = quiet_load(path)
+    with pytest.raises(ExportError, match=f"/bufferViews/{len(doc['bufferViews']) - 1}"):
+        write(asset, tmp_path / "out.glb")
+    assert not (tmp_path / "out.glb").exists()
