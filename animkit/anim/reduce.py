@@ -35,8 +35,8 @@ How (each stage batched over all tracks with NumPy; the dense checks compiled, :
        every virtual point and skinned vertex measured (first the vertices farthest from each
        joint, then all of them; a cubic fit also on a grid four times finer; a vertex whose
        cheap bound from its joints' matrix differences is conclusive is not blended exactly).
-       Wherever a node or a vertex is over the limit, the track most to blame on its chain (largest one-track bound
-       there) gets a key, until the maximum is within ``safety · tolerance`` and the 99th
+       Wherever a node or a vertex is over the limit, the track most to blame on its chain
+       (largest one-track bound there) gets a key, until the maximum is within ``safety · tolerance`` and the 99th
        percentile within ``tail`` of that; a chain that still cannot get there keeps its source
        tracks.
 
@@ -227,13 +227,20 @@ def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weight
     return out
 
 
-def _per_joint_reach(joints, weights, reach, n_joints: int) -> tuple[np.ndarray, float]:
-    """The largest bind distance of the vertices weighted to each joint ``(J,)``, and the largest
-    sum of a vertex's absolute weights (what a whole time's vertex bound needs)."""
-    out = np.zeros(n_joints)
-    used = weights != 0
-    np.maximum.at(out, joints[used], reach[used])
-    return out, float(np.abs(weights).sum(axis=1).max(initial=0.0))
+def _time_bound_factors(skinned: list, influence: list) -> list:
+    """Per skinned primitive, what one bound for all its vertices at a time needs.
+
+    ``(joint_reach, weight_sum)``: the largest bind distance (``influence``, from
+    :func:`_influence_distances`) of the vertices weighted to each joint ``(J,)``, and the
+    largest sum of a vertex's absolute weights.
+    """
+    out = []
+    for (_, skin, _, joints, weights), reach in zip(skinned, influence):
+        joint_reach = np.zeros(skin.joints.size)
+        used = weights != 0
+        np.maximum.at(joint_reach, joints[used], reach[used])
+        out.append((joint_reach, float(np.abs(weights).sum(axis=1).max(initial=0.0))))
+    return out
 
 
 def _joint_reach(scene, skinned: list, influence: list) -> np.ndarray:
@@ -298,6 +305,7 @@ class _Reference:
         self.every_reach = [_influence_distances(skin, pos, joints) for _, skin, pos, joints, _ in every]
         # the vertices checked in stage 3, and their distances from their joints
         self.skinned, self.skinned_reach = _subsampled(every, self.every_reach, per_joint)
+        self.joint_reach = _time_bound_factors(self.skinned, self.skinned_reach)
         own, own_kappa = _stretch(self.world)  # (T, n)
         root = scene.parent < 0
         up = np.maximum(scene.parent, 0)
@@ -313,6 +321,7 @@ class _Reference:
         """The same reference watching every skinned vertex (it shares everything else)."""
         other = copy.copy(self)
         other.skinned, other.skinned_reach = self.every, self.every_reach
+        other.joint_reach = _time_bound_factors(self.every, self.every_reach)
         return other
 
     def fitted_pose(self, groups: list) -> Pose:
@@ -338,12 +347,8 @@ class _Reference:
         point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
         virtual_point_errors(world, self.world, self.points, point_err)
         vertex_err = []
-        if getattr(self, "_joint_reach_of", None) is not self.skinned:  # once per vertex set
-            self._joint_reach_of, self._joint_reach = self.skinned, [
-                _per_joint_reach(joints, weights, reach, skin.joints.size)
-                for (_, skin, _, joints, weights), reach in zip(self.skinned, self.skinned_reach)]
         for (_, skin, pos, joints, weights), reach, (joint_reach, weight_sum) in zip(
-                self.skinned, self.skinned_reach, self._joint_reach):
+                self.skinned, self.skinned_reach, self.joint_reach):
             out = np.empty((world.shape[0], pos.shape[0]))
             skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
                                   np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos, joints,

@@ -11,8 +11,8 @@ import pytest
 import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
-from animkit.anim.reduce import (_influence_distances, _per_joint_reach, _vertex_error, measure, reduce, skeleton_height,
-                                 virtual_points)
+from animkit.anim.reduce import (_influence_distances, _time_bound_factors, _vertex_error, measure, reduce,
+                                 skeleton_height, virtual_points)
 from animkit.anim.reduce_kernels import (TRANSLATION, greedy_linear_keys, skinned_vertex_errors,
                                          virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
@@ -142,7 +142,8 @@ def test_error_kernels_against_skinning_and_matrices(man):
         out = np.empty((3, prim.positions.shape[0]))
         skinned_vertex_errors(world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
                               prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
-                              *_per_joint_reach(joints, prim.weights, reach, skin.joints.size), conclusive, out)
+                              *_time_bound_factors([(0, skin, None, joints, prim.weights)], [reach])[0], conclusive,
+                              out)
         exact = out > conclusive
         assert np.all(out >= expected * (1 - 1e-9)) and (conclusive == 0 or not exact.all())
         if conclusive:  # the tiny time is conclusive as a whole: one bound for every vertex
