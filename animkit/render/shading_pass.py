@@ -22,7 +22,11 @@ with ``src * a + dst * (1 - a)``, as three.js blends (on encoded values).
 Compile time: no helper is inlined by numba (``inline="always"``), each is compiled once (LLVM
 still inlines the small ones).  numba's IR inlining re-types the caller at every call site:
 inlining them all cost 5x the cold compile time and was slower at run time too (register
-pressure); the per-call cost of the array arguments does not show next to a shade.
+pressure).  The one exception is the shade itself (:func:`_shade_one`), inlined at its single
+call site in the loop over a row's fragments, so the row makes one call with the frame arrays
+instead of one per fragment.  The helpers that read arrays are compiled without numba's
+reference counting (``_nrt=False``: they never allocate): otherwise every call increfs and
+decrefs each array argument atomically, which cost more than an unlit shade.
 """
 
 from __future__ import annotations
@@ -71,7 +75,7 @@ _HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO, _GENERATED = HAS_NORMALS, HAS_TA
 _INV_PI = 1.0 / math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _bary(c, v0, v1, v2, xn, yn):
     """Perspective-correct barycentrics at NDC (xn, yn) from the homogeneous (x, y, w) edge
     planes: clip = sum b_i C_i projects to (xn, yn) iff b is proportional to adj(C) (xn, yn, 1)."""
@@ -87,12 +91,12 @@ def _bary(c, v0, v1, v2, xn, yn):
     return l0 / s, l1 / s, l2 / s, (x0 * (y1 * w2 - w1 * y2) + y0 * (w1 * x2 - x1 * w2) + w0 * (x1 * y2 - y1 * x2))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _lerp(attrs, v0, v1, v2, b0, b1, b2, k):
     return b0 * attrs[v0, k] + b1 * attrs[v1, k] + b2 * attrs[v2, k]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     return (_lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1),
             _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 2))
@@ -106,7 +110,7 @@ def _normalize(x, y, z):
     return x / n, y / n, z / n
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     x, y, z = _lerp3(attrs, v0, v1, v2, b0, b1, b2, k)
     return _normalize(x, y, z)
@@ -117,7 +121,7 @@ def _sat(x):
     return min(max(x, 0.0), 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
                   dy0, dy1, dy2, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
@@ -165,7 +169,7 @@ def _tonemap_neutral(r, g, b):
     return r + (new_peak - r) * gg, g + (new_peak - g) * gg, b + (new_peak - b) * gg
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _env(env, x, y, z):
     """Bilinear lookup of one (n, n, 3) octahedral environment level along world (x, y, z)
     (:func:`animkit.render.environment.direction_of`; clamped at the square's edges)."""
@@ -186,7 +190,7 @@ def _env(env, x, y, z):
     return out0, out1, out2
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _sh_irradiance(sh, x, y, z):
     """Irradiance along world (x, y, z) from 9 spherical-harmonic coefficients per channel
     (:func:`animkit.render.environment.irradiance_sh`)."""
@@ -216,7 +220,7 @@ def _sh_irradiance(sh, x, y, z):
     return r, g, b
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz):
     """three r187's getTangentFrame: tangent and bitangent from the quad derivatives of the
     view-space position (q0, q1) and of the normal map's UV (st0, st1), around normal n."""
@@ -235,11 +239,24 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
     return tx * scale, ty * scale, tz * scale, ux * scale, uy * scale, uz * scale
 
 
-@njit(cache=True)
-def _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-           lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
-    """Linear RGBA of triangle t at pixel (px, py) (GL window, row 0 at the bottom); tex is
-    (5, 4) scratch for the texture samples."""
+@njit(cache=True, _nrt=False)
+def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex,
+                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, tex, rgba):
+    """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
+    (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex is (5, 4)
+    scratch for the texture samples.  One call per row, not per fragment: an out-of-line call
+    with this many array arguments costs more than an unlit shade."""
+    for f in range(n_frags):
+        t, px = frag_tri[f], frag_px[f]
+        rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
+            t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+            lights, ambient, mode, env_spec, env_diffuse, env_rot, tex)
+
+
+@njit(cache=True, inline="always")
+def _shade_one(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+               lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
+    """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     d = tri_draw[t]
     mi, flags = draws[d, 0], draws[d, 1]
@@ -411,19 +428,12 @@ def _encode_byte(c, steps, buckets):
 
 
 @njit(cache=True)
-def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
-    """One image row of :func:`shade_pixels` (out of line, so the parallel kernel stays small
-    and the shading functions are compiled outside numba's parfor pass)."""
+def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
+    """The distinct (pixel, triangle) fragments of one image row, in pixel order, with the
+    number of the pixel's samples each covers; returns their count."""
     S, H, W = ids.shape
-    tex = np.empty((5, 4))
-    steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
-    bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
-                _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
-    py = H - 1 - row
+    n_frags = 0
     for px in range(W):
-        r = g = b = a = 0.0
-        wsum = 0.0
         for s in range(S):
             t = ids[s, row, px]
             if t < 0:
@@ -438,8 +448,38 @@ def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex
             for s2 in range(s, S):
                 if ids[s2, row, px] == t:
                     n += 1
-            cr, cg, cb, ca = _shade(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec,
-                                    texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, tex)
+            frag_tri[n_frags], frag_px[n_frags], frag_n[n_frags] = t, px, n
+            n_frags += 1
+    return n_frags
+
+
+@njit(cache=True)
+def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
+    """One image row of :func:`shade_pixels`: its fragments gathered, shaded (one call), then
+    resolved per pixel and stored (out of line, so the parallel kernel stays small and the
+    shading functions are compiled outside numba's parfor pass)."""
+    S, H, W = ids.shape
+    tex = np.empty((5, 4))
+    frag_tri = np.empty(S * W, np.int64)
+    frag_px = np.empty(S * W, np.int64)
+    frag_n = np.empty(S * W, np.int64)
+    rgba = np.empty((S * W, 4))
+    steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
+    bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
+                _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
+    n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
+    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, clip, attrs, draws, mat_f,
+                     mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
+                     tex, rgba)
+    f = 0
+    for px in range(W):
+        r = g = b = a = 0.0
+        wsum = 0.0
+        while f < n_frags and frag_px[f] == px:
+            n = frag_n[f]
+            cr, cg, cb, ca = rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3]
+            f += 1
             if blend:
                 # three blends encoded values: weight each sample's encoded colour by its alpha.
                 wgt = n * ca
