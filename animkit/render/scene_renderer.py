@@ -27,7 +27,7 @@ from ..spatial import mat4
 from .binding import SLOTS, TextureAtlas, bind_materials
 from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
-from .shading_pass import GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, shade_pixels
+from .shading_pass import GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, edge_planes, shade_pixels
 from .tangents import generate_tangents
 from .texture import prepare_texture
 from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
@@ -320,7 +320,7 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     vis = VisibilityBuffer(width, height, samples, threads=threads)
     clip, attrs, tris, tri_draw, table, v_off = _frame_arrays(draws)
     t_off = np.cumsum([0] + [len(d.tris) for d in draws])
-    args = (tris, tri_draw, clip, attrs, table, binding.table, binding.textures, records, texels, levels,
+    args = (tris, tri_draw, edge_planes(tris, clip), attrs, table, binding.table, binding.textures, records, texels, levels,
             luts, light.lights, light.ambient, light.mode, light.env_spec, light.env_diffuse, light.env_rot)
     blend = sorted((i for i, d in enumerate(draws) if d.alpha_mode == "BLEND"), key=lambda i: -draws[i].depth_key)
     with _threads(threads):

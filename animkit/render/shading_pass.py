@@ -2,7 +2,7 @@
 
 Input is what the visibility pass leaves per sample, the global id of the visible triangle
 (-1 for none), and the frame arrays of :mod:`animkit.render.scene_renderer`: every drawn
-triangle's vertex indices and draw, every vertex's clip position and attributes (view-space
+triangle's vertex indices, draw and edge planes (:func:`edge_planes`), every vertex's attributes (view-space
 position, normal, tangent, bitangent, colour and one transformed UV per texture slot), the
 material table of :mod:`animkit.render.binding`, the texture atlas and the lights.
 
@@ -40,7 +40,7 @@ from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct
 from .texture import sample_gl
 
 __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
-           "shade_pixels"]
+           "edge_planes", "shade_pixels"]
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers).
@@ -75,20 +75,45 @@ _HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO, _GENERATED = HAS_NORMALS, HAS_TA
 _INV_PI = 1.0 / math.pi
 
 
+def edge_planes(tris, clip):
+    """Per triangle, the homogeneous (x, y, w) edge planes the barycentrics are evaluated from.
+
+    Parameters
+    ----------
+    tris : ndarray, shape (T, 3), int64
+    clip : ndarray, shape (V, 4), float64
+        OpenGL clip coordinates.
+
+    Returns
+    -------
+    ndarray, shape (T, 10), float64
+        ``(a_i, b_i, c_i)`` for i = 0, 1, 2 (``l_i = a_i xn + b_i yn + c_i`` at NDC (xn, yn): clip
+        = sum b_i C_i projects to (xn, yn) iff b is proportional to adj(C) (xn, yn, 1)), then
+        ``det C`` (its sign tells the front face).  Once per frame, not per shaded pixel.
+    """
+    c = clip[tris]  # (T, 3, 4)
+    x, y, w = c[..., 0], c[..., 1], c[..., 3]
+    out = np.empty((len(tris), 10))
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        out[:, 3 * i] = y[:, j] * w[:, k] - w[:, j] * y[:, k]
+        out[:, 3 * i + 1] = w[:, j] * x[:, k] - x[:, j] * w[:, k]
+        out[:, 3 * i + 2] = x[:, j] * y[:, k] - y[:, j] * x[:, k]
+    out[:, 9] = x[:, 0] * out[:, 0] + y[:, 0] * out[:, 1] + w[:, 0] * out[:, 2]
+    return out
+
+
 @njit(cache=True, _nrt=False)
-def _bary(c, v0, v1, v2, xn, yn):
-    """Perspective-correct barycentrics at NDC (xn, yn) from the homogeneous (x, y, w) edge
-    planes: clip = sum b_i C_i projects to (xn, yn) iff b is proportional to adj(C) (xn, yn, 1)."""
-    x0, y0, w0 = c[v0, 0], c[v0, 1], c[v0, 3]
-    x1, y1, w1 = c[v1, 0], c[v1, 1], c[v1, 3]
-    x2, y2, w2 = c[v2, 0], c[v2, 1], c[v2, 3]
-    l0 = (y1 * w2 - w1 * y2) * xn + (w1 * x2 - x1 * w2) * yn + (x1 * y2 - y1 * x2)
-    l1 = (y2 * w0 - w2 * y0) * xn + (w2 * x0 - x2 * w0) * yn + (x2 * y0 - y2 * x0)
-    l2 = (y0 * w1 - w0 * y1) * xn + (w0 * x1 - x0 * w1) * yn + (x0 * y1 - y0 * x1)
+def _bary(planes, t, xn, yn):
+    """Perspective-correct barycentrics of triangle t at NDC (xn, yn) and ``det C``
+    (:func:`edge_planes`)."""
+    l0 = planes[t, 0] * xn + planes[t, 1] * yn + planes[t, 2]
+    l1 = planes[t, 3] * xn + planes[t, 4] * yn + planes[t, 5]
+    l2 = planes[t, 6] * xn + planes[t, 7] * yn + planes[t, 8]
     s = l0 + l1 + l2
     if s == 0.0:
         return 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0
-    return l0 / s, l1 / s, l2 / s, (x0 * (y1 * w2 - w1 * y2) + y0 * (w1 * x2 - x1 * w2) + w0 * (x1 * y2 - y1 * x2))
+    return l0 / s, l1 / s, l2 / s, planes[t, 9]
 
 
 @njit(cache=True, _nrt=False)
@@ -240,7 +265,7 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
 
 
 @njit(cache=True, _nrt=False)
-def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex,
+def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
                      tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
     (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex is (5, 4)
@@ -249,12 +274,12 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, clip,
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
-            t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
             lights, ambient, mode, env_spec, env_diffuse, env_rot, tex)
 
 
 @njit(cache=True, inline="always")
-def _shade_one(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
                lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
@@ -264,11 +289,11 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, clip, attrs, draws, mat_f, mat_t
     sx, sy = 2.0 / W, 2.0 / H
     xn, yn = (px + 0.5) * sx - 1.0, (py + 0.5) * sy - 1.0
     qx, qy = (px - (px & 1) + 0.5) * sx - 1.0, (py - (py & 1) + 0.5) * sy - 1.0
-    b0, b1, b2, det = _bary(clip, v0, v1, v2, xn, yn)
-    xa0, xa1, xa2, _ = _bary(clip, v0, v1, v2, qx, yn)
-    xb0, xb1, xb2, _ = _bary(clip, v0, v1, v2, qx + sx, yn)
-    ya0, ya1, ya2, _ = _bary(clip, v0, v1, v2, xn, qy)
-    yb0, yb1, yb2, _ = _bary(clip, v0, v1, v2, xn, qy + sy)
+    b0, b1, b2, det = _bary(planes, t, xn, yn)
+    xa0, xa1, xa2, _ = _bary(planes, t, qx, yn)
+    xb0, xb1, xb2, _ = _bary(planes, t, qx + sx, yn)
+    ya0, ya1, ya2, _ = _bary(planes, t, xn, qy)
+    yb0, yb1, yb2, _ = _bary(planes, t, xn, qy + sy)
     dx0, dx1, dx2 = xb0 - xa0, xb1 - xa1, xb2 - xa2
     dy0, dy1, dy2 = yb0 - ya0, yb1 - ya1, yb2 - ya2
     front = (det > 0.0) != ((flags & _MIRRORED) != 0)
@@ -454,7 +479,7 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 
 
 @njit(cache=True)
-def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
                ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
     """One image row of :func:`shade_pixels`: its fragments gathered, shaded (one call), then
     resolved per pixel and stored (out of line, so the parallel kernel stays small and the
@@ -469,7 +494,7 @@ def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex
     bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
                 _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
-    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, clip, attrs, draws, mat_f,
+    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
                      tex, rgba)
     f = 0
@@ -518,7 +543,7 @@ def _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex
 
 
 @njit(cache=True, parallel=True)
-def shade_pixels(ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
                  ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
     """Shade, resolve and store every pixel of a visibility buffer.
 
@@ -530,8 +555,8 @@ def shade_pixels(ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_re
     tris : ndarray, shape (T, 3), int64
     tri_draw : ndarray, shape (T,), int64
         Draw (row of ``draws``) of each triangle.
-    clip : ndarray, shape (V, 4), float64
-        OpenGL clip coordinates of every vertex.
+    planes : ndarray, shape (T, 10), float64
+        :func:`edge_planes` of the triangles.
     attrs : ndarray, shape (V, A.SIZE), float64
     draws : ndarray, shape (D, 2), int64
         Material row and flags per draw.
@@ -552,5 +577,5 @@ def shade_pixels(ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_re
     out : ndarray, shape (H, W, 4), uint8
     """
     for row in prange(ids.shape[1]):
-        _shade_row(row, ids, tris, tri_draw, clip, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
                    lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out)
