@@ -165,12 +165,16 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
             continue
         k = _UV + 2 * slot
         u, v = _lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1)
-        dudx, dvdx = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k), _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
-        dudy, dvdy = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k), _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
         lv0 = tex_rec[r, 0]
-        w, h = levels[lv0, 1], levels[lv0, 2]
-        rho2 = max((dudx * w) ** 2 + (dvdx * h) ** 2, (dudy * w) ** 2 + (dvdy * h) ** 2)
-        lod = 0.5 * math.log2(rho2) if rho2 > 0.0 else -1.0
+        lod = -1.0
+        if tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]:
+            # The LOD picks a level or the min vs mag filter; with one level and one filter
+            # it picks nothing, and the derivatives and log2 are skipped.
+            dudx, dvdx = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k), _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
+            dudy, dvdy = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k), _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
+            w, h = levels[lv0, 1], levels[lv0, 2]
+            rho2 = max((dudx * w) ** 2 + (dvdx * h) ** 2, (dudy * w) ** 2 + (dvdy * h) ** 2)
+            lod = 0.5 * math.log2(rho2) if rho2 > 0.0 else -1.0
         out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = sample_gl(
             texels, levels, luts[tex_rec[r, 2]], lv0, tex_rec[r, 1], u, v, lod, tex_rec[r, 5] != 0,
             tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4])
