@@ -18,6 +18,10 @@ from typing import TextIO
 
 __all__ = ["Progress"]
 
+#: Shortest time (s) a rate is measured over.  Workers hand back frames in chunks, so frames
+#: that finish microseconds apart would otherwise announce tens of thousands of frames/s.
+_MIN_WINDOW = 0.2
+
 
 class Progress:
     """Counts finished frames and reports them.
@@ -96,7 +100,7 @@ class Progress:
         elapsed = time.monotonic() - self._start
         fresh = self.done - self._counted
         left = self.total - self.done
-        if fresh > 0 and elapsed > 0:
+        if fresh > 0 and elapsed >= _MIN_WINDOW:
             rate = fresh / elapsed
             eta = f", ETA {left / rate:.1f} s" if left > 0 else ""
             speed = f" ({rate:.1f} frames/s{eta})"

@@ -14,10 +14,13 @@ class FakeTTY(io.StringIO):
         return True
 
 
-def test_quiet_mode_writes_one_line_per_n_frames():
+def test_quiet_mode_writes_one_line_per_n_frames(monkeypatch):
+    now = [0.0]
+    monkeypatch.setattr("animkit.export.progress.time.monotonic", lambda: now[0])
     stream = io.StringIO()
     with Progress(25, stream=stream, every=10) as bar:
-        for _ in range(25):
+        for k in range(25):
+            now[0] = 0.5 * k
             bar.update()
     lines = stream.getvalue().splitlines()
     assert [line.split(" (")[0] for line in lines] == ["frames 10/25", "frames 20/25", "frames 25/25"]
@@ -65,3 +68,17 @@ def test_export_reports_on_stderr(tmp_path, capsys):
     export(MovingRect(), tmp_path / "out", times=frame_times(0, 0.3, 30), fps=30, workers=1)
     err = capsys.readouterr().err
     assert "frames 10/10" in err
+
+
+def test_a_burst_of_frames_is_not_a_rate(monkeypatch):
+    # A chunk of frames handed back at once: no rate until it has been measured for a while.
+    now = [5.0]
+    monkeypatch.setattr("animkit.export.progress.time.monotonic", lambda: now[0])
+    stream = io.StringIO()
+    bar = Progress(10, stream=stream, every=1)
+    for t in (5.0, 5.00001, 5.00002, 6.0):
+        now[0] = t
+        bar.update()
+    lines = stream.getvalue().splitlines()
+    assert lines[:3] == [f"frames {k}/10 (first frames done; measuring the rate)" for k in (1, 2, 3)]
+    assert lines[3] == "frames 4/10 (3.0 frames/s, ETA 2.0 s)"
