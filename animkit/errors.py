@@ -9,7 +9,10 @@ what was found.
 
 from __future__ import annotations
 
-__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "LoadWarning", "AnimationError", "RenderError", "ExportError"]
+import math
+
+__all__ = ["AnimkitError", "GltfError", "AnimkitWarning", "LoadWarning", "AnimationError", "RenderError", "ExportError",
+           "finite_number"]
 
 
 class AnimkitError(Exception):
@@ -53,6 +56,29 @@ class RenderError(AnimkitError):
 
 class ExportError(AnimkitError):
     """A frame sequence or animated image that cannot be written."""
+
+
+def finite_number(value, what: str, error: type, unit: str = "") -> float:
+    """``value`` as a finite float, or ``error`` with one clear sentence (the argument policy).
+
+    Parameters
+    ----------
+    value : object
+        What the caller passed.
+    what : str
+        Its name in the message, e.g. ``"fps"``.
+    error : type
+        The :class:`AnimkitError` subclass of the calling module.
+    unit : str
+        Said after "number", e.g. ``" of seconds"``.
+    """
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a number{unit}, got {value!r}") from None
+    if not math.isfinite(number):
+        raise error(f"{what} must be a finite number{unit}, got {value!r}")
+    return number
 
 
 class AnimkitWarning(UserWarning):

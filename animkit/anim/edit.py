@@ -23,7 +23,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..conventions import TARGET_PATHS
-from ..errors import AnimationError
+from ..errors import AnimationError, finite_number
 from ..spatial import quat
 from .clip import Clip
 from .reduce import reduce, skeleton_height
@@ -38,13 +38,7 @@ def _clip(clip: Clip, tracks, name: str | None = None) -> Clip:
 
 
 def _finite(value, what: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise AnimationError(f"{what} must be a number, got {value!r}") from None
-    if not np.isfinite(value):
-        raise AnimationError(f"{what} must be a finite number, got {value!r}")
-    return value
+    return finite_number(value, what, AnimationError)
 
 
 # --- time ---------------------------------------------------------------------------------------

@@ -314,7 +314,7 @@ def _write_mp4(imageio_ffmpeg, frames, path: Path, fps: float) -> None:
                 try:
                     ffmpeg.stdin.close()
                 except BrokenPipeError:
-                    pass
+                    pass  # already reported by the exit status checked below
         returncode = ffmpeg.wait()
         if returncode != 0:
             log.seek(0)

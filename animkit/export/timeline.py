@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..errors import ExportError
+from ..errors import ExportError, finite_number
 
 __all__ = ["FRAME_TOLERANCE", "MAX_FRAMES", "check_fps", "check_frame_count", "frame_count", "frame_times",
            "frame_durations_ms", "implied_fps"]
@@ -44,13 +44,7 @@ def check_fps(fps) -> float:
 
 
 def _check_time(name: str, value) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ExportError(f"{name} must be a number of seconds, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ExportError(f"{name} must be a finite number of seconds, got {value!r}")
-    return value
+    return finite_number(value, name, ExportError, " of seconds")
 
 
 def frame_count(duration: float, fps: float) -> int:

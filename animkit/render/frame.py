@@ -20,7 +20,7 @@ import numpy as np
 from PIL import Image
 
 from ..conventions import ROTATION_METHODS
-from ..errors import AnimkitError, RenderError
+from ..errors import AnimkitError, RenderError, finite_number
 from ..spatial import mat4
 from .animated import animated_state
 from .framing import auto_camera, scene_bounds
@@ -213,13 +213,9 @@ def _check_size(size):
 
 
 def _check_time(t):
-    try:
-        value = float(t)
-    except (TypeError, ValueError):
-        raise RenderError(f"t must be a number of seconds, got {t!r}") from None
-    if isinstance(t, (bool, np.bool_)) or not np.isfinite(value):
+    if isinstance(t, (bool, np.bool_)):
         raise RenderError(f"t must be a finite number of seconds, got {t!r}")
-    return value
+    return finite_number(t, "t", RenderError, " of seconds")
 
 
 def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, animation=None, lighting=None,
