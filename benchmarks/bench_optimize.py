@@ -17,7 +17,9 @@ reducer starts from the same float32 keys):
 
 Errors are printed in units of the tolerance.  Throughput (input keys per second of
 ``reduce``) is printed for the whole set and for one long clip (CesiumMan's walk baked and
-repeated to 100 s).
+repeated to 100 s).  It is the warm rate: each clip is reduced ``REPEATS`` times and the
+fastest call counts, so the first call's one-time costs (loading the compiled kernels from
+numba's cache, the clip's sampler tables) and the shared machine's noise stay out of it.
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ FILES = {"Fox": ROOT / "clips/Fox.glb", "CesiumMan": ROOT / "clips/CesiumMan.glb
          "RecursiveSkeletons": SHARED / "RecursiveSkeletons/glTF-Binary/RecursiveSkeletons.glb",
          "InterpolationTest": SHARED / "InterpolationTest/glTF-Binary/InterpolationTest.glb"}
 NODE = ROOT / "tests" / "node"
+REPEATS = 3  # reduce calls per clip for the throughput figures; the fastest counts
 
 
 def load(path):
@@ -66,14 +69,28 @@ def p99(m) -> float:
     return max(m["points_p99"], m["vertices_p99"])
 
 
-def reduce_file(src, tolerances, fit, folder, tag, **options):
-    """Reduce every clip of ``src`` (an Asset) at its tolerance; write, re-load, measure."""
+def timed(repeats, f, *args, **kwargs):
+    """``(f(*args, **kwargs), seconds)``: the fastest of ``repeats`` calls (all give the same result)."""
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = f(*args, **kwargs)
+        best = min(best, time.perf_counter() - start)
+    return out, best
+
+
+def reduce_file(src, tolerances, fit, folder, tag, repeats=1, **options):
+    """Reduce every clip of ``src`` (an Asset) at its tolerance; write, re-load, measure.
+
+    Returns the re-loaded clips, their measurements and the seconds of ``reduce`` (per clip
+    the fastest of ``repeats`` calls, summed).
+    """
     clips, seconds = [], 0.0
     for clip, tol, d in zip(src.clips, tolerances, distances(src)):
-        start = time.perf_counter()
-        clips.append(reduce(clip, src.scene, tol, distance=d, fit=fit, meshes=src.meshes, skins=src.skins,
-                            **options))
-        seconds += time.perf_counter() - start
+        small, s = timed(repeats, reduce, clip, src.scene, tol, distance=d, fit=fit, meshes=src.meshes,
+                         skins=src.skins, **options)
+        clips.append(small)
+        seconds += s
     out = folder / f"{tag}.glb"
     write(src, out, clips=clips)
     again = load(out)
@@ -127,7 +144,7 @@ def main() -> None:
             write(asset, src_path, clips=clips)
             src = load(src_path)
             tols = [1e-4 * h for h in heights(src)]
-            lin, lin_m, lin_s = reduce_file(src, tols, "linear", folder, f"{name}_{variant}_linear")
+            lin, lin_m, lin_s = reduce_file(src, tols, "linear", folder, f"{name}_{variant}_linear", REPEATS)
             cub, cub_m, _ = reduce_file(src, tols, "cubic", folder, f"{name}_{variant}_cubic")
             gt_rows = [None] * len(src.clips)
             matched = [None] * len(src.clips)
@@ -175,9 +192,8 @@ def main() -> None:
     man = load(FILES["CesiumMan"])
     big = long_clip(man)
     h = skeleton_height(man.scene, big, meshes=man.meshes, skins=man.skins)
-    start = time.perf_counter()
-    small = reduce(big, man.scene, 1e-4 * h, distance=0.017 * h, meshes=man.meshes, skins=man.skins)
-    s = time.perf_counter() - start
+    small, s = timed(REPEATS, reduce, big, man.scene, 1e-4 * h, distance=0.017 * h, meshes=man.meshes,
+                     skins=man.skins)
     m = measure(big, small, man.scene, distance=0.017 * h, meshes=man.meshes, skins=man.skins, oversample=2)
     print(f"throughput, one {big.duration:.0f} s clip: {keys(big) / s:,.0f} input keys/s ({keys(big)} -> {keys(small)} keys, "
           f"{s:.2f} s, max error {worst(m) / (1e-4 * h):.2f} tol)")
