@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -337,11 +338,11 @@ class _Reference:
         return pose
 
     def errors(self, pose: Pose, conclusive: float = 0.0) -> tuple[np.ndarray, list]:
-        """True world-space errors of ``pose`` (a clip on the grid): points ``(T, n, 4)``, vertices ``[(T, N)]``.
+        """True world-space errors of ``pose`` (a clip on the grid): points ``(T, n, 4)``, vertices.
 
-        A skinned vertex whose cheap bound (:func:`.reduce_kernels.skinned_vertex_errors`) is
-        within ``conclusive`` gets that bound instead of its exact error: every error over
-        ``conclusive`` is exact.
+        The vertices' errors are listed only where they are over ``conclusive``
+        (:func:`.reduce_kernels.skinned_vertex_errors`: a vertex whose cheap bound is within it
+        is not blended exactly), one :class:`_VertexErrors` per skinned primitive.
         """
         world = self.scene.world_matrices(pose)
         point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
@@ -349,12 +350,21 @@ class _Reference:
         vertex_err = []
         for (_, skin, pos, joints, weights), reach, (joint_reach, weight_sum) in zip(
                 self.skinned, self.skinned_reach, self.joint_reach):
-            out = np.empty((world.shape[0], pos.shape[0]))
-            skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
-                                  np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos, joints,
-                                  weights, reach, joint_reach, weight_sum, conclusive, out)
-            vertex_err.append(out)
+            found = skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
+                                          np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos,
+                                          joints, weights, reach, joint_reach, weight_sum, conclusive)
+            vertex_err.append(_VertexErrors(found[0], world.shape[0] * pos.shape[0], *found[1:]))
         return point_err, vertex_err
+
+
+class _VertexErrors(NamedTuple):
+    """One skinned primitive's errors on the grid, listed where they are over the round's ``conclusive``."""
+
+    worst: float  # the largest error (or bound, where all are conclusive)
+    size: int  # (time, vertex) pairs measured
+    time: np.ndarray  # grid row of each listed pair
+    vertex: np.ndarray  # vertex of each listed pair
+    error: np.ndarray  # its exact error
 
 
 def _morph_reach(scene, meshes) -> dict:
@@ -706,7 +716,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         blame = _Blame(scene, final, [])
         result = _assemble(clip, tracks, groups)
         errors = final.errors(result.sample_many(final.grid), limit)
-        worst = max(e.max() for e in [errors[0]] + errors[1])
+        worst = max([errors[0].max()] + [v.worst for v in errors[1]])
     else:
         blame = _Blame(scene, final, groups)
         worst, errors = _settle(groups, final, blame, **settle)
@@ -735,7 +745,7 @@ def _settle(groups, ref, blame, *, limit, tail, max_rounds, progress):
     """
     for round_ in range(max_rounds):
         point_err, vertex_err = ref.errors(ref.fitted_pose(groups), tail * limit)
-        worst = max([point_err.max()] + [v.max() for v in vertex_err])
+        worst = max([point_err.max()] + [v.worst for v in vertex_err])
         if progress is not None:
             progress(round_ + 1, max_rounds)
         if worst <= limit and _p99_within(point_err, vertex_err, tail * limit):
@@ -750,9 +760,10 @@ def _p99_within(point_err: np.ndarray, vertex_err: list, limit: float) -> bool:
 
     Counts instead of sorting: with ``m`` of the ``n`` errors over ``limit``, the two sorted
     values the percentile interpolates lie within it when ``m <= n - 2 - floor(0.99 (n - 1))``.
+    ``limit`` is at least the vertex errors' ``conclusive`` (the ones within it are not listed).
     """
     n = point_err.size + sum(v.size for v in vertex_err)
-    over = np.count_nonzero(point_err > limit) + sum(np.count_nonzero(v > limit) for v in vertex_err)
+    over = np.count_nonzero(point_err > limit) + sum(np.count_nonzero(v.error > limit) for v in vertex_err)
     return n == 1 and over == 0 or over <= n - 2 - int(np.floor(0.99 * (n - 1)))
 
 
@@ -794,17 +805,21 @@ class _Blame:
         return table
 
     def violations(self, point_err: np.ndarray, vertex_err: list, limit: float):
-        """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints."""
+        """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints.
+
+        ``limit`` is at least the vertex errors' ``conclusive`` (the ones within it are not listed).
+        """
         t_idx, nodes = np.nonzero((point_err > limit).any(axis=2))
         err = point_err.max(axis=2)[t_idx, nodes]
         t_list, n_list, e_list = [t_idx], [nodes], [err]
         for verr, (_, skin, pos, joints, weights) in zip(vertex_err, self.ref.skinned):
-            vt, vv = np.nonzero(verr > limit)
+            over = verr.error > limit
+            vt, vv, ve = verr.time[over], verr.vertex[over], verr.error[over]
             j, w = joints[vv], weights[vv]
             use = w > 0
             t_list.append(np.repeat(vt, use.sum(axis=1)))
             n_list.append(skin.joints[j[use]])
-            e_list.append(np.repeat(verr[vt, vv], use.sum(axis=1)))
+            e_list.append(np.repeat(ve, use.sum(axis=1)))
         return np.concatenate(t_list), np.concatenate(n_list), np.concatenate(e_list)
 
     def split(self, point_err: np.ndarray, vertex_err: list, limit: float) -> bool:

@@ -64,16 +64,26 @@ def _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch):
 
 
 @njit(cache=True)
+def _grow(a, n):
+    """``a`` with room for twice its length, its first ``n`` entries kept."""
+    out = np.empty(2 * max(a.size, 1), a.dtype)
+    out[:n] = a[:n]
+    return out
+
+
+@njit(cache=True)
 def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, joints, weights, reach, joint_reach,
-                          weight_sum, conclusive, out):
-    """Distance between the skinned vertices of two batches of world matrices, per time and vertex.
+                          weight_sum, conclusive):
+    """Distance between the skinned vertices of two batches of world matrices, where it is over ``conclusive``.
 
     First a bound: with ``l`` the vertex in joint ``j``'s bind frame, ``ΔM_j [p, 1] =
     ΔW_j [l, 1]``, whose length is at most ``|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F |l|``; blended with
-    the weights, that bounds the vertex's error.  Where the bound is within ``conclusive`` it
-    is the result (the exact error is no larger); elsewhere the exact blend is computed.  A
-    time at which even the largest joint's bound is conclusive (``weight_sum · max_j
-    (|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F · joint_reach_j)``) gives that bound to every vertex.
+    the weights, that bounds the vertex's error.  Where the bound is within ``conclusive`` the
+    vertex is within it; elsewhere the exact blend is computed.  A time at which even the
+    largest joint's bound is conclusive (``weight_sum · max_j (|ΔW_j[:3, 3]| +
+    ‖ΔW_j[:3, :3]‖_F · joint_reach_j)``) is within it for every vertex without visiting them.
+    Only the (time, vertex) pairs over ``conclusive`` are listed: a stage-3 round looks at
+    nothing else, and the dense ``(T, N)`` table of a long clip is hundreds of megabytes.
 
     Parameters
     ----------
@@ -94,13 +104,22 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
     weight_sum : float
         The largest sum of a vertex's absolute weights.
     conclusive : float
-        Bounds within it are returned as they are (0: every error exact).
-    out : ndarray, shape (T, N)
-        Receives the distances (or bounds within ``conclusive``).
+        Errors within it are not listed (0: every non-zero error).
+
+    Returns
+    -------
+    worst : float
+        The largest error (or, where every one is within ``conclusive``, the largest bound used).
+    time, vertex : ndarray of intp, shape (M,)
+        The pairs whose exact error is over ``conclusive``, by time then vertex.
+    error : ndarray, shape (M,)
+        Their exact errors.
     """
     n_joints = joint_nodes.size
     delta = np.empty((n_joints, 3, 4))
     shift, stretch = np.empty(n_joints), np.empty(n_joints)
+    t_out, v_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
+    n_out, worst = 0, 0.0
     for t in range(world.shape[0]):
         _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
         row = 0.0
@@ -108,7 +127,7 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
             row = max(row, shift[j] + stretch[j] * joint_reach[j])
         row *= weight_sum
         if row <= conclusive:  # every vertex at this time: conclusive without looking at it
-            out[t, :] = row
+            worst = max(worst, row)
             continue
         computed = False  # the joints' exact differences, only once a vertex needs them
         for v in range(pos.shape[0]):
@@ -117,12 +136,19 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
                 j = joints[v, k]
                 bound += abs(weights[v, k]) * (shift[j] + stretch[j] * reach[v, k])
             if bound <= conclusive:
-                out[t, v] = bound
+                worst = max(worst, bound)
                 continue
             if not computed:
                 _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta)
                 computed = True
-            out[t, v] = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
+            err = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
+            worst = max(worst, err)
+            if err > conclusive:
+                if n_out == t_out.size:
+                    t_out, v_out, e_out = _grow(t_out, n_out), _grow(v_out, n_out), _grow(e_out, n_out)
+                t_out[n_out], v_out[n_out], e_out[n_out] = t, v, err
+                n_out += 1
+    return worst, t_out[:n_out], v_out[:n_out], e_out[:n_out]
 
 
 @njit(cache=True)

@@ -138,17 +138,18 @@ def test_error_kernels_against_skinning_and_matrices(man):
     v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
               for w in (world, ref_world))
     expected = np.linalg.norm(v0 - v1, axis=-1)
-    for conclusive in (0.0, np.median(expected)):  # exact, then bounds where they are conclusive
-        out = np.empty((3, prim.positions.shape[0]))
-        skinned_vertex_errors(world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
-                              prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
-                              *_time_bound_factors([(0, skin, None, joints, prim.weights)], [reach])[0], conclusive,
-                              out)
-        exact = out > conclusive
-        assert np.all(out >= expected * (1 - 1e-9)) and (conclusive == 0 or not exact.all())
-        if conclusive:  # the tiny time is conclusive as a whole: one bound for every vertex
-            assert np.all(out[2] == out[2, 0]) and out[2, 0] <= conclusive
-        np.testing.assert_allclose(out[exact], expected[exact], rtol=1e-9, atol=1e-12)
+    for conclusive in (0.0, np.median(expected)):  # every error, then only those over a bound
+        worst, t, v, err = skinned_vertex_errors(
+            world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
+            prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
+            *_time_bound_factors([(0, skin, None, joints, prim.weights)], [reach])[0], conclusive)
+        listed = np.zeros(expected.shape, dtype=bool)
+        listed[t, v] = True
+        # listed: every error over conclusive (to rounding), nothing within it
+        assert np.all(listed[expected > conclusive * (1 + 1e-9)]) and not listed[expected < conclusive * (1 - 1e-9)].any()
+        assert np.all(np.diff(t * expected.shape[1] + v) > 0) and worst >= expected.max() * (1 - 1e-9)
+        assert (not listed.any(axis=1)[2]) if conclusive else listed.all()  # the tiny time is within
+        np.testing.assert_allclose(err, expected[t, v], rtol=1e-9, atol=1e-12)
     pts = virtual_points(man.scene, 0.05)
     out = np.empty((3, n, 4))
     virtual_point_errors(world, ref_world, pts, out)
