@@ -57,8 +57,8 @@ from ..errors import AnimationError
 from ..spatial import quat
 from .clip import Clip
 from .pose import Pose
-from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, greedy_linear_keys, skinned_vertex_errors,
-                             stretch_bounds, subtree_reach, virtual_point_errors)
+from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, greedy_linear_keys,
+                             skinned_vertex_errors, stretch_bounds, subtree_reach, virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -516,12 +516,32 @@ class _Group:
         return lo, hi, lo_ok, hi_ok
 
     def split(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Keep the candidate nearest each sample ``at`` that is not kept yet; return them and which ``at`` got one."""
+        """Keep the candidate nearest each sample ``at`` that is not kept yet; return them and which ``at`` got one.
+
+        At most one ``at`` per segment.  The kept keys on either side of a new one get their
+        room (``splittable``) anew; the samples between them need :meth:`evaluate`.
+        """
         lo, hi, lo_ok, hi_ok = self._room(at)
         ok = lo_ok | hi_ok
         pick = np.where(lo_ok & (~hi_ok | (at - lo <= hi - at)), lo, hi)[ok]
         self.keep[pick] = True
+        ends = self._neighbours(pick).ravel()
+        _, _, lo_ok, hi_ok = self._room(ends)
+        self.splittable[ends] = lo_ok | hi_ok
         return pick, ok
+
+    def _neighbours(self, keys: np.ndarray) -> np.ndarray:
+        """The kept keys before and after each kept key ``keys`` (none of them a track's end), ``(2, K)``."""
+        kept = np.flatnonzero(self.keep)
+        pos = np.searchsorted(kept, keys)
+        return np.stack([kept[pos - 1], kept[pos + 1]])
+
+    def around(self, keys: np.ndarray) -> np.ndarray:
+        """Every sample of the two segments on either side of each new kept key ``keys`` (what :meth:`split` changed)."""
+        a, b = self._neighbours(keys)
+        stop = b + (b == self.last[self.track_of[b]])  # a track's last sample belongs to the segment before it
+        n = stop - a
+        return np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(a, n)
 
     def segment_of(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Kept samples before and after each sample ``idx`` (its segment)."""
@@ -722,7 +742,8 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         worst, errors = _settle(groups, final, blame, **settle)
         result = _assemble(clip, tracks, groups)
     if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
-        chain = set(blame.anc[np.isin(blame.desc, blame.violations(*errors, limit)[1])].tolist())
+        anc, desc = _ancestor_pairs(scene)
+        chain = set(anc[np.isin(desc, blame.violations(*errors, limit)[1])].tolist())
         for k in free:
             if tracks[k].node in chain:
                 tracks[k] = clip.tracks[k]
@@ -777,14 +798,10 @@ class _Blame:
 
     def __init__(self, scene, ref: _Reference, groups: list):
         self.ref, self.groups = ref, groups
-        anc, desc = _ancestor_pairs(scene)
-        order = np.argsort(desc, kind="stable")
-        self.anc, self.desc = anc[order], desc[order]
-        self.first_pair = np.searchsorted(self.desc, np.arange(scene.n_nodes))
-        self.n_pairs = np.bincount(self.desc, minlength=scene.n_nodes)
+        self.parent = np.asarray(scene.parent, dtype=np.intp)
         # per node, the free tracks that move it (column = path), -1 for none
         slots = {"translation": 0, "rotation": 1, "scale": 2, "weights": 3}
-        self.node_tracks = np.full((scene.n_nodes, 4), -1)
+        self.node_tracks = np.full((scene.n_nodes, 4), -1, dtype=np.intp)
         where = []  # free track -> (group, track in group)
         for g, (group, ks) in enumerate(groups):
             for j, t in enumerate(group.tracks):
@@ -793,11 +810,11 @@ class _Blame:
         self.group_of, self.local_of = np.array(where, dtype=np.int64).reshape(-1, 2).T
 
     def _table(self) -> np.ndarray:
-        """One-track error bound of every free track at every grid time, ``(T, n_free + 1)``.
+        """One-track error bound of every free track at every grid time, ``(T, n_free)``.
 
-        ``-inf`` where the track cannot take another key (and in the last column, for "none").
+        ``-inf`` where the track cannot take another key.
         """
-        table = np.full((self.ref.grid.size, self.group_of.size + 1), -np.inf)
+        table = np.full((self.ref.grid.size, self.group_of.size), -np.inf)
         base = 0
         for group, _ in self.groups:
             table[group.rows, base + group.track_of] = np.where(group.splittable, group.err, -np.inf)
@@ -827,20 +844,13 @@ class _Blame:
         t_idx, nodes, err = self.violations(point_err, vertex_err, limit)
         if t_idx.size == 0:
             return False
-        # every (violation, ancestor-or-self) pair, then the tracks of that ancestor
-        count = self.n_pairs[nodes]
-        rep = np.repeat(np.arange(t_idx.size), count)
-        pair = np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count) + self.first_pair[nodes][rep]
-        cand = self.node_tracks[self.anc[pair]]  # (P, 4)
-        table = self._table()
-        bound = table[t_idx[rep][:, None], np.where(cand >= 0, cand, table.shape[1] - 1)]
-        best = np.full(t_idx.size, -np.inf)
-        np.maximum.at(best, rep, bound.max(axis=1))
-        row, col = np.nonzero((bound >= best[rep][:, None]) & np.isfinite(bound) & (cand >= 0))
-        if row.size == 0:
+        culprit = np.empty(t_idx.size, dtype=np.intp)
+        blame_culprits(t_idx.astype(np.intp), nodes.astype(np.intp), self.parent, self.node_tracks, self._table(),
+                       culprit)
+        viol = np.flatnonzero(culprit >= 0)
+        if viol.size == 0:
             return False
-        _, first = np.unique(rep[row], return_index=True)
-        culprit, viol = cand[row[first], col[first]], rep[row[first]]
+        culprit = culprit[viol]
         added = False
         for g, (group, _) in enumerate(self.groups):
             mine = np.flatnonzero(self.group_of[culprit] == g)
@@ -856,9 +866,10 @@ class _Blame:
             start, end = group.segment_of(at)
             order = np.lexsort((-sev, start))  # the worst violation of each segment
             keep = order[np.r_[True, start[order][1:] != start[order][:-1]]]
-            if group.split(at[keep])[0].size:
+            pick, _ = group.split(at[keep])
+            if pick.size:
                 added = True
-                group.evaluate(np.flatnonzero(np.isin(group.track_of, np.unique(local))))
+                group.evaluate(group.around(pick))
         return added
 
 

@@ -362,3 +362,41 @@ def subtree_reach(origin, rho, parent, order, reach):
                 d = origin[t, c, i] - origin[t, p, i]
                 sq += d * d
             reach[t, p] = max(reach[t, p], np.sqrt(sq) + reach[t, c])
+
+
+# --- stage 3: which track to blame ------------------------------------------------------------------
+
+
+@njit(cache=True)
+def blame_culprits(rows, nodes, parent, node_tracks, table, culprit):
+    """Per violation, the track with the largest one-track bound on the chain from its node to the root.
+
+    Ties go to the lowest node index, then the lowest path slot; a violation whose largest
+    bound is not finite (no track can take a key there, or a span the long way round) blames none.
+
+    Parameters
+    ----------
+    rows, nodes : ndarray of intp, shape (V,)
+        Grid row and node of each violation.
+    parent : ndarray of intp, shape (n_nodes,)
+        -1 for roots.
+    node_tracks : ndarray of intp, shape (n_nodes, 4)
+        The free tracks moving each node, one column per path slot, -1 for none.
+    table : ndarray, shape (T, n_free)
+        One-track bound of each free track at each grid row (-inf where it cannot take a key).
+    culprit : ndarray of intp, shape (V,)
+        Receives the blamed track of each violation (-1 for none).
+    """
+    for i in range(rows.size):
+        t, n = rows[i], nodes[i]
+        best, best_node, best_slot, best_track = -np.inf, -1, -1, -1
+        while n >= 0:
+            for s in range(4):
+                c = node_tracks[n, s]
+                if c < 0:
+                    continue
+                b = table[t, c]
+                if best_track < 0 or b > best or (b == best and (n < best_node or n == best_node and s < best_slot)):
+                    best, best_node, best_slot, best_track = b, n, s, c
+            n = parent[n]
+        culprit[i] = best_track if np.isfinite(best) else -1
