@@ -317,6 +317,11 @@ class _Reference:
         self.reach = _reach(scene, self.world[..., :3, 3], rho)  # (T, n): how far node n's points reach
         self.own_sigma = own
         self.morph = _morph_reach(scene, meshes)
+        # The reduced clip on the grid: the reference pose with each group's fitted curve in its
+        # rows (written by _Group.evaluate).  Outside a track's own range its reduced version
+        # holds the same first and last keys, so those rows are the reference's; morph weights
+        # move no point (and are not copied).
+        self.fitted = Pose(self.pose.translation.copy(), self.pose.rotation.copy(), self.pose.scale.copy())
 
     def every_vertex(self) -> "_Reference":
         """The same reference watching every skinned vertex (it shares everything else)."""
@@ -324,18 +329,6 @@ class _Reference:
         other.skinned, other.skinned_reach = self.every, self.every_reach
         other.joint_reach = _time_bound_factors(self.every, self.every_reach)
         return other
-
-    def fitted_pose(self, groups: list) -> Pose:
-        """The reduced clip on the grid: the reference pose with every group's fitted curve in its rows.
-
-        Outside a track's own range its reduced version holds the same first and last keys, so
-        those rows are the reference's; morph weights move no point (and are not copied).
-        """
-        pose = Pose(self.pose.translation.copy(), self.pose.rotation.copy(), self.pose.scale.copy())
-        for group, _ in groups:
-            if group.path != "weights":
-                getattr(pose, group.path)[group.rows, group.node] = group.approx
-        return pose
 
     def errors(self, pose: Pose, conclusive: float = 0.0) -> tuple[np.ndarray, list]:
         """True world-space errors of ``pose`` (a clip on the grid): points ``(T, n, 4)``, vertices.
@@ -471,6 +464,7 @@ class _Group:
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(rows.size)
         self.approx = self.y.copy()  # the fitted curve at every sample (evaluate() keeps it current)
+        self.fitted = None if path == "weights" else getattr(ref.fitted, path)  # ... and the reference's rows
         self.splittable = np.ones(rows.size, dtype=bool)
         self.rows = rows  # grid row of each sample
 
@@ -487,6 +481,8 @@ class _Group:
         start = kept[np.maximum(np.searchsorted(kept, sel, side="right") - 1 - (sel == last), 0)]
         end = kept[np.searchsorted(kept, start, side="right")]
         self.approx[sel] = approx = self._fit(sel, start, end, kept)
+        if self.fitted is not None:
+            self.fitted[self.rows[sel], self.node[sel]] = approx
         err = self._error(sel, approx)
         if self.path == "rotation":  # a span across hemispheres turns the long way round: split it
             flip = np.einsum("ij,ij->i", self.y[start], self.y[end]) < 0
@@ -728,7 +724,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         group.refine(np.full(ks.size, tolerance), np.arange(ks.size))
     limit = safety * tolerance
     settle = dict(limit=limit, tail=tail, max_rounds=max_rounds, progress=progress)
-    worst, errors = _settle(groups, ref, _Blame(scene, ref, groups), **settle)
+    worst, errors = _settle(ref, _Blame(scene, ref, groups), **settle)
     # Stage 3 watched the vertices farthest from each joint; now every vertex, and for a cubic,
     # which can bend between the grid's points, on a grid four times finer.
     final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7) if fit == "cubic" else ref.every_vertex()
@@ -739,7 +735,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         worst = max([errors[0].max()] + [v.worst for v in errors[1]])
     else:
         blame = _Blame(scene, final, groups)
-        worst, errors = _settle(groups, final, blame, **settle)
+        worst, errors = _settle(final, blame, **settle)
         result = _assemble(clip, tracks, groups)
     if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
         anc, desc = _ancestor_pairs(scene)
@@ -759,13 +755,13 @@ def _assemble(clip, tracks, groups) -> Clip:
     return Clip(clip.name, tracks, clip.rest)
 
 
-def _settle(groups, ref, blame, *, limit, tail, max_rounds, progress):
+def _settle(ref, blame, *, limit, tail, max_rounds, progress):
     """Stage 3: add keys where the true error is over the limit until it is not (or nothing can).
 
     Returns ``(worst error, (point errors, vertex errors))`` of the last round.
     """
     for round_ in range(max_rounds):
-        point_err, vertex_err = ref.errors(ref.fitted_pose(groups), tail * limit)
+        point_err, vertex_err = ref.errors(ref.fitted, tail * limit)
         worst = max([point_err.max()] + [v.worst for v in vertex_err])
         if progress is not None:
             progress(round_ + 1, max_rounds)
