@@ -112,18 +112,6 @@ def _threads(n):
         numba.set_num_threads(old)
 
 
-@contextmanager
-def _one_tile_at_a_time():
-    # Dynamic scheduling of the tile loop: a thread that the OS parks for a while does not
-    # hold up the frame.  Each tile still belongs to one thread, so the image does not change.
-    old = numba.get_parallel_chunksize()
-    numba.set_parallel_chunksize(1)
-    try:
-        yield
-    finally:
-        numba.set_parallel_chunksize(old)
-
-
 def _pick(table, value, what):
     try:
         return table[value]
@@ -371,12 +359,11 @@ class Framebuffer:
         fopt[F.SPECULAR], fopt[F.SHININESS] = specular, shininess
         fopt[F.HALF:F.HALF + 3] = half_vector(L)
         fopt[F.CUTOFF] = alpha_cutoff
-        with _one_tile_at_a_time():
-            raster_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x,
-                         wv.y, wv.z, wv.inv_w, np.ascontiguousarray(dval, np.float64), attrs2,
-                         np.ascontiguousarray(tri_light, np.float64), tex, levels, lut, iopt, fopt,
-                         self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids,
-                         self.count, _tile_order(len(tile_start) - 1))
+        raster_tiles(tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x,
+                     wv.y, wv.z, wv.inv_w, np.ascontiguousarray(dval, np.float64), attrs2,
+                     np.ascontiguousarray(tri_light, np.float64), tex, levels, lut, iopt, fopt,
+                     self.color, self.out_lut, self.depth, self.zbuf, self.uv, self.ids,
+                     self.count, _tile_order(len(tile_start) - 1))
 
     def frame(self, copy=True):
         """Draw the queued BLEND batches and resolve the buffers into a :class:`Frame`.

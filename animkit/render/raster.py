@@ -1,7 +1,7 @@
 """The tile kernel: coverage, depth test, attribute interpolation, shading, framebuffer writes.
 
-``raster_tiles`` deals screen tiles to threads (numba ``prange``); ``_draw_tile`` draws one
-tile.  Every tile is owned by exactly one thread and draws its bin's triangles in submission
+``raster_tiles`` deals screen tiles to threads (plain threads over ``nogil`` kernels,
+:mod:`.runs`); ``_draw_tile`` draws one tile.  Every tile is owned by exactly one thread and draws its bin's triangles in submission
 order, so the image does not depend on the number of threads.  Per triangle and tile row, the
 covered span is solved exactly from the integer edge functions (no per-pixel edge tests), then
 each covered pixel goes through the rest of the pipeline.  Everything happens in OpenGL window space (GL row 0 = bottom); the buffers are
@@ -31,9 +31,10 @@ import math
 import sys
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, types
 from numba.extending import overload
 
+from .runs import over_chunks, run_count
 from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, sample
 
 __all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
@@ -685,20 +686,20 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                     idbuf[row, px] = p + 1
 
 
-@njit(cache=True, parallel=True)
-def _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
-                    attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
-                    idbuf, countbuf, order):
-    for k in prange(tile_start.shape[0] - 1):
+@njit(cache=True, nogil=True)
+def _raster_general(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w,
+                    dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
+                    idbuf, countbuf):
+    for k in range(lo, hi):
         _draw_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz,
                    inv_w, dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf,
                    uvbuf, idbuf, countbuf)
 
 
-@njit(cache=True, parallel=True)
-def _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, texs, iopt,
-                    fopt, color32, depth, order):
-    for k in prange(tile_start.shape[0] - 1):
+@njit(cache=True, nogil=True)
+def _raster_hoisted(lo, hi, order, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
+                    texs, iopt, fopt, color32, depth):
+    for k in range(lo, hi):
         _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
                            dval, attrs, texs, iopt, fopt, color32, depth)
 
@@ -750,7 +751,10 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         The order tiles are handed out in (a permutation; with dynamic scheduling, one tile at
         a time, neighbouring tiles of similar cost go to different threads).
     """
-    # Two separately compiled kernels: each is compiled on its first use only.
+    # Two separately compiled kernels: each is compiled on its first use only.  Tiles go to
+    # the threads one at a time, as they finish (:func:`.runs.over_chunks`).
+    n_tiles = len(tile_start) - 1
+    n_runs = run_count(n_tiles, 1)
     if _hoisted(iopt):
         color32 = color.view(np.uint32).reshape(color.shape[:2])
         texs = None
@@ -762,9 +766,11 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
             texs = (tex, tex.view(np.int32) if linear else None, None if linear else lut.astype(np.float64),
                     int(levels[0, 0]), int(levels[0, 1]), int(levels[0, 2]), int(iopt[I_FILTER]),
                     int(iopt[I_WRAP_S]), int(iopt[I_WRAP_T]))
-        _raster_hoisted(tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs, texs, iopt,
-                        fopt, color32, depth, order)
+        over_chunks(lambda lo, hi: _raster_hoisted(lo, hi, order, tile_start, tile_tris, tris, swap, bbox, fx, fy,
+                                                   wx, wy, inv_w, dval, attrs, texs, iopt, fopt, color32, depth),
+                    n_tiles, n_runs)
     else:
-        _raster_general(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
-                        attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
-                        idbuf, countbuf, order)
+        over_chunks(lambda lo, hi: _raster_general(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bbox, fx,
+                                                   fy, wx, wy, wz, inv_w, dval, attrs, tri_light, tex, levels, lut,
+                                                   iopt, fopt, color, out_lut, depth, zbuf, uvbuf, idbuf, countbuf),
+                    n_tiles, n_runs)

@@ -69,13 +69,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange, types
+from numba import njit, types
 from numba.extending import overload
 
 from ..errors import RenderError
 from .clipping import clip_triangles
-from .framebuffer import _one_tile_at_a_time, _threads, _tile_order
+from .framebuffer import _threads, _tile_order
 from .raster import _ONE, _persp, _plane, _row_span, _tile_box, _tri_planes, _tri_rows
+from .runs import over_chunks, run_count
 from .texture import FILTERS, WRAPS, sample
 from .triangle import CULL_BACK, CULL_FRONT, CULL_NONE, TILE, bin_triangles
 from .viewport import window_coords
@@ -263,11 +264,11 @@ def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy
                     bary[smp, row, px, 1] = r2
 
 
-@njit(cache=True, parallel=True)
-def _vis_tiles(tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in, vbary, points,
-               tri_base, write_depth, otris, mask, depth, tri_buf, bary, order):
-    # Each tile belongs to one thread and draws its bin in submission order.
-    for k in prange(tile_start.shape[0] - 1):
+@njit(cache=True, nogil=True)
+def _vis_tiles(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in,
+               vbary, points, tri_base, write_depth, otris, mask, depth, tri_buf, bary):
+    # Tiles order[lo:hi], each drawing its bin in submission order (one thread per call).
+    for k in range(lo, hi):
         _vis_tile(order[k], tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in,
                   vbary, points, tri_base, write_depth, otris, mask, depth, tri_buf, bary)
 
@@ -393,9 +394,12 @@ class VisibilityBuffer:
         wv = window_coords(clip2, W, H)
         tile_start, tile_tris, swap, bbox = bin_triangles(tris2, wv.fx, wv.fy, W, H, int(cull), bool(front_ccw),
                                                           multisample=self.samples > 1)
-        common = (tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y, wv.z, wv.inv_w, n,
-                  np.ascontiguousarray(vbary, np.float64), self._points, int(tri_base), bool(depth_write))
-        out = (self.depth, self.tri, self.bary, _tile_order(len(tile_start) - 1))
+        n_tiles = len(tile_start) - 1
+        args = (_tile_order(n_tiles), tile_start, tile_tris, tris2, parent, swap, bbox, wv.fx, wv.fy, wv.x, wv.y,
+                wv.z, wv.inv_w, n, np.ascontiguousarray(vbary, np.float64), self._points, int(tri_base),
+                bool(depth_write), tris, None if mask is None else _mask_inputs(mask, n), self.depth, self.tri,
+                self.bary)
         # Without a mask the kernel is specialized on None (compiled on first use, no sampler).
-        with _threads(self.threads), _one_tile_at_a_time():
-            _vis_tiles(*common, tris, None if mask is None else _mask_inputs(mask, n), *out)
+        # Tiles are dealt to threads one at a time, as they finish.
+        with _threads(self.threads):
+            over_chunks(lambda lo, hi: _vis_tiles(lo, hi, *args), n_tiles, run_count(n_tiles, 1))
