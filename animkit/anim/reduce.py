@@ -54,11 +54,11 @@ import numpy as np
 
 from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
-from ..spatial import quat
 from .clip import Clip
 from .pose import Pose
-from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, greedy_linear_keys,
-                             skinned_vertex_errors, stretch_bounds, subtree_reach, virtual_point_errors)
+from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, fit_linear, greedy_linear_keys,
+                             room, sample_errors, segments, skinned_vertex_errors, stretch_bounds, subtree_reach,
+                             virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -396,7 +396,7 @@ def _check_grid(clip: Clip, between: int = 1) -> np.ndarray:
 
 
 def _continuous_runs(q: np.ndarray, first: np.ndarray) -> np.ndarray:
-    """:func:`quat.continuous` of each run of ``q`` ``(S, 4)`` starting at the indices ``first``, in one pass.
+    """:func:`animkit.spatial.quat.continuous` of each run of ``q`` ``(S, 4)`` starting at ``first``, in one pass.
 
     Each quaternion takes the sign that puts it in the previous one's hemisphere; the first of
     each run is kept (the parity of the sign flips restarts there).
@@ -446,17 +446,21 @@ class _Group:
         self.cand = cand & (own | cubic_source)  # ... at the track's own key times (any, for CUBICSPLINE)
         if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
             self.y = _continuous_runs(self.y, self.first)
-            self.fac = (ref.kappa * ref.reach)[rows, node]
+            fac = (ref.kappa * ref.reach)[rows, node]
         elif path == "translation":
-            self.fac = ref.sigma[rows, node]
+            fac = ref.sigma[rows, node]
         elif path == "scale":
-            self.fac = (ref.kappa * ref.reach)[rows, node][:, None] / np.maximum(np.abs(self.y), 1e-12)
+            fac = (ref.kappa * ref.reach)[rows, node][:, None] / np.maximum(np.abs(self.y), 1e-12)
         else:
             reach = np.stack([ref.morph.get(t.node, np.zeros(self.y.shape[1])) for t in tracks])[self.track_of]
-            self.fac = ref.own_sigma[rows, node][:, None] * reach
+            fac = ref.own_sigma[rows, node][:, None] * reach
+        self.y = np.ascontiguousarray(self.y)
+        self.fac = np.ascontiguousarray(fac.reshape(rows.size, -1))  # (S, 1) or (S, C): the kernels' factors
+        self.mode = _MODES[path]
+        self.first_of, self.last_of = self.first[self.track_of], self.last[self.track_of]
         idx = np.arange(rows.size)
         self.prev_cand = np.maximum.accumulate(np.where(self.cand, idx, -1))
-        self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1]
+        self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1].copy()
         self.keep = np.zeros(rows.size, dtype=bool)
         self.keep[self.first] = self.keep[self.last] = True
         self.out_tangent = np.zeros(self.y.shape)  # td·b of the segment starting at a kept sample
@@ -471,44 +475,33 @@ class _Group:
     def evaluate(self, sel: np.ndarray):
         """Fit the segments of samples ``sel`` (every sample of each segment) and bound each sample's error.
 
-        Returns ``(start, end, err)``: each sample's segment (kept sample indices) and error
-        bound, also stored in ``self.err``.
+        The stages are compiled (:mod:`.reduce_kernels`): each sample's segment, the fitted
+        curve (LINEAR: :func:`.reduce_kernels.fit_linear`; CUBICSPLINE: :meth:`_hermite`), its
+        one-track bound and whether a key can still be added there.  Returns ``(start, end,
+        err)``: each sample's segment (kept sample indices) and error bound, also stored in
+        ``self.err``.
         """
         kept = np.flatnonzero(self.keep)
-        last = self.last[self.track_of[sel]]
-        # segment of each sample: from the kept key at or before it (the track's last sample
-        # belongs to the segment before it) to the next kept key
-        start = kept[np.maximum(np.searchsorted(kept, sel, side="right") - 1 - (sel == last), 0)]
-        end = kept[np.searchsorted(kept, start, side="right")]
-        self.approx[sel] = approx = self._fit(sel, start, end, kept)
+        start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
+        segments(kept, sel, self.last_of, start, end)
+        if self.fit == "cubic":
+            u = (self.time[sel] - self.time[start]) / (self.time[end] - self.time[start])
+            self.approx[sel] = self._hermite(sel, start, end, u, kept)
+        else:
+            fit_linear(self.y, self.time, sel, start, end, self.mode, self.approx)
         if self.fitted is not None:
-            self.fitted[self.rows[sel], self.node[sel]] = approx
-        err = self._error(sel, approx)
-        if self.path == "rotation":  # a span across hemispheres turns the long way round: split it
-            flip = np.einsum("ij,ij->i", self.y[start], self.y[end]) < 0
-            err = np.where(flip & (end - start > 1), np.inf, err)
-        self.err[sel] = err
+            self.fitted[self.rows[sel], self.node[sel]] = self.approx[sel]
+        sample_errors(self.y, self.fac, self.approx, sel, start, end, self.mode, self.err)
         _, _, lo_ok, hi_ok = self._room(sel)
         self.splittable[sel] = lo_ok | hi_ok  # where a key can still be added
-        return start, end, err
+        return start, end, self.err[sel]
 
     def _room(self, at: np.ndarray):
-        """The candidates nearest each sample ``at`` on either side, and whether each can be kept.
-
-        A candidate can be kept when it lies strictly between the kept keys around ``at``
-        (inside the sample's own track); for a sample on a kept key, the keys before and after
-        it bound the search.
-        """
-        kept = np.flatnonzero(self.keep)
-        n = self.y.shape[0]
-        track = self.track_of[at]
-        before = kept[np.maximum(np.searchsorted(kept, at, side="left") - 1, 0)]
-        after = kept[np.minimum(np.searchsorted(kept, at, side="right"), kept.size - 1)]
-        on_key = self.keep[at]
-        lo = self.prev_cand[np.where(on_key, np.maximum(at - 1, 0), at)]
-        hi = self.next_cand[np.where(on_key, np.minimum(at + 1, n - 1), at)]
-        lo_ok = (lo > before) & (lo >= self.first[track]) & (lo < at + (~on_key))
-        hi_ok = (hi < after) & (hi <= self.last[track]) & (hi > at - (~on_key))
+        """:func:`.reduce_kernels.room`: the candidates nearest each sample ``at`` and whether each can be kept."""
+        lo, hi = np.empty(at.size, dtype=np.intp), np.empty(at.size, dtype=np.intp)
+        lo_ok, hi_ok = np.empty(at.size, dtype=bool), np.empty(at.size, dtype=bool)
+        room(self.keep, np.flatnonzero(self.keep), at, self.first_of, self.last_of, self.prev_cand, self.next_cand,
+             lo, hi, lo_ok, hi_ok)
         return lo, hi, lo_ok, hi_ok
 
     def split(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -533,7 +526,7 @@ class _Group:
         return np.stack([kept[pos - 1], kept[pos + 1]])
 
     def around(self, keys: np.ndarray) -> np.ndarray:
-        """Every sample of the two segments on either side of each new kept key ``keys`` (what :meth:`split` changed)."""
+        """Every sample of the segments on either side of each new kept key ``keys`` (what :meth:`split` changes)."""
         a, b = self._neighbours(keys)
         stop = b + (b == self.last[self.track_of[b]])  # a track's last sample belongs to the segment before it
         n = stop - a
@@ -556,9 +549,8 @@ class _Group:
         sel = np.flatnonzero(np.isin(self.track_of, tracks))
         if self.fit == "linear":
             keys = np.flatnonzero(self.cand | self.keep)  # candidates and each track's ends
-            greedy_linear_keys(self.y, self.fac.reshape(self.y.shape[0], -1), self.time, keys,
-                               np.searchsorted(keys, self.first[tracks]), np.searchsorted(keys, self.last[tracks]),
-                               self.tau[tracks], _MODES[self.path], self.keep)
+            greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first[tracks]),
+                               np.searchsorted(keys, self.last[tracks]), self.tau[tracks], self.mode, self.keep)
             self.evaluate(sel)
             return
         while True:  # only the segments split in the last pass change: the others are done
@@ -578,16 +570,6 @@ class _Group:
             if pick.size == 0:
                 break  # what is over budget lies between candidate times: nothing left to split
             sel = sel[np.isin(start, a[ok])]
-
-    def _fit(self, sel, start, end, kept):
-        """Fit the kept keys of the selected samples' tracks; return the curve at every sample."""
-        u = (self.time[sel] - self.time[start]) / (self.time[end] - self.time[start])
-        if self.fit == "cubic":
-            return self._hermite(sel, start, end, u, kept)
-        va, vb = self.y[start], self.y[end]
-        if self.path == "rotation":
-            return quat.slerp(va, vb, u)
-        return va + u[:, None] * (vb - va)
 
     def _hermite(self, sel, start, end, u, kept):
         """Least-squares out/in tangents of each segment (Appendix C's Hermite basis), then the curve."""
@@ -613,17 +595,6 @@ class _Group:
         if self.path == "rotation":
             p = p / np.linalg.norm(p, axis=-1, keepdims=True)
         return p
-
-    def _error(self, sel, approx):
-        y, fac = self.y[sel], self.fac[sel]
-        if self.path == "rotation":
-            dot = np.abs(np.einsum("ij,ij->i", y, approx))
-            return fac * 2.0 * np.sqrt(np.maximum(1.0 - dot * dot, 0.0))
-        if self.path == "translation":
-            return fac * np.linalg.norm(y - approx, axis=-1)
-        if self.path == "scale":
-            return (np.abs(y - approx) * fac).max(axis=-1)
-        return (np.abs(y - approx) * fac).sum(axis=-1)
 
     def reduced(self) -> list:
         """The reduced tracks, in group order."""

@@ -1,4 +1,10 @@
-"""Compiled kernels of :mod:`animkit.anim.reduce`: the dense world-space error checks.
+"""Compiled kernels of :mod:`animkit.anim.reduce`: the per-sample and the dense world-space work.
+
+Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`); stage 2's greedy
+LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's fitted curve,
+one-track bounds and room for keys (:func:`segments`, :func:`fit_linear`,
+:func:`sample_errors`, :func:`room`: one formula each, shared with the scan); stage 3's
+error checks and its blame (:func:`blame_culprits`).
 
 Stage 3 of the reducer measures, every round, how far the reduced clip moves every virtual
 point and every skinned vertex from where the original puts it.  A virtual point ``p`` of
@@ -16,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from ..spatial.keyframes import slerp_weights
 
 __all__ = ["virtual_point_errors", "skinned_vertex_errors"]
 
@@ -175,69 +183,94 @@ def virtual_point_errors(world, ref_world, points, out):
                 out[t, n, p] = np.sqrt(sq)
 
 
-# --- stage 2 of a LINEAR fit: the greedy key placement ---------------------------------------------
+# --- stage 2 of a LINEAR fit: the greedy key placement (its curve and bound serve evaluations too) -
 
-#: ``mode`` of :func:`greedy_linear_keys`: how a sample's one-track error bound is formed.
+#: ``mode`` of the kernels below: how a sample's one-track error bound is formed.
 ROTATION, TRANSLATION, SCALE, WEIGHTS = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def _half_angle(a0, a1, a2, a3, b0, b1, b2, b3):
-    """The angle between two unit 4-vectors, ``2 atan2(|a - b|, |a + b|)`` (accurate near 0)."""
-    d0, d1, d2, d3 = a0 - b0, a1 - b1, a2 - b2, a3 - b3
-    s0, s1, s2, s3 = a0 + b0, a1 + b1, a2 + b2, a3 + b3
-    return 2.0 * np.arctan2(np.sqrt(d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3),
-                            np.sqrt(s0 * s0 + s1 * s1 + s2 * s2 + s3 * s3))
+def _slerp_terms(y, a, b):
+    """``(θ/2, 2 / sin θ, sign)`` of the slerp from sample ``a`` to ``b``, as ``quat.slerp_segments`` has them.
 
-
-@njit(cache=True)
-def _slerp_error(y, fac, a, b, i, u):
-    """One-track bound at sample ``i`` of the slerp from key ``a`` to ``b``: ``fac · 2 sin(θ/2)``.
-
-    ``θ/2`` is the angle between ``y[i]`` and the slerp (as 4-vectors, the nearer sign); both
-    angles come from :func:`_half_angle`, so an exact slerp measures as 0, not as float noise.
+    ``θ = 2 atan2(|q_b - q_a|, |q_b + q_a|)`` (accurate near 0, floored at 1e-9 rad) with
+    ``q_b`` taken with ``sign`` (-1 where ``q_a · q_b < 0``, the shorter arc), as the file is played.
     """
-    theta = _half_angle(y[a, 0], y[a, 1], y[a, 2], y[a, 3], y[b, 0], y[b, 1], y[b, 2], y[b, 3])
-    if theta < 1e-9:  # (sin(uθ)/sin θ = u to within θ²)
-        wa, wb = 1.0 - u, u
-    else:
-        s = np.sin(theta)
-        wa, wb = np.sin((1.0 - u) * theta) / s, np.sin(u * theta) / s
-    q0, q1 = wa * y[a, 0] + wb * y[b, 0], wa * y[a, 1] + wb * y[b, 1]
-    q2, q3 = wa * y[a, 2] + wb * y[b, 2], wa * y[a, 3] + wb * y[b, 3]
-    norm = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-    q0, q1, q2, q3 = q0 / norm, q1 / norm, q2 / norm, q3 / norm
-    if y[i, 0] * q0 + y[i, 1] * q1 + y[i, 2] * q2 + y[i, 3] * q3 < 0.0:
-        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
-    return fac[i, 0] * 2.0 * np.sin(_half_angle(y[i, 0], y[i, 1], y[i, 2], y[i, 3], q0, q1, q2, q3))
+    dot = y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3]
+    sign = -1.0 if dot < 0.0 else 1.0
+    d2 = s2 = 0.0
+    for c in range(4):
+        d = sign * y[b, c] - y[a, c]
+        e = sign * y[b, c] + y[a, c]
+        d2 += d * d
+        s2 += e * e
+    theta = max(2.0 * np.arctan2(np.sqrt(d2), np.sqrt(s2)), 1e-9)
+    return 0.5 * theta, 2.0 / np.sin(theta), sign
 
 
 @njit(cache=True)
-def _lerp_error(y, fac, a, b, i, u, mode):
-    """One-track bound at sample ``i`` of the lerp from key ``a`` to ``b`` (translation, scale, weights)."""
+def _interpolate(y, a, b, u, mode, half, two_over_sin, sign, out, j):
+    """``out[j]``: the LINEAR curve from sample ``a`` to ``b`` at ``u``, as the file is played.
+
+    Rotations by the players' slerp (:func:`animkit.spatial.keyframes.slerp_weights` with the
+    terms of :func:`_slerp_terms`), everything else by the lerp.
+    """
+    if mode == ROTATION:
+        wa, wb = slerp_weights(half, two_over_sin, u)
+        wb *= sign
+        for c in range(4):
+            out[j, c] = y[a, c] * wa + y[b, c] * wb
+    else:
+        for c in range(y.shape[1]):
+            out[j, c] = y[a, c] + u * (y[b, c] - y[a, c])
+
+
+@njit(cache=True)
+def _sample_error(y, fac, i, approx, j, mode):
+    """One-track bound of sample ``i`` where the fitted curve gives ``approx[j]`` (see :mod:`animkit.anim.reduce`).
+
+    Rotation ``fac · 2 sin(θ/2)`` with ``θ/2`` the angle between the two 4-vectors (either
+    sign): ``sin`` of ``2 atan2(|y - q|, |y + q|)`` is ``2 |y - q| |y + q| / (|y - q|² + |y + q|²)``,
+    accurate near 0 (an exact fit measures as 0, not as float noise); translation ``fac |Δ|``;
+    scale ``max_c fac_c |Δ_c|``; weights ``Σ_c fac_c |Δ_c|``.
+    """
+    if mode == ROTATION:
+        d2 = s2 = 0.0
+        for c in range(4):
+            d = y[i, c] - approx[j, c]
+            e = y[i, c] + approx[j, c]
+            d2 += d * d
+            s2 += e * e
+        return fac[i, 0] * 4.0 * np.sqrt(d2 * s2) / (d2 + s2) if d2 > 0.0 else 0.0
     total = 0.0
     for c in range(y.shape[1]):
-        d = y[i, c] - (y[a, c] + u * (y[b, c] - y[a, c]))
+        d = abs(y[i, c] - approx[j, c])
         if mode == TRANSLATION:
             total += d * d
         elif mode == SCALE:
-            total = max(total, abs(d) * fac[i, c])
+            total = max(total, d * fac[i, c])
         else:
-            total += abs(d) * fac[i, c]
+            total += d * fac[i, c]
     return fac[i, 0] * np.sqrt(total) if mode == TRANSLATION else total
 
 
 @njit(cache=True)
-def _segment_fits(y, fac, time, a, b, tau, mode):
+def _long_way(y, a, b, mode):
+    """Whether the rotation span from sample ``a`` to ``b`` crosses hemispheres (and so must be split)."""
+    return mode == ROTATION and b - a > 1 and (
+        y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3] < 0.0)
+
+
+@njit(cache=True)
+def _segment_fits(y, fac, time, a, b, tau, mode, scratch):
     """Whether every sample strictly between keys ``a`` and ``b`` is within ``tau`` of their interpolation."""
-    if mode == ROTATION and b - a > 1:  # a span across hemispheres turns the long way round
-        if y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3] < 0.0:
-            return False
+    if _long_way(y, a, b, mode):
+        return False
+    half, two_over_sin, sign = _slerp_terms(y, a, b) if mode == ROTATION else (0.0, 0.0, 1.0)
     span = time[b] - time[a]
     for i in range(a + 1, b):
-        u = (time[i] - time[a]) / span
-        err = _slerp_error(y, fac, a, b, i, u) if mode == ROTATION else _lerp_error(y, fac, a, b, i, u, mode)
-        if err > tau:
+        _interpolate(y, a, b, (time[i] - time[a]) / span, mode, half, two_over_sin, sign, scratch, 0)
+        if _sample_error(y, fac, i, scratch, 0, mode) > tau:
             return False
     return True
 
@@ -269,6 +302,7 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
     keep : ndarray of bool, shape (S,)
         Set to the kept keys within each track's samples (cleared there first).
     """
+    scratch = np.empty((1, y.shape[1]))
     for k in range(first.size):
         p, end = first[k], last[k]
         keep[keys[p]:keys[end] + 1] = False
@@ -278,7 +312,7 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
             bad = end + 1
             while good < end:  # doubling: the first step that does not fit
                 c = min(good + step, end)
-                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode):
+                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode, scratch):
                     good = c
                     step *= 2
                 else:
@@ -286,12 +320,103 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
                     break
             while bad - good > 1:  # bisect between what fits and what does not
                 c = (good + bad) // 2
-                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode):
+                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode, scratch):
                     good = c
                 else:
                     bad = c
             keep[keys[good]] = True
             p = good
+
+
+# --- stages 2 and 3: a group's fitted curves, their bounds and where keys can still go -------------
+
+
+@njit(cache=True)
+def segments(kept, sel, last_of, start, end):
+    """The segment of each sample ``sel``: the kept samples before and after it.
+
+    A sample on a kept key starts the segment after it, except a track's last sample, which
+    ends the one before it.
+
+    Parameters
+    ----------
+    kept : ndarray of intp, shape (K,)
+        The kept samples, ascending.
+    sel : ndarray of intp, shape (N,)
+    last_of : ndarray of intp, shape (S,)
+        Each sample's track's last sample.
+    start, end : ndarray of intp, shape (N,)
+        Receive the segments.
+    """
+    for k in range(sel.size):
+        i = sel[k]
+        p = max(np.searchsorted(kept, i, side="right") - 1 - (i == last_of[i]), 0)
+        start[k], end[k] = kept[p], kept[p + 1]
+
+
+@njit(cache=True)
+def fit_linear(y, time, sel, start, end, mode, approx):
+    """The LINEAR curve through the kept samples at the samples ``sel``: ``approx[sel[k]]``.
+
+    ``start``, ``end`` are the samples' segments (:func:`segments`); rotations by the players'
+    slerp, the rest by the lerp (:func:`_interpolate`).
+    """
+    a_prev, b_prev = -1, -1
+    half = two_over_sin = 0.0
+    sign = 1.0
+    for k in range(sel.size):
+        i, a, b = sel[k], start[k], end[k]
+        if mode == ROTATION and (a != a_prev or b != b_prev):  # once per segment
+            half, two_over_sin, sign = _slerp_terms(y, a, b)
+            a_prev, b_prev = a, b
+        _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, approx, i)
+
+
+@njit(cache=True)
+def sample_errors(y, fac, approx, sel, start, end, mode, err):
+    """One-track bound of each sample ``sel`` against the fitted curve ``approx`` (:func:`_sample_error`).
+
+    ``inf`` inside a rotation segment that crosses hemispheres (it turns the long way round
+    and must be split).  Writes ``err[sel[k]]``.
+    """
+    for k in range(sel.size):
+        i = sel[k]
+        err[i] = np.inf if _long_way(y, start[k], end[k], mode) else _sample_error(y, fac, i, approx, i, mode)
+
+
+@njit(cache=True)
+def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok, hi_ok):
+    """The candidates nearest each sample ``at`` on either side, and whether each can be kept.
+
+    A candidate can be kept when it lies strictly between the kept keys around ``at``, inside
+    the sample's own track; for a sample on a kept key, the keys before and after it bound
+    the search.
+
+    Parameters
+    ----------
+    keep : ndarray of bool, shape (S,)
+    kept : ndarray of intp, shape (K,)
+        ``flatnonzero(keep)``.
+    at : ndarray of intp, shape (N,)
+    first_of, last_of : ndarray of intp, shape (S,)
+        Each sample's track's first and last sample.
+    prev_cand, next_cand : ndarray of intp, shape (S,)
+        The candidate at or before (after) each sample.
+    lo, hi : ndarray of intp, shape (N,)
+        Receive the nearest candidates before and after.
+    lo_ok, hi_ok : ndarray of bool, shape (N,)
+        Receive whether each can be kept.
+    """
+    n = keep.size
+    for k in range(at.size):
+        i = at[k]
+        before = kept[max(np.searchsorted(kept, i, side="left") - 1, 0)]
+        after = kept[min(np.searchsorted(kept, i, side="right"), kept.size - 1)]
+        off = 0 if keep[i] else 1
+        lo[k] = prev_cand[max(i - 1, 0)] if keep[i] else prev_cand[i]
+        hi[k] = next_cand[min(i + 1, n - 1)] if keep[i] else next_cand[i]
+        lo_ok[k] = lo[k] > before and lo[k] >= first_of[i] and lo[k] < i + off
+        hi_ok[k] = hi[k] < after and hi[k] <= last_of[i] and hi[k] > i - off
 
 
 # --- stage 1: per-node factors of the one-track bounds ---------------------------------------------
