@@ -4,7 +4,9 @@ Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`); stag
 LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's fitted curve,
 one-track bounds and room for keys (:func:`segments`, :func:`fit_linear`,
 :func:`sample_errors`, :func:`room`: one formula each, shared with the scan); stage 3's
-error checks and its blame (:func:`blame_culprits`).
+error checks and its blame (:func:`blame_culprits`).  The helpers that read arrays are compiled
+without numba's reference counting (``_nrt=False``: they never allocate), or every call would
+incref and decref each array argument atomically, per sample.
 
 Stage 3 of the reducer measures, every round, how far the reduced clip moves every virtual
 point and every skinned vertex from where the original puts it.  A virtual point ``p`` of
@@ -28,7 +30,7 @@ from ..spatial.keyframes import slerp_weights
 __all__ = ["virtual_point_errors", "skinned_vertex_errors"]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta):
     """Stage 1: ``delta[j] = (world - ref_world)[t, joint_nodes[j]] @ inverse_bind[j]``, rows 0-2."""
     for j in range(joint_nodes.size):
@@ -41,7 +43,7 @@ def _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta):
                 delta[j, r, c] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _blend_distance(delta, px, py, pz, joints_v, weights_v):
     """Stage 2: the length of ``Σ_k w_k ΔM_{j_k} [p, 1]`` for one vertex."""
     x = y = z = 0.0
@@ -56,7 +58,7 @@ def _blend_distance(delta, px, py, pz, joints_v, weights_v):
     return np.sqrt(x * x + y * y + z * z)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch):
     """Stage 0: per joint, ``|ΔW[:3, 3]|`` and the Frobenius norm of ``ΔW[:3, :3]`` (``ΔW = world - ref_world``)."""
     for j in range(joint_nodes.size):
@@ -189,7 +191,7 @@ def virtual_point_errors(world, ref_world, points, out):
 ROTATION, TRANSLATION, SCALE, WEIGHTS = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _slerp_terms(y, a, b):
     """``(θ/2, 2 / sin θ, sign)`` of the slerp from sample ``a`` to ``b``, as ``quat.slerp_segments`` has them.
 
@@ -208,7 +210,7 @@ def _slerp_terms(y, a, b):
     return 0.5 * theta, 2.0 / np.sin(theta), sign
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _interpolate(y, a, b, u, mode, half, two_over_sin, sign, out, j):
     """``out[j]``: the LINEAR curve from sample ``a`` to ``b`` at ``u``, as the file is played.
 
@@ -225,7 +227,7 @@ def _interpolate(y, a, b, u, mode, half, two_over_sin, sign, out, j):
             out[j, c] = y[a, c] + u * (y[b, c] - y[a, c])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _sample_error(y, fac, i, approx, j, mode):
     """One-track bound of sample ``i`` where the fitted curve gives ``approx[j]`` (see :mod:`animkit.anim.reduce`).
 
@@ -254,14 +256,14 @@ def _sample_error(y, fac, i, approx, j, mode):
     return fac[i, 0] * np.sqrt(total) if mode == TRANSLATION else total
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _long_way(y, a, b, mode):
     """Whether the rotation span from sample ``a`` to ``b`` crosses hemispheres (and so must be split)."""
     return mode == ROTATION and b - a > 1 and (
         y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3] < 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _segment_fits(y, fac, time, a, b, tau, mode, scratch):
     """Whether every sample strictly between keys ``a`` and ``b`` is within ``tau`` of their interpolation."""
     if _long_way(y, a, b, mode):
