@@ -317,11 +317,7 @@ class _Reference:
         self.reach = _reach(scene, self.world[..., :3, 3], rho)  # (T, n): how far node n's points reach
         self.own_sigma = own
         self.morph = _morph_reach(scene, meshes)
-        # The reduced clip on the grid: the reference pose with each group's fitted curve in its
-        # rows (written by _Group.evaluate).  Outside a track's own range its reduced version
-        # holds the same first and last keys, so those rows are the reference's; morph weights
-        # move no point (and are not copied).
-        self.fitted = Pose(self.pose.translation.copy(), self.pose.rotation.copy(), self.pose.scale.copy())
+        self.fitted = _Fitted(self.pose)
 
     def every_vertex(self) -> "_Reference":
         """The same reference watching every skinned vertex (it shares everything else)."""
@@ -338,8 +334,28 @@ class _Reference:
         is not blended exactly), one :class:`_VertexErrors` per skinned primitive.
         """
         world = self.scene.world_matrices(pose)
+        return self._point_errors(world), self._vertex_errors(world, conclusive)
+
+    def fitted_errors(self, conclusive: float) -> tuple[np.ndarray, list]:
+        """:meth:`errors` of the fitted pose (:class:`_Fitted`).
+
+        Its world matrices and point errors are kept while it is unchanged: the every-vertex
+        pass starts where the subsampled one stopped without measuring them again.
+        """
+        fitted = self.fitted
+        if fitted.world is None:
+            fitted.world = self.scene.world_matrices(fitted.pose)
+            fitted.point_err = self._point_errors(fitted.world)
+        return fitted.point_err, self._vertex_errors(fitted.world, conclusive)
+
+    def _point_errors(self, world: np.ndarray) -> np.ndarray:
+        """Virtual-point errors ``(T, n, 4)`` of the world matrices ``world`` on the grid."""
         point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
         virtual_point_errors(world, self.world, self.points, point_err)
+        return point_err
+
+    def _vertex_errors(self, world: np.ndarray, conclusive: float) -> list:
+        """Skinned-vertex errors over ``conclusive`` of the world matrices ``world`` on the grid."""
         vertex_err = []
         for (_, skin, pos, joints, weights), reach, (joint_reach, weight_sum) in zip(
                 self.skinned, self.skinned_reach, self.joint_reach):
@@ -347,7 +363,26 @@ class _Reference:
                                           np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos,
                                           joints, weights, reach, joint_reach, weight_sum, conclusive)
             vertex_err.append(_VertexErrors(found[0], world.shape[0] * pos.shape[0], *found[1:]))
-        return point_err, vertex_err
+        return vertex_err
+
+
+class _Fitted:
+    """The reduced clip on the grid, and its world matrices and virtual-point errors once measured.
+
+    The reference pose with each group's fitted curve in its rows (written by
+    :meth:`_Group.evaluate`).  Outside a track's own range its reduced version holds the same
+    first and last keys, so those rows are the reference's; morph weights move no point (and
+    are not copied).
+    """
+
+    def __init__(self, pose: Pose):
+        self.pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy())
+        self.world = self.point_err = None  # of the current pose (None: not measured since it changed)
+
+    def write(self, path: str, rows: np.ndarray, nodes: np.ndarray, values: np.ndarray) -> None:
+        """Set ``path`` at the given (grid row, node) pairs."""
+        getattr(self.pose, path)[rows, nodes] = values
+        self.world = self.point_err = None
 
 
 class _VertexErrors(NamedTuple):
@@ -468,7 +503,7 @@ class _Group:
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(rows.size)
         self.approx = self.y.copy()  # the fitted curve at every sample (evaluate() keeps it current)
-        self.fitted = None if path == "weights" else getattr(ref.fitted, path)  # ... and the reference's rows
+        self.fitted = ref.fitted  # ... and in the reference's rows
         self.splittable = np.ones(rows.size, dtype=bool)
         self.rows = rows  # grid row of each sample
 
@@ -489,8 +524,8 @@ class _Group:
             self.approx[sel] = self._hermite(sel, start, end, u, kept)
         else:
             fit_linear(self.y, self.time, sel, start, end, self.mode, self.approx)
-        if self.fitted is not None:
-            self.fitted[self.rows[sel], self.node[sel]] = self.approx[sel]
+        if self.path != "weights":
+            self.fitted.write(self.path, self.rows[sel], self.node[sel], self.approx[sel])
         sample_errors(self.y, self.fac, self.approx, sel, start, end, self.mode, self.err)
         _, _, lo_ok, hi_ok = self._room(sel)
         self.splittable[sel] = lo_ok | hi_ok  # where a key can still be added
@@ -732,7 +767,7 @@ def _settle(ref, blame, *, limit, tail, max_rounds, progress):
     Returns ``(worst error, (point errors, vertex errors))`` of the last round.
     """
     for round_ in range(max_rounds):
-        point_err, vertex_err = ref.errors(ref.fitted, tail * limit)
+        point_err, vertex_err = ref.fitted_errors(tail * limit)
         worst = max([point_err.max()] + [v.worst for v in vertex_err])
         if progress is not None:
             progress(round_ + 1, max_rounds)
