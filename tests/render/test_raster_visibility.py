@@ -157,6 +157,31 @@ def test_fan_covers_every_sample_once(samples):
     assert inside.mean() > 0.2
 
 
+@pytest.mark.parametrize("samples", [1, 4])
+def test_buffers_do_not_depend_on_the_number_of_threads(samples):
+    # Overlapping triangles over many tiles, some at equal depth (submission order decides),
+    # drawn without depth writes too: every thread count gives the same buffers, bit for bit.
+    W, H = 300, 200
+    rng = np.random.default_rng(11)
+    n = 400
+    centre = rng.uniform([0, 0], [W, H], (n, 1, 2))
+    xy = centre + rng.uniform(-60, 60, (n, 3, 2))
+    z = np.repeat(rng.choice([-0.5, 0.0, 0.25], n), 3)  # many equal depths
+    clip = _window_clip(xy.reshape(-1, 2), W, H)
+    clip[:, 2] = z
+    tris = np.arange(3 * n).reshape(n, 3)
+    results = []
+    for threads in (1, 2, 3):
+        vb = VisibilityBuffer(W, H, samples, threads=threads)
+        vb.draw(clip, tris[: n // 2], 0)
+        vb.draw(clip, tris[n // 2:], n // 2, depth_write=False)
+        results.append((vb.tri.copy(), vb.depth.copy(), vb.bary.copy()))
+    assert (results[0][0] >= 0).mean() > 0.5
+    for other in results[1:]:
+        for a, b in zip(results[0], other):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_multisample_depth_is_the_plane_at_each_sample():
     # A tilted plane with identity mvp: window z = 0.5 z_ndc + 0.5 is linear in x and y.
     W, H = 16, 12
