@@ -228,19 +228,28 @@ def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weight
     return out
 
 
-def _time_bound_factors(skinned: list, influence: list) -> list:
-    """Per skinned primitive, what one bound for all its vertices at a time needs.
+def _vertex_tables(skinned: list, influence: list) -> list:
+    """Per skinned primitive, what :func:`.reduce_kernels.skinned_vertex_errors` takes besides its vertices.
 
-    ``(joint_reach, weight_sum)``: the largest bind distance (``influence``, from
-    :func:`_influence_distances`) of the vertices weighted to each joint ``(J,)``, and the
-    largest sum of a vertex's absolute weights.
+    ``(joint_nodes, inverse_bind, joint_reach, weight_sum, joint_start, joint_vertices)``: the
+    skin's joints (intp) and inverse bind matrices (float64), the largest bind distance
+    (``influence``, from :func:`_influence_distances`) of the vertices weighted to each joint
+    ``(J,)``, the largest sum of a vertex's absolute weights, and the vertices weighted to each
+    joint (ascending, each once) as offsets into one array.
     """
     out = []
     for (_, skin, _, joints, weights), reach in zip(skinned, influence):
-        joint_reach = np.zeros(skin.joints.size)
+        n_joints = skin.joints.size
+        joint_reach = np.zeros(n_joints)
         used = weights != 0
         np.maximum.at(joint_reach, joints[used], reach[used])
-        out.append((joint_reach, float(np.abs(weights).sum(axis=1).max(initial=0.0))))
+        vertex, k = np.nonzero(used)
+        pair = np.unique(joints[vertex, k] * max(weights.shape[0], 1) + vertex)  # by joint, then vertex
+        joint, vertex = np.divmod(pair, max(weights.shape[0], 1))
+        out.append((np.asarray(skin.joints, dtype=np.intp),
+                    np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), joint_reach,
+                    float(np.abs(weights).sum(axis=1).max(initial=0.0)),
+                    np.searchsorted(joint, np.arange(n_joints + 1)).astype(np.intp), vertex.astype(np.intp)))
     return out
 
 
@@ -306,7 +315,7 @@ class _Reference:
         self.every_reach = [_influence_distances(skin, pos, joints) for _, skin, pos, joints, _ in every]
         # the vertices checked in stage 3, and their distances from their joints
         self.skinned, self.skinned_reach = _subsampled(every, self.every_reach, per_joint)
-        self.joint_reach = _time_bound_factors(self.skinned, self.skinned_reach)
+        self.tables = _vertex_tables(self.skinned, self.skinned_reach)
         own, own_kappa = _stretch(self.world)  # (T, n)
         root = scene.parent < 0
         up = np.maximum(scene.parent, 0)
@@ -323,7 +332,7 @@ class _Reference:
         """The same reference watching every skinned vertex (it shares everything else)."""
         other = copy.copy(self)
         other.skinned, other.skinned_reach = self.every, self.every_reach
-        other.joint_reach = _time_bound_factors(self.every, self.every_reach)
+        other.tables = _vertex_tables(self.every, self.every_reach)
         return other
 
     def errors(self, pose: Pose, conclusive: float = 0.0) -> tuple[np.ndarray, list]:
@@ -357,11 +366,8 @@ class _Reference:
     def _vertex_errors(self, world: np.ndarray, conclusive: float) -> list:
         """Skinned-vertex errors over ``conclusive`` of the world matrices ``world`` on the grid."""
         vertex_err = []
-        for (_, skin, pos, joints, weights), reach, (joint_reach, weight_sum) in zip(
-                self.skinned, self.skinned_reach, self.joint_reach):
-            found = skinned_vertex_errors(world, self.world, np.asarray(skin.joints, dtype=np.intp),
-                                          np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), pos,
-                                          joints, weights, reach, joint_reach, weight_sum, conclusive)
+        for (_, _, pos, joints, weights), reach, tables in zip(self.skinned, self.skinned_reach, self.tables):
+            found = skinned_vertex_errors(world, self.world, pos, joints, weights, reach, *tables, conclusive)
             vertex_err.append(_VertexErrors(found[0], world.shape[0] * pos.shape[0], *found[1:]))
         return vertex_err
 

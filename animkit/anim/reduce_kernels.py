@@ -82,26 +82,24 @@ def _grow(a, n):
 
 
 @njit(cache=True)
-def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, joints, weights, reach, joint_reach,
-                          weight_sum, conclusive):
+def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
+                          weight_sum, joint_start, joint_vertices, conclusive):
     """Distance between the skinned vertices of two batches of world matrices, where it is over ``conclusive``.
 
-    First a bound: with ``l`` the vertex in joint ``j``'s bind frame, ``ΔM_j [p, 1] =
+    First bounds: with ``l`` the vertex in joint ``j``'s bind frame, ``ΔM_j [p, 1] =
     ΔW_j [l, 1]``, whose length is at most ``|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F |l|``; blended with
-    the weights, that bounds the vertex's error.  Where the bound is within ``conclusive`` the
-    vertex is within it; elsewhere the exact blend is computed.  A time at which even the
-    largest joint's bound is conclusive (``weight_sum · max_j (|ΔW_j[:3, 3]| +
-    ‖ΔW_j[:3, :3]‖_F · joint_reach_j)``) is within it for every vertex without visiting them.
-    Only the (time, vertex) pairs over ``conclusive`` are listed: a stage-3 round looks at
-    nothing else, and the dense ``(T, N)`` table of a long clip is hundreds of megabytes.
+    the weights, that bounds the vertex's error.  At each time, a joint is *hot* when even its
+    farthest vertex's bound, times ``weight_sum``, is over ``conclusive``
+    (``weight_sum · (|ΔW_j[:3, 3]| + ‖ΔW_j[:3, :3]‖_F · joint_reach_j)``); a vertex weighted to
+    no hot joint is within it without being visited.  The others get their own bound, and
+    where that is over ``conclusive`` too, the exact blend.  Only the (time, vertex) pairs
+    over ``conclusive`` are listed: a stage-3 round looks at nothing else, and the dense
+    ``(T, N)`` table of a long clip is hundreds of megabytes.
 
     Parameters
     ----------
     world, ref_world : ndarray, shape (T, n_nodes, 4, 4)
         World matrices of the reduced and the original clip at the same ``T`` times.
-    joint_nodes : ndarray of intp, shape (J,)
-        The skin's joints (node indices).
-    inverse_bind : ndarray, shape (J, 4, 4)
     pos : ndarray, shape (N, 3)
         Bind-pose positions.
     joints : ndarray of intp, shape (N, K)
@@ -109,38 +107,50 @@ def skinned_vertex_errors(world, ref_world, joint_nodes, inverse_bind, pos, join
     weights : ndarray, shape (N, K)
     reach : ndarray, shape (N, K)
         ``|l|``: each vertex's distance from each of its joints in the joint's bind frame.
+    joint_nodes : ndarray of intp, shape (J,)
+        The skin's joints (node indices).
+    inverse_bind : ndarray, shape (J, 4, 4)
     joint_reach : ndarray, shape (J,)
         The largest ``reach`` of the vertices weighted to each joint.
     weight_sum : float
         The largest sum of a vertex's absolute weights.
+    joint_start, joint_vertices : ndarray of intp, shapes (J + 1,), (M,)
+        The vertices weighted to joint ``j``: ``joint_vertices[joint_start[j]:joint_start[j + 1]]``.
     conclusive : float
         Errors within it are not listed (0: every non-zero error).
 
     Returns
     -------
     worst : float
-        The largest error (or, where every one is within ``conclusive``, the largest bound used).
-    time, vertex : ndarray of intp, shape (M,)
+        The largest error where one is over ``conclusive``; else at least every error (a bound
+        within ``conclusive``).
+    time, vertex : ndarray of intp, shape (L,)
         The pairs whose exact error is over ``conclusive``, by time then vertex.
-    error : ndarray, shape (M,)
+    error : ndarray, shape (L,)
         Their exact errors.
     """
-    n_joints = joint_nodes.size
+    n_joints, n_vertices = joint_nodes.size, pos.shape[0]
     delta = np.empty((n_joints, 3, 4))
     shift, stretch = np.empty(n_joints), np.empty(n_joints)
+    seen = np.full(n_vertices, -1, np.intp)  # the last time each vertex was gathered
     t_out, v_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
     n_out, worst = 0, 0.0
     for t in range(world.shape[0]):
         _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
-        row = 0.0
+        lo, hi = n_vertices, -1  # the vertices of the hot joints are marked seen at t, within [lo, hi]
         for j in range(n_joints):
-            row = max(row, shift[j] + stretch[j] * joint_reach[j])
-        row *= weight_sum
-        if row <= conclusive:  # every vertex at this time: conclusive without looking at it
-            worst = max(worst, row)
-            continue
+            bound = weight_sum * (shift[j] + stretch[j] * joint_reach[j])
+            if bound <= conclusive:
+                worst = max(worst, bound)  # bounds every vertex weighted to cold joints only
+                continue
+            for e in range(joint_start[j], joint_start[j + 1]):
+                seen[joint_vertices[e]] = t
+            if joint_start[j + 1] > joint_start[j]:
+                lo, hi = min(lo, joint_vertices[joint_start[j]]), max(hi, joint_vertices[joint_start[j + 1] - 1])
         computed = False  # the joints' exact differences, only once a vertex needs them
-        for v in range(pos.shape[0]):
+        for v in range(lo, hi + 1):  # in vertex order: the listing is by time, then vertex
+            if seen[v] != t:
+                continue
             bound = 0.0
             for k in range(joints.shape[1]):
                 j = joints[v, k]

@@ -11,7 +11,7 @@ import pytest
 import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
-from animkit.anim.reduce import (_influence_distances, _time_bound_factors, _vertex_error, measure, reduce,
+from animkit.anim.reduce import (_influence_distances, _vertex_error, _vertex_tables, measure, reduce,
                                  skeleton_height, virtual_points)
 from animkit.anim.reduce_kernels import (TRANSLATION, greedy_linear_keys, skinned_vertex_errors,
                                          virtual_point_errors)
@@ -140,13 +140,13 @@ def test_error_kernels_against_skinning_and_matrices(man):
     expected = np.linalg.norm(v0 - v1, axis=-1)
     for conclusive in (0.0, np.median(expected)):  # every error, then only those over a bound
         worst, t, v, err = skinned_vertex_errors(
-            world, ref_world, skin.joints.astype(np.intp), skin.inverse_bind_matrices,
-            prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
-            *_time_bound_factors([(0, skin, None, joints, prim.weights)], [reach])[0], conclusive)
+            world, ref_world, prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
+            *_vertex_tables([(0, skin, None, joints, prim.weights)], [reach])[0], conclusive)
         listed = np.zeros(expected.shape, dtype=bool)
         listed[t, v] = True
         # listed: every error over conclusive (to rounding), nothing within it
-        assert np.all(listed[expected > conclusive * (1 + 1e-9)]) and not listed[expected < conclusive * (1 - 1e-9)].any()
+        assert np.all(listed[expected > conclusive * (1 + 1e-9)])
+        assert not listed[expected < conclusive * (1 - 1e-9)].any()
         assert np.all(np.diff(t * expected.shape[1] + v) > 0) and worst >= expected.max() * (1 - 1e-9)
         assert (not listed.any(axis=1)[2]) if conclusive else listed.all()  # the tiny time is within
         np.testing.assert_allclose(err, expected[t, v], rtol=1e-9, atol=1e-12)
