@@ -387,7 +387,8 @@ class _Fitted:
 
     def write(self, path: str, rows: np.ndarray, nodes: np.ndarray, values: np.ndarray) -> None:
         """Set ``path`` at the given (grid row, node) pairs."""
-        getattr(self.pose, path)[rows, nodes] = values
+        array = getattr(self.pose, path)  # (T, n, C), contiguous: one flat index per pair
+        array.reshape(-1, array.shape[-1])[rows * array.shape[1] + nodes] = values
         self.world = self.point_err = None
 
 

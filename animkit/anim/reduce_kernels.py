@@ -343,6 +343,20 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
 # --- stages 2 and 3: a group's fitted curves, their bounds and where keys can still go -------------
 
 
+@njit(cache=True, _nrt=False)
+def _kept_up_to(kept, i, prev_i, count):
+    """How many kept samples are ``<= i``, given ``count`` of them ``<= prev_i``.
+
+    Searched forward from ``count`` when ``i`` comes later (a run of samples in order walks
+    ``kept`` once), by bisection otherwise.
+    """
+    if i < prev_i:
+        return np.searchsorted(kept, i, side="right")
+    while count < kept.size and kept[count] <= i:
+        count += 1
+    return count
+
+
 @njit(cache=True)
 def segments(kept, sel, last_of, start, end):
     """The segment of each sample ``sel``: the kept samples before and after it.
@@ -360,9 +374,12 @@ def segments(kept, sel, last_of, start, end):
     start, end : ndarray of intp, shape (N,)
         Receive the segments.
     """
+    count, prev_i = 0, -1
     for k in range(sel.size):
         i = sel[k]
-        p = max(np.searchsorted(kept, i, side="right") - 1 - (i == last_of[i]), 0)
+        count = _kept_up_to(kept, i, prev_i, count)
+        prev_i = i
+        p = max(count - 1 - (i == last_of[i]), 0)
         start[k], end[k] = kept[p], kept[p + 1]
 
 
@@ -420,10 +437,13 @@ def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok,
         Receive whether each can be kept.
     """
     n = keep.size
+    count, prev_i = 0, -1
     for k in range(at.size):
         i = at[k]
-        before = kept[max(np.searchsorted(kept, i, side="left") - 1, 0)]
-        after = kept[min(np.searchsorted(kept, i, side="right"), kept.size - 1)]
+        count = _kept_up_to(kept, i, prev_i, count)
+        prev_i = i
+        before = kept[max(count - (1 if keep[i] else 0) - 1, 0)]
+        after = kept[min(count, kept.size - 1)]
         off = 0 if keep[i] else 1
         lo[k] = prev_cand[max(i - 1, 0)] if keep[i] else prev_cand[i]
         hi[k] = next_cand[min(i + 1, n - 1)] if keep[i] else next_cand[i]
