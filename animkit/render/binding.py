@@ -91,9 +91,10 @@ class MaterialBinding:
     ----------
     table : ndarray, shape (M, MAT.SIZE), float64
         Factors per material (see :class:`MAT`); row M - 1 is the default material.
-    textures : ndarray, shape (M, 5), int64
+    textures : ndarray, shape (M, 10), int64
         Atlas record per :data:`SLOTS` entry, -1 for none, ``-2 - j`` for the same record at the
-        same coordinates as slot j (sampled once).
+        same coordinates as slot j (sampled once); then, per slot, the first slot with the same
+        coordinates (itself if none: their UVs, derivatives and LOD are computed once).
     refs : tuple of tuple
         The :class:`~animkit.io.materials.TextureRef` (or None) per material and slot, for
         the texture coordinates each slot samples with.
@@ -122,7 +123,9 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
     """
     mats = list(materials) + [default_material]
     table = np.zeros((len(mats), MAT.SIZE))
-    textures = np.full((len(mats), len(SLOTS)), -1, np.int64)
+    n_slots = len(SLOTS)
+    textures = np.full((len(mats), 2 * n_slots), -1, np.int64)
+    textures[:, n_slots:] = np.arange(n_slots)
     refs = []
     n_tex = len(atlas._textures)
     for i, m in enumerate(mats):
@@ -141,7 +144,10 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         for k, ref in enumerate(slots):
             if ref is not None:
                 textures[i, k] = atlas.record(ref.index, SLOTS[k] in SRGB_SLOTS)
-                same = [j for j in range(k) if textures[i, j] == textures[i, k] and _same_coords(slots[j], ref)]
+                coords = [j for j in range(k) if slots[j] is not None and _same_coords(slots[j], ref)]
+                if coords:
+                    textures[i, n_slots + k] = coords[0]
+                same = [j for j in coords if textures[i, j] == textures[i, k]]
                 if same:
                     textures[i, k] = -2 - same[0]
         refs.append(slots)

@@ -41,8 +41,10 @@ _NEAREST = 9728
 #: Samples per pixel ``render_frame(aa=)`` accepts.
 AA_SAMPLES = tuple(SAMPLE_PATTERNS)
 
-# Per-asset cache of the automatic camera's bounds (they need the whole clip sampled).
+# Per-asset caches of the automatic camera's bounds (they need the whole clip sampled) and of
+# the camera itself (per clip, aspect and depth range: it depends on nothing else).
 _bounds_cache: dict = {}
+_auto_cache: dict = {}
 
 
 def select_clip(asset, animation=None):
@@ -68,6 +70,16 @@ def _cached_bounds(asset, clip):
         _bounds_cache[key] = scene_bounds(asset, clip)
         weakref.finalize(asset, _bounds_cache.pop, key, None)
     return _bounds_cache[key]
+
+
+def _cached_auto_camera(asset, clip, aspect, depth):
+    key = (id(asset), None if clip is None else id(clip), float(aspect), depth)
+    if key not in _auto_cache:
+        lo, hi = _cached_bounds(asset, clip)
+        _auto_cache[key] = auto_camera(lo, hi, aspect, depth=depth)
+        weakref.finalize(asset, _auto_cache.pop, key, None)
+    view, proj = _auto_cache[key]
+    return view.copy(), proj.copy()
 
 
 def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl", *, cameras=None):
@@ -104,8 +116,7 @@ def camera_matrices(asset, pose, aspect, camera=None, clip=None, depth="gl", *, 
         with_cam = nodes[scene.camera[nodes] >= 0]
         camera = int(scene.camera[with_cam[0]]) if len(with_cam) else "auto"
     if camera == "auto":
-        lo, hi = _cached_bounds(asset, clip)
-        return auto_camera(lo, hi, aspect, depth=depth)
+        return _cached_auto_camera(asset, clip, aspect, depth)
     if isinstance(camera, (bool, np.bool_)) or not isinstance(camera, (int, np.integer)) \
             or not 0 <= camera < len(asset.cameras):
         raise RenderError(f"camera {camera!r} not found: the file has {len(asset.cameras)} camera(s); "

@@ -73,6 +73,7 @@ MODE = {"unlit": 0, "key": 1, "file": 2, "studio": 3}
 HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, GENERATED_TANGENTS = 1, 2, 4, 8, 16
 _HAS_NORMALS, _HAS_TANGENTS, _MIRRORED, _ORTHO, _GENERATED = HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, GENERATED_TANGENTS
 _INV_PI = 1.0 / math.pi
+_BAND = 8  # rows per scratch allocation of the shading pass
 
 
 def edge_planes(tris, clip):
@@ -91,16 +92,23 @@ def edge_planes(tris, clip):
         = sum b_i C_i projects to (xn, yn) iff b is proportional to adj(C) (xn, yn, 1)), then
         ``det C`` (its sign tells the front face).  Once per frame, not per shaded pixel.
     """
-    c = clip[tris]  # (T, 3, 4)
-    x, y, w = c[..., 0], c[..., 1], c[..., 3]
     out = np.empty((len(tris), 10))
-    for i in range(3):
-        j, k = (i + 1) % 3, (i + 2) % 3
-        out[:, 3 * i] = y[:, j] * w[:, k] - w[:, j] * y[:, k]
-        out[:, 3 * i + 1] = w[:, j] * x[:, k] - x[:, j] * w[:, k]
-        out[:, 3 * i + 2] = x[:, j] * y[:, k] - y[:, j] * x[:, k]
-    out[:, 9] = x[:, 0] * out[:, 0] + y[:, 0] * out[:, 1] + w[:, 0] * out[:, 2]
+    _edge_planes(tris, clip, out)
     return out
+
+
+@njit(cache=True)
+def _edge_planes(tris, clip, out):
+    # One loop over the triangles (NumPy's gather of clip[tris] and 30 column passes cost
+    # more than the visibility pass on small frames).
+    for t in range(tris.shape[0]):
+        for i in range(3):
+            j, k = tris[t, (i + 1) % 3], tris[t, (i + 2) % 3]
+            out[t, 3 * i] = clip[j, 1] * clip[k, 3] - clip[j, 3] * clip[k, 1]
+            out[t, 3 * i + 1] = clip[j, 3] * clip[k, 0] - clip[j, 0] * clip[k, 3]
+            out[t, 3 * i + 2] = clip[j, 0] * clip[k, 1] - clip[j, 1] * clip[k, 0]
+        v = tris[t, 0]
+        out[t, 9] = clip[v, 0] * out[t, 0] + clip[v, 1] * out[t, 1] + clip[v, 3] * out[t, 2]
 
 
 @njit(cache=True, _nrt=False)
@@ -147,12 +155,47 @@ def _sat(x):
 
 
 @njit(cache=True, _nrt=False)
-def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
-                  dy0, dy1, dy2, out):
+def _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, slot, with_derivatives, coord):
+    """Interpolate slot's UV (and, when asked, its quad derivatives) into coord[slot]: u, v,
+    du/dx, dv/dx, du/dy, dv/dy, then 1.0 when the derivatives are there."""
+    k = _UV + 2 * slot
+    if coord[slot, 6] < 0.0:
+        coord[slot, 0] = _lerp(attrs, v0, v1, v2, b0, b1, b2, k)
+        coord[slot, 1] = _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1)
+        coord[slot, 6] = 0.0
+    if with_derivatives and coord[slot, 6] == 0.0:
+        coord[slot, 2] = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k)
+        coord[slot, 3] = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
+        coord[slot, 4] = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k)
+        coord[slot, 5] = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
+        coord[slot, 6] = 1.0
+
+
+@njit(cache=True, _nrt=False)
+def _slot_lod(coord, c, w, h):
+    """log2 of the larger quad derivative length, in texels of a w x h level 0 (-1 for none),
+    of the coordinates in coord[c]; kept in coord[c, 7:10] for slots of the same size."""
+    if coord[c, 7] == w and coord[c, 8] == h:
+        return coord[c, 9]
+    dudx, dvdx, dudy, dvdy = coord[c, 2], coord[c, 3], coord[c, 4], coord[c, 5]
+    rho2 = max((dudx * w) ** 2 + (dvdx * h) ** 2, (dudy * w) ** 2 + (dvdy * h) ** 2)
+    lod = 0.5 * math.log2(rho2) if rho2 > 0.0 else -1.0
+    coord[c, 7], coord[c, 8], coord[c, 9] = w, h, lod
+    return lod
+
+
+@njit(cache=True, _nrt=False)
+def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
+                  dx2, dy0, dy1, dy2, coord, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
     each with the LOD of its UV derivatives.  Without lighting only the base colour is needed.
-    One loop, so the inlined sampler exists once."""
-    for slot in range(out.shape[0]):
+    Slots that share coordinates (``mat_tex[mi, 5 + slot]``) interpolate them, and their derivatives and LOD for
+    one texture size, once (coord is (5, 10) scratch).  One loop, so the inlined sampler
+    exists once."""
+    n = out.shape[0]
+    for slot in range(n):
+        coord[slot, 6], coord[slot, 7] = -1.0, -1.0
+    for slot in range(n):
         r = mat_tex[mi, slot]
         if r == -1 or (slot > 0 and not lit):
             out[slot, 0] = out[slot, 1] = out[slot, 2] = out[slot, 3] = 1.0
@@ -163,21 +206,16 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
             j = -r - 2
             out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = out[j, 0], out[j, 1], out[j, 2], out[j, 3]
             continue
-        k = _UV + 2 * slot
-        u, v = _lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1)
+        c = mat_tex[mi, n + slot]
         lv0 = tex_rec[r, 0]
-        lod = -1.0
-        if tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]:
-            # The LOD picks a level or the min vs mag filter; with one level and one filter
-            # it picks nothing, and the derivatives and log2 are skipped.
-            dudx, dvdx = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k), _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
-            dudy, dvdy = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k), _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
-            w, h = levels[lv0, 1], levels[lv0, 2]
-            rho2 = max((dudx * w) ** 2 + (dvdx * h) ** 2, (dudy * w) ** 2 + (dvdy * h) ** 2)
-            lod = 0.5 * math.log2(rho2) if rho2 > 0.0 else -1.0
+        # The LOD picks a level or the min vs mag filter; with one level and one filter it
+        # picks nothing, and the derivatives and log2 are skipped.
+        needs_lod = tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]
+        _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, c, needs_lod, coord)
+        lod = _slot_lod(coord, c, levels[lv0, 1], levels[lv0, 2]) if needs_lod else -1.0
         out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = sample_gl(
-            texels, levels, luts[tex_rec[r, 2]], lv0, tex_rec[r, 1], u, v, lod, tex_rec[r, 5] != 0,
-            tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4])
+            texels, levels, luts[tex_rec[r, 2]], lv0, tex_rec[r, 1], coord[c, 0], coord[c, 1], lod,
+            tex_rec[r, 5] != 0, tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4])
 
 
 @njit(cache=True)
@@ -270,43 +308,43 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
 
 @njit(cache=True, _nrt=False)
 def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
-                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, tex, rgba):
+                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
-    (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex is (5, 4)
-    scratch for the texture samples.  One call per row, not per fragment: an out-of-line call
+    (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex (5, 4) and
+    coord (5, 10) are scratch for the texture samples and their coordinates.  One call per row, not per fragment: an out-of-line call
     with this many array arguments costs more than an unlit shade."""
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
             t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-            lights, ambient, mode, env_spec, env_diffuse, env_rot, tex)
+            lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, tex)
 
 
 @njit(cache=True, inline="always")
 def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-               lights, ambient, mode, env_spec, env_diffuse, env_rot, tex):
+               lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     d = tri_draw[t]
     mi, flags = draws[d, 0], draws[d, 1]
-    # -- barycentrics at the pixel and its quad neighbours (for the derivatives) --
+    # -- barycentrics at the pixel and at its partners in the 2x2 quad (x and y) --
+    # The quad difference is the one between the quad's two columns (rows): the pixel itself
+    # is one of them, so 3 evaluations give the value and both derivatives.
     sx, sy = 2.0 / W, 2.0 / H
     xn, yn = (px + 0.5) * sx - 1.0, (py + 0.5) * sy - 1.0
-    qx, qy = (px - (px & 1) + 0.5) * sx - 1.0, (py - (py & 1) + 0.5) * sy - 1.0
     b0, b1, b2, det = _bary(planes, t, xn, yn)
-    xa0, xa1, xa2, _ = _bary(planes, t, qx, yn)
-    xb0, xb1, xb2, _ = _bary(planes, t, qx + sx, yn)
-    ya0, ya1, ya2, _ = _bary(planes, t, xn, qy)
-    yb0, yb1, yb2, _ = _bary(planes, t, xn, qy + sy)
-    dx0, dx1, dx2 = xb0 - xa0, xb1 - xa1, xb2 - xa2
-    dy0, dy1, dy2 = yb0 - ya0, yb1 - ya1, yb2 - ya2
+    xp0, xp1, xp2, _ = _bary(planes, t, ((px ^ 1) + 0.5) * sx - 1.0, yn)
+    yp0, yp1, yp2, _ = _bary(planes, t, xn, ((py ^ 1) + 0.5) * sy - 1.0)
+    ox, oy = 1.0 - 2.0 * (px & 1), 1.0 - 2.0 * (py & 1)  # +1: the partner is right of (above) the pixel
+    dx0, dx1, dx2 = ox * (xp0 - b0), ox * (xp1 - b1), ox * (xp2 - b2)
+    dy0, dy1, dy2 = oy * (yp0 - b0), oy * (yp1 - b1), oy * (yp2 - b2)
     front = (det > 0.0) != ((flags & _MIRRORED) != 0)
     double = mat_f[mi, 14] != 0.0
     fd = 1.0 if (front or not double) else -1.0
     # -- material: texture slots, base colour --
     lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
     _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
-                  dy0, dy1, dy2, tex)
+                  dy0, dy1, dy2, coord, tex)
     cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
     cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
     cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
@@ -325,12 +363,10 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
     geo = 0.0
     if flags & _HAS_NORMALS:
         nx, ny, nz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _NORMAL)
+        ax, ay, az = _unit_lerp3(attrs, v0, v1, v2, xp0, xp1, xp2, _NORMAL)
+        ex, ey, ez = _unit_lerp3(attrs, v0, v1, v2, yp0, yp1, yp2, _NORMAL)
+        geo = max(max(abs(nx - ax), abs(nx - ex)), max(abs(ny - ay), abs(ny - ey)), max(abs(nz - az), abs(nz - ez)))
         nx, ny, nz = nx * fd, ny * fd, nz * fd
-        ax, ay, az = _unit_lerp3(attrs, v0, v1, v2, xa0, xa1, xa2, _NORMAL)
-        bx, by, bz = _unit_lerp3(attrs, v0, v1, v2, xb0, xb1, xb2, _NORMAL)
-        ex, ey, ez = _unit_lerp3(attrs, v0, v1, v2, ya0, ya1, ya2, _NORMAL)
-        fx, fy, fz = _unit_lerp3(attrs, v0, v1, v2, yb0, yb1, yb2, _NORMAL)
-        geo = max(max(abs(bx - ax), abs(fx - ex)), max(abs(by - ay), abs(fy - ey)), max(abs(bz - az), abs(fz - ez)))
     else:
         # Flat shading (no NORMAL): the face normal from the position derivatives, as three does.
         gx, gy, gz = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
@@ -483,24 +519,38 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 
 
 @njit(cache=True)
-def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
-    """One image row of :func:`shade_pixels`: its fragments gathered, shaded (one call), then
-    resolved per pixel and stored (out of line, so the parallel kernel stays small and the
-    shading functions are compiled outside numba's parfor pass)."""
+def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+                lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
+    """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
+    (out of line, so the parallel kernel stays small and the shading functions are compiled
+    outside numba's parfor pass)."""
     S, H, W = ids.shape
     tex = np.empty((5, 4))
+    coord = np.empty((5, 10))
     frag_tri = np.empty(S * W, np.int64)
     frag_px = np.empty(S * W, np.int64)
     frag_n = np.empty(S * W, np.int64)
     rgba = np.empty((S * W, 4))
+    for row in range(first, end):
+        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, tex, frag_tri,
+                   frag_px, frag_n, rgba)
+
+
+@njit(cache=True)
+def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, tex, frag_tri, frag_px,
+               frag_n, rgba):
+    """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
+    stored."""
+    S, H, W = ids.shape
     steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
     bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
                 _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
     _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
-                     tex, rgba)
+                     coord, tex, rgba)
     f = 0
     for px in range(W):
         r = g = b = a = 0.0
@@ -580,6 +630,10 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
         Blend onto ``out`` (a BLEND layer) instead of resolving with the background.
     out : ndarray, shape (H, W, 4), uint8
     """
-    for row in prange(ids.shape[1]):
-        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out)
+    # Bands of _BAND rows: one set of scratch arrays per band, small enough for the threads
+    # to share the rows out evenly.
+    H = ids.shape[1]
+    for k in prange((H + _BAND - 1) // _BAND):
+        _shade_rows(k * _BAND, min(H, (k + 1) * _BAND), ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
+                    tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background,
+                    blend, out)
