@@ -57,8 +57,8 @@ from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, fit_linear, greedy_linear_keys,
-                             room, sample_errors, segments, skinned_vertex_errors, stretch_bounds, subtree_reach,
-                             virtual_point_errors)
+                             room, sample_errors, scatter_rows, segments, skinned_vertex_errors, stretch_bounds,
+                             subtree_reach, virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -308,7 +308,9 @@ class _Reference:
         # grid rows per key interval (a cubic bends more in between)
         self.stride = (4 if fit == "cubic" else 2) if between is None else between + 1
         self.grid = _check_grid(clip, self.stride - 1)
-        self.pose = clip.sample_many(self.grid)
+        pose = clip.sample_many(self.grid)  # contiguous (T, n, C) arrays, read through flat (row, node) indices
+        self.pose = replace(pose, **{k: np.ascontiguousarray(getattr(pose, k)) for k in ("translation", "rotation",
+                                                                                          "scale")})
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
         self.every = every = _skinned(scene, meshes, skins)
@@ -385,10 +387,10 @@ class _Fitted:
         self.pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy())
         self.world = self.point_err = None  # of the current pose (None: not measured since it changed)
 
-    def write(self, path: str, rows: np.ndarray, nodes: np.ndarray, values: np.ndarray) -> None:
-        """Set ``path`` at the given (grid row, node) pairs."""
-        array = getattr(self.pose, path)  # (T, n, C), contiguous: one flat index per pair
-        array.reshape(-1, array.shape[-1])[rows * array.shape[1] + nodes] = values
+    def write(self, path: str, flat: np.ndarray, values: np.ndarray, sel: np.ndarray) -> None:
+        """Set ``path`` at the flat (grid row, node) indices ``flat[sel]`` to ``values[sel]``."""
+        array = getattr(self.pose, path)  # (T, n, C), contiguous
+        scatter_rows(values, flat, sel, array.reshape(-1, array.shape[-1]))
         self.world = self.point_err = None
 
 
@@ -472,11 +474,13 @@ class _Group:
         self.track_of = np.repeat(np.arange(len(tracks)), counts)
         rows = np.arange(self.track_of.size) - self.first[self.track_of] + lo[self.track_of]
         self.node = node = np.array([t.node for t in tracks])[self.track_of]
+        self.flat = flat = rows * ref.scene.n_nodes + node  # (row, node) as one index into (T * n) arrays
         self.time = grid[rows]
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
         else:
-            self.y = getattr(ref.pose, path)[rows, node]
+            values = getattr(ref.pose, path)
+            self.y = values.reshape(-1, values.shape[-1])[flat]
         cand = rows % ref.stride == 0  # key times of the grid, not the points between them ...
         own = np.zeros(rows.size, dtype=bool)  # the grid rows at each track's own key times
         key_times = np.concatenate([t.times for t in tracks])
@@ -488,14 +492,14 @@ class _Group:
         self.cand = cand & (own | cubic_source)  # ... at the track's own key times (any, for CUBICSPLINE)
         if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
             self.y = _continuous_runs(self.y, self.first)
-            fac = (ref.kappa * ref.reach)[rows, node]
+            fac = (ref.kappa * ref.reach).ravel()[flat]
         elif path == "translation":
-            fac = ref.sigma[rows, node]
+            fac = ref.sigma.ravel()[flat]
         elif path == "scale":
-            fac = (ref.kappa * ref.reach)[rows, node][:, None] / np.maximum(np.abs(self.y), 1e-12)
+            fac = (ref.kappa * ref.reach).ravel()[flat][:, None] / np.maximum(np.abs(self.y), 1e-12)
         else:
             reach = np.stack([ref.morph.get(t.node, np.zeros(self.y.shape[1])) for t in tracks])[self.track_of]
-            fac = ref.own_sigma[rows, node][:, None] * reach
+            fac = ref.own_sigma.ravel()[flat][:, None] * reach
         self.y = np.ascontiguousarray(self.y)
         self.fac = np.ascontiguousarray(fac.reshape(rows.size, -1))  # (S, 1) or (S, C): the kernels' factors
         self.mode = _MODES[path]
@@ -505,8 +509,9 @@ class _Group:
         self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1].copy()
         self.keep = np.zeros(rows.size, dtype=bool)
         self.keep[self.first] = self.keep[self.last] = True
-        self.out_tangent = np.zeros(self.y.shape)  # td·b of the segment starting at a kept sample
-        self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
+        if fit == "cubic":
+            self.out_tangent = np.zeros(self.y.shape)  # td·b of the segment starting at a kept sample
+            self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(rows.size)
         self.approx = self.y.copy()  # the fitted curve at every sample (evaluate() keeps it current)
@@ -532,7 +537,7 @@ class _Group:
         else:
             fit_linear(self.y, self.time, sel, start, end, self.mode, self.approx)
         if self.path != "weights":
-            self.fitted.write(self.path, self.rows[sel], self.node[sel], self.approx[sel])
+            self.fitted.write(self.path, self.flat, self.approx, sel)
         sample_errors(self.y, self.fac, self.approx, sel, start, end, self.mode, self.err)
         _, _, lo_ok, hi_ok = self._room(sel)
         self.splittable[sel] = lo_ok | hi_ok  # where a key can still be added

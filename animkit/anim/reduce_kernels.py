@@ -414,6 +414,15 @@ def sample_errors(y, fac, approx, sel, start, end, mode, err):
 
 
 @njit(cache=True)
+def scatter_rows(values, index, sel, out):
+    """``out[index[i]] = values[i]`` for every ``i`` of ``sel`` (a group's fitted samples into the pose)."""
+    for k in range(sel.size):
+        i = sel[k]
+        for c in range(values.shape[1]):
+            out[index[i], c] = values[i, c]
+
+
+@njit(cache=True)
 def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok, hi_ok):
     """The candidates nearest each sample ``at`` on either side, and whether each can be kept.
 
