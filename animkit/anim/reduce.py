@@ -162,10 +162,42 @@ def _skinned(scene, meshes, skins):
     return out
 
 
-def _influence_distances(skin, pos, joints) -> np.ndarray:
+class _Vertices(NamedTuple):
+    """Skinned vertices of several primitives as one set, over one table of (primitive, joint) pairs.
+
+    Stage 3 measures them in one compiled call however many skinned nodes the scene has.
+    """
+
+    pos: np.ndarray  # (N, 3) bind-pose positions, float64
+    joints: np.ndarray  # (N, K) intp: rows of the joint table
+    weights: np.ndarray  # (N, K) float64
+    joint_nodes: np.ndarray  # (J,) intp: the node of each table row
+    inverse_bind: np.ndarray  # (J, 4, 4) float64: its inverse bind matrix
+
+
+def _vertex_set(skinned: list) -> list:
+    """The primitives of :func:`_skinned` as one :class:`_Vertices` (a list of it, empty for none).
+
+    Each primitive gets its own rows of the joint table (its skin's joints), and fewer
+    influences than the widest are padded with weight 0.
+    """
+    if not skinned:
+        return []
+    width = max(joints.shape[1] for _, _, _, joints, _ in skinned)
+    base = np.cumsum([0] + [skin.joints.size for _, skin, _, _, _ in skinned])
+    pad = [((0, 0), (0, width - joints.shape[1])) for _, _, _, joints, _ in skinned]
+    return [_Vertices(np.concatenate([pos for _, _, pos, _, _ in skinned]),
+                      np.concatenate([np.pad(e[3], w) + b for e, w, b in zip(skinned, pad, base)]).astype(np.intp),
+                      np.concatenate([np.pad(e[4], w) for e, w in zip(skinned, pad)]),
+                      np.concatenate([skin.joints for _, skin, _, _, _ in skinned]).astype(np.intp),
+                      np.ascontiguousarray(np.concatenate([skin.inverse_bind_matrices for _, skin, _, _, _ in skinned]),
+                                           dtype=np.float64))]
+
+
+def _influence_distances(vertices: _Vertices) -> np.ndarray:
     """``(N, K)``: each vertex's distance from each of its joints, in that joint's bind frame."""
-    ibm = skin.inverse_bind_matrices[joints]  # (N, K, 4, 4)
-    local = np.einsum("nkab,nb->nka", ibm[..., :3, :3], pos) + ibm[..., :3, 3]
+    ibm = vertices.inverse_bind[vertices.joints]  # (N, K, 4, 4)
+    local = np.einsum("nkab,nb->nka", ibm[..., :3, :3], vertices.pos) + ibm[..., :3, 3]
     return np.sqrt(np.einsum("nka,nka->nk", local, local))
 
 
@@ -173,31 +205,32 @@ def _bind_distances(joints, weights, reach) -> tuple[np.ndarray, np.ndarray, np.
     """Every weighted (vertex, joint) influence and the vertex's distance from that joint in its bind frame.
 
     ``reach`` is :func:`_influence_distances`.  Returns ``(vertex, joint, distance)``, one entry
-    per influence with a positive weight (``joint`` indexes ``skin.joints``).
+    per influence with a positive weight (``joint`` indexes the joint table).
     """
     vertex, k = np.nonzero(weights > 0)
     return vertex, joints[vertex, k], reach[vertex, k]
 
 
-def _subsampled(skinned: list, reach: list, per_joint: int | None) -> tuple[list, list]:
-    """Each skinned primitive with only its vertices farthest from their joints (all for None).
+def _subsampled(vertex_set: list, reach: list, per_joint: int | None) -> tuple[list, list]:
+    """The vertex set with only the vertices farthest from their joints (all for None).
 
     Per joint, the ``per_joint`` vertices weighted to it that lie farthest from it in its bind
     frame: the ones a joint's rotation error moves most.  The one-track bounds of stage 2 cover
     every vertex (through the joints' reach); this set is what stage 3 measures.  Returns the
-    primitives and their :func:`_influence_distances` (``reach``, subsampled alike).
+    set and its :func:`_influence_distances` (``reach``, subsampled alike).
     """
     if per_joint is None:
-        return skinned, reach
+        return vertex_set, reach
     out, out_reach = [], []
-    for (node, skin, pos, joints, weights), dist_nk in zip(skinned, reach):
-        vertex, joint, dist = _bind_distances(joints, weights, dist_nk)
+    for vertices, dist_nk in zip(vertex_set, reach):
+        vertex, joint, dist = _bind_distances(vertices.joints, vertices.weights, dist_nk)
         order = np.lexsort((-dist, joint))  # by joint, farthest first
         joint = joint[order]
         start = np.flatnonzero(np.r_[True, joint[1:] != joint[:-1]])
         rank = np.arange(joint.size) - np.repeat(start, np.diff(np.r_[start, joint.size]))
         pick = np.unique(vertex[order][rank < per_joint])
-        out.append((node, skin, pos[pick], joints[pick], weights[pick]))
+        out.append(vertices._replace(pos=vertices.pos[pick], joints=vertices.joints[pick],
+                                     weights=vertices.weights[pick]))
         out_reach.append(dist_nk[pick])
     return out, out_reach
 
@@ -228,37 +261,34 @@ def _vertex_error(delta: np.ndarray, pos: np.ndarray, joints: np.ndarray, weight
     return out
 
 
-def _vertex_tables(skinned: list, influence: list) -> list:
-    """Per skinned primitive, what :func:`.reduce_kernels.skinned_vertex_errors` takes besides its vertices.
+def _vertex_tables(vertex_set: list, influence: list) -> list:
+    """For the vertex set, what :func:`.reduce_kernels.skinned_vertex_errors` takes besides its vertices and joints.
 
-    ``(joint_nodes, inverse_bind, joint_reach, weight_sum, joint_start, joint_vertices)``: the
-    skin's joints (intp) and inverse bind matrices (float64), the largest bind distance
+    ``(joint_reach, weight_sum, joint_start, joint_vertices)``: the largest bind distance
     (``influence``, from :func:`_influence_distances`) of the vertices weighted to each joint
     ``(J,)``, the largest sum of a vertex's absolute weights, and the vertices weighted to each
     joint (ascending, each once) as offsets into one array.
     """
     out = []
-    for (_, skin, _, joints, weights), reach in zip(skinned, influence):
-        n_joints = skin.joints.size
+    for vertices, reach in zip(vertex_set, influence):
+        joints, weights, n_joints = vertices.joints, vertices.weights, vertices.joint_nodes.size
         joint_reach = np.zeros(n_joints)
         used = weights != 0
         np.maximum.at(joint_reach, joints[used], reach[used])
         vertex, k = np.nonzero(used)
         pair = np.unique(joints[vertex, k] * max(weights.shape[0], 1) + vertex)  # by joint, then vertex
         joint, vertex = np.divmod(pair, max(weights.shape[0], 1))
-        out.append((np.asarray(skin.joints, dtype=np.intp),
-                    np.ascontiguousarray(skin.inverse_bind_matrices, dtype=np.float64), joint_reach,
-                    float(np.abs(weights).sum(axis=1).max(initial=0.0)),
+        out.append((joint_reach, float(np.abs(weights).sum(axis=1).max(initial=0.0)),
                     np.searchsorted(joint, np.arange(n_joints + 1)).astype(np.intp), vertex.astype(np.intp)))
     return out
 
 
-def _joint_reach(scene, skinned: list, influence: list) -> np.ndarray:
+def _joint_reach(scene, vertex_set: list, influence: list) -> np.ndarray:
     """Per node, the farthest skinned vertex weighted to it, in its bind-local frame (0 for none)."""
     reach = np.zeros(scene.n_nodes)
-    for (_, skin, _, joints, weights), dist_nk in zip(skinned, influence):
-        _, joint, dist = _bind_distances(joints, weights, dist_nk)
-        np.maximum.at(reach, skin.joints[joint], dist)
+    for vertices, dist_nk in zip(vertex_set, influence):
+        _, joint, dist = _bind_distances(vertices.joints, vertices.weights, dist_nk)
+        np.maximum.at(reach, vertices.joint_nodes[joint], dist)
     return reach
 
 
@@ -313,8 +343,8 @@ class _Reference:
                                                                                           "scale")})
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
-        self.every = every = _skinned(scene, meshes, skins)
-        self.every_reach = [_influence_distances(skin, pos, joints) for _, skin, pos, joints, _ in every]
+        self.every = every = _vertex_set(_skinned(scene, meshes, skins))
+        self.every_reach = [_influence_distances(vertices) for vertices in every]
         # the vertices checked in stage 3, and their distances from their joints
         self.skinned, self.skinned_reach = _subsampled(every, self.every_reach, per_joint)
         self.tables = _vertex_tables(self.skinned, self.skinned_reach)
@@ -342,7 +372,7 @@ class _Reference:
 
         The vertices' errors are listed only where they are over ``conclusive``
         (:func:`.reduce_kernels.skinned_vertex_errors`: a vertex whose cheap bound is within it
-        is not blended exactly), one :class:`_VertexErrors` per skinned primitive.
+        is not blended exactly), one :class:`_VertexErrors` for the vertex set (none without one).
         """
         world = self.scene.world_matrices(pose)
         return self._point_errors(world), self._vertex_errors(world, conclusive)
@@ -368,9 +398,10 @@ class _Reference:
     def _vertex_errors(self, world: np.ndarray, conclusive: float) -> list:
         """Skinned-vertex errors over ``conclusive`` of the world matrices ``world`` on the grid."""
         vertex_err = []
-        for (_, _, pos, joints, weights), reach, tables in zip(self.skinned, self.skinned_reach, self.tables):
-            found = skinned_vertex_errors(world, self.world, pos, joints, weights, reach, *tables, conclusive)
-            vertex_err.append(_VertexErrors(found[0], world.shape[0] * pos.shape[0], *found[1:]))
+        for vertices, reach, tables in zip(self.skinned, self.skinned_reach, self.tables):
+            found = skinned_vertex_errors(world, self.world, vertices.pos, vertices.joints, vertices.weights, reach,
+                                          vertices.joint_nodes, vertices.inverse_bind, *tables, conclusive)
+            vertex_err.append(_VertexErrors(found[0], world.shape[0] * vertices.pos.shape[0], *found[1:]))
         return vertex_err
 
 
@@ -395,7 +426,7 @@ class _Fitted:
 
 
 class _VertexErrors(NamedTuple):
-    """One skinned primitive's errors on the grid, listed where they are over the round's ``conclusive``."""
+    """The vertex set's errors on the grid, listed where they are over the round's ``conclusive``."""
 
     worst: float  # the largest error (or bound, where all are conclusive)
     size: int  # (time, vertex) pairs measured
@@ -843,13 +874,13 @@ class _Blame:
         t_idx, nodes = np.nonzero((point_err > limit).any(axis=2))
         err = point_err.max(axis=2)[t_idx, nodes]
         t_list, n_list, e_list = [t_idx], [nodes], [err]
-        for verr, (_, skin, pos, joints, weights) in zip(vertex_err, self.ref.skinned):
+        for verr, vertices in zip(vertex_err, self.ref.skinned):
             over = verr.error > limit
             vt, vv, ve = verr.time[over], verr.vertex[over], verr.error[over]
-            j, w = joints[vv], weights[vv]
+            j, w = vertices.joints[vv], vertices.weights[vv]
             use = w > 0
             t_list.append(np.repeat(vt, use.sum(axis=1)))
-            n_list.append(skin.joints[j[use]])
+            n_list.append(vertices.joint_nodes[j[use]])
             e_list.append(np.repeat(ve, use.sum(axis=1)))
         return np.concatenate(t_list), np.concatenate(n_list), np.concatenate(e_list)
 

@@ -11,8 +11,8 @@ import pytest
 import animkit
 from animkit.anim import edit
 from animkit.anim.clip import Clip
-from animkit.anim.reduce import (_influence_distances, _vertex_error, _vertex_tables, measure, reduce,
-                                 skeleton_height, virtual_points)
+from animkit.anim.reduce import (_influence_distances, _skinned, _vertex_error, _vertex_set, _vertex_tables, measure,
+                                 reduce, skeleton_height, virtual_points)
 from animkit.anim.reduce_kernels import (TRANSLATION, greedy_linear_keys, skinned_vertex_errors,
                                          virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
@@ -133,15 +133,17 @@ def test_error_kernels_against_skinning_and_matrices(man):
     world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
     ref_world[..., :3, :] += rng.normal(scale=0.1, size=(3, n, 3, 4))
     world[2] = ref_world[2] + np.pad(rng.normal(scale=1e-6, size=(n, 3, 4)), ((0, 0), (0, 1), (0, 0)))  # all tiny
-    joints = prim.joints.astype(np.intp)
-    reach = _influence_distances(skin, prim.positions, joints)
+    skinned = _skinned(man.scene, man.meshes, man.skins)
+    assert len(skinned) == 1 and skinned[0][1] is skin
+    (vertices,) = _vertex_set(skinned + skinned)  # the primitive twice: the second copy's rows follow the first's
+    reach = _influence_distances(vertices)
     v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
               for w in (world, ref_world))
-    expected = np.linalg.norm(v0 - v1, axis=-1)
+    expected = np.tile(np.linalg.norm(v0 - v1, axis=-1), 2)
     for conclusive in (0.0, np.median(expected)):  # every error, then only those over a bound
         worst, t, v, err = skinned_vertex_errors(
-            world, ref_world, prim.positions.astype(np.float64), joints, prim.weights.astype(np.float64), reach,
-            *_vertex_tables([(0, skin, None, joints, prim.weights)], [reach])[0], conclusive)
+            world, ref_world, vertices.pos, vertices.joints, vertices.weights, reach, vertices.joint_nodes,
+            vertices.inverse_bind, *_vertex_tables([vertices], [reach])[0], conclusive)
         listed = np.zeros(expected.shape, dtype=bool)
         listed[t, v] = True
         # listed: every error over conclusive (to rounding), nothing within it
