@@ -149,16 +149,18 @@ def _skinned(scene, meshes, skins):
 
     Positions and weights as contiguous float64, joints as intp (what the kernels take).
     """
-    out = []
+    out, arrays = [], {}  # a primitive's arrays converted once, however many skinned nodes show it
     if meshes is None or skins is None:
         return out
     for n in np.flatnonzero((scene.skin >= 0) & (scene.mesh >= 0)):
         skin = skins[int(scene.skin[n])]
         for p in meshes[int(scene.mesh[n])].primitives:
             if p.joints is not None and p.weights is not None and p.positions.size:
-                out.append((int(n), skin, np.ascontiguousarray(p.positions, dtype=np.float64),
-                            np.ascontiguousarray(p.joints, dtype=np.intp),
-                            np.ascontiguousarray(p.weights, dtype=np.float64)))
+                if id(p) not in arrays:
+                    arrays[id(p)] = (np.ascontiguousarray(p.positions, dtype=np.float64),
+                                     np.ascontiguousarray(p.joints, dtype=np.intp),
+                                     np.ascontiguousarray(p.weights, dtype=np.float64))
+                out.append((int(n), skin, *arrays[id(p)]))
     return out
 
 
@@ -185,10 +187,13 @@ def _vertex_set(skinned: list) -> list:
         return []
     width = max(joints.shape[1] for _, _, _, joints, _ in skinned)
     base = np.cumsum([0] + [skin.joints.size for _, skin, _, _, _ in skinned])
-    pad = [((0, 0), (0, width - joints.shape[1])) for _, _, _, joints, _ in skinned]
+
+    def padded(a):
+        return a if a.shape[1] == width else np.pad(a, ((0, 0), (0, width - a.shape[1])))
+
     return [_Vertices(np.concatenate([pos for _, _, pos, _, _ in skinned]),
-                      np.concatenate([np.pad(e[3], w) + b for e, w, b in zip(skinned, pad, base)]).astype(np.intp),
-                      np.concatenate([np.pad(e[4], w) for e, w in zip(skinned, pad)]),
+                      np.concatenate([padded(e[3]) + b for e, b in zip(skinned, base)]).astype(np.intp),
+                      np.concatenate([padded(e[4]) for e in skinned]),
                       np.concatenate([skin.joints for _, skin, _, _, _ in skinned]).astype(np.intp),
                       np.ascontiguousarray(np.concatenate([skin.inverse_bind_matrices for _, skin, _, _, _ in skinned]),
                                            dtype=np.float64))]
@@ -677,8 +682,8 @@ class _Group:
     def reduced(self) -> list:
         """The reduced tracks, in group order."""
         out = []
-        for k, t in enumerate(self.tracks):
-            idx = np.flatnonzero(self.keep[self.first[k]:self.last[k] + 1]) + self.first[k]
+        kept = np.flatnonzero(self.keep)
+        for t, idx in zip(self.tracks, np.split(kept, np.searchsorted(kept, self.first[1:]))):
             times = self.time[idx]
             if self.fit == "cubic":
                 td = np.diff(times)[:, None]
