@@ -57,8 +57,8 @@ from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, fit_linear, greedy_linear_keys,
-                             room, sample_errors, scatter_rows, segments, skinned_vertex_errors, stretch_bounds,
-                             subtree_reach, virtual_point_errors)
+                             points_over, room, sample_errors, scatter_rows, segments, skinned_vertex_errors,
+                             stretch_bounds, subtree_reach, virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -858,27 +858,23 @@ class _Blame:
                 self.node_tracks[t.node, slots[t.path]] = len(where)
                 where.append((g, j))
         self.group_of, self.local_of = np.array(where, dtype=np.int64).reshape(-1, 2).T
+        # each free track's samples in the groups' samples laid end to end: offset, first grid row, count
+        base = np.cumsum([0] + [group.rows.size for group, _ in groups])
+        first = [(b + group.first, group.rows[group.first], group.last - group.first + 1)
+                 for b, (group, _) in zip(base, groups)]
+        self.track_start, self.track_row, self.track_count = (
+            np.concatenate([f[i] for f in first] or [np.zeros(0)]).astype(np.intp) for i in range(3))
 
-    def _table(self) -> np.ndarray:
-        """One-track error bound of every free track at every grid time, ``(T, n_free)``.
-
-        ``-inf`` where the track cannot take another key.
-        """
-        table = np.full((self.ref.grid.size, self.group_of.size), -np.inf)
-        base = 0
-        for group, _ in self.groups:
-            table[group.rows, base + group.track_of] = np.where(group.splittable, group.err, -np.inf)
-            base += len(group.tracks)
-        return table
+    def _bounds(self) -> np.ndarray:
+        """One-track error bound of every sample of every group, laid end to end (``-inf`` where no key can go)."""
+        return np.concatenate([np.where(group.splittable, group.err, -np.inf) for group, _ in self.groups])
 
     def violations(self, point_err: np.ndarray, vertex_err: list, limit: float):
         """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints.
 
         ``limit`` is at least the vertex errors' ``conclusive`` (the ones within it are not listed).
         """
-        t_idx, nodes = np.nonzero((point_err > limit).any(axis=2))
-        err = point_err.max(axis=2)[t_idx, nodes]
-        t_list, n_list, e_list = [t_idx], [nodes], [err]
+        t_list, n_list, e_list = ([a] for a in points_over(point_err, limit))
         for verr, vertices in zip(vertex_err, self.ref.skinned):
             over = verr.error > limit
             vt, vv, ve = verr.time[over], verr.vertex[over], verr.error[over]
@@ -895,8 +891,8 @@ class _Blame:
         if t_idx.size == 0:
             return False
         culprit = np.empty(t_idx.size, dtype=np.intp)
-        blame_culprits(t_idx.astype(np.intp), nodes.astype(np.intp), self.parent, self.node_tracks, self._table(),
-                       culprit)
+        blame_culprits(t_idx.astype(np.intp), nodes.astype(np.intp), self.parent, self.node_tracks, self._bounds(),
+                       self.track_start, self.track_row, self.track_count, culprit)
         viol = np.flatnonzero(culprit >= 0)
         if viol.size == 0:
             return False

@@ -195,6 +195,35 @@ def virtual_point_errors(world, ref_world, points, out):
                 out[t, n, p] = np.sqrt(sq)
 
 
+@njit(cache=True)
+def points_over(point_err, limit):
+    """The (time, node) pairs with a virtual point over ``limit``, by time then node, and their largest error.
+
+    Parameters
+    ----------
+    point_err : ndarray, shape (T, n_nodes, P)
+    limit : float
+
+    Returns
+    -------
+    time, node : ndarray of intp, shape (V,)
+    error : ndarray, shape (V,)
+    """
+    t_out, n_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
+    m = 0
+    for t in range(point_err.shape[0]):
+        for n in range(point_err.shape[1]):
+            worst = point_err[t, n, 0]
+            for p in range(1, point_err.shape[2]):
+                worst = max(worst, point_err[t, n, p])
+            if worst > limit:
+                if m == t_out.size:
+                    t_out, n_out, e_out = _grow(t_out, m), _grow(n_out, m), _grow(e_out, m)
+                t_out[m], n_out[m], e_out[m] = t, n, worst
+                m += 1
+    return t_out[:m], n_out[:m], e_out[:m]
+
+
 # --- stage 2 of a LINEAR fit: the greedy key placement (its curve and bound serve evaluations too) -
 
 #: ``mode`` of the kernels below: how a sample's one-track error bound is formed.
@@ -534,7 +563,7 @@ def subtree_reach(origin, rho, parent, order, reach):
 
 
 @njit(cache=True)
-def blame_culprits(rows, nodes, parent, node_tracks, table, culprit):
+def blame_culprits(rows, nodes, parent, node_tracks, bounds, track_start, track_row, track_count, culprit):
     """Per violation, the track with the largest one-track bound on the chain from its node to the root.
 
     Ties go to the lowest node index, then the lowest path slot; a violation whose largest
@@ -548,8 +577,11 @@ def blame_culprits(rows, nodes, parent, node_tracks, table, culprit):
         -1 for roots.
     node_tracks : ndarray of intp, shape (n_nodes, 4)
         The free tracks moving each node, one column per path slot, -1 for none.
-    table : ndarray, shape (T, n_free)
-        One-track bound of each free track at each grid row (-inf where it cannot take a key).
+    bounds : ndarray, shape (S,)
+        One-track bound of every free track's samples, laid end to end (-inf where no key can go).
+    track_start, track_row, track_count : ndarray of intp, shape (n_free,)
+        Each free track's first sample in ``bounds``, its grid row and the track's sample count;
+        outside those rows a track's bound is -inf.
     culprit : ndarray of intp, shape (V,)
         Receives the blamed track of each violation (-1 for none).
     """
@@ -561,7 +593,8 @@ def blame_culprits(rows, nodes, parent, node_tracks, table, culprit):
                 c = node_tracks[n, s]
                 if c < 0:
                     continue
-                b = table[t, c]
+                at = t - track_row[c]  # the track's sample at row t
+                b = bounds[track_start[c] + at] if 0 <= at < track_count[c] else -np.inf
                 if best_track < 0 or b > best or (b == best and (n < best_node or n == best_node and s < best_slot)):
                     best, best_node, best_slot, best_track = b, n, s, c
             n = parent[n]
