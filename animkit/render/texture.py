@@ -81,19 +81,29 @@ def _pack(t):
     return (t[:, :, 0] | (t[:, :, 1] << 8) | (t[:, :, 2] << 16) | (t[:, :, 3] << 24)).reshape(-1)
 
 
+def _blit_axis(a, n, axis):
+    """``a`` resampled to ``n`` texels along ``axis`` by bilinear samples at the new texel
+    centres: a linear-filtered blit, how Chromium's WebGL (the three.js oracle) generates
+    mipmaps.  For an even size it is exactly the 2x2 box average; an odd one is stretched
+    over the whole level instead of losing its last row or column."""
+    m = a.shape[axis]
+    x = np.clip((np.arange(n) + 0.5) * (m / n) - 0.5, 0.0, m - 1)
+    i0 = np.floor(x).astype(np.intp)
+    i1 = np.minimum(i0 + 1, m - 1)
+    f = (x - i0).reshape((-1,) + (1,) * (a.ndim - 1 - axis))
+    return np.take(a, i0, axis=axis) * (1.0 - f) + np.take(a, i1, axis=axis) * f
+
+
 def _mip_chain(t, srgb):
-    # 2x2 box filter down to 1x1 (an odd last row/column folds into its neighbour), averaged
-    # in linear light for sRGB colour channels, rounded back to 8 bits.
+    # Each level half the last (floor, at least 1) by a linear blit (_blit_axis), filtered in
+    # linear light for sRGB colour channels, rounded back to 8 bits.
     out = [t]
     lin = t.astype(np.float64) / 255.0
     if srgb:
         lin[..., :3] = srgb_to_linear(lin[..., :3])
     while lin.shape[0] > 1 or lin.shape[1] > 1:
         h, w = lin.shape[:2]
-        h2, w2 = max(h // 2, 1), max(w // 2, 1)
-        ys = np.minimum(np.arange(2 * h2), h - 1)
-        xs = np.minimum(np.arange(2 * w2), w - 1)
-        lin = lin[ys][:, xs].reshape(h2, 2, w2, 2, 4).mean(axis=(1, 3))
+        lin = _blit_axis(_blit_axis(lin, max(h // 2, 1), 0), max(w // 2, 1), 1)
         enc = lin.copy()
         if srgb:
             enc[..., :3] = linear_to_srgb(enc[..., :3])

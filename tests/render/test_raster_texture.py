@@ -195,6 +195,28 @@ def test_trilinear_blends_the_two_mip_levels_around_lod(size):
     assert np.abs(f.color.astype(int) - expected).max() <= 1
 
 
+@pytest.mark.parametrize("size", [(211, 211), (37, 64), (5, 3)])
+def test_mip_levels_of_any_size_sample_the_image_at_their_own_texel_centres(size):
+    # A linear ramp in u and v (not sRGB): every level of a linear-filtered blit chain (how
+    # Chromium's WebGL makes mipmaps, three.js's reference) is the same ramp at that level's
+    # texel centres, to rounding.  A chain that drops an odd last column shifts it.
+    from animkit.render.texture import prepare_texture
+
+    h, w = size
+    ramp = lambda u, v: 40.0 + 150.0 * u + 60.0 * v  # noqa: E731 (levels 0..255)
+    tex = np.zeros((h, w, 4), np.uint8)
+    tex[..., 0] = np.rint(ramp(*np.meshgrid((np.arange(w) + 0.5) / w, (np.arange(h) + 0.5) / h)))
+    tex[..., 3] = 255
+    texels, levels, _ = prepare_texture(tex, mipmaps=True)
+    assert levels.shape[0] == int(np.log2(max(h, w))) + 1
+    for off, lw, lh in levels[1:]:
+        level = texels[off:off + lw * lh].reshape(lh, lw) & 0xFF
+        # a rounded level is rounded again: |error| <= the 0.5 of each level's rounding so far
+        u, v = np.meshgrid(np.clip((np.arange(lw) + 0.5) / lw, 0.5 / w, 1 - 0.5 / w),
+                           np.clip((np.arange(lh) + 0.5) / lh, 0.5 / h, 1 - 0.5 / h))
+        assert np.abs(level - ramp(u, v)).max() <= 0.5 * np.log2(max(w, h)) + 0.5
+
+
 def test_trilinear_magnified_is_bilinear():
     a = rasterize(QUAD, IDX, np.eye(4), W, H, uv=QUAD_UV * 0.2, texture=TEX, filter="trilinear").color
     b = rasterize(QUAD, IDX, np.eye(4), W, H, uv=QUAD_UV * 0.2, texture=TEX, filter="linear").color
