@@ -31,16 +31,15 @@ __all__ = ["virtual_point_errors", "skinned_vertex_errors"]
 
 
 @njit(cache=True, _nrt=False)
-def _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta):
+def _joint_delta(world, ref_world, t, joint_nodes, inverse_bind, j, delta):
     """Stage 1: ``delta[j] = (world - ref_world)[t, joint_nodes[j]] @ inverse_bind[j]``, rows 0-2."""
-    for j in range(joint_nodes.size):
-        n = joint_nodes[j]
-        for r in range(3):
-            for c in range(4):
-                acc = 0.0
-                for m in range(4):
-                    acc += (world[t, n, r, m] - ref_world[t, n, r, m]) * inverse_bind[j, m, c]
-                delta[j, r, c] = acc
+    n = joint_nodes[j]
+    for r in range(3):
+        for c in range(4):
+            acc = 0.0
+            for m in range(4):
+                acc += (world[t, n, r, m] - ref_world[t, n, r, m]) * inverse_bind[j, m, c]
+            delta[j, r, c] = acc
 
 
 @njit(cache=True, _nrt=False)
@@ -133,6 +132,7 @@ def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_n
     delta = np.empty((n_joints, 3, 4))
     shift, stretch = np.empty(n_joints), np.empty(n_joints)
     seen = np.full(n_vertices, -1, np.intp)  # the last time each vertex was gathered
+    done = np.full(n_joints, -1, np.intp)  # the last time each joint's delta was computed
     t_out, v_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
     n_out, worst = 0, 0.0
     for t in range(world.shape[0]):
@@ -147,7 +147,6 @@ def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_n
                 seen[joint_vertices[e]] = t
             if joint_start[j + 1] > joint_start[j]:
                 lo, hi = min(lo, joint_vertices[joint_start[j]]), max(hi, joint_vertices[joint_start[j + 1] - 1])
-        computed = False  # the joints' exact differences, only once a vertex needs them
         for v in range(lo, hi + 1):  # in vertex order: the listing is by time, then vertex
             if seen[v] != t:
                 continue
@@ -158,9 +157,11 @@ def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_n
             if bound <= conclusive:
                 worst = max(worst, bound)
                 continue
-            if not computed:
-                _joint_deltas(world, ref_world, t, joint_nodes, inverse_bind, delta)
-                computed = True
+            for k in range(joints.shape[1]):  # the joints' exact differences, once a vertex needs them
+                j = joints[v, k]
+                if weights[v, k] != 0.0 and done[j] != t:
+                    _joint_delta(world, ref_world, t, joint_nodes, inverse_bind, j, delta)
+                    done[j] = t
             err = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
             worst = max(worst, err)
             if err > conclusive:
