@@ -22,9 +22,11 @@ with ``src * a + dst * (1 - a)``, as three.js blends (on encoded values).
 Compile time: no helper is inlined by numba (``inline="always"``), each is compiled once (LLVM
 still inlines the small ones).  numba's IR inlining re-types the caller at every call site:
 inlining them all cost 5x the cold compile time and was slower at run time too (register
-pressure).  The one exception is the shade itself (:func:`_shade_one`), inlined at its single
+pressure).  The exceptions are the shade itself (:func:`_shade_one`), inlined at its single
 call site in the loop over a row's fragments, so the row makes one call with the frame arrays
-instead of one per fragment.  The helpers that read arrays are compiled without numba's
+instead of one per fragment, and the texture slots (:func:`_sample_slots`), inlined at their
+one site in the shade: an out-of-line call passing the atlas and attribute arrays cost more
+than a nearest texel fetch.  The helpers that read arrays are compiled without numba's
 reference counting (``_nrt=False``: they never allocate): otherwise every call increfs and
 decrefs each array argument atomically, which cost more than an unlit shade.
 """
@@ -184,7 +186,7 @@ def _slot_lod(coord, c, w, h):
     return lod
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
                   dx2, dy0, dy1, dy2, coord, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
