@@ -57,8 +57,8 @@ from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, fit_linear, greedy_linear_keys,
-                             points_over, room, sample_errors, scatter_rows, segments, skinned_vertex_errors,
-                             stretch_bounds, subtree_reach, virtual_point_errors)
+                             influence_distances, joint_lists, points_over, room, sample_errors, scatter_rows, segments,
+                             skinned_vertex_errors, stretch_bounds, subtree_reach, virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -201,9 +201,9 @@ def _vertex_set(skinned: list) -> list:
 
 def _influence_distances(vertices: _Vertices) -> np.ndarray:
     """``(N, K)``: each vertex's distance from each of its joints, in that joint's bind frame."""
-    ibm = vertices.inverse_bind[vertices.joints]  # (N, K, 4, 4)
-    local = np.einsum("nkab,nb->nka", ibm[..., :3, :3], vertices.pos) + ibm[..., :3, 3]
-    return np.sqrt(np.einsum("nka,nka->nk", local, local))
+    out = np.empty(vertices.joints.shape)
+    influence_distances(vertices.pos, vertices.joints, vertices.inverse_bind, out)
+    return out
 
 
 def _bind_distances(joints, weights, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -276,15 +276,10 @@ def _vertex_tables(vertex_set: list, influence: list) -> list:
     """
     out = []
     for vertices, reach in zip(vertex_set, influence):
-        joints, weights, n_joints = vertices.joints, vertices.weights, vertices.joint_nodes.size
-        joint_reach = np.zeros(n_joints)
-        used = weights != 0
-        np.maximum.at(joint_reach, joints[used], reach[used])
-        vertex, k = np.nonzero(used)
-        pair = np.unique(joints[vertex, k] * max(weights.shape[0], 1) + vertex)  # by joint, then vertex
-        joint, vertex = np.divmod(pair, max(weights.shape[0], 1))
-        out.append((joint_reach, float(np.abs(weights).sum(axis=1).max(initial=0.0)),
-                    np.searchsorted(joint, np.arange(n_joints + 1)).astype(np.intp), vertex.astype(np.intp)))
+        joint_start, joint_vertices, joint_reach = joint_lists(vertices.joints, vertices.weights, reach,
+                                                               vertices.joint_nodes.size)
+        out.append((joint_reach, float(np.abs(vertices.weights).sum(axis=1).max(initial=0.0)), joint_start,
+                    joint_vertices))
     return out
 
 

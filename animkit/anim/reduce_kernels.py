@@ -560,6 +560,75 @@ def subtree_reach(origin, rho, parent, order, reach):
             reach[t, p] = max(reach[t, p], np.sqrt(sq) + reach[t, c])
 
 
+# --- the vertex set: distances from the joints, and each joint's vertices ---------------------------
+
+
+@njit(cache=True)
+def influence_distances(pos, joints, inverse_bind, out):
+    """``out[v, k] = |inverse_bind[joints[v, k]] @ [pos[v], 1]|``: each vertex's distance from each of its joints.
+
+    Parameters
+    ----------
+    pos : ndarray, shape (N, 3)
+    joints : ndarray of intp, shape (N, K)
+    inverse_bind : ndarray, shape (J, 4, 4)
+    out : ndarray, shape (N, K)
+    """
+    for v in range(pos.shape[0]):
+        for k in range(joints.shape[1]):
+            j = joints[v, k]
+            sq = 0.0
+            for r in range(3):
+                d = (inverse_bind[j, r, 0] * pos[v, 0] + inverse_bind[j, r, 1] * pos[v, 1]
+                     + inverse_bind[j, r, 2] * pos[v, 2] + inverse_bind[j, r, 3])
+                sq += d * d
+            out[v, k] = np.sqrt(sq)
+
+
+@njit(cache=True)
+def joint_lists(joints, weights, reach, n_joints):
+    """The vertices weighted to each joint (ascending, each once) and the farthest of them.
+
+    Parameters
+    ----------
+    joints : ndarray of intp, shape (N, K)
+    weights, reach : ndarray, shape (N, K)
+        Influences with weight 0 do not count.
+    n_joints : int
+
+    Returns
+    -------
+    joint_start : ndarray of intp, shape (J + 1,)
+    joint_vertices : ndarray of intp, shape (M,)
+        Joint ``j``'s vertices are ``joint_vertices[joint_start[j]:joint_start[j + 1]]``.
+    joint_reach : ndarray, shape (J,)
+        The largest ``reach`` of each joint's vertices (0 for none).
+    """
+    seen = np.full(n_joints, -1, np.intp)  # the last vertex counted for each joint
+    count = np.zeros(n_joints + 1, np.intp)
+    joint_reach = np.zeros(n_joints)
+    for v in range(joints.shape[0]):
+        for k in range(joints.shape[1]):
+            j = joints[v, k]
+            if weights[v, k] != 0.0:
+                joint_reach[j] = max(joint_reach[j], reach[v, k])
+                if seen[j] != v:
+                    seen[j] = v
+                    count[j + 1] += 1
+    joint_start = np.cumsum(count)
+    fill = joint_start[:-1].copy()
+    joint_vertices = np.empty(joint_start[-1], np.intp)
+    seen[:] = -1
+    for v in range(joints.shape[0]):  # vertices in order: each joint's list comes out ascending
+        for k in range(joints.shape[1]):
+            j = joints[v, k]
+            if weights[v, k] != 0.0 and seen[j] != v:
+                seen[j] = v
+                joint_vertices[fill[j]] = v
+                fill[j] += 1
+    return joint_start, joint_vertices, joint_reach
+
+
 # --- stage 3: which track to blame ------------------------------------------------------------------
 
 
