@@ -238,11 +238,10 @@ def _tonemap_neutral(r, g, b):
     return r + (new_peak - r) * gg, g + (new_peak - g) * gg, b + (new_peak - b) * gg
 
 
-@njit(cache=True, _nrt=False)
-def _env(env, x, y, z):
-    """Bilinear lookup of one (n, n, 3) octahedral environment level along world (x, y, z)
+@njit(cache=True)
+def _oct_texels(n, x, y, z):
+    """The 2x2 texels and bilinear weights of an n x n octahedral map along world (x, y, z)
     (:func:`animkit.render.environment.direction_of`; clamped at the square's edges)."""
-    n = env.shape[0]
     s = abs(x) + abs(y) + abs(z)
     a, b = x / s, z / s
     if y < 0.0:
@@ -252,11 +251,23 @@ def _env(env, x, y, z):
     i0, j0 = int(fu), int(fv)
     i1, j1 = min(i0 + 1, n - 1), min(j0 + 1, n - 1)
     wa, wb = fu - i0, fv - j0
-    w00, w10, w01, w11 = (1 - wa) * (1 - wb), wa * (1 - wb), (1 - wa) * wb, wa * wb
+    return i0, i1, j0, j1, (1 - wa) * (1 - wb), wa * (1 - wb), (1 - wa) * wb, wa * wb
+
+
+@njit(cache=True, _nrt=False)
+def _env_texels(env, i0, i1, j0, j1, w00, w10, w01, w11):
+    """Bilinear blend of the texels :func:`_oct_texels` picked, in one (n, n, 3) level."""
     out0 = w00 * env[j0, i0, 0] + w10 * env[j0, i1, 0] + w01 * env[j1, i0, 0] + w11 * env[j1, i1, 0]
     out1 = w00 * env[j0, i0, 1] + w10 * env[j0, i1, 1] + w01 * env[j1, i0, 1] + w11 * env[j1, i1, 1]
     out2 = w00 * env[j0, i0, 2] + w10 * env[j0, i1, 2] + w01 * env[j1, i0, 2] + w11 * env[j1, i1, 2]
     return out0, out1, out2
+
+
+@njit(cache=True, _nrt=False)
+def _env(env, x, y, z):
+    """Bilinear lookup of one (n, n, 3) octahedral environment level along world (x, y, z)."""
+    i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env.shape[0], x, y, z)
+    return _env_texels(env, i0, i1, j0, j1, w00, w10, w01, w11)
 
 
 @njit(cache=True, _nrt=False)
@@ -310,21 +321,23 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
 
 @njit(cache=True, _nrt=False)
 def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
-                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, tex, rgba):
+                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, irr,
+                     tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
     (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex (5, 4) and
-    coord (5, 10) are scratch for the texture samples and their coordinates.  One call per row, not per fragment: an out-of-line call
+    coord (5, 10) are scratch for the texture samples and their coordinates, irr (6,) the last
+    world normal and its irradiance (studio).  One call per row, not per fragment: an out-of-line call
     with this many array arguments costs more than an unlit shade."""
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
             t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-            lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, tex)
+            lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, irr, tex)
 
 
 @njit(cache=True, inline="always")
 def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-               lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, tex):
+               lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, irr, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     d = tri_draw[t]
@@ -440,7 +453,11 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
         wx = env_rot[0, 0] * nx + env_rot[0, 1] * ny + env_rot[0, 2] * nz
         wy = env_rot[1, 0] * nx + env_rot[1, 1] * ny + env_rot[1, 2] * nz
         wz = env_rot[2, 0] * nx + env_rot[2, 1] * ny + env_rot[2, 2] * nz
-        er0, eg0, eb0 = _sh_irradiance(env_diffuse, wx, wy, wz)
+        if wx != irr[0] or wy != irr[1] or wz != irr[2]:
+            # A flat surface repeats its normal bit for bit: keep the last irradiance.
+            irr[0], irr[1], irr[2] = wx, wy, wz
+            irr[3], irr[4], irr[5] = _sh_irradiance(env_diffuse, wx, wy, wz)
+        er0, eg0, eb0 = irr[3], irr[4], irr[5]
         ir, ig, ib = ir + er0, ig + eg0, ib + eb0
         rdot = 2.0 * (nx * vx + ny * vy + nz * vz)
         rx, ry, rz = rdot * nx - vx, rdot * ny - vy, rdot * nz - vz
@@ -450,8 +467,10 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
         lvl = rough * (env_spec.shape[0] - 1)
         l0 = min(int(lvl), env_spec.shape[0] - 2)
         f = lvl - l0
-        sr0, sg0, sb0 = _env(env_spec[l0], wx, wy, wz)
-        sr1, sg1, sb1 = _env(env_spec[l0 + 1], wx, wy, wz)
+        # Every level has the same size: one set of texels and weights serves both.
+        i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env_spec.shape[1], wx, wy, wz)
+        sr0, sg0, sb0 = _env_texels(env_spec[l0], i0, i1, j0, j1, w00, w10, w01, w11)
+        sr1, sg1, sb1 = _env_texels(env_spec[l0 + 1], i0, i1, j0, j1, w00, w10, w01, w11)
         sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
         lr += sr * (f0r * fa + fb) * ao
         lg += sg * (f0g * fa + fb) * ao
@@ -529,20 +548,21 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
     S, H, W = ids.shape
     tex = np.empty((5, 4))
     coord = np.empty((5, 10))
+    irr = np.full(6, np.nan)
     frag_tri = np.empty(S * W, np.int64)
     frag_px = np.empty(S * W, np.int64)
     frag_n = np.empty(S * W, np.int64)
     rgba = np.empty((S * W, 4))
     for row in range(first, end):
         _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, tex, frag_tri,
-                   frag_px, frag_n, rgba)
+                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, irr, tex,
+                   frag_tri, frag_px, frag_n, rgba)
 
 
 @njit(cache=True)
 def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, tex, frag_tri, frag_px,
-               frag_n, rgba):
+               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, irr, tex, frag_tri,
+               frag_px, frag_n, rgba):
     """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
     stored."""
     S, H, W = ids.shape
@@ -552,7 +572,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
     _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
-                     coord, tex, rgba)
+                     coord, irr, tex, rgba)
     f = 0
     for px in range(W):
         r = g = b = a = 0.0
