@@ -12,7 +12,7 @@ What is bounded
     every skinned vertex.  Error piling up along a bone chain counts, which per-channel
     local-space tolerances (glTF-Transform, gltfpack) do not see.
 
-How (each stage batched over all tracks with NumPy; the dense checks compiled, :mod:`.reduce_kernels`)
+How (each stage batched over all tracks; the per-sample and dense work compiled, :mod:`.reduce_kernels`)
     1. *Reference.*  The clip is sampled on a grid ``G2``: every key time (plus a 60 Hz grid
        where a track is CUBICSPLINE) and the midpoints between them.  From the world matrices
        there, per node and time: the parent's largest stretch ``σ`` and condition number ``κ``,
@@ -32,13 +32,14 @@ How (each stage batched over all tracks with NumPy; the dense checks compiled, :
        in-tangents by least squares on the samples inside it.
     3. *The whole clip.*  The reduced clip on ``G2`` (the reference pose with the fitted curves
        the groups already evaluated there, no re-sampling) and the true world-space error of
-       every virtual point and skinned vertex measured (first the vertices farthest from each
-       joint, then all of them; a cubic fit also on a grid four times finer; a vertex whose
-       cheap bound from its joints' matrix differences is conclusive is not blended exactly).
+       every virtual point and skinned vertex measured (all skinned primitives as one vertex
+       set; first the vertices farthest from each joint, then all of them; a cubic fit also on
+       a grid four times finer; a vertex whose cheap bound from its joints' matrix differences
+       is conclusive is not blended exactly, nor visited where all its joints' bounds are).
        Wherever a node or a vertex is over the limit, the track most to blame on its chain
-       (largest one-track bound there) gets a key, until the maximum is within ``safety · tolerance`` and the 99th
-       percentile within ``tail`` of that; a chain that still cannot get there keeps its source
-       tracks.
+       (largest one-track bound there) gets a key, and the two segments beside it are fitted
+       again, until the maximum is within ``safety · tolerance`` and the 99th percentile within
+       ``tail`` of that; a chain that still cannot get there keeps its source tracks.
 
 STEP tracks keep every key whose value changes (exact); first and last keys never move; property
 tracks (KHR_animation_pointer) pass through unchanged.

@@ -1,12 +1,15 @@
 """Compiled kernels of :mod:`animkit.anim.reduce`: the per-sample and the dense world-space work.
 
-Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`); stage 2's greedy
-LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's fitted curve,
-one-track bounds and room for keys (:func:`segments`, :func:`fit_linear`,
-:func:`sample_errors`, :func:`room`: one formula each, shared with the scan); stage 3's
-error checks and its blame (:func:`blame_culprits`).  The helpers that read arrays are compiled
-without numba's reference counting (``_nrt=False``: they never allocate), or every call would
-incref and decref each array argument atomically, per sample.
+Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`) and the skinned
+vertex set's distances and per-joint lists (:func:`influence_distances`, :func:`joint_lists`);
+stage 2's greedy LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each
+group's fitted curve, one-track bounds and room for keys (:func:`segments`,
+:func:`fit_linear`, :func:`sample_errors`, :func:`room`, :func:`scatter_rows`: one formula
+each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
+:func:`points_over`, :func:`skinned_vertex_errors`) and its blame (:func:`blame_culprits`).
+The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
+they never allocate), or every call would incref and decref each array argument atomically,
+per sample.
 
 Stage 3 of the reducer measures, every round, how far the reduced clip moves every virtual
 point and every skinned vertex from where the original puts it.  A virtual point ``p`` of
@@ -15,7 +18,7 @@ skinning is linear in the joint matrices, so its displacement is the blend of th
 matrix differences
 ``ΔM_j = (W_reduced - W_original)[joint_j] @ inverseBind_j`` applied to the bind-pose vertex:
 ``|Σ_k w_k ΔM_{j_k} [p, 1]|``.  Done per vertex over its own influences (usually four) it costs
-``4 · 12`` multiply-adds per vertex and time, with nothing allocated but the result; the NumPy
+``4 · 12`` multiply-adds per vertex and time, with nothing allocated but what it lists; the NumPy
 formulation (:func:`animkit.anim.reduce._vertex_error`, used by the independent ``measure``)
 blends through a dense ``(N, J)`` weight matrix instead.
 """
@@ -27,7 +30,9 @@ from numba import njit
 
 from ..spatial.keyframes import slerp_weights
 
-__all__ = ["virtual_point_errors", "skinned_vertex_errors"]
+__all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "stretch_bounds", "subtree_reach", "influence_distances",
+           "joint_lists", "greedy_linear_keys", "segments", "fit_linear", "sample_errors", "scatter_rows", "room",
+           "virtual_point_errors", "points_over", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
