@@ -10,7 +10,9 @@ Stages, in order:
    draws into one buffer (triangle ids are global over the frame, MASK draws alpha-tested).
 3. **Shading** (:func:`~animkit.render.shading_pass.shade_pixels`): one parallel pass over
    the visible samples, resolved in linear light and sRGB-encoded.
-4. **BLEND** draws, back to front by their node's depth (three.js sorts objects the same way),
+4. **Lines and points** (:mod:`~animkit.render.lines`): one-pixel GL lines and points,
+   unlit, depth-tested against the opaque surfaces.
+5. **BLEND** draws, back to front by their node's depth (three.js sorts objects the same way),
    each its own layer in front of the opaque depth, shaded and blended onto the image.
 """
 
@@ -27,12 +29,13 @@ from ..spatial import mat4
 from .binding import SLOTS, TextureAtlas, bind_materials
 from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
+from .lines import LineDraw, draw_lines
 from .shading_pass import GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, edge_planes, shade_pixels
 from .tangents import generate_tangents
 from .texture import prepare_texture
 from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
 
-__all__ = ["Draw", "deformed", "scene_draws", "render_scene"]
+__all__ = ["Draw", "deformed", "scene_draws", "scene_lines", "render_scene"]
 
 _NORMAL_SLOT = SLOTS.index("normal_texture")
 
@@ -226,6 +229,43 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
     return draws
 
 
+def scene_lines(asset, state, pose, world, view, proj):
+    """The :class:`~animkit.render.lines.LineDraw` of every visible line and point primitive.
+
+    Same arguments as :func:`scene_draws` (without the material binding: lines and points
+    are unlit, in their base colour).
+    """
+    scene = asset.scene
+    nodes = asset.scene_nodes()
+    nodes = nodes[(scene.mesh[nodes] >= 0) & state.visible[nodes]]
+    instances = getattr(asset, "instances", {}) or {}
+    out = []
+    for node in nodes:
+        node = int(node)
+        for prim in asset.meshes[scene.mesh[node]].primitives:
+            if prim.lines is None and prim.points is None:
+                continue
+            positions, _, _, model = deformed(asset, node, prim, pose, world)
+            inst = instances.get(node)
+            models = model[None] if inst is None or scene.skin[node] >= 0 else model @ np.asarray(inst)
+            k, n = len(models), len(positions)
+            mvp = proj @ view @ models  # (K, 4, 4)
+            clip = (np.einsum("kij,nj->kni", mvp[:, :, :3], positions) + mvp[:, None, :, 3]).reshape(-1, 4)
+            material = state.material(prim.material)
+            rgba = np.tile(np.asarray(material.base_color_factor, np.float64), (n, 1))
+            if prim.colors is not None:
+                rgba = rgba * prim.colors
+            if material.alpha_mode != "BLEND":
+                rgba[:, 3] = 1.0
+            offsets = np.arange(k) * n
+            segs = np.zeros((0, 2), np.int64) if prim.lines is None else \
+                (np.asarray(prim.lines, np.int64)[None] + offsets[:, None, None]).reshape(-1, 2)
+            pts = np.zeros(0, np.int64) if prim.points is None else \
+                (np.asarray(prim.points, np.int64)[None] + offsets[:, None]).reshape(-1)
+            out.append(LineDraw(np.ascontiguousarray(clip), np.ascontiguousarray(np.tile(rgba, (k, 1))), segs, pts))
+    return out
+
+
 def _mask(draw, binding, cache, atlas_textures):
     """The visibility pass's AlphaMask of a MASK draw (its base-colour alpha)."""
     table = binding.table
@@ -311,10 +351,12 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     draws = scene_draws(asset, state, pose, world, view, proj, binding, cache)
     light = frame_lighting(mode, asset, state, asset.scene_nodes(), world, view)
     texels, levels, luts, records = cache.atlas.arrays()
+    lines = scene_lines(asset, state, pose, world, view, proj)
     out = np.zeros((height, width, 4), np.uint8)
     bg = np.asarray(background, np.float64)
     if not draws:
         out[...] = np.floor(_encode_bg(bg) * 255 + 0.5).astype(np.uint8)
+        draw_lines(lines, VisibilityBuffer(width, height, samples).depth, out)
         return out
     draws = _visibility_order(draws)
     vis = VisibilityBuffer(width, height, samples, threads=threads)
@@ -333,6 +375,7 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
             vis.draw(clip[vs:ve], tris[t_off[i]:t_off[j]] - vs, int(t_off[i]),
                      cull=CULL_NONE if d.double_sided else CULL_BACK, front_ccw=not d.flags & MIRRORED, mask=mask)
         shade_pixels(vis.tri, *args, bg, False, out)
+        draw_lines(lines, vis.depth, out)
         for i in blend:
             d = draws[i]
             layer = vis.layer()
