@@ -54,6 +54,9 @@ CASES = [
     Case("TextureEncodingTest", PBR / "TextureEncodingTest/glTF-Binary/TextureEncodingTest.glb"),
     Case("SimpleInstancing", SAMPLES / "SimpleInstancing/glTF/SimpleInstancing.gltf"),
     Case("AlphaBlendModeTest", PBR / "AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb"),
+    # beyond the list: an NPOT texture's mipmaps, and point and line primitives
+    Case("BoxTexturedNonPowerOfTwo", SAMPLES / "BoxTexturedNonPowerOfTwo/glTF/BoxTexturedNonPowerOfTwo.gltf"),
+    Case("MeshPrimitiveModes", SAMPLES / "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf"),
 ]
 
 
