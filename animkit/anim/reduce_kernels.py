@@ -315,7 +315,7 @@ def _segment_fits(y, fac, time, a, b, tau, mode, scratch):
         return False
     half, two_over_sin, sign = _slerp_terms(y, a, b) if mode == ROTATION else (0.0, 0.0, 1.0)
     span = time[b] - time[a]
-    for i in range(a + 1, b):
+    for i in range(b - 1, a, -1):  # from the far end: a span too long fails there, the newest samples
         _interpolate(y, a, b, (time[i] - time[a]) / span, mode, half, two_over_sin, sign, scratch, 0)
         if _sample_error(y, fac, i, scratch, 0, mode) > tau:
             return False
