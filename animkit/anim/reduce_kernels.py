@@ -9,7 +9,9 @@ each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors
 :func:`points_over`, :func:`skinned_vertex_errors`) and its blame (:func:`blame_culprits`).
 The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
 they never allocate), or every call would incref and decref each array argument atomically,
-per sample.
+per sample.  The LINEAR curve's slerp is the players' :func:`animkit.spatial.keyframes.slerp_weights`;
+numba's on-disk cache checks only this file, so after editing that helper clear these kernels'
+caches (``animkit/anim/__pycache__/reduce_kernels.*.nb*``).
 
 Stage 3 of the reducer measures, every round, how far the reduced clip moves every virtual
 point and every skinned vertex from where the original puts it.  A virtual point ``p`` of
