@@ -116,10 +116,23 @@ def _same_coords(a, b) -> bool:
     return a.transform is None or np.array_equal(a.transform.matrix(), b.transform.matrix())
 
 
+def _no_effect(slot: str, factors) -> bool:
+    """Whether a slot's texels cannot change the shade: every factor that scales them is 0
+    (metallic and roughness, occlusion strength, emissive colour x strength)."""
+    if slot == "metallic_roughness_texture":
+        return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
+    if slot == "occlusion_texture":
+        return factors[MAT.OCCLUSION] == 0.0
+    if slot == "emissive_texture":
+        return not np.any(factors[MAT.EMISSIVE:MAT.EMISSIVE + 3])
+    return False
+
+
 def bind_materials(materials, default_material, atlas: TextureAtlas) -> MaterialBinding:
     """Tables of ``materials + [default_material]``; textures are added to ``atlas``.
 
-    A texture reference to a missing texture index is ignored (the slot stays empty).
+    A texture reference to a missing texture index is ignored (the slot stays empty), and so
+    is one whose factors are all 0 (:func:`_no_effect`: the shade is the same without it).
     """
     mats = list(materials) + [default_material]
     table = np.zeros((len(mats), MAT.SIZE))
@@ -142,7 +155,7 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.DOUBLE_SIDED] = m.double_sided
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
-            if ref is not None:
+            if ref is not None and not _no_effect(SLOTS[k], table[i]):
                 textures[i, k] = atlas.record(ref.index, SLOTS[k] in SRGB_SLOTS)
                 coords = [j for j in range(k) if slots[j] is not None and _same_coords(slots[j], ref)]
                 if coords:

@@ -1,0 +1,44 @@
+"""Material binding: the texture table the shading pass reads."""
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from animkit.io.materials import Material, TextureRef
+from animkit.render.binding import TextureAtlas, bind_materials
+
+
+def _textures(n):
+    return [SimpleNamespace(image=np.full((4, 4, 4), 200, np.uint8), wrap_s=10497, wrap_t=10497, mag_filter=9729,
+                            min_filter=9987) for _ in range(n)]
+
+
+def _material(emissive_factor=(0.0, 0.0, 0.0), metallic=1.0, roughness=1.0, occlusion_strength=1.0):
+    ref = lambda i, uv=0, scale=1.0: TextureRef(i, uv, None, scale)  # noqa: E731
+    return Material("m", np.ones(4), ref(0), np.asarray(emissive_factor, float), "OPAQUE", 0.5, False, False,
+                    metallic_factor=metallic, roughness_factor=roughness, metallic_roughness_texture=ref(1),
+                    normal_texture=ref(2, 1), occlusion_texture=ref(1, scale=occlusion_strength), emissive_texture=ref(2))
+
+
+DEFAULT = Material("default", np.ones(4), None, np.zeros(3), "OPAQUE", 0.5, False, False)
+
+
+def test_slots_share_coordinates_and_samples_and_drop_textures_without_effect():
+    b = bind_materials([_material(), _material(emissive_factor=(1.0, 0.5, 0.0))], DEFAULT, TextureAtlas(_textures(3)))
+    # Records: base colour 0 (sRGB), metallic-roughness 1, normal 2 (TEXCOORD_1), occlusion the
+    # metallic-roughness sample (-2 - 1); the emissive texture is dropped while its factor is 0.
+    assert b.textures[0, :5].tolist() == [0, 1, 2, -3, -1]
+    # Coordinates: every TEXCOORD_0 slot shares slot 0's; the normal map has its own.
+    assert b.textures[0, 5:].tolist() == [0, 0, 2, 0, 4]
+    assert b.textures[1, :5].tolist() == [0, 1, 2, -3, 3]  # texture 2 decoded as sRGB
+    assert b.textures[1, 5:].tolist() == [0, 0, 2, 0, 0]
+    assert b.textures[2].tolist() == [-1] * 5 + [0, 1, 2, 3, 4]
+
+
+def test_metallic_roughness_and_occlusion_dropped_only_when_their_factors_are_zero():
+    atlas = TextureAtlas(_textures(3))
+    row = lambda m: bind_materials([m], DEFAULT, atlas).textures[0, :5].tolist()  # noqa: E731
+    assert row(_material(metallic=0.0))[1] == 1  # roughness still read
+    assert row(_material(metallic=0.0, roughness=0.0))[1] == -1
+    assert row(_material(metallic=0.0, roughness=0.0))[3] == 1  # occlusion samples on its own
+    assert row(_material(occlusion_strength=0.0))[3] == -1
