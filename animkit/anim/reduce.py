@@ -429,7 +429,7 @@ class _Fitted:
 class _VertexErrors(NamedTuple):
     """The vertex set's errors on the grid, listed where they are over the round's ``conclusive``."""
 
-    worst: float  # the largest error (or bound, where all are conclusive)
+    worst: float  # the largest error (where none is over conclusive, a bound of them all within it)
     size: int  # (time, vertex) pairs measured
     time: np.ndarray  # grid row of each listed pair
     vertex: np.ndarray  # vertex of each listed pair
@@ -538,6 +538,7 @@ class _Group:
         self.first_of, self.last_of = self.first[self.track_of], self.last[self.track_of]
         idx = np.arange(rows.size)
         self.prev_cand = np.maximum.accumulate(np.where(self.cand, idx, -1))
+        # (copied: contiguous, as the kernels take their arrays)
         self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1].copy()
         self.keep = np.zeros(rows.size, dtype=bool)
         self.keep[self.first] = self.keep[self.last] = True
