@@ -57,9 +57,10 @@ from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
-from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, fit_linear, greedy_linear_keys,
-                             influence_distances, joint_lists, points_over, room, sample_errors, scatter_rows, segments,
-                             skinned_vertex_errors, stretch_bounds, subtree_reach, virtual_point_errors)
+from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, continuous_runs, fit_linear,
+                             greedy_linear_keys, influence_distances, joint_lists, points_over, room, sample_errors,
+                             scatter_rows, segments, skinned_vertex_errors, stretch_bounds, subtree_reach,
+                             virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -475,14 +476,13 @@ def _continuous_runs(q: np.ndarray, first: np.ndarray) -> np.ndarray:
     """:func:`animkit.spatial.quat.continuous` of each run of ``q`` ``(S, 4)`` starting at ``first``, in one pass.
 
     Each quaternion takes the sign that puts it in the previous one's hemisphere; the first of
-    each run is kept (the parity of the sign flips restarts there).
+    each run is kept (:func:`.reduce_kernels.continuous_runs`).
     """
-    flips = np.r_[False, np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0]
-    flips[first] = False
-    parity = np.cumsum(flips)
-    run = np.repeat(np.arange(first.size), np.diff(np.r_[first, q.shape[0]]))
-    parity -= parity[first][run]
-    return np.where((parity % 2 == 1)[:, None], -q, q)
+    starts = np.zeros(q.shape[0], dtype=bool)
+    starts[first] = True
+    out = np.empty(q.shape)
+    continuous_runs(np.ascontiguousarray(q, dtype=np.float64), starts, out)
+    return out
 
 
 class _Group:

@@ -1,8 +1,8 @@
 """Compiled kernels of :mod:`animkit.anim.reduce`: the per-sample and the dense world-space work.
 
-Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`) and the skinned
-vertex set's distances and per-joint lists (:func:`influence_distances`, :func:`joint_lists`);
-stage 2's greedy LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each
+Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`), the hemisphere of
+each rotation sample (:func:`continuous_runs`) and the skinned vertex set's distances and
+per-joint lists (:func:`influence_distances`, :func:`joint_lists`); stage 2's greedy LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each
 group's fitted curve, one-track bounds and room for keys (:func:`segments`,
 :func:`fit_linear`, :func:`sample_errors`, :func:`room`, :func:`scatter_rows`: one formula
 each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
@@ -33,8 +33,8 @@ from numba import njit
 from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "stretch_bounds", "subtree_reach", "influence_distances",
-           "joint_lists", "greedy_linear_keys", "segments", "fit_linear", "sample_errors", "scatter_rows", "room",
-           "virtual_point_errors", "points_over", "skinned_vertex_errors", "blame_culprits"]
+           "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_linear", "sample_errors",
+           "scatter_rows", "room", "virtual_point_errors", "points_over", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -230,6 +230,23 @@ def points_over(point_err, limit):
                 t_out[m], n_out[m], e_out[m] = t, n, worst
                 m += 1
     return t_out[:m], n_out[:m], e_out[:m]
+
+
+@njit(cache=True)
+def continuous_runs(q, starts, out):
+    """Each quaternion of ``q`` ``(S, 4)`` with the sign that puts it in the previous one's hemisphere.
+
+    The sign flips wherever the source's consecutive quaternions have a negative dot product;
+    a sample with ``starts`` set begins a run and keeps its own sign.
+    """
+    sign = 1.0
+    for i in range(q.shape[0]):
+        if starts[i]:
+            sign = 1.0
+        elif q[i, 0] * q[i - 1, 0] + q[i, 1] * q[i - 1, 1] + q[i, 2] * q[i - 1, 2] + q[i, 3] * q[i - 1, 3] < 0.0:
+            sign = -sign
+        for c in range(4):
+            out[i, c] = sign * q[i, c]
 
 
 # --- stage 2 of a LINEAR fit: the greedy key placement (its curve and bound serve evaluations too) -
