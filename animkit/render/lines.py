@@ -11,19 +11,21 @@ material is BLEND; then the colour is blended over the surface by it.
 Rasterization (OpenGL 4.6, 14.4-14.5, without smoothing):
 
 points
-    Size 1: the pixel whose centre is within half a pixel of the point, with the left and top
-    edges of that square inclusive (``(ceil(x) - 1, floor(y))`` in window coordinates); a
-    point outside the near or far plane is dropped.
+    Size 1: the pixel whose centre is within half a pixel of the point, with the left and
+    lower edges of that square inclusive (``(ceil(x) - 1, ceil(y) - 1)`` in window
+    coordinates, y up); a point outside the near or far plane is dropped.
 lines
-    Clipped to the near and far planes in clip space, then the diamond-exit rule reduced to
-    the columns (rows, for y-major lines) whose pixel centre lies in ``[start, end)`` along the
-    major axis: one fragment per column, at the row the line crosses the column's centre in.
-    Depth is interpolated linearly in window space (as GL does for lines), the colour
-    perspective-correctly.
+    Clipped to the near and far planes in clip space, taken to window space like triangle
+    corners (:func:`~animkit.render.viewport.window_coords`), then the diamond-exit rule
+    reduced to the columns (rows, for y-major lines) whose pixel centre lies in ``[start,
+    end)`` along the major axis: one fragment per column, at the row the line crosses the
+    column's centre in (the points' rule for that row).  Depth is interpolated linearly in
+    window space (as GL does for lines), the colour perspective-correctly.
 
-With several samples per pixel a fragment covers every sample that passes the depth test, and
-the pixel is blended towards the line colour by the share of them (in linear light).  A
-base-colour texture is not sampled on lines and points.
+Line ends and points are snapped to 1/16 pixel (:data:`_SUBPIXELS`).  With several samples
+per pixel a fragment covers every sample that passes the depth test, and the pixel is blended
+towards the line colour by the share of them (in linear light).  A base-colour texture is not
+sampled on lines and points.
 """
 
 from __future__ import annotations
@@ -34,10 +36,13 @@ import numpy as np
 from numba import njit
 
 from .texture import linear_to_srgb, srgb_to_linear
+from .viewport import window_coords
 
 __all__ = ["LineDraw", "draw_lines"]
 
-_NEAR_EPS = 1e-12
+#: Sub-pixel grid of line and point positions: 1/16 pixel, what Chromium's WebGL
+#: (SwiftShader, three.js's reference here) snaps them to; GL leaves it to the implementation.
+_SUBPIXELS = 16.0
 
 
 @dataclass(frozen=True)
@@ -60,42 +65,49 @@ class LineDraw:
     points: np.ndarray
 
 
-@njit(cache=True)
-def _window(c, width, height):
-    """Window x, y, z of a clip-space point (w > 0)."""
-    iw = 1.0 / c[3]
-    return (0.5 * c[0] * iw + 0.5) * width, (0.5 * c[1] * iw + 0.5) * height, 0.5 * c[2] * iw + 0.5
+def _clip_segments(clip, rgba, segments):
+    """The parts of the segments inside the near and far planes (-w <= z <= w), in clip space.
+
+    Returns ``(ends, colours)``: ``(L', 2, 4)`` clip coordinates of the kept parts' ends and
+    their colours (linear in the clip-space parameter, like the position).
+    """
+    a, b = clip[segments[:, 0]], clip[segments[:, 1]]
+    t0, t1 = np.zeros(len(segments)), np.ones(len(segments))
+    for sign in (1.0, -1.0):  # near (w + z >= 0), far (w - z >= 0)
+        da, db = a[:, 3] + sign * a[:, 2], b[:, 3] + sign * b[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cut = da / (da - db)
+        t0 = np.where((da < 0) & (db >= 0), np.maximum(t0, cut), t0)
+        t1 = np.where((db < 0) & (da >= 0), np.minimum(t1, cut), t1)
+        t1 = np.where((da < 0) & (db < 0), -1.0, t1)
+    keep = t0 <= t1
+    t = np.stack([t0[keep], t1[keep]], axis=1)[..., None]  # (L', 2, 1)
+    a, b = a[keep][:, None], b[keep][:, None]
+    ca, cb = rgba[segments[keep, 0]][:, None], rgba[segments[keep, 1]][:, None]
+    ends, colours = a + t * (b - a), ca + t * (cb - ca)
+    ok = (ends[..., 3] > 0).all(axis=1)
+    return np.ascontiguousarray(ends[ok]), np.ascontiguousarray(colours[ok])
 
 
-@njit(cache=True)
-def _clip_segment(a, b):
-    """Parameters (t0, t1) of the part of clip-space segment a -> b inside the near and far
-    planes (-w <= z <= w, w > 0); t0 > t1 when none is."""
-    t0, t1 = 0.0, 1.0
-    for sign in (1.0, -1.0):
-        da = a[3] + sign * a[2]  # >= 0 inside
-        db = b[3] + sign * b[2]
-        if da < 0.0 and db < 0.0:
-            return 1.0, 0.0
-        if da < 0.0:
-            t0 = max(t0, da / (da - db))
-        elif db < 0.0:
-            t1 = min(t1, da / (da - db))
-    return t0, t1
+def _window_points(clip, width, height):
+    """``(N, 4)`` window x, y (snapped to :data:`_SUBPIXELS`), z and 1 / w."""
+    wv = window_coords(clip, width, height)
+    return np.ascontiguousarray(np.stack([np.rint(wv.x * _SUBPIXELS) / _SUBPIXELS,
+                                          np.rint(wv.y * _SUBPIXELS) / _SUBPIXELS, wv.z, wv.inv_w], axis=1))
 
 
 @njit(cache=True)
 def _column(x):
     """The pixel column a point at window x covers: centres in [x - 1/2, x + 1/2), the left
-    edge inclusive (GL's top-left rule), so a point on a pixel boundary takes the left one."""
+    edge inclusive, so a point on a pixel boundary takes the pixel on its left."""
     return int(np.ceil(x)) - 1
 
 
 @njit(cache=True)
 def _row(y):
-    """The pixel row (window, y up) a point at window y covers: centres in (y - 1/2, y + 1/2],
-    the top edge inclusive."""
-    return int(np.floor(y))
+    """The pixel row (window, y up) a point at window y covers: centres in [y - 1/2, y + 1/2),
+    the lower edge inclusive (the top edge of the image's y-down rows)."""
+    return int(np.ceil(y)) - 1
 
 
 @njit(cache=True)
@@ -120,12 +132,10 @@ def _fragment(px, py, z, r, g, b, a, depth, layer):
 
 @njit(cache=True)
 def _segment(a, b, ca0, ca1, depth, layer):
-    """One clipped segment from clip-space a to b (w > 0), colour ca0 at a and ca1 at b."""
+    """One segment between window points a and b (x, y, z, 1 / w), colour ca0 at a, ca1 at b."""
     n_samples, height, width = depth.shape
-    xa, ya, za = _window(a, width, height)
-    xb, yb, zb = _window(b, width, height)
-    iwa, iwb = 1.0 / a[3], 1.0 / b[3]
-    dx, dy = xb - xa, yb - ya
+    xa, ya, za, iwa = a[0], a[1], a[2], a[3]
+    dx, dy, dz = b[0] - xa, b[1] - ya, b[2] - za
     x_major = abs(dx) >= abs(dy)
     start, span = (xa, dx) if x_major else (ya, dy)
     if span == 0.0:
@@ -139,39 +149,28 @@ def _segment(a, b, ca0, ca1, depth, layer):
         first, last, step = min(int(np.floor(start - 0.5)), size - 1), max(int(np.floor(start + span - 0.5)) + 1, 0), -1
     for i in range(first, last + step, step):
         t = (i + 0.5 - start) / span
-        q = t * iwb / ((1.0 - t) * iwa + t * iwb)  # perspective-correct share of the far end
-        z = za + t * (zb - za)
+        q = t * b[3] / ((1.0 - t) * iwa + t * b[3])  # perspective-correct share of the far end
         r, g, bl, al = (ca0[0] + q * (ca1[0] - ca0[0]), ca0[1] + q * (ca1[1] - ca0[1]),
                         ca0[2] + q * (ca1[2] - ca0[2]), ca0[3] + q * (ca1[3] - ca0[3]))
         if x_major:
-            _fragment(i, _row(ya + t * dy), z, r, g, bl, al, depth, layer)
+            _fragment(i, _row(ya + t * dy), za + t * dz, r, g, bl, al, depth, layer)
         else:
-            _fragment(_column(xa + t * dx), i, z, r, g, bl, al, depth, layer)
+            _fragment(_column(xa + t * dx), i, za + t * dz, r, g, bl, al, depth, layer)
 
 
 @njit(cache=True, nogil=True)
-def _rasterize(clip, rgba, segments, points, depth, layer):
+def _rasterize(points, point_rgba, ends, end_rgba, depth, layer):
     """Every point, then every segment, in order, into ``layer`` (H, W, 5): linear RGBA and
-    the covered share of the pixel's samples (0: nothing drawn)."""
-    n_samples, height, width = depth.shape
+    the covered share of the pixel's samples (0: nothing drawn).  ``points`` (P, 4) and
+    ``ends`` (L, 2, 4) are window x, y, z and 1 / w."""
     for k in range(points.shape[0]):
-        v = points[k]
-        c = clip[v]
-        if c[3] <= _NEAR_EPS or c[2] < -c[3] or c[2] > c[3]:
-            continue
-        x, y, z = _window(c, width, height)
-        _fragment(_column(x), _row(y), z, rgba[v, 0], rgba[v, 1], rgba[v, 2], rgba[v, 3], depth, layer)
-    for k in range(segments.shape[0]):
-        ia, ib = segments[k, 0], segments[k, 1]
-        a, b = clip[ia], clip[ib]
-        t0, t1 = _clip_segment(a, b)
-        if t0 > t1:
-            continue
-        ca, cb = a + t0 * (b - a), a + t1 * (b - a)
-        if ca[3] <= _NEAR_EPS or cb[3] <= _NEAR_EPS:
-            continue
-        # the colour at the clipped ends: linear in the clip-space parameter
-        _segment(ca, cb, rgba[ia] + t0 * (rgba[ib] - rgba[ia]), rgba[ia] + t1 * (rgba[ib] - rgba[ia]), depth, layer)
+        p = points[k]
+        if p[2] < 0.0 or p[2] > 1.0 or not p[3] > 0.0:
+            continue  # outside the near or far plane, or behind the eye
+        _fragment(_column(p[0]), _row(p[1]), p[2], point_rgba[k, 0], point_rgba[k, 1], point_rgba[k, 2],
+                  point_rgba[k, 3], depth, layer)
+    for k in range(ends.shape[0]):
+        _segment(ends[k, 0], ends[k, 1], end_rgba[k, 0], end_rgba[k, 1], depth, layer)
 
 
 def draw_lines(lines, depth, out):
@@ -187,9 +186,13 @@ def draw_lines(lines, depth, out):
     """
     if not lines:
         return
+    n_samples, height, width = depth.shape
     layer = np.zeros(out.shape[:2] + (5,))
     for d in lines:
-        _rasterize(d.clip, d.rgba, d.segments, d.points, depth, layer)
+        ends, end_rgba = _clip_segments(d.clip, d.rgba, d.segments)
+        points = _window_points(d.clip[d.points], width, height)
+        ends = _window_points(ends.reshape(-1, 4), width, height).reshape(-1, 2, 4)
+        _rasterize(points, np.ascontiguousarray(d.rgba[d.points]), ends, end_rgba, depth, layer)
     rows, cols = np.nonzero(layer[..., 4] > 0)
     f = layer[rows, cols]
     # over the shaded pixel by the covered share times alpha (1 unless the material blends)

@@ -31,7 +31,7 @@ def _draw(clip, segments=(), points=(), depth=None, colour=(1.0, 1.0, 1.0, 1.0))
 @pytest.mark.parametrize("seed", range(6))
 def test_a_segment_has_one_fragment_per_major_axis_centre_within_half_a_pixel(seed):
     rng = np.random.default_rng(seed)
-    a, b = rng.uniform([2, 2], [W - 2, H - 2], (2, 2))
+    a, b = np.rint(rng.uniform([2, 2], [W - 2, H - 2], (2, 2)) * 16) / 16  # on the 1/16 pixel grid
     out, _ = _draw(_clip([a, b]), [[0, 1]])
     lit = out[..., 0] == 255
     rows, cols = np.nonzero(lit)
@@ -51,13 +51,18 @@ def test_a_segment_has_one_fragment_per_major_axis_centre_within_half_a_pixel(se
     assert np.abs(minor).max() <= 0.5 + 1e-9
 
 
-def test_points_take_the_pixel_their_square_covers_left_and_top_edges_inclusive():
-    pts = np.array([[10.25, 10.75], [20.0, 30.5], [40.5, 12.0], [0.5, 0.5]])
+def test_points_take_the_pixel_their_square_covers_left_and_lower_edges_inclusive():
+    # three.js (Chromium's WebGL) on Mesh_PrimitiveMode_00 agrees pixel for pixel with this rule
+    # on points 1/16 pixel apart, 65 of them on a column boundary (test_threeview checks frames).
+    pts = np.array([[10.25, 10.75], [20.0, 30.5], [40.5, 12.0], [0.5, 0.5], [33.0, 44.0]])
     out, _ = _draw(_clip(pts), points=np.arange(len(pts)))
+    # and a point off the 1/16 grid is snapped first: 7.97 -> 8.0 -> column 7
+    off, _ = _draw(_clip([[7.97, 5.03]]), points=[0])
+    assert list(zip(*np.nonzero(off[..., 0] == 255))) == [(H - 1 - 4, 7)]
     rows, cols = np.nonzero(out[..., 0] == 255)
     got = sorted(zip(cols.tolist(), (H - 1 - rows).tolist()))
-    # the pixel whose centre (c + 1/2, r + 1/2) satisfies x - 1/2 <= cx < x + 1/2, y - 1/2 < cy <= y + 1/2
-    want = sorted((int(np.ceil(x)) - 1, int(np.floor(y))) for x, y in pts)
+    # the pixel whose centre (c + 1/2, r + 1/2) satisfies x - 1/2 <= cx < x + 1/2, y - 1/2 <= cy < y + 1/2
+    want = sorted((int(np.ceil(x)) - 1, int(np.ceil(y)) - 1) for x, y in pts)
     assert got == want
 
 
