@@ -159,7 +159,7 @@ def _sat(x):
 @njit(cache=True, _nrt=False)
 def _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, slot, with_derivatives, coord):
     """Interpolate slot's UV (and, when asked, its quad derivatives) into coord[slot]: u, v,
-    du/dx, dv/dx, du/dy, dv/dy, then 1.0 when the derivatives are there."""
+    du/dx, dv/dx, du/dy, dv/dy, then what is there (-1 nothing yet, 0 the UV, 1 both)."""
     k = _UV + 2 * slot
     if coord[slot, 6] < 0.0:
         coord[slot, 0] = _lerp(attrs, v0, v1, v2, b0, b1, b2, k)
@@ -191,9 +191,9 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
                   dx2, dy0, dy1, dy2, coord, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
     each with the LOD of its UV derivatives.  Without lighting only the base colour is needed.
-    Slots that share coordinates (``mat_tex[mi, 5 + slot]``) interpolate them, and their derivatives and LOD for
-    one texture size, once (coord is (5, 10) scratch).  One loop, so the inlined sampler
-    exists once."""
+    Slots that share coordinates (``mat_tex[mi, 5 + slot]``) interpolate them, and their
+    derivatives and LOD for one texture size, once (coord is (5, 10) scratch).  One loop, so
+    the inlined sampler exists once."""
     n = out.shape[0]
     for slot in range(n):
         coord[slot, 6], coord[slot, 7] = -1.0, -1.0
@@ -326,8 +326,9 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
     (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex (5, 4) and
     coord (5, 10) are scratch for the texture samples and their coordinates, irr (6,) the last
-    world normal and its irradiance (studio).  One call per row, not per fragment: an out-of-line call
-    with this many array arguments costs more than an unlit shade."""
+    world normal and its irradiance (studio; NaN at first, so the first normal misses).  One
+    call per row, not per fragment: an out-of-line call with this many array arguments costs
+    more than an unlit shade."""
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
