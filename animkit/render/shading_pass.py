@@ -26,9 +26,11 @@ pressure).  The exceptions are the shade itself (:func:`_shade_one`), inlined at
 call site in the loop over a row's fragments, so the row makes one call with the frame arrays
 instead of one per fragment, and the texture slots (:func:`_sample_slots`), inlined at their
 one site in the shade: an out-of-line call passing the atlas and attribute arrays cost more
-than a nearest texel fetch.  The helpers that read arrays are compiled without numba's
-reference counting (``_nrt=False``: they never allocate): otherwise every call increfs and
-decrefs each array argument atomically, which cost more than an unlit shade.
+than a nearest texel fetch.  The sampler they call (:func:`~.texture.sample_gl`) is compiled
+once on its own (inlining it too cost 5 s of cold compilation and no run time).  The helpers
+that read arrays are compiled without numba's reference counting (``_nrt=False``: they never
+allocate): otherwise every call increfs and decrefs each array argument atomically, which cost
+more than an unlit shade.
 """
 
 from __future__ import annotations
@@ -36,9 +38,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct_terms, reflected
+from .runs import over_chunks, run_count
 from .texture import sample_gl
 
 __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
@@ -540,12 +543,11 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
     return n_frags
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
                 lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
-    (out of line, so the parallel kernel stays small and the shading functions are compiled
-    outside numba's parfor pass)."""
+    (one thread per call)."""
     S, H, W = ids.shape
     tex = np.empty((5, 4))
     coord = np.empty((5, 10))
@@ -619,7 +621,6 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
         out[row, px, 3] = np.uint8(min(max(a, 0.0), 1.0) * 255.0 + 0.5)
 
 
-@njit(cache=True, parallel=True)
 def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
                  ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
     """Shade, resolve and store every pixel of a visibility buffer.
@@ -653,10 +654,11 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
         Blend onto ``out`` (a BLEND layer) instead of resolving with the background.
     out : ndarray, shape (H, W, 4), uint8
     """
-    # Bands of _BAND rows: one set of scratch arrays per band, small enough for the threads
-    # to share the rows out evenly.
+    # Bands of _BAND rows (one set of scratch arrays each), pulled by the threads as they
+    # finish (plain threads over a nogil kernel, :mod:`.runs`: a numba parallel region costs
+    # seconds of compilation).
     H = ids.shape[1]
-    for k in prange((H + _BAND - 1) // _BAND):
-        _shade_rows(k * _BAND, min(H, (k + 1) * _BAND), ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
-                    tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background,
-                    blend, out)
+    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
+                                               tex_rec, texels, levels, luts, lights, ambient, mode, env_spec,
+                                               env_diffuse, env_rot, background, blend, out),
+                H, run_count(H, _BAND), _BAND)

@@ -297,7 +297,7 @@ MIN_MODES = {9728: (False, 0), 9729: (True, 0), 9984: (False, 1), 9985: (True, 1
              9987: (True, 2), None: (True, 2)}
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t):
     """Sample with OpenGL's full filter rules (OpenGL 4.6, 8.14-8.15).
 
