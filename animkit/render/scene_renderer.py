@@ -157,6 +157,14 @@ def _prim_tangents(cache, key, prim, material):
     return cache.tangents[key]
 
 
+def _mesh_nodes(asset, state):
+    """The visible nodes of the default scene that have a mesh, and the asset's instancing
+    (node -> (K, 4, 4) instance matrices, EXT_mesh_gpu_instancing)."""
+    nodes = asset.scene_nodes()
+    nodes = nodes[(asset.scene.mesh[nodes] >= 0) & state.visible[nodes]]
+    return nodes, getattr(asset, "instances", {}) or {}
+
+
 def scene_draws(asset, state, pose, world, view, proj, binding, cache):
     """The :class:`Draw` of every visible primitive of the default scene.
 
@@ -176,9 +184,7 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
     list of Draw
     """
     scene = asset.scene
-    nodes = asset.scene_nodes()
-    nodes = nodes[(scene.mesh[nodes] >= 0) & state.visible[nodes]]
-    instances = getattr(asset, "instances", {}) or {}
+    nodes, instances = _mesh_nodes(asset, state)
     ortho = proj[3, 3] == 1.0
     draws = []
     for node in nodes:
@@ -236,9 +242,7 @@ def scene_lines(asset, state, pose, world, view, proj):
     are unlit, in their base colour).
     """
     scene = asset.scene
-    nodes = asset.scene_nodes()
-    nodes = nodes[(scene.mesh[nodes] >= 0) & state.visible[nodes]]
-    instances = getattr(asset, "instances", {}) or {}
+    nodes, instances = _mesh_nodes(asset, state)
     out = []
     for node in nodes:
         node = int(node)
