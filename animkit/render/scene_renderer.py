@@ -360,10 +360,11 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     bg = np.asarray(background, np.float64)
     if not draws:
         out[...] = np.floor(_encode_bg(bg) * 255 + 0.5).astype(np.uint8)
-        draw_lines(lines, VisibilityBuffer(width, height, samples).depth, out)
+        draw_lines(lines, VisibilityBuffer(width, height, samples, barycentrics=False).depth, out)
         return out
     draws = _visibility_order(draws)
-    vis = VisibilityBuffer(width, height, samples, threads=threads)
+    # The shading pass evaluates barycentrics from the triangles' edge planes: none are stored.
+    vis = VisibilityBuffer(width, height, samples, threads=threads, barycentrics=False)
     clip, attrs, tris, tri_draw, table, v_off = _frame_arrays(draws)
     t_off = np.cumsum([0] + [len(d.tris) for d in draws])
     args = (tris, tri_draw, edge_planes(tris, clip), attrs, table, binding.table, binding.textures, records, texels, levels,

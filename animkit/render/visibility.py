@@ -217,11 +217,42 @@ def _alpha_test_impl(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da
     return impl
 
 
+def _wants_barycentrics(mask, bary):
+    """Whether the fragment's input barycentrics are needed: for the alpha test or to store
+    them.  A constant of the specialization (see the overload), so a buffer without
+    barycentrics and without a mask computes none."""
+    raise NotImplementedError  # only called from compiled code
+
+
+@overload(_wants_barycentrics, inline="always")
+def _wants_barycentrics_impl(mask, bary):
+    needed = not (isinstance(mask, types.NoneType) and isinstance(bary, types.NoneType))
+    return lambda mask, bary: needed
+
+
+def _store_barycentrics(bary, smp, row, px, r1, r2):
+    """``bary[smp, row, px] = (r1, r2)``; nothing when the buffer keeps no barycentrics."""
+    raise NotImplementedError  # only called from compiled code
+
+
+@overload(_store_barycentrics, inline="always")
+def _store_barycentrics_impl(bary, smp, row, px, r1, r2):
+    if isinstance(bary, types.NoneType):
+        return lambda bary, smp, row, px, r1, r2: None
+
+    def impl(bary, smp, row, px, r1, r2):
+        bary[smp, row, px, 0] = r1
+        bary[smp, row, px, 1] = r2
+
+    return impl
+
+
 @njit(cache=True)
 def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in, vbary,
               points, tri_base, write_depth, otris, mask, depth, tri_buf, bary):
     """Draw one tile's bin.  ``mask`` is None or the alpha test's arrays: two specializations,
-    so that draws without an alpha test do not compile the texture sampler."""
+    so that draws without an alpha test do not compile the texture sampler; ``bary`` None
+    (a buffer without barycentrics) is a specialization too."""
     n_samples, height, width = depth.shape
     tx0, ty0, tx1, ty1 = _tile_box(k, (width + TILE - 1) // TILE, TILE, width, height)
     for s in range(tile_start[k], tile_start[k + 1]):
@@ -251,17 +282,17 @@ def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy
                     d = _depth(d0, dd1, dd2, b1, b2)
                     if not d < depth[smp, row, px]:
                         continue
-                    r1, r2 = _interpolate(b1, b2, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
-                    # Alpha test (MASK materials).
-                    if not _alpha_test(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2,
-                                       r1, r2, i0, i1, i2):
-                        continue
+                    if _wants_barycentrics(mask, bary):
+                        r1, r2 = _interpolate(b1, b2, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
+                        # Alpha test (MASK materials).
+                        if not _alpha_test(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2,
+                                           dc2, r1, r2, i0, i1, i2):
+                            continue
+                        _store_barycentrics(bary, smp, row, px, r1, r2)
                     # Store.
                     if write_depth:
                         depth[smp, row, px] = d
                     tri_buf[smp, row, px] = gid
-                    bary[smp, row, px, 0] = r1
-                    bary[smp, row, px, 1] = r2
 
 
 @njit(cache=True, nogil=True)
@@ -317,17 +348,21 @@ class VisibilityBuffer:
         Samples per pixel (:data:`SAMPLE_PATTERNS`).
     threads : int, optional
         numba threads for the tile kernel (None: numba's setting); results do not depend on it.
+    barycentrics : bool
+        Keep :attr:`bary`.  False: depth and ids only (``bary`` is None), for a shading pass
+        that evaluates barycentrics from the triangles itself, as animkit's does; the tile
+        kernel then computes none (unless an alpha test needs them).
 
     Attributes
     ----------
     depth : numpy.ndarray, shape (S, H, W), float32
     tri : numpy.ndarray, shape (S, H, W), int32
-    bary : numpy.ndarray, shape (S, H, W, 2), float32
+    bary : numpy.ndarray, shape (S, H, W, 2), float32, or None
     points : numpy.ndarray, shape (S, 2), float64
         Sample positions within the pixel, in pixels from its top-left corner, x right, y down.
     """
 
-    def __init__(self, width, height, samples=1, *, threads=None):
+    def __init__(self, width, height, samples=1, *, threads=None, barycentrics=True):
         width, height = int(width), int(height)
         if width <= 0 or height <= 0 or width * height > 1 << 28:
             raise RenderError(f"bad visibility buffer size {width}x{height}")
@@ -339,12 +374,13 @@ class VisibilityBuffer:
         self.points = 0.5 + np.array(SAMPLE_PATTERNS[self.samples], np.float64) / 16.0
         self.depth = np.ones((self.samples, height, width), np.float32)
         self.tri = np.full((self.samples, height, width), -1, np.int32)
-        self.bary = np.zeros((self.samples, height, width, 2), np.float32)
+        self.bary = np.zeros((self.samples, height, width, 2), np.float32) if barycentrics else None
 
     def layer(self):
         """A new buffer of the same size and samples whose depth starts as a copy of this one's
         (for one BLEND draw in front of the opaque surface; this buffer is not changed)."""
-        out = VisibilityBuffer(self.width, self.height, self.samples, threads=self.threads)
+        out = VisibilityBuffer(self.width, self.height, self.samples, threads=self.threads,
+                               barycentrics=self.bary is not None)
         out.depth[...] = self.depth
         return out
 

@@ -182,6 +182,21 @@ def test_buffers_do_not_depend_on_the_number_of_threads(samples):
             np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("name", ["quad", "ground"])
+def test_a_buffer_without_barycentrics_has_the_same_depth_and_ids(name):
+    # (what render_frame uses: its shading pass evaluates barycentrics from the triangles)
+    sc = golden_scenes()[name]
+    full = _vis(sc, 4)
+    W, H = int(sc["width"]), int(sc["height"])
+    lean = VisibilityBuffer(W, H, 4, barycentrics=False)
+    lean.draw(clip_coords(sc["positions"], sc["mvp"]), sc["indices"].astype(np.int64), 0,
+              cull=_CULL[str(sc.get("cull", "none"))])
+    assert lean.bary is None and lean.layer().bary is None
+    assert (full.tri >= 0).any()
+    np.testing.assert_array_equal(lean.tri, full.tri)
+    np.testing.assert_array_equal(lean.depth, full.depth)
+
+
 def test_multisample_depth_is_the_plane_at_each_sample():
     # A tilted plane with identity mvp: window z = 0.5 z_ndc + 0.5 is linear in x and y.
     W, H = 16, 12
