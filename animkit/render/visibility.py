@@ -198,30 +198,39 @@ def _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels, 
 def _alpha_test(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2):
     """Does the fragment at screen barycentrics (b1, b2), input barycentrics (r1, r2), pass the
     alpha test?  Always, when ``mask`` is None (resolved while compiling, see the overload)."""
-    raise NotImplementedError  # only called from compiled code
-
-
-@overload(_alpha_test, inline="always")
-def _alpha_test_impl(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1,
-                     i2):
-    if isinstance(mask, types.NoneType):
-        return lambda mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2: True
-
-    def impl(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2):
-        muv, malpha, tex, levels, lut, mopt, mfopt = mask
-        # The input barycentrics one pixel to the right and up, for the texture's lod.
-        n1, n2 = _interpolate(b1 + b1x, b2 + b2x, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
-        m1, m2 = _interpolate(b1 + b1y, b2 + b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
-        return _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels, lut, mopt, mfopt)
-
-    return impl
+    if mask is None:
+        return True
+    muv, malpha, tex, levels, lut, mopt, mfopt = mask
+    # The input barycentrics one pixel to the right and up, for the texture's lod.
+    n1, n2 = _interpolate(b1 + b1x, b2 + b2x, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
+    m1, m2 = _interpolate(b1 + b1y, b2 + b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2)
+    return _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels, lut, mopt, mfopt)
 
 
 def _wants_barycentrics(mask, bary):
     """Whether the fragment's input barycentrics are needed: for the alpha test or to store
     them.  A constant of the specialization (see the overload), so a buffer without
     barycentrics and without a mask computes none."""
-    raise NotImplementedError  # only called from compiled code
+    return not (mask is None and bary is None)
+
+
+def _store_barycentrics(bary, smp, row, px, r1, r2):
+    """``bary[smp, row, px] = (r1, r2)``; nothing when the buffer keeps no barycentrics."""
+    if bary is not None:
+        bary[smp, row, px, 0] = r1
+        bary[smp, row, px, 1] = r2
+
+
+# The three helpers above, specialized on whether their optional arguments are None: the None
+# cases compile to constants (no sampler, no barycentric arithmetic), the others to the
+# functions themselves (numba prunes their ``is None`` branches for typed arguments).
+
+@overload(_alpha_test, inline="always")
+def _alpha_test_impl(mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1,
+                     i2):
+    if isinstance(mask, types.NoneType):
+        return lambda mask, b1, b2, b1x, b1y, b2x, b2y, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2, r1, r2, i0, i1, i2: True
+    return _alpha_test
 
 
 @overload(_wants_barycentrics, inline="always")
@@ -230,21 +239,11 @@ def _wants_barycentrics_impl(mask, bary):
     return lambda mask, bary: needed
 
 
-def _store_barycentrics(bary, smp, row, px, r1, r2):
-    """``bary[smp, row, px] = (r1, r2)``; nothing when the buffer keeps no barycentrics."""
-    raise NotImplementedError  # only called from compiled code
-
-
 @overload(_store_barycentrics, inline="always")
 def _store_barycentrics_impl(bary, smp, row, px, r1, r2):
     if isinstance(bary, types.NoneType):
         return lambda bary, smp, row, px, r1, r2: None
-
-    def impl(bary, smp, row, px, r1, r2):
-        bary[smp, row, px, 0] = r1
-        bary[smp, row, px, 1] = r2
-
-    return impl
+    return _store_barycentrics
 
 
 @njit(cache=True)
