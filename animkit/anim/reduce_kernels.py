@@ -143,40 +143,60 @@ def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_n
     t_out, v_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
     n_out, worst = 0, 0.0
     for t in range(world.shape[0]):
-        _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
-        lo, hi = n_vertices, -1  # the vertices of the hot joints are marked seen at t, within [lo, hi]
-        for j in range(n_joints):
-            bound = weight_sum * (shift[j] + stretch[j] * joint_reach[j])
-            if bound <= conclusive:
-                worst = max(worst, bound)  # bounds every vertex weighted to cold joints only
-                continue
-            for e in range(joint_start[j], joint_start[j + 1]):
-                seen[joint_vertices[e]] = t
-            if joint_start[j + 1] > joint_start[j]:
-                lo, hi = min(lo, joint_vertices[joint_start[j]]), max(hi, joint_vertices[joint_start[j + 1] - 1])
-        for v in range(lo, hi + 1):  # in vertex order: the listing is by time, then vertex
-            if seen[v] != t:
-                continue
-            bound = 0.0
-            for k in range(joints.shape[1]):
-                j = joints[v, k]
-                bound += abs(weights[v, k]) * (shift[j] + stretch[j] * reach[v, k])
-            if bound <= conclusive:
-                worst = max(worst, bound)
-                continue
-            for k in range(joints.shape[1]):  # the joints' exact differences, once a vertex needs them
-                j = joints[v, k]
-                if weights[v, k] != 0.0 and done[j] != t:
-                    _joint_delta(world, ref_world, t, joint_nodes, inverse_bind, j, delta)
-                    done[j] = t
-            err = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
-            worst = max(worst, err)
-            if err > conclusive:
-                if n_out == t_out.size:
-                    t_out, v_out, e_out = _grow(t_out, n_out), _grow(v_out, n_out), _grow(e_out, n_out)
-                t_out[n_out], v_out[n_out], e_out[n_out] = t, v, err
-                n_out += 1
+        # Room for every vertex at t before the time's scan, which then never grows the lists: an
+        # array reassigned inside the scan's loops would cost two atomic reference-count updates
+        # per iteration.
+        while t_out.size - n_out < n_vertices:
+            t_out, v_out, e_out = _grow(t_out, n_out), _grow(v_out, n_out), _grow(e_out, n_out)
+        n_out, worst = _vertex_errors_at(world, ref_world, t, pos, joints, weights, reach, joint_nodes, inverse_bind,
+                                         joint_reach, weight_sum, joint_start, joint_vertices, conclusive, delta,
+                                         shift, stretch, seen, done, t_out, v_out, e_out, n_out, worst)
     return worst, t_out[:n_out], v_out[:n_out], e_out[:n_out]
+
+
+@njit(cache=True, _nrt=False)
+def _vertex_errors_at(world, ref_world, t, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
+                      weight_sum, joint_start, joint_vertices, conclusive, delta, shift, stretch, seen, done, t_out,
+                      v_out, e_out, n_out, worst):
+    """:func:`skinned_vertex_errors` at time ``t``: appends its pairs at ``n_out``, returns ``(n_out, worst)`` updated.
+
+    ``delta``, ``shift``, ``stretch``, ``seen`` and ``done`` are the scan's scratch (``seen`` and
+    ``done`` hold the last time each vertex was gathered and each joint's delta computed); the
+    lists have room for every vertex.
+    """
+    n_vertices = pos.shape[0]
+    _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
+    lo, hi = n_vertices, -1  # the vertices of the hot joints are marked seen at t, within [lo, hi]
+    for j in range(joint_nodes.size):
+        bound = weight_sum * (shift[j] + stretch[j] * joint_reach[j])
+        if bound <= conclusive:
+            worst = max(worst, bound)  # bounds every vertex weighted to cold joints only
+            continue
+        for e in range(joint_start[j], joint_start[j + 1]):
+            seen[joint_vertices[e]] = t
+        if joint_start[j + 1] > joint_start[j]:
+            lo, hi = min(lo, joint_vertices[joint_start[j]]), max(hi, joint_vertices[joint_start[j + 1] - 1])
+    for v in range(lo, hi + 1):  # in vertex order: the listing is by time, then vertex
+        if seen[v] != t:
+            continue
+        bound = 0.0
+        for k in range(joints.shape[1]):
+            j = joints[v, k]
+            bound += abs(weights[v, k]) * (shift[j] + stretch[j] * reach[v, k])
+        if bound <= conclusive:
+            worst = max(worst, bound)
+            continue
+        for k in range(joints.shape[1]):  # the joints' exact differences, once a vertex needs them
+            j = joints[v, k]
+            if weights[v, k] != 0.0 and done[j] != t:
+                _joint_delta(world, ref_world, t, joint_nodes, inverse_bind, j, delta)
+                done[j] = t
+        err = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
+        worst = max(worst, err)
+        if err > conclusive:
+            t_out[n_out], v_out[n_out], e_out[n_out] = t, v, err
+            n_out += 1
+    return n_out, worst
 
 
 @njit(cache=True)
@@ -217,19 +237,30 @@ def points_over(point_err, limit):
     time, node : ndarray of intp, shape (V,)
     error : ndarray, shape (V,)
     """
-    t_out, n_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
+    # counted first, then listed: growing the lists inside the scan would cost reference-count
+    # updates per iteration (the scan itself is cheap)
     m = 0
     for t in range(point_err.shape[0]):
         for n in range(point_err.shape[1]):
-            worst = point_err[t, n, 0]
-            for p in range(1, point_err.shape[2]):
-                worst = max(worst, point_err[t, n, p])
+            m += _node_worst(point_err, t, n) > limit
+    t_out, n_out, e_out = np.empty(m, np.intp), np.empty(m, np.intp), np.empty(m)
+    m = 0
+    for t in range(point_err.shape[0]):
+        for n in range(point_err.shape[1]):
+            worst = _node_worst(point_err, t, n)
             if worst > limit:
-                if m == t_out.size:
-                    t_out, n_out, e_out = _grow(t_out, m), _grow(n_out, m), _grow(e_out, m)
                 t_out[m], n_out[m], e_out[m] = t, n, worst
                 m += 1
-    return t_out[:m], n_out[:m], e_out[:m]
+    return t_out, n_out, e_out
+
+
+@njit(cache=True, _nrt=False)
+def _node_worst(point_err, t, n):
+    """The largest of node ``n``'s virtual-point errors at time ``t``."""
+    worst = point_err[t, n, 0]
+    for p in range(1, point_err.shape[2]):
+        worst = max(worst, point_err[t, n, p])
+    return worst
 
 
 @njit(cache=True)
