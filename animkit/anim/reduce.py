@@ -57,9 +57,9 @@ from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
-from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, continuous_runs, fit_linear,
-                             greedy_linear_keys, influence_distances, joint_lists, points_over, room, sample_errors,
-                             scatter_rows, segments, skinned_vertex_errors, stretch_bounds, subtree_reach,
+from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, candidate_neighbours,
+                             continuous_runs, fit_and_bound, greedy_linear_keys, influence_distances, joint_lists,
+                             node_factors, points_over, room, segments, skinned_vertex_errors,
                              virtual_point_errors)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
@@ -308,27 +308,21 @@ def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
     return anc[order], desc[order]
 
 
-def _stretch(world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds of the largest stretch ``σ`` and the condition number ``κ`` of ``(T, n, 4, 4)`` matrices.
+def _sampled(clip: Clip, times: np.ndarray) -> Pose:
+    """``clip.sample_many(times)`` with every array C-contiguous ``(T, ...)``, read through flat (row, node) indices.
 
-    See :func:`.reduce_kernels.stretch_bounds`; returns two ``(T, n)`` arrays.
+    The clip's channels are written over the rest pose repeated time-major (``sample_many``'s
+    copies of the rest pose keep the rest pose's layout, the time axis innermost, which every
+    consumer here would copy again).
     """
-    flat = np.ascontiguousarray(world).reshape(-1, 4, 4)
-    big, kappa = np.empty(flat.shape[0]), np.empty(flat.shape[0])
-    stretch_bounds(flat, big, kappa)
-    return big.reshape(world.shape[:-2]), kappa.reshape(world.shape[:-2])
+    rest = clip.rest
 
+    def rows(a):
+        return np.repeat(a[None], times.size, axis=0)
 
-def _reach(scene, origin: np.ndarray, rho: np.ndarray) -> np.ndarray:
-    """How far from each node its subtree's points reach (:func:`.reduce_kernels.subtree_reach`).
-
-    ``origin`` ``(T, n, 3)`` world origins, ``rho`` ``(T, n)`` each node's own reach: the
-    triangle inequality along each chain, children folded into parents from the leaves up.
-    """
-    reach = np.empty(rho.shape)
-    subtree_reach(np.ascontiguousarray(origin), np.ascontiguousarray(rho, dtype=np.float64),
-                  np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp), reach)
-    return reach
+    pose = Pose(rows(rest.translation), rows(rest.rotation), rows(rest.scale),
+                {k: rows(v) for k, v in rest.weights.items()}, {k: rows(v) for k, v in rest.properties.items()})
+    return clip.write(pose, times)
 
 
 class _Reference:
@@ -340,9 +334,7 @@ class _Reference:
         # grid rows per key interval (a cubic bends more in between)
         self.stride = (4 if fit == "cubic" else 2) if between is None else between + 1
         self.grid = _check_grid(clip, self.stride - 1)
-        pose = clip.sample_many(self.grid)  # contiguous (T, n, C) arrays, read through flat (row, node) indices
-        self.pose = replace(pose, **{k: np.ascontiguousarray(getattr(pose, k)) for k in ("translation", "rotation",
-                                                                                          "scale")})
+        self.pose = _sampled(clip, self.grid)
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
         self.every = every = _vertex_set(_skinned(scene, meshes, skins))
@@ -350,15 +342,13 @@ class _Reference:
         # the vertices checked in stage 3, and their distances from their joints
         self.skinned, self.skinned_reach = _subsampled(every, self.every_reach, per_joint)
         self.tables = _vertex_tables(self.skinned, self.skinned_reach)
-        own, own_kappa = _stretch(self.world)  # (T, n)
-        root = scene.parent < 0
-        up = np.maximum(scene.parent, 0)
-        self.sigma = np.where(root, 1.0, own[:, up])  # the parent's stretch and condition
-        self.kappa = np.where(root, 1.0, own_kappa[:, up])
         offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
-        rho = own * np.maximum(offset, _joint_reach(scene, every, self.every_reach))[None]  # (T, n): all vertices
-        self.reach = _reach(scene, self.world[..., :3, 3], rho)  # (T, n): how far node n's points reach
-        self.own_sigma = own
+        own_reach = np.maximum(offset, _joint_reach(scene, every, self.every_reach))  # all vertices
+        # (T, n): each node's stretch, its parent's stretch, and its parent's condition times how
+        # far the node's points reach
+        self.own_sigma, self.sigma, self.kappa_reach = (np.empty(self.world.shape[:2]) for _ in range(3))
+        node_factors(self.world, np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp),
+                     own_reach, self.own_sigma, self.sigma, self.kappa_reach)
         self.morph = _morph_reach(scene, meshes)
         self.fitted = _Fitted(self.pose)
 
@@ -420,11 +410,11 @@ class _Fitted:
         self.pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy())
         self.world = self.point_err = None  # of the current pose (None: not measured since it changed)
 
-    def write(self, path: str, flat: np.ndarray, values: np.ndarray, sel: np.ndarray) -> None:
-        """Set ``path`` at the flat (grid row, node) indices ``flat[sel]`` to ``values[sel]``."""
+    def rows(self, path: str) -> np.ndarray:
+        """``path``'s values as ``(T * n, C)`` rows, one per (grid row, node), to be written (which unmeasures the pose)."""
         array = getattr(self.pose, path)  # (T, n, C), contiguous
-        scatter_rows(values, flat, sel, array.reshape(-1, array.shape[-1]))
         self.world = self.point_err = None
+        return array.reshape(-1, array.shape[-1])
 
 
 class _VertexErrors(NamedTuple):
@@ -504,76 +494,75 @@ class _Group:
         self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])
         self.last = self.first + counts - 1
         self.track_of = np.repeat(np.arange(len(tracks)), counts)
-        rows = np.arange(self.track_of.size) - self.first[self.track_of] + lo[self.track_of]
-        self.node = node = np.array([t.node for t in tracks])[self.track_of]
+        size = self.track_of.size
+        rows = np.arange(size) + np.repeat(lo - self.first, counts)  # grid row of each sample
+        self.node = node = np.repeat([t.node for t in tracks], counts)
         self.flat = flat = rows * ref.scene.n_nodes + node  # (row, node) as one index into (T * n) arrays
-        self.time = grid[rows]
+        self.time = grid.take(rows)
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
         else:
             values = getattr(ref.pose, path)
-            self.y = values.reshape(-1, values.shape[-1])[flat]
+            self.y = values.reshape(-1, values.shape[-1]).take(flat, axis=0)
         cand = rows % ref.stride == 0  # key times of the grid, not the points between them ...
-        own = np.zeros(rows.size, dtype=bool)  # the grid rows at each track's own key times
+        own = np.zeros(size, dtype=bool)  # the grid rows at each track's own key times
         key_times = np.concatenate([t.times for t in tracks])
-        key_track = np.repeat(np.arange(len(tracks)), [t.times.size for t in tracks])
+        key_count = [t.times.size for t in tracks]
         at = np.minimum(np.searchsorted(grid, key_times), grid.size - 1)
-        on = (grid[at] == key_times) & (at >= lo[key_track]) & (at < hi[key_track])
-        own[(self.first[key_track] + at - lo[key_track])[on]] = True
-        cubic_source = np.array([t.interpolation == "CUBICSPLINE" for t in tracks])[self.track_of]
+        on = ((grid.take(at) == key_times) & (at >= np.repeat(lo, key_count))
+              & (at < np.repeat(hi, key_count)))
+        own[(at + np.repeat(self.first - lo, key_count))[on]] = True
+        cubic_source = np.repeat([t.interpolation == "CUBICSPLINE" for t in tracks], counts)
         self.cand = cand & (own | cubic_source)  # ... at the track's own key times (any, for CUBICSPLINE)
         if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
             self.y = _continuous_runs(self.y, self.first)
-            fac = (ref.kappa * ref.reach).ravel()[flat]
+            fac = ref.kappa_reach.take(flat)
         elif path == "translation":
-            fac = ref.sigma.ravel()[flat]
+            fac = ref.sigma.take(flat)
         elif path == "scale":
-            fac = (ref.kappa * ref.reach).ravel()[flat][:, None] / np.maximum(np.abs(self.y), 1e-12)
+            fac = ref.kappa_reach.take(flat)[:, None] / np.maximum(np.abs(self.y), 1e-12)
         else:
             reach = np.stack([ref.morph.get(t.node, np.zeros(self.y.shape[1])) for t in tracks])[self.track_of]
-            fac = ref.own_sigma.ravel()[flat][:, None] * reach
+            fac = ref.own_sigma.take(flat)[:, None] * reach
         self.y = np.ascontiguousarray(self.y)
-        self.fac = np.ascontiguousarray(fac.reshape(rows.size, -1))  # (S, 1) or (S, C): the kernels' factors
+        self.fac = np.ascontiguousarray(fac.reshape(size, -1))  # (S, 1) or (S, C): the kernels' factors
         self.mode = _MODES[path]
-        self.first_of, self.last_of = self.first[self.track_of], self.last[self.track_of]
-        idx = np.arange(rows.size)
-        self.prev_cand = np.maximum.accumulate(np.where(self.cand, idx, -1))
-        # (copied: contiguous, as the kernels take their arrays)
-        self.next_cand = np.minimum.accumulate(np.where(self.cand, idx, rows.size)[::-1])[::-1].copy()
-        self.keep = np.zeros(rows.size, dtype=bool)
+        self.first_of, self.last_of = np.repeat(self.first, counts), np.repeat(self.last, counts)
+        self.prev_cand, self.next_cand = np.empty(size, dtype=np.intp), np.empty(size, dtype=np.intp)
+        candidate_neighbours(self.cand, self.prev_cand, self.next_cand)
+        self.keep = np.zeros(size, dtype=bool)
         self.keep[self.first] = self.keep[self.last] = True
         if fit == "cubic":
             self.out_tangent = np.zeros(self.y.shape)  # td·b of the segment starting at a kept sample
             self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
         self.tau = np.zeros(len(tracks))
-        self.err = np.zeros(rows.size)
+        self.err = np.zeros(size)
         self.approx = self.y.copy()  # the fitted curve at every sample (evaluate() keeps it current)
         self.fitted = ref.fitted  # ... and in the reference's rows
-        self.splittable = np.ones(rows.size, dtype=bool)
-        self.rows = rows  # grid row of each sample
+        self._no_rows = np.empty((0, self.y.shape[1]))  # what evaluate() writes of a path no pose holds
+        self.splittable = np.ones(size, dtype=bool)
+        self.rows = rows
 
     def evaluate(self, sel: np.ndarray):
         """Fit the segments of samples ``sel`` (every sample of each segment) and bound each sample's error.
 
-        The stages are compiled (:mod:`.reduce_kernels`): each sample's segment, the fitted
-        curve (LINEAR: :func:`.reduce_kernels.fit_linear`; CUBICSPLINE: :meth:`_hermite`), its
-        one-track bound and whether a key can still be added there.  Returns ``(start, end,
-        err)``: each sample's segment (kept sample indices) and error bound, also stored in
-        ``self.err``.
+        One compiled pass (:func:`.reduce_kernels.fit_and_bound`): each sample's segment, the
+        fitted curve (LINEAR: computed there; CUBICSPLINE: :meth:`_hermite` first), written into
+        the fitted pose, its one-track bound and whether a key can still be added there.
+        Returns ``(start, end, err)``: each sample's segment (kept sample indices) and error
+        bound, also stored in ``self.err``.
         """
         kept = np.flatnonzero(self.keep)
         start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
-        segments(kept, sel, self.last_of, start, end)
-        if self.fit == "cubic":
+        linear = self.fit == "linear"
+        if not linear:
+            segments(kept, sel, self.last_of, start, end)
             u = (self.time[sel] - self.time[start]) / (self.time[end] - self.time[start])
             self.approx[sel] = self._hermite(sel, start, end, u, kept)
-        else:
-            fit_linear(self.y, self.time, sel, start, end, self.mode, self.approx)
-        if self.path != "weights":
-            self.fitted.write(self.path, self.flat, self.approx, sel)
-        sample_errors(self.y, self.fac, self.approx, sel, start, end, self.mode, self.err)
-        _, _, lo_ok, hi_ok = self._room(sel)
-        self.splittable[sel] = lo_ok | hi_ok  # where a key can still be added
+        rows = self.fitted.rows(self.path) if self.path != "weights" else self._no_rows  # morph weights move no point
+        fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of, self.prev_cand,
+                      self.next_cand, self.mode, linear, start, end, self.approx, self.err, self.splittable,
+                      self.flat, rows)
         return start, end, self.err[sel]
 
     def _room(self, at: np.ndarray):
@@ -782,7 +771,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     if fit == "cubic":
         blame = _Blame(scene, final, [])
         result = _assemble(clip, tracks, groups)
-        errors = final.errors(result.sample_many(final.grid), limit)
+        errors = final.errors(_sampled(result, final.grid), limit)
         worst = max([errors[0].max()] + [v.worst for v in errors[1]])
     else:
         blame = _Blame(scene, final, groups)

@@ -1,11 +1,11 @@
 """Compiled kernels of :mod:`animkit.anim.reduce`: the per-sample and the dense world-space work.
 
-Stage 1's per-node factors (:func:`stretch_bounds`, :func:`subtree_reach`), the hemisphere of
+Stage 1's per-node factors (:func:`node_factors`), the hemisphere of
 each rotation sample (:func:`continuous_runs`) and the skinned vertex set's distances and
-per-joint lists (:func:`influence_distances`, :func:`joint_lists`); stage 2's greedy LINEAR scan (:func:`greedy_linear_keys`) and, for stages 2 and 3, each
-group's fitted curve, one-track bounds and room for keys (:func:`segments`,
-:func:`fit_linear`, :func:`sample_errors`, :func:`room`, :func:`scatter_rows`: one formula
-each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
+per-joint lists (:func:`influence_distances`, :func:`joint_lists`); stage 2's greedy LINEAR scan
+(:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's candidates, fitted curve,
+one-track bounds and room for keys (:func:`candidate_neighbours`, :func:`segments`, one pass of
+:func:`fit_and_bound`, :func:`room`: one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
 :func:`points_over`, :func:`skinned_vertex_errors`) and its blame (:func:`blame_culprits`).
 The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
 they never allocate), or every call would incref and decref each array argument atomically,
@@ -32,9 +32,9 @@ from numba import njit
 
 from ..spatial.keyframes import slerp_weights
 
-__all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "stretch_bounds", "subtree_reach", "influence_distances",
-           "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_linear", "sample_errors",
-           "scatter_rows", "room", "virtual_point_errors", "points_over", "skinned_vertex_errors", "blame_culprits"]
+__all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances",
+           "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
+           "candidate_neighbours", "virtual_point_errors", "points_over", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -442,12 +442,20 @@ def _kept_up_to(kept, i, prev_i, count):
     return count
 
 
-@njit(cache=True)
-def segments(kept, sel, last_of, start, end):
-    """The segment of each sample ``sel``: the kept samples before and after it.
+@njit(cache=True, _nrt=False)
+def _segment(kept, count, i, last_of):
+    """Positions in ``kept`` of the kept samples before and after sample ``i`` (``count`` of them ``<= i``).
 
     A sample on a kept key starts the segment after it, except a track's last sample, which
     ends the one before it.
+    """
+    p = max(count - 1 - (i == last_of[i]), 0)
+    return kept[p], kept[p + 1]
+
+
+@njit(cache=True)
+def segments(kept, sel, last_of, start, end):
+    """The segment of each sample ``sel``: the kept samples before and after it (:func:`_segment`).
 
     Parameters
     ----------
@@ -464,47 +472,82 @@ def segments(kept, sel, last_of, start, end):
         i = sel[k]
         count = _kept_up_to(kept, i, prev_i, count)
         prev_i = i
-        p = max(count - 1 - (i == last_of[i]), 0)
-        start[k], end[k] = kept[p], kept[p + 1]
+        start[k], end[k] = _segment(kept, count, i, last_of)
+
+
+@njit(cache=True, _nrt=False)
+def _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand):
+    """``(lo, hi, lo_ok, hi_ok)`` of sample ``i`` (``count`` kept samples ``<= i``): see :func:`room`."""
+    n = keep.size
+    before = kept[max(count - (1 if keep[i] else 0) - 1, 0)]
+    after = kept[min(count, kept.size - 1)]
+    off = 0 if keep[i] else 1
+    lo = prev_cand[max(i - 1, 0)] if keep[i] else prev_cand[i]
+    hi = next_cand[min(i + 1, n - 1)] if keep[i] else next_cand[i]
+    return (lo, hi, lo > before and lo >= first_of[i] and lo < i + off,
+            hi < after and hi <= last_of[i] and hi > i - off)
 
 
 @njit(cache=True)
-def fit_linear(y, time, sel, start, end, mode, approx):
-    """The LINEAR curve through the kept samples at the samples ``sel``: ``approx[sel[k]]``.
+def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, next_cand, mode, linear, start, end,
+                  approx, err, splittable, flat, rows):
+    """One pass over the samples ``sel`` of a group: their segments, fitted curve, one-track bounds and room.
 
-    ``start``, ``end`` are the samples' segments (:func:`segments`); rotations by the players'
-    slerp, the rest by the lerp (:func:`_interpolate`).
+    Per sample ``i = sel[k]``: with ``linear``, its segment (:func:`_segment`) into
+    ``start[k], end[k]`` and the LINEAR curve through the kept samples (rotations by the
+    players' slerp, the rest by the lerp: :func:`_interpolate`) into ``approx[i]``; otherwise
+    ``start``, ``end`` (:func:`segments`) and ``approx[i]`` (a CUBICSPLINE fit) are given.
+    Then ``approx[i]`` is copied to ``rows[flat[i]]`` (the fitted pose; skipped where ``rows``
+    has no rows), the bound (:func:`_sample_error`; ``inf`` inside a rotation segment that
+    crosses hemispheres, which turns the long way round and must be split) into ``err[i]``,
+    and whether a key can still go next to it (:func:`_room_at`) into ``splittable[i]``.
+
+    Parameters
+    ----------
+    y : ndarray, shape (S, C)
+    fac : ndarray, shape (S, 1) or (S, C)
+    time : ndarray, shape (S,)
+    keep : ndarray of bool, shape (S,)
+    kept : ndarray of intp, shape (K,)
+        ``flatnonzero(keep)``.
+    sel : ndarray of intp, shape (N,)
+        Any order (a run in order walks ``kept`` once).
+    first_of, last_of : ndarray of intp, shape (S,)
+        Each sample's track's first and last sample.
+    prev_cand, next_cand : ndarray of intp, shape (S,)
+        The candidate at or before (after) each sample.
+    mode : int
+    linear : bool
+    start, end : ndarray of intp, shape (N,)
+    approx : ndarray, shape (S, C)
+    err : ndarray, shape (S,)
+    splittable : ndarray of bool, shape (S,)
+    flat : ndarray of intp, shape (S,)
+        Each sample's row in ``rows``.
+    rows : ndarray, shape (R, C)
+        The fitted pose's ``(grid row, node)`` rows of this group's path (``R = 0``: none).
     """
     a_prev, b_prev = -1, -1
     half = two_over_sin = 0.0
     sign = 1.0
-    for k in range(sel.size):
-        i, a, b = sel[k], start[k], end[k]
-        if mode == ROTATION and (a != a_prev or b != b_prev):  # once per segment
-            half, two_over_sin, sign = _slerp_terms(y, a, b)
-            a_prev, b_prev = a, b
-        _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, approx, i)
-
-
-@njit(cache=True)
-def sample_errors(y, fac, approx, sel, start, end, mode, err):
-    """One-track bound of each sample ``sel`` against the fitted curve ``approx`` (:func:`_sample_error`).
-
-    ``inf`` inside a rotation segment that crosses hemispheres (it turns the long way round
-    and must be split).  Writes ``err[sel[k]]``.
-    """
+    count, prev_i = 0, -1
     for k in range(sel.size):
         i = sel[k]
+        count = _kept_up_to(kept, i, prev_i, count)
+        prev_i = i
+        if linear:
+            a, b = _segment(kept, count, i, last_of)
+            start[k], end[k] = a, b
+            if mode == ROTATION and (a != a_prev or b != b_prev):  # once per segment
+                half, two_over_sin, sign = _slerp_terms(y, a, b)
+                a_prev, b_prev = a, b
+            _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, approx, i)
+        if rows.shape[0]:
+            for c in range(y.shape[1]):
+                rows[flat[i], c] = approx[i, c]
         err[i] = np.inf if _long_way(y, start[k], end[k], mode) else _sample_error(y, fac, i, approx, i, mode)
-
-
-@njit(cache=True)
-def scatter_rows(values, index, sel, out):
-    """``out[index[i]] = values[i]`` for every ``i`` of ``sel`` (a group's fitted samples into the pose)."""
-    for k in range(sel.size):
-        i = sel[k]
-        for c in range(values.shape[1]):
-            out[index[i], c] = values[i, c]
+        _, _, lo_ok, hi_ok = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
+        splittable[i] = lo_ok or hi_ok
 
 
 @njit(cache=True)
@@ -530,79 +573,93 @@ def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok,
     lo_ok, hi_ok : ndarray of bool, shape (N,)
         Receive whether each can be kept.
     """
-    n = keep.size
     count, prev_i = 0, -1
     for k in range(at.size):
         i = at[k]
         count = _kept_up_to(kept, i, prev_i, count)
         prev_i = i
-        before = kept[max(count - (1 if keep[i] else 0) - 1, 0)]
-        after = kept[min(count, kept.size - 1)]
-        off = 0 if keep[i] else 1
-        lo[k] = prev_cand[max(i - 1, 0)] if keep[i] else prev_cand[i]
-        hi[k] = next_cand[min(i + 1, n - 1)] if keep[i] else next_cand[i]
-        lo_ok[k] = lo[k] > before and lo[k] >= first_of[i] and lo[k] < i + off
-        hi_ok[k] = hi[k] < after and hi[k] <= last_of[i] and hi[k] > i - off
+        lo[k], hi[k], lo_ok[k], hi_ok[k] = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
+
+
+@njit(cache=True)
+def candidate_neighbours(cand, prev_cand, next_cand):
+    """The candidate at or before (``prev_cand``, -1 for none) and at or after (``next_cand``, ``S`` for none) each sample.
+
+    Parameters
+    ----------
+    cand : ndarray of bool, shape (S,)
+    prev_cand, next_cand : ndarray of intp, shape (S,)
+        Receive the candidates.
+    """
+    last = -1
+    for i in range(cand.size):
+        if cand[i]:
+            last = i
+        prev_cand[i] = last
+    last = cand.size
+    for i in range(cand.size - 1, -1, -1):
+        if cand[i]:
+            last = i
+        next_cand[i] = last
 
 
 # --- stage 1: per-node factors of the one-track bounds ---------------------------------------------
 
 
-@njit(cache=True)
-def stretch_bounds(matrices, big, kappa):
-    """Upper bounds of the largest singular value and of the condition number of each ``[:3, :3]``.
+@njit(cache=True, _nrt=False)
+def _stretch_bound(world, t, n):
+    """Upper bounds ``(σ_max, κ)`` of the largest singular value and of the condition number of ``world[t, n, :3, :3]``.
 
     Gershgorin's discs of ``A = MᵀM`` bound its eigenvalues ``σ²``:
     ``σ_max² <= max_i Σ_j |A_ij|`` and ``σ_min² >= min_i (A_ii - Σ_{j≠i} |A_ij|)``, both exact
     for a rotation times a uniform scale (``A`` diagonal); ``κ = inf`` where the lower bound
     is not positive (a degenerate or strongly sheared matrix).
-
-    Parameters
-    ----------
-    matrices : ndarray, shape (B, 4, 4)
-    big, kappa : ndarray, shape (B,)
-        Receive ``σ_max`` and ``κ`` bounds.
     """
-    a = np.empty((3, 3))
-    for b in range(matrices.shape[0]):
-        for i in range(3):
-            for j in range(3):
-                acc = 0.0
-                for r in range(3):
-                    acc += matrices[b, r, i] * matrices[b, r, j]
-                a[i, j] = acc
-        row_max, small2 = 0.0, np.inf
-        for i in range(3):
-            off = 0.0
-            for j in range(3):
-                if j != i:
-                    off += abs(a[i, j])
-            row_max = max(row_max, abs(a[i, i]) + off)
-            small2 = min(small2, a[i, i] - off)
-        big[b] = np.sqrt(row_max)
-        kappa[b] = big[b] / np.sqrt(small2) if small2 > 0 else np.inf
+    row_max, small2 = 0.0, np.inf
+    for i in range(3):
+        diag = off = 0.0
+        for j in range(3):
+            acc = 0.0
+            for r in range(3):
+                acc += world[t, n, r, i] * world[t, n, r, j]
+            if j == i:
+                diag = acc
+            else:
+                off += abs(acc)
+        row_max = max(row_max, abs(diag) + off)
+        small2 = min(small2, diag - off)
+    big = np.sqrt(row_max)
+    return big, big / np.sqrt(small2) if small2 > 0 else np.inf
 
 
 @njit(cache=True)
-def subtree_reach(origin, rho, parent, order, reach):
-    """How far from each node its subtree's points reach: ``r_n = max(ρ_n, max_c |O_c - O_n| + r_c)``.
+def node_factors(world, parent, order, own_reach, own_sigma, sigma, kappa_reach):
+    """Stage 1: the per-(time, node) factors of the one-track bounds, from the reference's world matrices.
+
+    ``own_sigma[t, n]`` and ``κ_n`` bound node ``n``'s largest stretch and condition number
+    (:func:`_stretch_bound`); ``sigma[t, n]`` is its parent's stretch (1 for a root) and
+    ``kappa_reach[t, n]`` its parent's condition (1 for a root) times ``r_n``, how far from the
+    node its subtree's points reach: ``r_n = max(ρ_n, max_c |O_c - O_n| + r_c)`` over its
+    children ``c`` (world origins ``O``), with its own reach ``ρ_n = own_sigma[t, n] · own_reach[n]``.
 
     Parameters
     ----------
-    origin : ndarray, shape (T, n, 3)
-        World origins.
-    rho : ndarray, shape (T, n)
-        Each node's own reach.
+    world : ndarray, shape (T, n, 4, 4)
     parent : ndarray of intp, shape (n,)
         -1 for roots.
     order : ndarray of intp, shape (n,)
         The nodes parents first (children are folded into their parents in reverse).
-    reach : ndarray, shape (T, n)
-        Receives the reaches.
+    own_reach : ndarray, shape (n,)
+        How far from each node its own points reach in its frame (virtual points, skinned vertices).
+    own_sigma, sigma, kappa_reach : ndarray, shape (T, n)
+        Receive the factors.
     """
-    for t in range(origin.shape[0]):
-        for n in range(origin.shape[1]):
-            reach[t, n] = rho[t, n]
+    n_nodes = world.shape[1]
+    kappa, reach = np.empty(n_nodes), np.empty(n_nodes)
+    for t in range(world.shape[0]):
+        for n in range(n_nodes):
+            own_sigma[t, n], kappa[n] = _stretch_bound(world, t, n)
+            reach[n] = own_sigma[t, n] * own_reach[n]
         for k in range(order.size - 1, -1, -1):
             c = order[k]
             p = parent[c]
@@ -610,9 +667,13 @@ def subtree_reach(origin, rho, parent, order, reach):
                 continue
             sq = 0.0
             for i in range(3):
-                d = origin[t, c, i] - origin[t, p, i]
+                d = world[t, c, i, 3] - world[t, p, i, 3]
                 sq += d * d
-            reach[t, p] = max(reach[t, p], np.sqrt(sq) + reach[t, c])
+            reach[p] = max(reach[p], np.sqrt(sq) + reach[c])
+        for n in range(n_nodes):
+            p = parent[n]
+            sigma[t, n] = own_sigma[t, p] if p >= 0 else 1.0
+            kappa_reach[t, n] = (kappa[p] if p >= 0 else 1.0) * reach[n]
 
 
 # --- the vertex set: distances from the joints, and each joint's vertices ---------------------------
