@@ -19,6 +19,7 @@ __all__ = [
     "rotation",
     "trs",
     "decompose",
+    "cofactor",
     "normal_matrix",
     "rigid_inverse",
     "change_of_basis",
@@ -161,12 +162,39 @@ def decompose(m):
     return t, q, s
 
 
+#: Cyclic successors of the indices 0, 1, 2: i + 1 and i + 2 (mod 3).
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def cofactor(m):
+    """Cofactor matrix ``C = det(A) (A⁻¹)ᵀ`` of the upper-left 3x3 ``A``, and ``det(A)``.
+
+    ``C[i, j] = a[i+1, j+1] a[i+2, j+2] - a[i+1, j+2] a[i+2, j+1]`` (indices mod 3), so its
+    columns are ``a₁ × a₂, a₂ × a₀, a₀ × a₁`` for the columns ``aᵢ`` of ``A``; written as four
+    cyclic index shuffles of ``A`` instead of ``np.cross`` (a few microseconds, not a hundred,
+    for the one matrix per draw of a frame).
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 4, 4) or (..., 3, 3)
+        Only the upper-left 3x3 is used.
+
+    Returns
+    -------
+    c : ndarray, shape (..., 3, 3)
+    det : ndarray, shape (...)
+    """
+    a = np.asarray(m, dtype=np.float64)[..., :3, :3]
+    p, q = a[..., _NEXT, :], a[..., _AFTER, :]  # rows i+1 and i+2
+    c = p[..., _NEXT] * q[..., _AFTER] - p[..., _AFTER] * q[..., _NEXT]
+    return c, np.sum(a[..., 0, :] * c[..., 0, :], axis=-1)
+
+
 def normal_matrix(m):
     """Matrix that transforms surface normals: ``(A⁻¹)ᵀ`` of the upper-left 3x3 ``A``.
 
     Normals must stay perpendicular to tangents: ``(N n) · (A v) = 0`` whenever ``n · v = 0``.
-    Computed through the cofactor matrix ``C = det(A) (A⁻¹)ᵀ``, whose columns are
-    ``a₁ × a₂, a₂ × a₀, a₀ × a₁`` for the columns ``aᵢ`` of ``A``, divided by ``det(A)``.
+    Computed as the :func:`cofactor` matrix ``C = det(A) (A⁻¹)ᵀ`` divided by ``det(A)``.
     Singular matrices (a zero scale) have no inverse; for them the cofactor matrix itself is
     returned, which is finite and still keeps ``Cᵀ A = det(A) I = 0``, so transformed normals
     remain perpendicular to transformed tangents (re-normalize them, as with any normal
@@ -183,10 +211,7 @@ def normal_matrix(m):
         ``n' = N @ n``.  For a rotation this is the rotation itself; for a mirror the sign
         is kept right (normals stay outward), unlike the bare cofactor matrix.
     """
-    a = np.asarray(m, dtype=np.float64)[..., :3, :3]
-    a0, a1, a2 = a[..., :, 0], a[..., :, 1], a[..., :, 2]
-    c = np.stack([np.cross(a1, a2), np.cross(a2, a0), np.cross(a0, a1)], axis=-1)
-    det = np.sum(a0 * c[..., :, 0], axis=-1)
+    c, det = cofactor(m)
     return c / np.where(det == 0.0, 1.0, det)[..., None, None]
 
 

@@ -121,6 +121,17 @@ def test_normal_matrix_is_inverse_transpose():
     np.testing.assert_allclose(mat4.normal_matrix(r), r, atol=1e-14)
 
 
+def test_cofactor_is_adjugate_transpose_and_det():
+    rng = np.random.default_rng(11)
+    m = rng.normal(size=(7, 5, 4, 4))
+    c, det = mat4.cofactor(m)
+    a = m[..., :3, :3]
+    np.testing.assert_allclose(det, np.linalg.det(a), rtol=1e-12, atol=1e-12)
+    # C = det(A) (A^-1)^T, and Cᵀ A = det(A) I
+    np.testing.assert_allclose(c, det[..., None, None] * np.swapaxes(np.linalg.inv(a), -1, -2), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(np.swapaxes(c, -1, -2) @ a, det[..., None, None] * np.eye(3), atol=1e-12)
+
+
 def test_normal_matrix_mirror_and_singular():
     mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
     np.testing.assert_allclose(mat4.normal_matrix(mirror), np.diag([-1.0, 1.0, 1.0]))
