@@ -19,6 +19,7 @@ Stages, in order:
 from __future__ import annotations
 
 import weakref
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,12 +42,35 @@ _NORMAL_SLOT = SLOTS.index("normal_texture")
 
 
 class _AssetCache:
-    """What a frame reuses from the last one: the texture atlas and generated tangents."""
+    """What a frame reuses from the last one: the texture atlas, generated tangents and
+    visibility buffers."""
 
     def __init__(self, asset):
         self.atlas = TextureAtlas(asset.textures)
         self.tangents = {}
         self.mask_textures = {}
+        self._buffers = ((), [])  # (width, height, samples) and the idle buffers of that size
+
+    @contextmanager
+    def visibility_buffer(self, width, height, samples, threads):
+        """A cleared :class:`VisibilityBuffer` without barycentrics, idle in the pool or new,
+        and back into the pool after the frame.  Fresh buffers cost a page fault per 4 KiB
+        every frame (0.2 ms at 640x360); concurrent frames of one asset each pop their own
+        (list pop and append are atomic), and only the last size used is kept."""
+        key = (width, height, samples)
+        if self._buffers[0] != key:
+            self._buffers = (key, [])
+        pool = self._buffers[1]
+        try:
+            vis = pool.pop()
+            vis.clear()
+            vis.threads = threads
+        except IndexError:
+            vis = VisibilityBuffer(width, height, samples, threads=threads, barycentrics=False)
+        try:
+            yield vis
+        finally:
+            pool.append(vis)
 
 
 _caches: dict = {}
@@ -200,17 +224,19 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
             models = model[None] if inst is None or skinned else model @ np.asarray(inst)
             modelview = view @ models  # (K, 4, 4)
             k, n = len(modelview), len(positions)
-            pv = (np.einsum("kij,nj->kni", modelview[:, :3, :3], positions) + modelview[:, None, :3, 3]).reshape(-1, 3)
+            # (n, 3) @ (k, 3, 3) broadcasts to (k, n, 3): one matmul per instance (einsum's
+            # setup cost more than the product on a frame's few thousand vertices)
+            pv = (positions @ modelview[:, :3, :3].transpose(0, 2, 1) + modelview[:, None, :3, 3]).reshape(-1, 3)
             attrs = np.zeros((k * n, A.SIZE))
             attrs[:, A.POS:A.POS + 3] = pv
             flags = ORTHO if ortho else 0
             if normals is not None:
                 nm = mat4.normal_matrix(modelview)
-                nv = _unit(np.einsum("kij,nj->kni", nm, normals)).reshape(-1, 3)
+                nv = _unit(normals @ nm.transpose(0, 2, 1)).reshape(-1, 3)
                 attrs[:, A.NORMAL:A.NORMAL + 3] = nv
                 flags |= HAS_NORMALS
                 if tangents is not None:
-                    tv = _unit(np.einsum("kij,nj->kni", modelview[:, :3, :3], tangents[:, :3])).reshape(-1, 3)
+                    tv = _unit(tangents[:, :3] @ modelview[:, :3, :3].transpose(0, 2, 1)).reshape(-1, 3)
                     attrs[:, A.TANGENT:A.TANGENT + 3] = tv
                     attrs[:, A.BITANGENT:A.BITANGENT + 3] = _unit(np.cross(nv, tv) * np.tile(tangents[:, 3:], (k, 1)))
                     flags |= HAS_TANGENTS if prim.tangents is not None else HAS_TANGENTS | GENERATED_TANGENTS
@@ -223,9 +249,9 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
                     attrs[:, A.UV + 2 * s:A.UV + 2 * s + 2] = np.tile(uv, (k, 1))
                     if s == 0:
                         uv_base = np.ascontiguousarray(attrs[:, A.UV:A.UV + 2])
-            if np.linalg.det(modelview[0, :3, :3]) < 0:
+            if mat4.cofactor(modelview[0])[1] < 0:
                 flags |= MIRRORED
-            clip = np.concatenate([pv, np.ones((k * n, 1))], axis=1) @ proj.T
+            clip = pv @ proj[:, :3].T + proj[:, 3]  # (pv, 1) @ proj.T
             origin = proj @ modelview[0, :, 3]
             tris = np.array(prim.indices, np.int64)  # writable: kernels specialize on read-only arrays
             if k > 1:
@@ -356,21 +382,20 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     light = frame_lighting(mode, asset, state, asset.scene_nodes(), world, view)
     texels, levels, luts, records = cache.atlas.arrays()
     lines = scene_lines(asset, state, pose, world, view, proj)
-    out = np.zeros((height, width, 4), np.uint8)
+    out = np.empty((height, width, 4), np.uint8)  # every pixel is stored (background or shaded)
     bg = np.asarray(background, np.float64)
     if not draws:
         out[...] = np.floor(_encode_bg(bg) * 255 + 0.5).astype(np.uint8)
         draw_lines(lines, VisibilityBuffer(width, height, samples, barycentrics=False).depth, out)
         return out
     draws = _visibility_order(draws)
-    # The shading pass evaluates barycentrics from the triangles' edge planes: none are stored.
-    vis = VisibilityBuffer(width, height, samples, threads=threads, barycentrics=False)
     clip, attrs, tris, tri_draw, table, v_off = _frame_arrays(draws)
     t_off = np.cumsum([0] + [len(d.tris) for d in draws])
     args = (tris, tri_draw, edge_planes(tris, clip), attrs, table, binding.table, binding.textures, records, texels, levels,
             luts, light.lights, light.ambient, light.mode, light.env_spec, light.env_diffuse, light.env_rot)
     blend = sorted((i for i, d in enumerate(draws) if d.alpha_mode == "BLEND"), key=lambda i: -draws[i].depth_key)
-    with _threads(threads):
+    # The shading pass evaluates barycentrics from the triangles' edge planes: none are stored.
+    with _threads(threads), cache.visibility_buffer(width, height, samples, threads) as vis:
         for i, j in _opaque_batches(draws):
             d = draws[i]
             mask = _mask(d, binding, cache, asset.textures) if d.alpha_mode == "MASK" else None

@@ -375,6 +375,14 @@ class VisibilityBuffer:
         self.tri = np.full((self.samples, height, width), -1, np.int32)
         self.bary = np.zeros((self.samples, height, width, 2), np.float32) if barycentrics else None
 
+    def clear(self):
+        """Reset every sample to empty (depth 1, id -1, barycentrics 0), as a new buffer starts:
+        a frame loop reuses one buffer instead of faulting in fresh pages every frame."""
+        self.depth.fill(1.0)
+        self.tri.fill(-1)
+        if self.bary is not None:
+            self.bary.fill(0.0)
+
     def layer(self):
         """A new buffer of the same size and samples whose depth starts as a copy of this one's
         (for one BLEND draw in front of the opaque surface; this buffer is not changed)."""
