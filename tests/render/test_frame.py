@@ -276,6 +276,18 @@ def test_skinned_and_morphed_meshes_move():
     assert not np.array_equal(a, b)
 
 
+def test_frames_do_not_depend_on_the_frames_before_them():
+    # render_frame reuses visibility buffers per asset: a frame is the same after other
+    # frames, other sizes and other sample counts as on a fresh load.
+    man = animkit.load(clip_path("CesiumMan"))
+    first = np.asarray(animkit.render_frame(man, 0.2, size=(64, 48), aa=4))
+    for t, size, aa in ((0.9, (64, 48), 4), (0.5, (40, 30), 1), (0.9, (64, 48), 1)):
+        animkit.render_frame(man, t, size=size, aa=aa)
+    np.testing.assert_array_equal(np.asarray(animkit.render_frame(man, 0.2, size=(64, 48), aa=4)), first)
+    fresh = animkit.load(clip_path("CesiumMan"))
+    np.testing.assert_array_equal(np.asarray(animkit.render_frame(fresh, 0.2, size=(64, 48), aa=4)), first)
+
+
 GOLDEN_CASES = {
     # name: (file under tests/data, time, size)
     "BoxTextured": ("BoxTextured/glTF-Binary/BoxTextured.glb", 0.0, (96, 72)),

@@ -197,6 +197,22 @@ def test_a_buffer_without_barycentrics_has_the_same_depth_and_ids(name):
     np.testing.assert_array_equal(lean.depth, full.depth)
 
 
+def test_a_cleared_buffer_draws_like_a_new_one():
+    # (render_frame reuses one buffer per asset and size across frames)
+    sc = golden_scenes()["ground"]
+    W, H = int(sc["width"]), int(sc["height"])
+    clip, tris = clip_coords(sc["positions"], sc["mvp"]), sc["indices"].astype(np.int64)
+    new = VisibilityBuffer(W, H, 4)
+    new.draw(clip, tris, 0)
+    used = VisibilityBuffer(W, H, 4)
+    used.draw(clip[:, [1, 0, 2, 3]], tris, 7)  # something else first
+    used.clear()
+    np.testing.assert_array_equal(used.depth, VisibilityBuffer(W, H, 4).depth)
+    used.draw(clip, tris, 0)
+    for a, b in ((used.tri, new.tri), (used.depth, new.depth), (used.bary, new.bary)):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_multisample_depth_is_the_plane_at_each_sample():
     # A tilted plane with identity mvp: window z = 0.5 z_ndc + 0.5 is linear in x and y.
     W, H = 16, 12
