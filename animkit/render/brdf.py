@@ -31,6 +31,7 @@ MIN_ROUGHNESS = 0.045
 #: Specular reflectance at normal incidence of glTF dielectrics (ior 1.5).
 DIELECTRIC_F0 = 0.04
 _LN2 = math.log(2.0)
+_INV_PI = 1.0 / math.pi  # a multiply: the divide by a constant is not folded (it is not exact)
 
 # three r187 DFGLUTData.js: 16x16 texels of (A, B) half floats, row = n.v, column = roughness.
 _DFG_HEX = (
@@ -135,7 +136,7 @@ def reflected(c, metallic, vd, s, inv_ess):
     """
     f0 = DIELECTRIC_F0 + (c - DIELECTRIC_F0) * metallic
     specular = (f0 * (1.0 - s) + s) * vd * (1.0 + f0 * inv_ess)
-    return specular + c * (1.0 - metallic) / math.pi * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
+    return specular + c * (1.0 - metallic) * _INV_PI * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
 
 
 @njit(cache=True)
@@ -145,6 +146,6 @@ def ambient_diffuse_weight(f0, fa, fb):
     fss_ess = f0 * fa + fb
     ess = fa + fb
     ems = 1.0 - ess
-    favg = f0 + (1.0 - f0) / 21.0
+    favg = f0 + (1.0 - f0) * (1.0 / 21.0)
     fms = fss_ess * favg / (1.0 - ems * favg)
     return 1.0 - fss_ess - fms * ems

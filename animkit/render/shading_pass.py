@@ -126,7 +126,8 @@ def _bary(planes, t, xn, yn):
     s = l0 + l1 + l2
     if s == 0.0:
         return 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0
-    return l0 / s, l1 / s, l2 / s, planes[t, 9]
+    r = 1.0 / s  # one divide, not three (this runs 3 times per shaded fragment)
+    return l0 * r, l1 * r, l2 * r, planes[t, 9]
 
 
 @njit(cache=True, _nrt=False)
@@ -145,7 +146,8 @@ def _normalize(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
         return 0.0, 0.0, 0.0
-    return x / n, y / n, z / n
+    r = 1.0 / n
+    return x * r, y * r, z * r
 
 
 @njit(cache=True, _nrt=False)
@@ -220,7 +222,7 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
         lod = _slot_lod(coord, c, levels[lv0, 1], levels[lv0, 2]) if needs_lod else -1.0
         out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = sample_gl(
             texels, levels, luts[tex_rec[r, 2]], lv0, tex_rec[r, 1], coord[c, 0], coord[c, 1], lod,
-            tex_rec[r, 5] != 0, tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4])
+            tex_rec[r, 5] != 0, tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4], slot == 0)
 
 
 @njit(cache=True)

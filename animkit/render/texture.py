@@ -201,9 +201,9 @@ def _nearest_setup(fu, fv, w, h, wrap_s, wrap_t):
 
 
 @njit(cache=True, inline="always")
-def _nearest_fetch(tex, off, w, lut, i, j):
+def _nearest_fetch(tex, off, w, lut, i, j, alpha=True):
     p = tex[off + j * w + i]
-    return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)]
+    return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)] if alpha else 1.0
 
 
 @njit(cache=True, inline="always")
@@ -218,7 +218,7 @@ def _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t):
 
 
 @njit(cache=True, inline="always")
-def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b):
+def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b, alpha=True):
     r0 = off + j0 * w
     r1 = off + j1 * w
     p00, p10, p01, p11 = tex[r0 + i0], tex[r0 + i1], tex[r1 + i0], tex[r1 + i1]
@@ -226,19 +226,21 @@ def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b):
     out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
     out1 = w00 * lut[0, _ch(p00, 1)] + w10 * lut[0, _ch(p10, 1)] + w01 * lut[0, _ch(p01, 1)] + w11 * lut[0, _ch(p11, 1)]
     out2 = w00 * lut[0, _ch(p00, 2)] + w10 * lut[0, _ch(p10, 2)] + w01 * lut[0, _ch(p01, 2)] + w11 * lut[0, _ch(p11, 2)]
+    if not alpha:
+        return out0, out1, out2, 1.0
     out3 = w00 * lut[1, _ch(p00, 3)] + w10 * lut[1, _ch(p10, 3)] + w01 * lut[1, _ch(p01, 3)] + w11 * lut[1, _ch(p11, 3)]
     return out0, out1, out2, out3
 
 
 @njit(cache=True, inline="always")
-def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t):
+def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t, alpha=True):
     # fu, fv: folded coordinates in [0, 1].  Setup and fetch are separate so that the tile
-    # kernel can run them as separate passes over a span.
+    # kernel can run them as separate passes over a span.  alpha=False: alpha is 1 (not read).
     if not bilinear:
         i, j = _nearest_setup(fu, fv, w, h, wrap_s, wrap_t)
-        return _nearest_fetch(tex, off, w, lut, i, j)
+        return _nearest_fetch(tex, off, w, lut, i, j, alpha)
     i0, i1, j0, j1, a, b = _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t)
-    return _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b)
+    return _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b, alpha)
 
 
 @njit(cache=True, inline="always")
@@ -298,7 +300,7 @@ MIN_MODES = {9728: (False, 0), 9729: (True, 0), 9984: (False, 1), 9985: (True, 1
 
 
 @njit(cache=True, _nrt=False)
-def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t):
+def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t, alpha):
     """Sample with OpenGL's full filter rules (OpenGL 4.6, 8.14-8.15).
 
     ``lod <= 0`` magnifies: ``mag_linear`` on level 0.  Otherwise ``min_linear`` selects
@@ -313,6 +315,8 @@ def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear
         glTF texture coordinates.
     lod : float
         ``log2`` of the larger screen-space derivative length in texels (level 0).
+    alpha : bool
+        False: alpha is not read and comes back 1 (the slots that use RGB only).
 
     Returns
     -------
@@ -336,7 +340,7 @@ def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear
     r = g = b = a = 0.0
     for l in range(lv0 + l0, lv0 + l0 + n):
         r1, g1, b1, a1 = _sample_level(tex, levels[l, 0], levels[l, 1], levels[l, 2], lut, fu, fv, linear,
-                                       wrap_s, wrap_t)
+                                       wrap_s, wrap_t, alpha)
         if l == lv0 + l0:
             r, g, b, a = r1, g1, b1, a1
         else:
