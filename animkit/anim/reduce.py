@@ -57,8 +57,8 @@ from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
-from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, blame_culprits, candidate_neighbours,
-                             continuous_runs, fit_and_bound, greedy_linear_keys, influence_distances, joint_lists,
+from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
+                             candidate_neighbours, chain_bounds, continuous_runs, fit_and_bound, greedy_linear_keys, influence_distances, joint_lists,
                              node_factors, points_over, room, segments, skinned_vertex_errors,
                              virtual_point_errors)
 
@@ -70,6 +70,7 @@ _CUBIC_RATE = 60.0  # grid (Hz) a CUBICSPLINE source is sampled on: its candidat
 _RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
 _MODES = {"rotation": ROTATION, "translation": TRANSLATION, "scale": SCALE, "weights": WEIGHTS}
 _CHUNK = 2_000_000  # float64 values per block of skinned-vertex work (16 MB)
+_VOUCH = 0.5  # chain sums of one-track bounds within this part of stage 3's conclusive need no measuring
 
 
 # --- the scene side: virtual points, reach, skinned vertices --------------------------------------
@@ -344,11 +345,14 @@ class _Reference:
         self.tables = _vertex_tables(self.skinned, self.skinned_reach)
         offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
         own_reach = np.maximum(offset, _joint_reach(scene, every, self.every_reach))  # all vertices
+        self.parent = np.asarray(scene.parent, dtype=np.intp)
+        self.order = np.concatenate(scene.levels).astype(np.intp)  # parents first
         # (T, n): each node's stretch, its parent's stretch, and its parent's condition times how
         # far the node's points reach
         self.own_sigma, self.sigma, self.kappa_reach = (np.empty(self.world.shape[:2]) for _ in range(3))
-        node_factors(self.world, np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp),
-                     own_reach, self.own_sigma, self.sigma, self.kappa_reach)
+        node_factors(self.world, self.parent, self.order, own_reach, self.own_sigma, self.sigma, self.kappa_reach)
+        # a skinned vertex moves at most this times the most any of its joints' points do
+        self.weight_bound = max([1.0] + [float(np.abs(v.weights).sum(axis=1).max(initial=0.0)) for v in every])
         self.morph = _morph_reach(scene, meshes)
         self.fitted = _Fitted(self.pose)
 
@@ -367,33 +371,55 @@ class _Reference:
         is not blended exactly), one :class:`_VertexErrors` for the vertex set (none without one).
         """
         world = self.scene.world_matrices(pose)
-        return self._point_errors(world), self._vertex_errors(world, conclusive)
+        rows = np.arange(world.shape[0])
+        point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
+        virtual_point_errors(world, self.world, rows, self.points, point_err)
+        return point_err, self._vertex_errors(world, rows, conclusive, 0.0)
 
-    def fitted_errors(self, conclusive: float) -> tuple[np.ndarray, list]:
-        """:meth:`errors` of the fitted pose (:class:`_Fitted`).
+    def fitted_errors(self, conclusive: float, groups: list) -> tuple[np.ndarray, list]:
+        """:meth:`errors` of the fitted pose (:class:`_Fitted`), measured where the groups' bounds cannot vouch for it.
+
+        At a time where every node's chain (itself and its ancestors) has one-track bounds
+        (:meth:`_Group.evaluate`, of the ``groups``) summing to at most ``_VOUCH · conclusive /
+        weight_bound``, no virtual point and no skinned vertex is over ``conclusive``: changing
+        the tracks one at a time from the root down, each change moves every point by at most
+        its bound (the factors are the reference's, up to how the changed scales above it
+        differ, which the margin ``_VOUCH`` covers), and a vertex by at most ``weight_bound``
+        times its joints' largest.  There the world matrices are not composed, each point's
+        error is its node's chain sum (a bound within ``conclusive``: nothing there is listed
+        or counted over it) and the vertices' ``worst`` is at least the bound of them all.
 
         Its world matrices and point errors are kept while it is unchanged: the every-vertex
         pass starts where the subsampled one stopped without measuring them again.
         """
         fitted = self.fitted
-        if fitted.world is None:
-            fitted.world = self.scene.world_matrices(fitted.pose)
-            fitted.point_err = self._point_errors(fitted.world)
-        return fitted.point_err, self._vertex_errors(fitted.world, conclusive)
+        threshold = _VOUCH * conclusive / self.weight_bound
+        if fitted.world is None or fitted.threshold != threshold:
+            own = np.zeros(self.world.shape[:2])
+            for group, _ in groups:
+                if group.path != "weights":  # morph weights move no point
+                    add_bounds(own, group.rows, group.node, group.err)
+            chain, measured = np.empty(own.shape), np.empty(own.shape[0], dtype=bool)
+            chain_bounds(own, self.parent, self.order, threshold, chain, measured)
+            fitted.measured = rows = np.flatnonzero(measured)
+            fitted.world = self.scene.world_matrices(fitted.at(rows))
+            fitted.point_err = np.repeat(chain[:, :, None], self.points.shape[1], axis=2)
+            virtual_point_errors(fitted.world, self.world, rows, self.points, fitted.point_err)
+            fitted.vouched = self.weight_bound * chain[~measured].max(initial=0.0)
+            fitted.threshold = threshold
+        return fitted.point_err, self._vertex_errors(fitted.world, fitted.measured, conclusive, fitted.vouched)
 
-    def _point_errors(self, world: np.ndarray) -> np.ndarray:
-        """Virtual-point errors ``(T, n, 4)`` of the world matrices ``world`` on the grid."""
-        point_err = np.empty(world.shape[:2] + self.points.shape[1:2])
-        virtual_point_errors(world, self.world, self.points, point_err)
-        return point_err
+    def _vertex_errors(self, world: np.ndarray, rows: np.ndarray, conclusive: float, vouched: float) -> list:
+        """Skinned-vertex errors over ``conclusive`` of the world matrices ``world`` at the grid rows ``rows``.
 
-    def _vertex_errors(self, world: np.ndarray, conclusive: float) -> list:
-        """Skinned-vertex errors over ``conclusive`` of the world matrices ``world`` on the grid."""
+        ``vouched`` bounds every vertex error at the other rows.
+        """
         vertex_err = []
         for vertices, reach, tables in zip(self.skinned, self.skinned_reach, self.tables):
-            found = skinned_vertex_errors(world, self.world, vertices.pos, vertices.joints, vertices.weights, reach,
-                                          vertices.joint_nodes, vertices.inverse_bind, *tables, conclusive)
-            vertex_err.append(_VertexErrors(found[0], world.shape[0] * vertices.pos.shape[0], *found[1:]))
+            found = skinned_vertex_errors(world, self.world, rows, vertices.pos, vertices.joints, vertices.weights,
+                                          reach, vertices.joint_nodes, vertices.inverse_bind, *tables, conclusive)
+            vertex_err.append(_VertexErrors(max(found[0], vouched), self.world.shape[0] * vertices.pos.shape[0],
+                                            *found[1:]))
         return vertex_err
 
 
@@ -408,7 +434,16 @@ class _Fitted:
 
     def __init__(self, pose: Pose):
         self.pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy())
-        self.world = self.point_err = None  # of the current pose (None: not measured since it changed)
+        # of the current pose (world None: not measured since it changed): the grid rows measured,
+        # their world matrices, every point error, the bound of the vertex errors elsewhere and
+        # the threshold of the chain sums that chose them (:meth:`_Reference.fitted_errors`)
+        self.measured = self.world = self.point_err = self.vouched = self.threshold = None
+
+    def at(self, rows: np.ndarray) -> Pose:
+        """The pose at the grid rows ``rows`` (ascending)."""
+        if rows.size == self.pose.translation.shape[0]:
+            return self.pose
+        return Pose(*(getattr(self.pose, k).take(rows, axis=0) for k in ("translation", "rotation", "scale")))
 
     def rows(self, path: str) -> np.ndarray:
         """``path``'s values as ``(T * n, C)`` rows, one per (grid row, node), to be written (which unmeasures the pose)."""
@@ -801,7 +836,7 @@ def _settle(ref, blame, *, limit, tail, max_rounds, progress):
     Returns ``(worst error, (point errors, vertex errors))`` of the last round.
     """
     for round_ in range(max_rounds):
-        point_err, vertex_err = ref.fitted_errors(tail * limit)
+        point_err, vertex_err = ref.fitted_errors(tail * limit, blame.groups)
         worst = max([point_err.max()] + [v.worst for v in vertex_err])
         if progress is not None:
             progress(round_ + 1, max_rounds)

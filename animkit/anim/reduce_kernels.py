@@ -34,18 +34,18 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "candidate_neighbours", "virtual_point_errors", "points_over", "skinned_vertex_errors", "blame_culprits"]
+           "candidate_neighbours", "virtual_point_errors", "add_bounds", "chain_bounds", "points_over", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
-def _joint_delta(world, ref_world, t, joint_nodes, inverse_bind, j, delta):
-    """Stage 1: ``delta[j] = (world - ref_world)[t, joint_nodes[j]] @ inverse_bind[j]``, rows 0-2."""
+def _joint_delta(world, ref_world, k, t, joint_nodes, inverse_bind, j, delta):
+    """Stage 1: ``delta[j] = (world[k] - ref_world[t])[joint_nodes[j]] @ inverse_bind[j]``, rows 0-2."""
     n = joint_nodes[j]
     for r in range(3):
         for c in range(4):
             acc = 0.0
             for m in range(4):
-                acc += (world[t, n, r, m] - ref_world[t, n, r, m]) * inverse_bind[j, m, c]
+                acc += (world[k, n, r, m] - ref_world[t, n, r, m]) * inverse_bind[j, m, c]
             delta[j, r, c] = acc
 
 
@@ -65,16 +65,16 @@ def _blend_distance(delta, px, py, pz, joints_v, weights_v):
 
 
 @njit(cache=True, _nrt=False)
-def _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch):
-    """Stage 0: per joint, ``|ΔW[:3, 3]|`` and the Frobenius norm of ``ΔW[:3, :3]`` (``ΔW = world - ref_world``)."""
+def _joint_bounds(world, ref_world, k, t, joint_nodes, shift, stretch):
+    """Stage 0: per joint, ``|ΔW[:3, 3]|`` and the Frobenius norm of ``ΔW[:3, :3]`` (``ΔW = world[k] - ref_world[t]``)."""
     for j in range(joint_nodes.size):
         n = joint_nodes[j]
         s = f = 0.0
         for r in range(3):
-            d = world[t, n, r, 3] - ref_world[t, n, r, 3]
+            d = world[k, n, r, 3] - ref_world[t, n, r, 3]
             s += d * d
             for c in range(3):
-                d = world[t, n, r, c] - ref_world[t, n, r, c]
+                d = world[k, n, r, c] - ref_world[t, n, r, c]
                 f += d * d
         shift[j], stretch[j] = np.sqrt(s), np.sqrt(f)
 
@@ -88,7 +88,7 @@ def _grow(a, n):
 
 
 @njit(cache=True)
-def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
+def skinned_vertex_errors(world, ref_world, rows, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
                           weight_sum, joint_start, joint_vertices, conclusive):
     """Distance between the skinned vertices of two batches of world matrices, where it is over ``conclusive``.
 
@@ -104,8 +104,12 @@ def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_n
 
     Parameters
     ----------
-    world, ref_world : ndarray, shape (T, n_nodes, 4, 4)
-        World matrices of the reduced and the original clip at the same ``T`` times.
+    world : ndarray, shape (R, n_nodes, 4, 4)
+        World matrices of the reduced clip at the times ``rows``.
+    ref_world : ndarray, shape (T, n_nodes, 4, 4)
+        The original clip's, at every time.
+    rows : ndarray of intp, shape (R,)
+        Ascending times (the others are not measured).
     pos : ndarray, shape (N, 3)
         Bind-pose positions.
     joints : ndarray of intp, shape (N, K)
@@ -142,30 +146,30 @@ def skinned_vertex_errors(world, ref_world, pos, joints, weights, reach, joint_n
     done = np.full(n_joints, -1, np.intp)  # the last time each joint's delta was computed
     t_out, v_out, e_out = np.empty(64, np.intp), np.empty(64, np.intp), np.empty(64)
     n_out, worst = 0, 0.0
-    for t in range(world.shape[0]):
-        # Room for every vertex at t before the time's scan, which then never grows the lists: an
+    for k in range(rows.size):
+        # Room for every vertex at the time before the time's scan, which then never grows the lists: an
         # array reassigned inside the scan's loops would cost two atomic reference-count updates
         # per iteration.
         while t_out.size - n_out < n_vertices:
             t_out, v_out, e_out = _grow(t_out, n_out), _grow(v_out, n_out), _grow(e_out, n_out)
-        n_out, worst = _vertex_errors_at(world, ref_world, t, pos, joints, weights, reach, joint_nodes, inverse_bind,
+        n_out, worst = _vertex_errors_at(world, ref_world, k, rows[k], pos, joints, weights, reach, joint_nodes, inverse_bind,
                                          joint_reach, weight_sum, joint_start, joint_vertices, conclusive, delta,
                                          shift, stretch, seen, done, t_out, v_out, e_out, n_out, worst)
     return worst, t_out[:n_out], v_out[:n_out], e_out[:n_out]
 
 
 @njit(cache=True, _nrt=False)
-def _vertex_errors_at(world, ref_world, t, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
+def _vertex_errors_at(world, ref_world, k, t, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
                       weight_sum, joint_start, joint_vertices, conclusive, delta, shift, stretch, seen, done, t_out,
                       v_out, e_out, n_out, worst):
-    """:func:`skinned_vertex_errors` at time ``t``: appends its pairs at ``n_out``, returns ``(n_out, worst)`` updated.
+    """:func:`skinned_vertex_errors` at time ``t`` (``world[k]``): appends its pairs at ``n_out``, returns ``(n_out, worst)`` updated.
 
     ``delta``, ``shift``, ``stretch``, ``seen`` and ``done`` are the scan's scratch (``seen`` and
     ``done`` hold the last time each vertex was gathered and each joint's delta computed); the
     lists have room for every vertex.
     """
     n_vertices = pos.shape[0]
-    _joint_bounds(world, ref_world, t, joint_nodes, shift, stretch)
+    _joint_bounds(world, ref_world, k, t, joint_nodes, shift, stretch)
     lo, hi = n_vertices, -1  # the vertices of the hot joints are marked seen at t, within [lo, hi]
     for j in range(joint_nodes.size):
         bound = weight_sum * (shift[j] + stretch[j] * joint_reach[j])
@@ -180,16 +184,16 @@ def _vertex_errors_at(world, ref_world, t, pos, joints, weights, reach, joint_no
         if seen[v] != t:
             continue
         bound = 0.0
-        for k in range(joints.shape[1]):
-            j = joints[v, k]
-            bound += abs(weights[v, k]) * (shift[j] + stretch[j] * reach[v, k])
+        for i in range(joints.shape[1]):
+            j = joints[v, i]
+            bound += abs(weights[v, i]) * (shift[j] + stretch[j] * reach[v, i])
         if bound <= conclusive:
             worst = max(worst, bound)
             continue
-        for k in range(joints.shape[1]):  # the joints' exact differences, once a vertex needs them
-            j = joints[v, k]
-            if weights[v, k] != 0.0 and done[j] != t:
-                _joint_delta(world, ref_world, t, joint_nodes, inverse_bind, j, delta)
+        for i in range(joints.shape[1]):  # the joints' exact differences, once a vertex needs them
+            j = joints[v, i]
+            if weights[v, i] != 0.0 and done[j] != t:
+                _joint_delta(world, ref_world, k, t, joint_nodes, inverse_bind, j, delta)
                 done[j] = t
         err = _blend_distance(delta, pos[v, 0], pos[v, 1], pos[v, 2], joints[v], weights[v])
         worst = max(worst, err)
@@ -200,27 +204,67 @@ def _vertex_errors_at(world, ref_world, t, pos, joints, weights, reach, joint_no
 
 
 @njit(cache=True)
-def virtual_point_errors(world, ref_world, points, out):
+def virtual_point_errors(world, ref_world, rows, points, out):
     """Distance between the virtual points placed by two batches of world matrices.
 
     Parameters
     ----------
-    world, ref_world : ndarray, shape (T, n_nodes, 4, 4)
+    world : ndarray, shape (R, n_nodes, 4, 4)
+        At the times ``rows``.
+    ref_world : ndarray, shape (T, n_nodes, 4, 4)
+    rows : ndarray of intp, shape (R,)
     points : ndarray, shape (n_nodes, P, 4)
         Homogeneous points of every node in its local frame.
     out : ndarray, shape (T, n_nodes, P)
-        Receives ``|(world - ref_world)[t, n, :3] @ points[n, p]|``.
+        Receives ``|(world[k] - ref_world[t])[n, :3] @ points[n, p]|`` at ``t = rows[k]`` (the
+        other times are left as they are).
     """
-    for t in range(world.shape[0]):
+    for k in range(rows.size):
+        t = rows[k]
         for n in range(world.shape[1]):
             for p in range(points.shape[1]):
                 sq = 0.0
                 for r in range(3):
                     d = 0.0
                     for c in range(4):
-                        d += (world[t, n, r, c] - ref_world[t, n, r, c]) * points[n, p, c]
+                        d += (world[k, n, r, c] - ref_world[t, n, r, c]) * points[n, p, c]
                     sq += d * d
                 out[t, n, p] = np.sqrt(sq)
+
+
+@njit(cache=True)
+def add_bounds(own, rows, nodes, err):
+    """``own[rows[i], nodes[i]] += err[i]``: a group's one-track bounds summed per (time, node)."""
+    for i in range(rows.size):
+        own[rows[i], nodes[i]] += err[i]
+
+
+@njit(cache=True)
+def chain_bounds(own, parent, order, threshold, chain, measure):
+    """Per (time, node), the sum of the one-track bounds on its chain, and the times where one is over ``threshold``.
+
+    Parameters
+    ----------
+    own : ndarray, shape (T, n)
+        The bounds of the tracks of each node, summed (:func:`add_bounds`).
+    parent : ndarray of intp, shape (n,)
+        -1 for roots.
+    order : ndarray of intp, shape (n,)
+        The nodes parents first.
+    threshold : float
+    chain : ndarray, shape (T, n)
+        Receives ``own`` summed from each node up to its root.
+    measure : ndarray of bool, shape (T,)
+        Receives whether some node's chain sum is over ``threshold`` (or not finite) at each time.
+    """
+    for t in range(own.shape[0]):
+        over = False
+        for k in range(order.size):
+            n = order[k]
+            p = parent[n]
+            chain[t, n] = own[t, n] + (chain[t, p] if p >= 0 else 0.0)
+            over = over or not chain[t, n] <= threshold
+        measure[t] = over
 
 
 @njit(cache=True)

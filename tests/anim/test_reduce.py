@@ -13,8 +13,8 @@ from animkit.anim import edit
 from animkit.anim.clip import Clip
 from animkit.anim.reduce import (_influence_distances, _skinned, _vertex_error, _vertex_set, _vertex_tables, measure,
                                  reduce, skeleton_height, virtual_points)
-from animkit.anim.reduce_kernels import (TRANSLATION, greedy_linear_keys, skinned_vertex_errors,
-                                         virtual_point_errors)
+from animkit.anim.reduce_kernels import (TRANSLATION, add_bounds, chain_bounds, greedy_linear_keys,
+                                         skinned_vertex_errors, virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
 from animkit.io.writer import write
@@ -140,10 +140,11 @@ def test_error_kernels_against_skinning_and_matrices(man):
     v0, v1 = (skin_vertices(prim.positions, None, prim.joints, prim.weights, joint_matrices(w, skin))[0]
               for w in (world, ref_world))
     expected = np.tile(np.linalg.norm(v0 - v1, axis=-1), 2)
+    tables = _vertex_tables([vertices], [reach])[0]
     for conclusive in (0.0, np.median(expected)):  # every error, then only those over a bound
         worst, t, v, err = skinned_vertex_errors(
-            world, ref_world, vertices.pos, vertices.joints, vertices.weights, reach, vertices.joint_nodes,
-            vertices.inverse_bind, *_vertex_tables([vertices], [reach])[0], conclusive)
+            world, ref_world, np.arange(3), vertices.pos, vertices.joints, vertices.weights, reach,
+            vertices.joint_nodes, vertices.inverse_bind, *tables, conclusive)
         listed = np.zeros(expected.shape, dtype=bool)
         listed[t, v] = True
         # listed: every error over conclusive (to rounding), nothing within it
@@ -152,11 +153,49 @@ def test_error_kernels_against_skinning_and_matrices(man):
         assert np.all(np.diff(t * expected.shape[1] + v) > 0) and worst >= expected.max() * (1 - 1e-9)
         assert (not listed.any(axis=1)[2]) if conclusive else listed.all()  # the tiny time is within
         np.testing.assert_allclose(err, expected[t, v], rtol=1e-9, atol=1e-12)
+        # some times only (world holds just those): the same listing at those times
+        some = skinned_vertex_errors(world[[0, 2]], ref_world, np.array([0, 2]), vertices.pos, vertices.joints,
+                                     vertices.weights, reach, vertices.joint_nodes, vertices.inverse_bind, *tables,
+                                     conclusive)
+        at = t != 1
+        for got, want in zip(some[1:], (t[at], v[at], err[at])):
+            np.testing.assert_array_equal(got, want)
     pts = virtual_points(man.scene, 0.05)
     out = np.empty((3, n, 4))
-    virtual_point_errors(world, ref_world, pts, out)
+    virtual_point_errors(world, ref_world, np.arange(3), pts, out)
     expected = np.linalg.norm(np.einsum("tnij,npj->tnpi", world - ref_world, pts)[..., :3], axis=-1)
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-15)
+    out[:] = -1.0  # times not measured are left alone
+    virtual_point_errors(world[[1]], ref_world, np.array([1]), pts, out)
+    np.testing.assert_allclose(out[1], expected[1], rtol=1e-12, atol=1e-15)
+    assert np.all(out[[0, 2]] == -1.0)
+
+
+def test_chain_bounds_sum_each_nodes_ancestors(man):
+    """add_bounds and chain_bounds against sums over each node's ancestors walked in Python."""
+    rng = np.random.default_rng(3)
+    scene = man.scene
+    t_count, n = 4, scene.n_nodes
+    rows, nodes = rng.integers(0, t_count, 60), rng.integers(0, n, 60)
+    err = rng.uniform(0, 1e-3, 60)
+    own = np.zeros((t_count, n))
+    add_bounds(own, rows, nodes, err)
+    expected_own = np.zeros((t_count, n))
+    for r, m, e in zip(rows, nodes, err):
+        expected_own[r, m] += e
+    np.testing.assert_allclose(own, expected_own, rtol=1e-12)
+    own[3, 0] = np.inf  # a span the long way round: never vouched for
+    chain, measured = np.empty(own.shape), np.empty(t_count, dtype=bool)
+    threshold = float(np.median(own[own > 0]))
+    chain_bounds(own, np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp), threshold,
+                 chain, measured)
+    for m in range(n):
+        up, total = m, np.zeros(t_count)
+        while up >= 0:
+            total += own[:, up]
+            up = scene.parent[up]
+        np.testing.assert_allclose(chain[:, m], total, rtol=1e-12)
+    assert measured.tolist() == [bool((chain[r] > threshold).any()) for r in range(t_count)] and measured[3]
 
 
 def test_bad_arguments(man):
@@ -193,3 +232,32 @@ def test_greedy_linear_keys_finds_the_kinks_and_respects_each_budget():
         u = (t2[a:b + 1] - t2[a]) / (t2[b] - t2[a])
         err = np.linalg.norm(y[a:b + 1] - (y[a] + u[:, None] * (y[b] - y[a])), axis=1)
         assert err.max() <= tau[1] or b == a + 1
+
+
+@pytest.mark.parametrize("fit", ["linear", "cubic"])
+def test_times_the_bounds_vouch_for_are_within_them(man, monkeypatch, fit):
+    """Stage 3 composes no world matrices where the chains' one-track bounds sum within its
+    conclusive limit: there, every true point error (all times measured) is within the sum it
+    stands in for, and no skinned vertex is over the limit."""
+    from animkit.anim import reduce as module
+
+    checked = []
+    measure_all = module._Reference.fitted_errors
+
+    def checking(self, conclusive, groups):
+        point_err, vertex_err = measure_all(self, conclusive, groups)
+        fitted = self.fitted
+        true_points, true_vertices = self.errors(fitted.pose, conclusive)
+        vouched = np.setdiff1d(np.arange(self.grid.size), fitted.measured)
+        assert np.all(true_points[vouched] <= point_err[vouched] * (1 + 1e-9) + 1e-15)
+        assert np.all(point_err[vouched] <= conclusive)
+        for verr, true in zip(vertex_err, true_vertices):
+            assert not np.isin(true.time, vouched).any() and true.worst <= max(verr.worst, 0.0) * (1 + 1e-9) + 1e-15
+        checked.append(vouched.size)
+        return point_err, vertex_err
+
+    monkeypatch.setattr(module._Reference, "fitted_errors", checking)
+    baked = edit.resample(man.clips[0], 30)
+    h = skeleton_height(man.scene, baked, meshes=man.meshes, skins=man.skins)
+    reduce(baked, man.scene, 1e-4 * h, distance=0.017 * h, fit=fit, meshes=man.meshes, skins=man.skins)
+    assert checked and sum(checked) > 0  # some times were vouched for
