@@ -60,7 +60,7 @@ from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
                              candidate_neighbours, chain_bounds, continuous_runs, fit_and_bound, greedy_linear_keys, influence_distances, joint_lists,
                              node_factors, points_over, room, segments, skinned_vertex_errors,
-                             virtual_point_errors)
+                             virtual_point_errors, worst_per_segment)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -636,13 +636,6 @@ class _Group:
         n = stop - a
         return np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(a, n)
 
-    def segment_of(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Kept samples before and after each sample ``idx`` (its segment)."""
-        kept = np.flatnonzero(self.keep)
-        pos = np.searchsorted(kept, idx, side="right") - 1
-        pos = np.where(kept[pos] == self.last[self.track_of[idx]], pos - 1, pos)
-        return kept[pos], kept[pos + 1]
-
     def refine(self, tau: np.ndarray, tracks: np.ndarray) -> None:
         """Reduce ``tracks`` (indices into this group) until every segment is within ``tau[track]``.
 
@@ -701,21 +694,24 @@ class _Group:
         return p
 
     def reduced(self) -> list:
-        """The reduced tracks, in group order."""
-        out = []
+        """The reduced tracks, in group order (their arrays views of one gather over the kept samples)."""
         kept = np.flatnonzero(self.keep)
-        for t, idx in zip(self.tracks, np.split(kept, np.searchsorted(kept, self.first[1:]))):
-            times = self.time[idx]
-            if self.fit == "cubic":
-                td = np.diff(times)[:, None]
-                cubic = np.zeros((idx.size, 3, self.y.shape[1]))
-                cubic[:, 1] = self.y[idx]
-                cubic[:-1, 2] = self.out_tangent[idx[:-1]] / td
-                cubic[1:, 0] = self.in_tangent[idx[1:]] / td
-                out.append(replace(t, times=times, values=cubic, interpolation="CUBICSPLINE"))
-            else:
-                out.append(replace(t, times=times, values=self.y[idx], interpolation="LINEAR"))
-        return out
+        bounds = np.searchsorted(kept, np.append(self.first, self.keep.size)).tolist()
+        times, values = self.time.take(kept), self.y.take(kept, axis=0)
+        if self.fit == "cubic":
+            cubic = np.zeros((kept.size, 3, self.y.shape[1]))
+            cubic[:, 1] = values
+            td = np.diff(times)[:, None]
+            ends = np.array(bounds[1:-1], dtype=np.intp) - 1  # a track's last key, before the next track's first
+            td[ends] = 1.0  # (no interval: the tangents across it are cleared below)
+            cubic[:-1, 2] = self.out_tangent.take(kept[:-1], axis=0) / td
+            cubic[1:, 0] = self.in_tangent.take(kept[1:], axis=0) / td
+            cubic[ends, 2] = cubic[ends + 1, 0] = 0.0  # a track's last key has no out-tangent, its first no in-tangent
+            values, interpolation = cubic, "CUBICSPLINE"
+        else:
+            interpolation = "LINEAR"
+        return [replace(t, times=times[a:b], values=values[a:b], interpolation=interpolation)
+                for t, a, b in zip(self.tracks, bounds[:-1], bounds[1:])]
 
 
 # --- the clip ------------------------------------------------------------------------------------
@@ -930,10 +926,9 @@ class _Blame:
             at, sev = at[inside], err[viol[mine]][inside]
             if at.size == 0:
                 continue
-            start, end = group.segment_of(at)
-            order = np.lexsort((-sev, start))  # the worst violation of each segment
-            keep = order[np.r_[True, start[order][1:] != start[order][:-1]]]
-            pick, _ = group.split(at[keep])
+            best = np.full(group.keep.size, -1, dtype=np.intp)  # the worst violation of each segment
+            worst_per_segment(np.flatnonzero(group.keep), at, sev, group.last_of, best)
+            pick, _ = group.split(at[best[best >= 0]])
             if pick.size:
                 added = True
                 group.evaluate(group.around(pick))

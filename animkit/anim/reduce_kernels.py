@@ -34,7 +34,7 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "candidate_neighbours", "virtual_point_errors", "add_bounds", "chain_bounds", "points_over", "skinned_vertex_errors", "blame_culprits"]
+           "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "points_over", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -592,6 +592,29 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
         err[i] = np.inf if _long_way(y, start[k], end[k], mode) else _sample_error(y, fac, i, approx, i, mode)
         _, _, lo_ok, hi_ok = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
         splittable[i] = lo_ok or hi_ok
+
+
+@njit(cache=True)
+def worst_per_segment(kept, at, sev, last_of, best):
+    """The violation with the largest ``sev`` in each segment (the first of equals): ``best[segment's first kept sample]``.
+
+    Parameters
+    ----------
+    kept : ndarray of intp, shape (K,)
+        The kept samples, ascending.
+    at : ndarray of intp, shape (V,)
+        The samples of the violations, any order.
+    sev : ndarray, shape (V,)
+    last_of : ndarray of intp, shape (S,)
+        Each sample's track's last sample.
+    best : ndarray of intp, shape (S,)
+        -1 on entry; receives, at each segment's first kept sample, the index into ``at`` of its
+        worst violation (so ``best[best >= 0]`` lists them by segment).
+    """
+    for i in range(at.size):
+        a, _ = _segment(kept, np.searchsorted(kept, at[i], side="right"), at[i], last_of)
+        if best[a] < 0 or sev[i] > sev[best[a]]:
+            best[a] = i
 
 
 @njit(cache=True)
