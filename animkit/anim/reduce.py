@@ -555,7 +555,8 @@ class _Group:
         elif path == "translation":
             fac = ref.sigma.take(flat)
         elif path == "scale":
-            fac = ref.kappa_reach.take(flat)[:, None] / np.maximum(np.abs(self.y), 1e-12)
+            fac = np.maximum(np.abs(self.y), 1e-12)
+            np.divide(ref.kappa_reach.take(flat)[:, None], fac, out=fac)
         else:
             reach = np.stack([ref.morph.get(t.node, np.zeros(self.y.shape[1])) for t in tracks])[self.track_of]
             fac = ref.own_sigma.take(flat)[:, None] * reach
@@ -572,11 +573,16 @@ class _Group:
             self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(size)
-        self.approx = self.y.copy()  # the fitted curve at every sample (evaluate() keeps it current)
+        self.approx = np.empty(self.y.shape)  # the fitted curve at every sample (refine() fits all, evaluate() keeps it current)
         self.fitted = ref.fitted  # ... and in the reference's rows
         self._no_rows = np.empty((0, self.y.shape[1]))  # what evaluate() writes of a path no pose holds
         self.splittable = np.ones(size, dtype=bool)
         self.rows = rows
+
+    def share(self, err: np.ndarray, splittable: np.ndarray) -> None:
+        """Keep the bounds and room in ``err`` and ``splittable`` (views of a caller's larger arrays) from now on."""
+        err[:], splittable[:] = self.err, self.splittable
+        self.err, self.splittable = err, splittable
 
     def evaluate(self, sel: np.ndarray):
         """Fit the segments of samples ``sel`` (every sample of each segment) and bound each sample's error.
@@ -881,10 +887,10 @@ class _Blame:
                  for b, (group, _) in zip(base, groups)]
         self.track_start, self.track_row, self.track_count = (
             np.concatenate([f[i] for f in first] or [np.zeros(0)]).astype(np.intp) for i in range(3))
-
-    def _bounds(self) -> np.ndarray:
-        """One-track error bound of every sample of every group, laid end to end (``-inf`` where no key can go)."""
-        return np.concatenate([np.where(group.splittable, group.err, -np.inf) for group, _ in self.groups])
+        # every group's one-track bounds and room laid end to end, the groups keeping them there
+        self.err, self.splittable = np.empty(base[-1]), np.empty(base[-1], dtype=bool)
+        for (group, _), a, b in zip(groups, base[:-1], base[1:]):
+            group.share(self.err[a:b], self.splittable[a:b])
 
     def violations(self, point_err: np.ndarray, vertex_err: list, limit: float):
         """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints.
@@ -908,8 +914,8 @@ class _Blame:
         if t_idx.size == 0:
             return False
         culprit = np.empty(t_idx.size, dtype=np.intp)
-        blame_culprits(t_idx.astype(np.intp), nodes.astype(np.intp), self.parent, self.node_tracks, self._bounds(),
-                       self.track_start, self.track_row, self.track_count, culprit)
+        blame_culprits(t_idx.astype(np.intp), nodes.astype(np.intp), self.parent, self.node_tracks, self.err,
+                       self.splittable, self.track_start, self.track_row, self.track_count, culprit)
         viol = np.flatnonzero(culprit >= 0)
         if viol.size == 0:
             return False

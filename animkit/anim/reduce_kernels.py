@@ -816,7 +816,7 @@ def joint_lists(joints, weights, reach, n_joints):
 
 
 @njit(cache=True)
-def blame_culprits(rows, nodes, parent, node_tracks, bounds, track_start, track_row, track_count, culprit):
+def blame_culprits(rows, nodes, parent, node_tracks, bounds, splittable, track_start, track_row, track_count, culprit):
     """Per violation, the track with the largest one-track bound on the chain from its node to the root.
 
     Ties go to the lowest node index, then the lowest path slot; a violation whose largest
@@ -831,7 +831,9 @@ def blame_culprits(rows, nodes, parent, node_tracks, bounds, track_start, track_
     node_tracks : ndarray of intp, shape (n_nodes, 4)
         The free tracks moving each node, one column per path slot, -1 for none.
     bounds : ndarray, shape (S,)
-        One-track bound of every free track's samples, laid end to end (-inf where no key can go).
+        One-track bound of every free track's samples, laid end to end.
+    splittable : ndarray of bool, shape (S,)
+        Whether a key can still go next to each sample (where not, its bound counts as -inf).
     track_start, track_row, track_count : ndarray of intp, shape (n_free,)
         Each free track's first sample in ``bounds``, its grid row and the track's sample count;
         outside those rows a track's bound is -inf.
@@ -847,7 +849,8 @@ def blame_culprits(rows, nodes, parent, node_tracks, bounds, track_start, track_
                 if c < 0:
                     continue
                 at = t - track_row[c]  # the track's sample at row t
-                b = bounds[track_start[c] + at] if 0 <= at < track_count[c] else -np.inf
+                e = track_start[c] + at
+                b = bounds[e] if 0 <= at < track_count[c] and splittable[e] else -np.inf
                 if best_track < 0 or b > best or (b == best and (n < best_node or n == best_node and s < best_slot)):
                     best, best_node, best_slot, best_track = b, n, s, c
             n = parent[n]
