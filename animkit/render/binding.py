@@ -39,7 +39,7 @@ class TextureAtlas:
 
     Records are added on first use (:meth:`record`) and :meth:`arrays` gives the packed
     arrays: ``texels`` (n,) uint32, ``levels`` (L, 3) int64 (offset, width, height of every mip
-    level of every texture), ``luts`` (K, 2, 256) float32 and ``records`` (R, 8) int64 = (first
+    level of every texture), ``luts`` (K, 2, 256) float64 and ``records`` (R, 8) int64 = (first
     level row, level count, lut row, wrap_s, wrap_t, mag linear, min linear, mip mode).
     """
 
@@ -76,10 +76,12 @@ class TextureAtlas:
         if self._packed is None:
             if not self._records:
                 self._packed = (np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64),
-                                np.zeros((1, 2, 256), np.float32), np.zeros((1, 8), np.int64))
+                                np.zeros((1, 2, 256)), np.zeros((1, 8), np.int64))
             else:
+                # The float32 tables widened once (exactly): the sampler then reads doubles
+                # instead of converting each of a bilinear sample's 16 decoded channels.
                 self._packed = (np.concatenate(self._texels), np.concatenate(self._levels),
-                                np.stack(self._luts), np.array(self._records, np.int64))
+                                np.stack(self._luts).astype(np.float64), np.array(self._records, np.int64))
         return self._packed
 
 

@@ -579,7 +579,17 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
                      coord, irr, tex, rgba)
     f = 0
-    for px in range(W):
+    gap = 0  # the first pixel after the last one with fragments
+    while True:
+        px = frag_px[f] if f < n_frags else W
+        if not blend:
+            # The pixels without fragments up to the next one with some: the background, in a
+            # tight run of stores (most of a frame is background).
+            for q in range(gap, px):
+                out[row, q, 0], out[row, q, 1], out[row, q, 2], out[row, q, 3] = bg_bytes
+        if px == W:
+            return
+        gap = px + 1
         r = g = b = a = 0.0
         wsum = 0.0
         while f < n_frags and frag_px[f] == px:
@@ -609,9 +619,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
             out[row, px, 2] = np.uint8(min(max((b / a) * k + o[2] * (1.0 - k), 0.0), 255.0) + 0.5)
             out[row, px, 3] = np.uint8(min(max(k * 255.0 + o[3] * (1.0 - k), 0.0), 255.0) + 0.5)
             continue
-        if wsum == 0.0:
-            out[row, px, 0], out[row, px, 1], out[row, px, 2], out[row, px, 3] = bg_bytes
-            continue
+        # Samples no fragment covers show the background, resolved in linear light.
         empty = S - wsum
         r = (r + empty * background[0]) / S
         g = (g + empty * background[1]) / S
