@@ -58,9 +58,9 @@ from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
-                             candidate_neighbours, chain_bounds, continuous_runs, fit_and_bound, greedy_linear_keys, influence_distances, joint_lists,
-                             node_factors, points_over, room, segments, skinned_vertex_errors,
-                             virtual_point_errors, worst_per_segment)
+                             candidate_neighbours, chain_bounds, continuous_runs, fit_and_bound, greedy_linear_keys,
+                             group_samples, influence_distances, joint_lists, node_factors, points_over, room,
+                             segments, skinned_vertex_errors, virtual_point_errors, worst_per_segment)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -528,27 +528,21 @@ class _Group:
         counts = hi - lo
         self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])
         self.last = self.first + counts - 1
-        self.track_of = np.repeat(np.arange(len(tracks)), counts)
-        size = self.track_of.size
-        rows = np.arange(size) + np.repeat(lo - self.first, counts)  # grid row of each sample
-        self.node = node = np.repeat([t.node for t in tracks], counts)
-        self.flat = flat = rows * ref.scene.n_nodes + node  # (row, node) as one index into (T * n) arrays
-        self.time = grid.take(rows)
+        size = int(counts.sum())
+        self.rows, self.flat, self.track_of, self.node, self.first_of, self.last_of = (
+            np.empty(size, dtype=np.intp) for _ in range(6))
+        self.time, self.cand = np.empty(size), np.empty(size, dtype=bool)
+        key_start = np.cumsum([0] + [t.times.size for t in tracks])
+        group_samples(grid, lo, hi, self.first, np.array([t.node for t in tracks], dtype=np.intp),
+                      np.array([t.interpolation == "CUBICSPLINE" for t in tracks]),
+                      np.concatenate([t.times for t in tracks]), key_start, ref.stride, ref.scene.n_nodes, self.rows, self.flat, self.time, self.track_of,
+                      self.node, self.first_of, self.last_of, self.cand)
+        flat = self.flat  # (grid row, node) as one index into (T * n) arrays
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
         else:
             values = getattr(ref.pose, path)
             self.y = values.reshape(-1, values.shape[-1]).take(flat, axis=0)
-        cand = rows % ref.stride == 0  # key times of the grid, not the points between them ...
-        own = np.zeros(size, dtype=bool)  # the grid rows at each track's own key times
-        key_times = np.concatenate([t.times for t in tracks])
-        key_count = [t.times.size for t in tracks]
-        at = np.minimum(np.searchsorted(grid, key_times), grid.size - 1)
-        on = ((grid.take(at) == key_times) & (at >= np.repeat(lo, key_count))
-              & (at < np.repeat(hi, key_count)))
-        own[(at + np.repeat(self.first - lo, key_count))[on]] = True
-        cubic_source = np.repeat([t.interpolation == "CUBICSPLINE" for t in tracks], counts)
-        self.cand = cand & (own | cubic_source)  # ... at the track's own key times (any, for CUBICSPLINE)
         if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
             self.y = _continuous_runs(self.y, self.first)
             fac = ref.kappa_reach.take(flat)
@@ -563,7 +557,6 @@ class _Group:
         self.y = np.ascontiguousarray(self.y)
         self.fac = np.ascontiguousarray(fac.reshape(size, -1))  # (S, 1) or (S, C): the kernels' factors
         self.mode = _MODES[path]
-        self.first_of, self.last_of = np.repeat(self.first, counts), np.repeat(self.last, counts)
         self.prev_cand, self.next_cand = np.empty(size, dtype=np.intp), np.empty(size, dtype=np.intp)
         candidate_neighbours(self.cand, self.prev_cand, self.next_cand)
         self.keep = np.zeros(size, dtype=bool)
@@ -577,7 +570,6 @@ class _Group:
         self.fitted = ref.fitted  # ... and in the reference's rows
         self._no_rows = np.empty((0, self.y.shape[1]))  # what evaluate() writes of a path no pose holds
         self.splittable = np.ones(size, dtype=bool)
-        self.rows = rows
 
     def share(self, err: np.ndarray, splittable: np.ndarray) -> None:
         """Keep the bounds and room in ``err`` and ``splittable`` (views of a caller's larger arrays) from now on."""

@@ -3,8 +3,8 @@
 Stage 1's per-node factors (:func:`node_factors`), the hemisphere of
 each rotation sample (:func:`continuous_runs`) and the skinned vertex set's distances and
 per-joint lists (:func:`influence_distances`, :func:`joint_lists`); stage 2's greedy LINEAR scan
-(:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's candidates, fitted curve,
-one-track bounds and room for keys (:func:`candidate_neighbours`, :func:`segments`, one pass of
+(:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's samples and candidates,
+fitted curve, one-track bounds and room for keys (:func:`group_samples`, :func:`candidate_neighbours`, :func:`segments`, one pass of
 :func:`fit_and_bound`, :func:`room`: one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
 :func:`points_over`, :func:`skinned_vertex_errors`) and its blame (:func:`blame_culprits`).
 The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
@@ -34,7 +34,7 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "points_over", "skinned_vertex_errors", "blame_culprits"]
+           "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "points_over", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -646,6 +646,47 @@ def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok,
         count = _kept_up_to(kept, i, prev_i, count)
         prev_i = i
         lo[k], hi[k], lo_ok[k], hi_ok[k] = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
+
+
+@njit(cache=True)
+def group_samples(grid, lo, hi, first, nodes, cubic, key_times, key_start, stride, n_nodes, rows, flat, time, track_of,
+                  node, first_of, last_of, cand):
+    """Where each sample of a group of tracks lies: its grid row and time, track, node and whether it is a candidate.
+
+    Track ``k``'s samples are ``first[k]`` on, one per grid row in ``[lo[k], hi[k])``.  A
+    sample is a candidate key when its row is a key time of the grid (every ``stride``-th) and,
+    unless the track is CUBICSPLINE (any such row), one of the track's own key times.
+
+    Parameters
+    ----------
+    grid : ndarray, shape (T,)
+    lo, hi, first, nodes : ndarray of intp, shape (K,)
+    cubic : ndarray of bool, shape (K,)
+    key_times : ndarray, shape (E,)
+        The tracks' key times laid end to end, track ``k``'s at ``key_start[k]:key_start[k + 1]``.
+    key_start : ndarray of intp, shape (K + 1,)
+    stride, n_nodes : int
+    rows, flat, track_of, node, first_of, last_of : ndarray of intp, shape (S,)
+        Receive each sample's grid row, its (row, node) index into ``(T * n_nodes)`` arrays, its
+        track, node, and its track's first and last sample.
+    time : ndarray, shape (S,)
+    cand : ndarray of bool, shape (S,)
+    """
+    for k in range(lo.size):
+        end = first[k] + hi[k] - lo[k] - 1
+        for i in range(first[k], end + 1):
+            r = lo[k] + i - first[k]
+            rows[i], flat[i], time[i] = r, r * n_nodes + nodes[k], grid[r]
+            track_of[i], node[i], first_of[i], last_of[i] = k, nodes[k], first[k], end
+            cand[i] = cubic[k] and r % stride == 0
+        if cubic[k]:
+            continue
+        a = lo[k]  # the grid rows at the track's own key times: both ascending, walked together
+        for e in range(key_start[k], key_start[k + 1]):
+            while a < hi[k] and grid[a] < key_times[e]:
+                a += 1
+            if a < hi[k] and grid[a] == key_times[e] and a % stride == 0:
+                cand[first[k] + a - lo[k]] = True
 
 
 @njit(cache=True)
