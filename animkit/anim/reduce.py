@@ -59,8 +59,9 @@ from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
                              candidate_neighbours, chain_bounds, continuous_runs, fit_and_bound, greedy_linear_keys,
-                             group_samples, influence_distances, joint_lists, node_factors, points_over, room,
-                             segments, skinned_vertex_errors, virtual_point_errors, worst_per_segment)
+                             group_samples, influence_distances, joint_lists, node_factors, point_violations, room,
+                             segments, skinned_vertex_errors, vertex_violations, virtual_point_errors,
+                             worst_per_segment)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -887,18 +888,21 @@ class _Blame:
     def violations(self, point_err: np.ndarray, vertex_err: list, limit: float):
         """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints.
 
-        ``limit`` is at least the vertex errors' ``conclusive`` (the ones within it are not listed).
+        Each (time, node) pair once, with its largest error, in the order of the first of its
+        worst violations (points by time and node, then each listed vertex's joints): what
+        :meth:`split` would pick from every violation listed.  ``limit`` is at least the vertex
+        errors' ``conclusive`` (the ones within it are not listed).
         """
-        t_list, n_list, e_list = ([a] for a in points_over(point_err, limit))
+        size = point_err.shape[0] * point_err.shape[1]
+        slot = np.full(size, -1, dtype=np.intp)
+        pos, out_t, out_n = (np.empty(size, dtype=np.intp) for _ in range(3))
+        out_e = np.empty(size)
+        m, p = point_violations(point_err, limit, slot, pos, out_t, out_n, out_e)
         for verr, vertices in zip(vertex_err, self.ref.skinned):
-            over = verr.error > limit
-            vt, vv, ve = verr.time[over], verr.vertex[over], verr.error[over]
-            j, w = vertices.joints[vv], vertices.weights[vv]
-            use = w > 0
-            t_list.append(np.repeat(vt, use.sum(axis=1)))
-            n_list.append(vertices.joint_nodes[j[use]])
-            e_list.append(np.repeat(ve, use.sum(axis=1)))
-        return np.concatenate(t_list), np.concatenate(n_list), np.concatenate(e_list)
+            m, p = vertex_violations(verr.time, verr.vertex, verr.error, limit, vertices.joints, vertices.weights,
+                                     vertices.joint_nodes, point_err.shape[1], slot, pos, out_t, out_n, out_e, m, p)
+        order = np.argsort(pos[:m])
+        return out_t[order], out_n[order], out_e[order]
 
     def split(self, point_err: np.ndarray, vertex_err: list, limit: float) -> bool:
         """Add a key, for each violation of ``limit``, to the track most to blame; False if none could be."""

@@ -6,7 +6,8 @@ per-joint lists (:func:`influence_distances`, :func:`joint_lists`); stage 2's gr
 (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's samples and candidates,
 fitted curve, one-track bounds and room for keys (:func:`group_samples`, :func:`candidate_neighbours`, :func:`segments`, one pass of
 :func:`fit_and_bound`, :func:`room`: one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
-:func:`points_over`, :func:`skinned_vertex_errors`) and its blame (:func:`blame_culprits`).
+:func:`skinned_vertex_errors`, :func:`chain_bounds`) and its blame (:func:`point_violations`,
+:func:`vertex_violations`, :func:`blame_culprits`, :func:`worst_per_segment`).
 The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
 they never allocate), or every call would incref and decref each array argument atomically,
 per sample.  The LINEAR curve's slerp is the players' :func:`animkit.spatial.keyframes.slerp_weights`;
@@ -34,7 +35,7 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "points_over", "skinned_vertex_errors", "blame_culprits"]
+           "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -268,34 +269,72 @@ def chain_bounds(own, parent, order, threshold, chain, measure):
 
 
 @njit(cache=True)
-def points_over(point_err, limit):
-    """The (time, node) pairs with a virtual point over ``limit``, by time then node, and their largest error.
+def point_violations(point_err, limit, slot, pos, out_t, out_n, out_e):
+    """Start a violation list (:func:`_merge`) with the (time, node) pairs whose virtual points are over ``limit``.
 
     Parameters
     ----------
     point_err : ndarray, shape (T, n_nodes, P)
     limit : float
+    slot : ndarray of intp, shape (T * n_nodes,)
+        -1 on entry; receives each listed pair's place in the list.
+    pos, out_t, out_n : ndarray of intp, shape (T * n_nodes,)
+    out_e : ndarray, shape (T * n_nodes,)
+        Receive the list (see :func:`_merge`).
 
     Returns
     -------
-    time, node : ndarray of intp, shape (V,)
-    error : ndarray, shape (V,)
+    m, p : int
+        The list's length and the number of violations seen.
     """
-    # counted first, then listed: growing the lists inside the scan would cost reference-count
-    # updates per iteration (the scan itself is cheap)
-    m = 0
-    for t in range(point_err.shape[0]):
-        for n in range(point_err.shape[1]):
-            m += _node_worst(point_err, t, n) > limit
-    t_out, n_out, e_out = np.empty(m, np.intp), np.empty(m, np.intp), np.empty(m)
-    m = 0
+    m = p = 0
     for t in range(point_err.shape[0]):
         for n in range(point_err.shape[1]):
             worst = _node_worst(point_err, t, n)
             if worst > limit:
-                t_out[m], n_out[m], e_out[m] = t, n, worst
-                m += 1
-    return t_out, n_out, e_out
+                m = _merge(t, n, worst, point_err.shape[1], slot, pos, out_t, out_n, out_e, m, p)
+                p += 1
+    return m, p
+
+
+@njit(cache=True)
+def vertex_violations(time, vertex, error, limit, joints, weights, joint_nodes, n_nodes, slot, pos, out_t, out_n,
+                      out_e, m, p):
+    """Add to a violation list (:func:`_merge`) the (time, joint node) pairs of the listed vertex errors over ``limit``.
+
+    Each listed vertex over ``limit`` blames every joint it is weighted to (positive weight).
+    ``time``, ``vertex``, ``error`` are a :class:`animkit.anim.reduce._VertexErrors`' listing;
+    ``joints``, ``weights`` ``(N, K)`` and ``joint_nodes`` ``(J,)`` its vertex set's; the rest as
+    for :func:`point_violations`, whose ``(m, p)`` this continues and returns.
+    """
+    for i in range(time.size):
+        if not error[i] > limit:
+            continue
+        v = vertex[i]
+        for k in range(joints.shape[1]):
+            if weights[v, k] > 0:
+                m = _merge(time[i], joint_nodes[joints[v, k]], error[i], n_nodes, slot, pos, out_t, out_n, out_e, m, p)
+                p += 1
+    return m, p
+
+
+@njit(cache=True, _nrt=False)
+def _merge(t, n, e, n_nodes, slot, pos, out_t, out_n, out_e, m, p):
+    """Violation number ``p``, error ``e`` at (time ``t``, node ``n``), into a list of distinct pairs of length ``m``.
+
+    Each pair is listed once with its largest error and ``pos``, the number of the first
+    violation with that error (so that ordering the list by ``pos`` ranks every pair where the
+    first of its worst violations came).  Returns the list's new length.
+    """
+    key = t * n_nodes + n
+    s = slot[key]
+    if s < 0:
+        slot[key] = m
+        out_t[m], out_n[m], out_e[m], pos[m] = t, n, e, p
+        return m + 1
+    if e > out_e[s]:
+        out_e[s], pos[s] = e, p
+    return m
 
 
 @njit(cache=True, _nrt=False)
