@@ -165,7 +165,7 @@ def prepare_texture(texture, srgb=False, mipmaps=False):
     return np.ascontiguousarray(texels), np.ascontiguousarray(np.c_[offsets, sizes]), lut
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fold(u, mode):
     # Wrap the coordinate itself into [0, 1] (float ops only: an integer modulo in the texel
     # path costs more than the whole nearest lookup).  Folding first and fixing the two
@@ -179,7 +179,7 @@ def _fold(u, mode):
     return 2.0 - t if t > 1.0 else t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fix(i, n, mode):
     # i is in [-1, n] after folding: one step past either edge.
     if i < 0:
@@ -189,12 +189,12 @@ def _fix(i, n, mode):
     return i
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ch(p, c):
     return (p >> np.uint32(8 * c)) & np.uint32(255)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _nearest_setup(fu, fv, w, h, wrap_s, wrap_t):
     # fu, fv: folded coordinates in [0, 1] -> texel column and row.
     return _fix(int(fu * w), w, wrap_s), _fix(int(fv * h), h, wrap_t)
@@ -206,7 +206,7 @@ def _nearest_fetch(tex, off, w, lut, i, j, alpha=True):
     return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)] if alpha else 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t):
     # fu, fv: folded coordinates in [0, 1] -> the two columns and rows and the weights.
     # After folding s, t >= -0.5, so truncating s + 1 is the floor (cheaper than floor()).
