@@ -328,7 +328,12 @@ def _sampled(clip: Clip, times: np.ndarray) -> Pose:
 
 
 class _Reference:
-    """The original clip on the check grid, and the per-node factors of the one-track error bounds."""
+    """The original clip on the check grid, and the per-node factors of the one-track error bounds.
+
+    ``pose`` (the clip on the grid) is what the groups read their samples from when they are
+    built; its arrays then become the fitted pose (:class:`_Fitted`, which stage 2 writes
+    into), so every group is built before any is refined.  ``world`` stays the reference's.
+    """
 
     def __init__(self, clip: Clip, scene, distance: float, meshes, skins, per_joint: int, fit: str = "linear",
                  between: int | None = None):
@@ -404,7 +409,9 @@ class _Reference:
             chain_bounds(own, self.parent, self.order, threshold, chain, measured)
             fitted.measured = rows = np.flatnonzero(measured)
             fitted.world = self.scene.world_matrices(fitted.at(rows))
-            fitted.point_err = np.repeat(chain[:, :, None], self.points.shape[1], axis=2)
+            if fitted.point_err is None:  # kept from round to round (only the last round's is used)
+                fitted.point_err = np.empty(own.shape + self.points.shape[1:2])
+            fitted.point_err[:] = chain[:, :, None]
             virtual_point_errors(fitted.world, self.world, rows, self.points, fitted.point_err)
             fitted.vouched = self.weight_bound * chain[~measured].max(initial=0.0)
             fitted.threshold = threshold
@@ -428,13 +435,14 @@ class _Fitted:
     """The reduced clip on the grid, and its world matrices and virtual-point errors once measured.
 
     The reference pose with each group's fitted curve in its rows (written by
-    :meth:`_Group.evaluate`).  Outside a track's own range its reduced version holds the same
-    first and last keys, so those rows are the reference's; morph weights move no point (and
-    are not copied).
+    :meth:`_Group.evaluate`), in the reference pose's own arrays (not copied: the groups have
+    read their samples from them before the first write).  Outside a track's own range its
+    reduced version holds the same first and last keys, so those rows are the reference's;
+    morph weights move no point (and are not written).
     """
 
     def __init__(self, pose: Pose):
-        self.pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy())
+        self.pose = Pose(pose.translation, pose.rotation, pose.scale)
         # of the current pose (world None: not measured since it changed): the grid rows measured,
         # their world matrices, every point error, the bound of the vertex errors elsewhere and
         # the threshold of the chain sums that chose them (:meth:`_Reference.fitted_errors`)
@@ -449,7 +457,7 @@ class _Fitted:
     def rows(self, path: str) -> np.ndarray:
         """``path``'s values as ``(T * n, C)`` rows, one per (grid row, node), to be written (which unmeasures the pose)."""
         array = getattr(self.pose, path)  # (T, n, C), contiguous
-        self.world = self.point_err = None
+        self.world = None
         return array.reshape(-1, array.shape[-1])
 
 
@@ -789,6 +797,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     members: dict[tuple, list] = {}
     for k in free:
         members.setdefault((tracks[k].path, tracks[k].values.shape[-1]), []).append(k)
+    # every group built (its samples read from ref.pose) before any writes its fit there
     groups = [(_Group(ref, [tracks[k] for k in ks], key[0], fit), np.array(ks)) for key, ks in members.items()]
     for group, ks in groups:  # stage 2: every track within the tolerance on its own
         group.refine(np.full(ks.size, tolerance), np.arange(ks.size))
@@ -864,6 +873,7 @@ class _Blame:
 
     def __init__(self, scene, ref: _Reference, groups: list):
         self.ref, self.groups = ref, groups
+        self._slot = None  # the violations' scratch (:meth:`violations`)
         self.parent = np.asarray(scene.parent, dtype=np.intp)
         # per node, the free tracks that move it (column = path), -1 for none
         slots = {"translation": 0, "rotation": 1, "scale": 2, "weights": 3}
@@ -894,13 +904,16 @@ class _Blame:
         errors' ``conclusive`` (the ones within it are not listed).
         """
         size = point_err.shape[0] * point_err.shape[1]
-        slot = np.full(size, -1, dtype=np.intp)
-        pos, out_t, out_n = (np.empty(size, dtype=np.intp) for _ in range(3))
-        out_e = np.empty(size)
+        if self._slot is None:  # scratch kept from round to round: one entry per (time, node)
+            self._slot = np.full(size, -1, dtype=np.intp)
+            self._pos, self._t, self._n = (np.empty(size, dtype=np.intp) for _ in range(3))
+            self._e = np.empty(size)
+        slot, pos, out_t, out_n, out_e = self._slot, self._pos, self._t, self._n, self._e
         m, p = point_violations(point_err, limit, slot, pos, out_t, out_n, out_e)
         for verr, vertices in zip(vertex_err, self.ref.skinned):
             m, p = vertex_violations(verr.time, verr.vertex, verr.error, limit, vertices.joints, vertices.weights,
                                      vertices.joint_nodes, point_err.shape[1], slot, pos, out_t, out_n, out_e, m, p)
+        slot[out_t[:m] * point_err.shape[1] + out_n[:m]] = -1  # cleared for the next round
         order = np.argsort(pos[:m])
         return out_t[order], out_n[order], out_e[order]
 
