@@ -643,18 +643,18 @@ class _Group:
         n = stop - a
         return np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(a, n)
 
-    def refine(self, tau: np.ndarray, tracks: np.ndarray) -> None:
-        """Reduce ``tracks`` (indices into this group) until every segment is within ``tau[track]``.
+    def refine(self, tau: np.ndarray) -> None:
+        """Reduce every track until each segment is within its budget ``tau[track]`` ``(K,)``.
 
         LINEAR: a compiled greedy forward scan (:func:`.reduce_kernels.greedy_linear_keys`);
         CUBICSPLINE: Douglas-Peucker splits, refitting the tangents after each pass.
         """
-        self.tau[tracks] = tau
-        sel = np.flatnonzero(np.isin(self.track_of, tracks))
+        self.tau[:] = tau
+        sel = np.arange(self.keep.size)
         if self.fit == "linear":
             keys = np.flatnonzero(self.cand | self.keep)  # candidates and each track's ends
-            greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first[tracks]),
-                               np.searchsorted(keys, self.last[tracks]), self.tau[tracks], self.mode, self.keep)
+            greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first),
+                               np.searchsorted(keys, self.last), self.tau, self.mode, self.keep)
             self.evaluate(sel)
             return
         while True:  # only the segments split in the last pass change: the others are done
@@ -800,7 +800,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     # every group built (its samples read from ref.pose) before any writes its fit there
     groups = [(_Group(ref, [tracks[k] for k in ks], key[0], fit), np.array(ks)) for key, ks in members.items()]
     for group, ks in groups:  # stage 2: every track within the tolerance on its own
-        group.refine(np.full(ks.size, tolerance), np.arange(ks.size))
+        group.refine(np.full(ks.size, tolerance))
     limit = safety * tolerance
     settle = dict(limit=limit, tail=tail, max_rounds=max_rounds, progress=progress)
     worst, errors = _settle(ref, _Blame(scene, ref, groups), **settle)
