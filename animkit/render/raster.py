@@ -17,9 +17,13 @@ each a loop the compiler can vectorize where it has no divisions or gathers (it 
 gathers on x86, so loads get loops of their own).  Spans of a few pixels take one fused loop of
 the same helpers.  Its arithmetic is ``_draw_tile``'s operation for operation (a linear texture
 is decoded by arithmetic that equals the decode table, :data:`_LINEAR_DECODE_EXACT`), so the
-two produce the same images; the triangle setup and span solver are shared helpers.  Sampling
-must stay inlined: an out-of-line njit call with array arguments costs an atomic incref/decref
-of each array per pixel.
+two produce the same images; the triangle setup and span solver are shared helpers.  Helpers
+with array arguments (the span stages, sampling) are inlined by numba (``inline="always"``): an
+out-of-line njit call with array arguments costs an atomic incref/decref of each array per
+pixel.  Helpers of scalars only are plain compiled functions, which LLVM inlines: numba's IR
+inlining copied them at every call site, which cost compile time and gave slower code (the
+lit textured quad 1280x720 went from 27.6-30.3 to 23.1-25.5 ms when texture.py's scalar
+helpers stopped being IR-inlined).
 
 numba's on-disk cache (``cache=True``) is keyed on this file only: after editing the inlined
 helpers in :mod:`animkit.render.texture` alone, delete ``animkit/render/__pycache__/*.nb?``.
@@ -82,7 +86,7 @@ _LINEAR_LUT = (np.arange(256) / 255.0).astype(np.float32)
 _LINEAR_DECODE_EXACT = bool(np.array_equal((np.arange(256) * (1.0 / 255.0)).astype(np.float32), _LINEAR_LUT))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _edge_row(xa, ya, xb, yb, py, ox, oy):
     """Row constant and per-pixel step of the edge a->b for the sample points
     (256 px + ox, 256 py + oy) of pixel row py, in 1/256 pixel (fill rule biased)."""
@@ -95,7 +99,7 @@ def _edge_row(xa, ya, xb, yb, py, ox, oy):
     return c, -_ONE * dy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _span(c, a, inv_a, lo, hi):
     """Narrow [lo, hi] to the pixels with c + a * px >= 0 (exact); inv_a = 1 / a."""
     if a > 0:
@@ -115,7 +119,7 @@ def _span(c, a, inv_a, lo, hi):
     return lo, hi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _unorm8(c, srgb):
     """Quantize like a GL unorm8 store: clamp, optional sRGB encode, round to nearest (an int)."""
     c = min(max(c, 0.0), 1.0)
@@ -125,12 +129,12 @@ def _unorm8(c, srgb):
     return np.uint32(c * 255.0 + 0.5)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _store(c, srgb):
     return np.uint8(_unorm8(c, srgb))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _persp(b1, b2, iw0, iw1, iw2):
     """Perspective-correct barycentrics of v1, v2 from screen-space ones (1 / w interpolated);
     with the same w at all three vertices (orthographic views) they are the screen-space ones."""
@@ -167,7 +171,7 @@ def _tri_planes(t, tris, swap, fx, fy, wx, wy):
     return v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tile_box(k, tiles_x, tile, width, height):
     """Pixel bounds (x0, y0, x1, y1), inclusive, of tile k (row-major from the lower left)."""
     tx0 = (k % tiles_x) * tile
@@ -197,7 +201,7 @@ def _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2):
     return ya, yb, bx0, bx1, ia0, ia1, ia2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py, ox=_HALF, oy=_HALF):
     """The pixels [lo, hi] of row py whose sample point (256 px + ox, 256 py + oy) is covered
     (empty when lo > hi; default: the pixel centre), solved from the edges."""
@@ -252,7 +256,7 @@ def _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1,
         s_q1[i], s_q2[i] = _persp(b1x * fx_ + b1y * fy_, b2x * fx_ + b2y * fy_, iw0, iw1, iw2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lerp(q1, q2, a0, a1, a2):
     return a0 + q1 * a1 + q2 * a2
 
@@ -308,7 +312,7 @@ def _span_texel_fetch(m, tex, toff, tw0, lut64, bilinear, s_i, s_j, s_wa, s_wb, 
         s_rgba[3, i] *= sa_
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _unorm_decode(p, shift):
     """The channel at bit ``shift`` of a packed RGBA8 texel (int32: signed arithmetic only,
     which vectorizes) as the linear decode table has it, float32(c / 255)."""
@@ -371,7 +375,7 @@ def _texture_span_impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb,
     return impl
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lambert(nx, ny, nz, lx, ly, lz, ambient, diffuse):
     """ambient + diffuse * max(n.L, 0) for an unnormalized normal (zero normal: n.L = 0)."""
     nn = nx * nx + ny * ny + nz * nz
@@ -394,7 +398,7 @@ def _span_light(m, s_q1, s_q2, n0, n1, n2, lx, ly, lz, ambient, diffuse, s_rgba)
         s_rgba[2, i] *= dif
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _pack_rgba8(r, g, b, a, srgb_out, opaque):
     """Quantize to one little-endian RGBA8 word (alpha is never sRGB-encoded)."""
     a8 = np.uint32(255) if opaque else _unorm8(a, False)

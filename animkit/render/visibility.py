@@ -154,14 +154,14 @@ def _corners(t, tris, swap, n_in, vbary):
     return a0, c0, a1 - a0, c1 - c0, a2 - a0, c2 - c0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _interpolate(b1, b2, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2):
     """Perspective-correct barycentrics of the input triangle at screen barycentrics (b1, b2)."""
     q1, q2 = _persp(b1, b2, iw0, iw1, iw2)
     return a0 + q1 * da1 + q2 * da2, c0 + q1 * dc1 + q2 * dc2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _depth(d0, dd1, dd2, b1, b2):
     """Window z of the plane at screen barycentrics (b1, b2), float32, clamped to [0, 1]."""
     d = np.float32(d0 + b1 * dd1 + b2 * dd2)
