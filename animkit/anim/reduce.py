@@ -58,10 +58,10 @@ from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
-                             candidate_neighbours, chain_bounds, continuous_runs, fit_and_bound, greedy_linear_keys,
-                             group_samples, influence_distances, joint_lists, node_factors, point_violations, room,
-                             segments, skinned_vertex_errors, vertex_violations, virtual_point_errors,
-                             worst_per_segment)
+                             candidate_neighbours, chain_bounds, continuous_runs, distinct_rows, fit_and_bound,
+                             greedy_linear_keys, group_samples, influence_distances, joint_lists, node_factors,
+                             point_violations, room, segments, skinned_vertex_errors, vertex_violations,
+                             virtual_point_errors, worst_per_segment)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -244,6 +244,26 @@ def _subsampled(vertex_set: list, reach: list, per_joint: int | None) -> tuple[l
     return out, out_reach
 
 
+def _distinct(vertex_set: list, reach: list) -> tuple[list, list, list]:
+    """The vertex set with each vertex once among its identical copies, and how many each stands for.
+
+    Copies (same bind position, joints and weights: a UV or normal seam) move alike, so stage 3
+    measures one and counts it as many.  Returns the set (the first of each group of copies, in
+    order), its ``reach`` alike, and each vertex's number of copies ``(N',)``.
+    """
+    out, out_reach, copies = [], [], []
+    for vertices, dist_nk in zip(vertex_set, reach):
+        rows = np.concatenate([vertices.pos, vertices.joints, vertices.weights], axis=1)
+        pick, count = np.empty(rows.shape[0], dtype=np.intp), np.empty(rows.shape[0], dtype=np.intp)
+        m = distinct_rows(rows.view(np.int64), pick, count)
+        pick = pick[:m]
+        out.append(vertices._replace(pos=vertices.pos[pick], joints=vertices.joints[pick],
+                                     weights=vertices.weights[pick]))
+        out_reach.append(dist_nk[pick])
+        copies.append(count[:m])
+    return out, out_reach, copies
+
+
 def _joint_affine(world: np.ndarray, skin) -> np.ndarray:
     """World-space joint matrices ``W[joint] @ inverseBind`` as ``(T, J, 3, 4)``."""
     return (world[:, skin.joints] @ skin.inverse_bind_matrices)[..., :3, :]
@@ -346,8 +366,9 @@ class _Reference:
         self.points = virtual_points(scene, distance)
         self.every = every = _vertex_set(_skinned(scene, meshes, skins))
         self.every_reach = [_influence_distances(vertices) for vertices in every]
-        # the vertices checked in stage 3, and their distances from their joints
-        self.skinned, self.skinned_reach = _subsampled(every, self.every_reach, per_joint)
+        # the vertices checked in stage 3 (one of each group of identical copies), their distances from
+        # their joints and how many copies each stands for
+        self.skinned, self.skinned_reach, self.copies = _distinct(*_subsampled(every, self.every_reach, per_joint))
         self.tables = _vertex_tables(self.skinned, self.skinned_reach)
         offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
         own_reach = np.maximum(offset, _joint_reach(scene, every, self.every_reach))  # all vertices
@@ -365,8 +386,8 @@ class _Reference:
     def every_vertex(self) -> "_Reference":
         """The same reference watching every skinned vertex (it shares everything else)."""
         other = copy.copy(self)
-        other.skinned, other.skinned_reach = self.every, self.every_reach
-        other.tables = _vertex_tables(self.every, self.every_reach)
+        other.skinned, other.skinned_reach, other.copies = _distinct(self.every, self.every_reach)
+        other.tables = _vertex_tables(other.skinned, other.skinned_reach)
         return other
 
     def errors(self, pose: Pose, conclusive: float = 0.0) -> tuple[np.ndarray, list]:
@@ -423,11 +444,11 @@ class _Reference:
         ``vouched`` bounds every vertex error at the other rows.
         """
         vertex_err = []
-        for vertices, reach, tables in zip(self.skinned, self.skinned_reach, self.tables):
+        for vertices, reach, tables, copies in zip(self.skinned, self.skinned_reach, self.tables, self.copies):
             found = skinned_vertex_errors(world, self.world, rows, vertices.pos, vertices.joints, vertices.weights,
                                           reach, vertices.joint_nodes, vertices.inverse_bind, *tables, conclusive)
-            vertex_err.append(_VertexErrors(max(found[0], vouched), self.world.shape[0] * vertices.pos.shape[0],
-                                            *found[1:]))
+            vertex_err.append(_VertexErrors(max(found[0], vouched), self.world.shape[0] * int(copies.sum()),
+                                            *found[1:], copies.take(found[2])))
         return vertex_err
 
 
@@ -465,10 +486,11 @@ class _VertexErrors(NamedTuple):
     """The vertex set's errors on the grid, listed where they are over the round's ``conclusive``."""
 
     worst: float  # the largest error (where none is over conclusive, a bound of them all within it)
-    size: int  # (time, vertex) pairs measured
+    size: int  # (time, vertex) pairs measured, each vertex counted with its copies (_distinct)
     time: np.ndarray  # grid row of each listed pair
     vertex: np.ndarray  # vertex of each listed pair
     error: np.ndarray  # its exact error
+    copies: np.ndarray  # how many identical vertices it stands for
 
 
 def _morph_reach(scene, meshes) -> dict:
@@ -859,7 +881,7 @@ def _p99_within(point_err: np.ndarray, vertex_err: list, limit: float) -> bool:
     ``limit`` is at least the vertex errors' ``conclusive`` (the ones within it are not listed).
     """
     n = point_err.size + sum(v.size for v in vertex_err)
-    over = np.count_nonzero(point_err > limit) + sum(np.count_nonzero(v.error > limit) for v in vertex_err)
+    over = np.count_nonzero(point_err > limit) + sum(int(v.copies[v.error > limit].sum()) for v in vertex_err)
     return n == 1 and over == 0 or over <= n - 2 - int(np.floor(0.99 * (n - 1)))
 
 

@@ -2,7 +2,8 @@
 
 Stage 1's per-node factors (:func:`node_factors`), the hemisphere of
 each rotation sample (:func:`continuous_runs`) and the skinned vertex set's distances and
-per-joint lists (:func:`influence_distances`, :func:`joint_lists`); stage 2's greedy LINEAR scan
+per-joint lists and its identical copies (:func:`influence_distances`, :func:`joint_lists`,
+:func:`distinct_rows`); stage 2's greedy LINEAR scan
 (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's samples and candidates,
 fitted curve, one-track bounds and room for keys (:func:`group_samples`, :func:`candidate_neighbours`, :func:`segments`, one pass of
 :func:`fit_and_bound`, :func:`room`: one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
@@ -33,7 +34,7 @@ from numba import njit
 
 from ..spatial.keyframes import slerp_weights
 
-__all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances",
+__all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances", "distinct_rows",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
            "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors", "blame_culprits"]
 
@@ -846,6 +847,54 @@ def influence_distances(pos, joints, inverse_bind, out):
                      + inverse_bind[j, r, 2] * pos[v, 2] + inverse_bind[j, r, 3])
                 sq += d * d
             out[v, k] = np.sqrt(sq)
+
+
+@njit(cache=True)
+def distinct_rows(bits, first, copies):
+    """The rows of ``bits`` ``(N, W)`` that are the first of their bit-identical copies, by a hash table.
+
+    Parameters
+    ----------
+    bits : ndarray of int64, shape (N, W)
+        The rows' bits (float64 rows viewed as int64: copies are bit for bit the same).
+    first, copies : ndarray of intp, shape (N,)
+        Receive, for each distinct row in order of first appearance, its index and how many rows
+        are copies of it (itself included).
+
+    Returns
+    -------
+    int
+        The number of distinct rows (the length of ``first`` and ``copies`` written).
+    """
+    n = bits.shape[0]
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    mask = size - 1
+    table = np.full(size, -1, np.intp)  # a distinct row's place in first, by hash (linear probing)
+    m = 0
+    for i in range(n):
+        h = 0
+        for c in range(bits.shape[1]):  # (wrapping) multiply-xorshift: a float32's zero low bits mixed in too
+            h = (h ^ bits[i, c]) * 0x27D4EB2F165667C5
+            h ^= h >> 29
+        j = h & mask
+        while True:
+            r = table[j]
+            if r < 0:
+                table[j], first[m], copies[m] = m, i, 1
+                m += 1
+                break
+            same = True
+            for c in range(bits.shape[1]):
+                if bits[first[r], c] != bits[i, c]:
+                    same = False
+                    break
+            if same:
+                copies[r] += 1
+                break
+            j = (j + 1) & mask
+    return m
 
 
 @njit(cache=True)

@@ -13,7 +13,7 @@ from animkit.anim import edit
 from animkit.anim.clip import Clip
 from animkit.anim.reduce import (_influence_distances, _skinned, _vertex_error, _vertex_set, _vertex_tables, measure,
                                  reduce, skeleton_height, virtual_points)
-from animkit.anim.reduce_kernels import (TRANSLATION, add_bounds, chain_bounds, greedy_linear_keys,
+from animkit.anim.reduce_kernels import (TRANSLATION, add_bounds, chain_bounds, distinct_rows, greedy_linear_keys,
                                          skinned_vertex_errors, virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
@@ -261,3 +261,19 @@ def test_times_the_bounds_vouch_for_are_within_them(man, monkeypatch, fit):
     h = skeleton_height(man.scene, baked, meshes=man.meshes, skins=man.skins)
     reduce(baked, man.scene, 1e-4 * h, distance=0.017 * h, fit=fit, meshes=man.meshes, skins=man.skins)
     assert checked and sum(checked) > 0  # some times were vouched for
+
+
+def test_distinct_rows_against_unique():
+    """distinct_rows (a hash table over the bits) finds what np.unique finds: each distinct row's
+    first index, in order of first appearance, and its number of copies; float32-like rows
+    (zero low mantissa bits) and a -0.0 that is not bit-identical to 0.0 included."""
+    rng = np.random.default_rng(8)
+    base = rng.normal(size=(40, 5)).astype(np.float32).astype(np.float64)
+    rows = base[rng.integers(0, 40, 500)]
+    rows[7, 2], rows[8] = -0.0, rows[7]
+    rows[8, 2] = 0.0
+    first, copies = np.empty(500, dtype=np.intp), np.empty(500, dtype=np.intp)
+    m = distinct_rows(rows.view(np.int64), first, copies)
+    _, idx, count = np.unique(rows.view(np.int64), axis=0, return_index=True, return_counts=True)
+    order = np.argsort(idx)
+    assert first[:m].tolist() == idx[order].tolist() and copies[:m].tolist() == count[order].tolist()
