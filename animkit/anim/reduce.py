@@ -476,7 +476,7 @@ class _Fitted:
         return Pose(*(getattr(self.pose, k).take(rows, axis=0) for k in ("translation", "rotation", "scale")))
 
     def rows(self, path: str) -> np.ndarray:
-        """``path``'s values as ``(T * n, C)`` rows, one per (grid row, node), to be written (which unmeasures the pose)."""
+        """``path``'s values as ``(T * n, C)`` rows, one per (grid row, node), to be written (unmeasures the pose)."""
         array = getattr(self.pose, path)  # (T, n, C), contiguous
         self.world = None
         return array.reshape(-1, array.shape[-1])
@@ -566,8 +566,8 @@ class _Group:
         key_start = np.cumsum([0] + [t.times.size for t in tracks])
         group_samples(grid, lo, hi, self.first, np.array([t.node for t in tracks], dtype=np.intp),
                       np.array([t.interpolation == "CUBICSPLINE" for t in tracks]),
-                      np.concatenate([t.times for t in tracks]), key_start, ref.stride, ref.scene.n_nodes, self.rows, self.flat, self.time, self.track_of,
-                      self.node, self.first_of, self.last_of, self.cand)
+                      np.concatenate([t.times for t in tracks]), key_start, ref.stride, ref.scene.n_nodes, self.rows,
+                      self.flat, self.time, self.track_of, self.node, self.first_of, self.last_of, self.cand)
         flat = self.flat  # (grid row, node) as one index into (T * n) arrays
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
@@ -597,7 +597,7 @@ class _Group:
             self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(size)
-        self.approx = np.empty(self.y.shape)  # the fitted curve at every sample (refine() fits all, evaluate() keeps it current)
+        self.approx = np.empty(self.y.shape)  # the fitted curve at every sample (refine() fits all, evaluate() updates)
         self.fitted = ref.fitted  # ... and in the reference's rows
         self._no_rows = np.empty((0, self.y.shape[1]))  # what evaluate() writes of a path no pose holds
         self.splittable = np.ones(size, dtype=bool)

@@ -5,8 +5,9 @@ each rotation sample (:func:`continuous_runs`) and the skinned vertex set's dist
 per-joint lists and its identical copies (:func:`influence_distances`, :func:`joint_lists`,
 :func:`distinct_rows`); stage 2's greedy LINEAR scan
 (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's samples and candidates,
-fitted curve, one-track bounds and room for keys (:func:`group_samples`, :func:`candidate_neighbours`, :func:`segments`, one pass of
-:func:`fit_and_bound`, :func:`room`: one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
+fitted curve, one-track bounds and room for keys (:func:`group_samples`,
+:func:`candidate_neighbours`, :func:`segments`, one pass of :func:`fit_and_bound`, :func:`room`:
+one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
 :func:`skinned_vertex_errors`, :func:`chain_bounds`) and its blame (:func:`point_violations`,
 :func:`vertex_violations`, :func:`blame_culprits`, :func:`worst_per_segment`).
 The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
@@ -36,7 +37,8 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances", "distinct_rows",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds", "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors", "blame_culprits"]
+           "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds",
+           "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -68,7 +70,7 @@ def _blend_distance(delta, px, py, pz, joints_v, weights_v):
 
 @njit(cache=True, _nrt=False)
 def _joint_bounds(world, ref_world, k, t, joint_nodes, shift, stretch):
-    """Stage 0: per joint, ``|ΔW[:3, 3]|`` and the Frobenius norm of ``ΔW[:3, :3]`` (``ΔW = world[k] - ref_world[t]``)."""
+    """Stage 0: per joint, ``|ΔW[:3, 3]|`` and ``ΔW[:3, :3]``'s Frobenius norm, ``ΔW = world[k] - ref_world[t]``."""
     for j in range(joint_nodes.size):
         n = joint_nodes[j]
         s = f = 0.0
@@ -154,9 +156,10 @@ def skinned_vertex_errors(world, ref_world, rows, pos, joints, weights, reach, j
         # per iteration.
         while t_out.size - n_out < n_vertices:
             t_out, v_out, e_out = _grow(t_out, n_out), _grow(v_out, n_out), _grow(e_out, n_out)
-        n_out, worst = _vertex_errors_at(world, ref_world, k, rows[k], pos, joints, weights, reach, joint_nodes, inverse_bind,
-                                         joint_reach, weight_sum, joint_start, joint_vertices, conclusive, delta,
-                                         shift, stretch, seen, done, t_out, v_out, e_out, n_out, worst)
+        n_out, worst = _vertex_errors_at(world, ref_world, k, rows[k], pos, joints, weights, reach, joint_nodes,
+                                         inverse_bind, joint_reach, weight_sum, joint_start, joint_vertices,
+                                         conclusive, delta, shift, stretch, seen, done, t_out, v_out, e_out, n_out,
+                                         worst)
     return worst, t_out[:n_out], v_out[:n_out], e_out[:n_out]
 
 
@@ -164,7 +167,7 @@ def skinned_vertex_errors(world, ref_world, rows, pos, joints, weights, reach, j
 def _vertex_errors_at(world, ref_world, k, t, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
                       weight_sum, joint_start, joint_vertices, conclusive, delta, shift, stretch, seen, done, t_out,
                       v_out, e_out, n_out, worst):
-    """:func:`skinned_vertex_errors` at time ``t`` (``world[k]``): appends its pairs at ``n_out``, returns ``(n_out, worst)`` updated.
+    """:func:`skinned_vertex_errors` at time ``t`` (``world[k]``): its pairs appended at ``n_out``; ``(n_out, worst)``.
 
     ``delta``, ``shift``, ``stretch``, ``seen`` and ``done`` are the scan's scratch (``seen`` and
     ``done`` hold the last time each vertex was gathered and each joint's delta computed); the
@@ -636,7 +639,7 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
 
 @njit(cache=True)
 def worst_per_segment(kept, at, sev, last_of, best):
-    """The violation with the largest ``sev`` in each segment (the first of equals): ``best[segment's first kept sample]``.
+    """The violation with the largest ``sev`` in each segment (the first of equals), at its first kept sample.
 
     Parameters
     ----------
@@ -731,7 +734,7 @@ def group_samples(grid, lo, hi, first, nodes, cubic, key_times, key_start, strid
 
 @njit(cache=True)
 def candidate_neighbours(cand, prev_cand, next_cand):
-    """The candidate at or before (``prev_cand``, -1 for none) and at or after (``next_cand``, ``S`` for none) each sample.
+    """The candidate at or before (``prev_cand``, -1 for none) and after (``next_cand``, ``S`` for none) each sample.
 
     Parameters
     ----------
@@ -756,7 +759,7 @@ def candidate_neighbours(cand, prev_cand, next_cand):
 
 @njit(cache=True, _nrt=False)
 def _stretch_bound(world, t, n):
-    """Upper bounds ``(σ_max, κ)`` of the largest singular value and of the condition number of ``world[t, n, :3, :3]``.
+    """Upper bounds ``(σ_max, κ)`` of the largest singular value and the condition number of ``world[t, n, :3, :3]``.
 
     Gershgorin's discs of ``A = MᵀM`` bound its eigenvalues ``σ²``:
     ``σ_max² <= max_i Σ_j |A_ij|`` and ``σ_min² >= min_i (A_ii - Σ_{j≠i} |A_ij|)``, both exact
