@@ -33,9 +33,11 @@ How (each stage batched over all tracks; the per-sample and dense work compiled,
     3. *The whole clip.*  The reduced clip on ``G2`` (the reference pose with the fitted curves
        the groups already evaluated there, no re-sampling) and the true world-space error of
        every virtual point and skinned vertex measured (all skinned primitives as one vertex
-       set; first the vertices farthest from each joint, then all of them; a cubic fit also on
-       a grid four times finer; a vertex whose cheap bound from its joints' matrix differences
-       is conclusive is not blended exactly, nor visited where all its joints' bounds are).
+       set, identical vertices once; first the vertices farthest from each joint, then all of
+       them; a cubic fit also on a grid four times finer; a vertex whose cheap bound from its
+       joints' matrix differences is conclusive is not blended exactly, nor visited where all
+       its joints' bounds are; and at a time where every chain's one-track bounds sum within
+       half of what is conclusive, nothing is composed: they vouch for it).
        Wherever a node or a vertex is over the limit, the track most to blame on its chain
        (largest one-track bound there) gets a key, and the two segments beside it are fitted
        again, until the maximum is within ``safety · tolerance`` and the 99th percentile within
