@@ -18,11 +18,13 @@ Stages, in order:
 
 from __future__ import annotations
 
+import math
 import weakref
 from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..anim.morph import morph
 from ..anim.skinning import joint_matrices, skin_vertices
@@ -32,6 +34,8 @@ from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
 from .lines import LineDraw, draw_lines
 from .shading_pass import GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, edge_planes, shade_pixels
+
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR = A.POS, A.NORMAL, A.TANGENT, A.BITANGENT, A.COLOR
 from .tangents import generate_tangents
 from .texture import prepare_texture
 from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
@@ -163,9 +167,56 @@ def deformed(asset, node, prim, pose, world, tangents=None):
     return positions, normals, tangents, world[node]
 
 
-def _unit(v):
-    n = np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
-    return v / np.where(n > 0, n, 1.0)
+@njit(cache=True)
+def _unit3(x, y, z):
+    """(x, y, z) / |(x, y, z)|; the zero vector stays zero."""
+    n = math.sqrt(x * x + y * y + z * z)
+    return (x / n, y / n, z / n) if n > 0.0 else (x, y, z)
+
+
+@njit(cache=True, nogil=True)
+def _view_attributes(mv, nm, positions, normals, tangents, colors, proj, attrs, clip):
+    """The vertex stage of one draw, for instance k and vertex v into row ``k * N + v``.
+
+    attrs gets the view-space position ``mv[k] @ (p, 1)``, the unit normal ``nm[k] @ n``, the
+    unit tangent ``mv[k][:3, :3] @ t`` and the bitangent ``unit(n' x t' * w)`` (when normals and
+    tangents have rows; tangents are (N, 4) with the handedness w), and the colour (white
+    when colours has no rows); clip gets ``proj @ (position, 1)``.  Other columns are left
+    as they are.  One pass instead of some twenty NumPy operations, each of which cost more
+    to set up than to run on a frame's few thousand vertices.
+    """
+    N = positions.shape[0]
+    for k in range(mv.shape[0]):
+        m, q = mv[k], nm[k]
+        for v in range(N):
+            i = k * N + v
+            x, y, z = positions[v, 0], positions[v, 1], positions[v, 2]
+            px = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]
+            py = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
+            pz = m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3]
+            attrs[i, _POS], attrs[i, _POS + 1], attrs[i, _POS + 2] = px, py, pz
+            for r in range(4):
+                clip[i, r] = proj[r, 0] * px + proj[r, 1] * py + proj[r, 2] * pz + proj[r, 3]
+            if normals.shape[0] > 0:
+                a, b, c = normals[v, 0], normals[v, 1], normals[v, 2]
+                nx, ny, nz = _unit3(q[0, 0] * a + q[0, 1] * b + q[0, 2] * c, q[1, 0] * a + q[1, 1] * b + q[1, 2] * c,
+                                    q[2, 0] * a + q[2, 1] * b + q[2, 2] * c)
+                attrs[i, _NORMAL], attrs[i, _NORMAL + 1], attrs[i, _NORMAL + 2] = nx, ny, nz
+                if tangents.shape[0] > 0:
+                    a, b, c, w = tangents[v, 0], tangents[v, 1], tangents[v, 2], tangents[v, 3]
+                    tx, ty, tz = _unit3(m[0, 0] * a + m[0, 1] * b + m[0, 2] * c, m[1, 0] * a + m[1, 1] * b + m[1, 2] * c,
+                                        m[2, 0] * a + m[2, 1] * b + m[2, 2] * c)
+                    attrs[i, _TANGENT], attrs[i, _TANGENT + 1], attrs[i, _TANGENT + 2] = tx, ty, tz
+                    bx, by, bz = _unit3((ny * tz - nz * ty) * w, (nz * tx - nx * tz) * w, (nx * ty - ny * tx) * w)
+                    attrs[i, _BITANGENT], attrs[i, _BITANGENT + 1], attrs[i, _BITANGENT + 2] = bx, by, bz
+            for r in range(4):
+                attrs[i, _COLOR + r] = colors[v, r] if colors.shape[0] > 0 else 1.0
+
+
+def _rows(a, width):
+    """a as a C-contiguous float64 (N, width) array; no rows for None (the vertex stage's
+    "absent")."""
+    return np.zeros((0, width)) if a is None else np.ascontiguousarray(a, np.float64)
 
 
 def _prim_tangents(cache, key, prim, material):
@@ -224,34 +275,26 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
             models = model[None] if inst is None or skinned else model @ np.asarray(inst)
             modelview = view @ models  # (K, 4, 4)
             k, n = len(modelview), len(positions)
-            # (n, 3) @ (k, 3, 3) broadcasts to (k, n, 3): one matmul per instance (einsum's
-            # setup cost more than the product on a frame's few thousand vertices)
-            pv = (positions @ modelview[:, :3, :3].transpose(0, 2, 1) + modelview[:, None, :3, 3]).reshape(-1, 3)
-            attrs = np.zeros((k * n, A.SIZE))
-            attrs[:, A.POS:A.POS + 3] = pv
             flags = ORTHO if ortho else 0
             if normals is not None:
-                nm = mat4.normal_matrix(modelview)
-                nv = _unit(normals @ nm.transpose(0, 2, 1)).reshape(-1, 3)
-                attrs[:, A.NORMAL:A.NORMAL + 3] = nv
                 flags |= HAS_NORMALS
                 if tangents is not None:
-                    tv = _unit(tangents[:, :3] @ modelview[:, :3, :3].transpose(0, 2, 1)).reshape(-1, 3)
-                    attrs[:, A.TANGENT:A.TANGENT + 3] = tv
-                    attrs[:, A.BITANGENT:A.BITANGENT + 3] = _unit(np.cross(nv, tv) * np.tile(tangents[:, 3:], (k, 1)))
                     flags |= HAS_TANGENTS if prim.tangents is not None else HAS_TANGENTS | GENERATED_TANGENTS
-            attrs[:, A.COLOR:A.COLOR + 4] = 1.0 if prim.colors is None else np.tile(prim.colors, (k, 1))
+            else:
+                tangents = None  # no normal, no tangent frame
+            attrs, clip = np.zeros((k * n, A.SIZE)), np.empty((k * n, 4))
+            _view_attributes(modelview, mat4.normal_matrix(modelview), _rows(positions, 3), _rows(normals, 3),
+                             _rows(tangents, 4), _rows(prim.colors, 4), proj, attrs, clip)
             row = binding.row(prim.material)
             uv_base = None
             for s, ref in enumerate(binding.refs[row]):
                 uv = None if ref is None else ref.uv(prim.texcoords)
                 if uv is not None:
-                    attrs[:, A.UV + 2 * s:A.UV + 2 * s + 2] = np.tile(uv, (k, 1))
+                    attrs.reshape(k, n, A.SIZE)[:, :, A.UV + 2 * s:A.UV + 2 * s + 2] = uv
                     if s == 0:
                         uv_base = np.ascontiguousarray(attrs[:, A.UV:A.UV + 2])
             if mat4.cofactor(modelview[0])[1] < 0:
                 flags |= MIRRORED
-            clip = pv @ proj[:, :3].T + proj[:, 3]  # (pv, 1) @ proj.T
             origin = proj @ modelview[0, :, 3]
             tris = np.array(prim.indices, np.int64)  # writable: kernels specialize on read-only arrays
             if k > 1:
