@@ -18,7 +18,6 @@ Stages, in order:
 
 from __future__ import annotations
 
-import math
 import weakref
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -33,7 +32,8 @@ from .binding import SLOTS, TextureAtlas, bind_materials
 from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
 from .lines import LineDraw, draw_lines
-from .shading_pass import GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, edge_planes, shade_pixels
+from .shading_pass import (GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, _normalize, edge_planes,
+                           shade_pixels)
 
 _POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR = A.POS, A.NORMAL, A.TANGENT, A.BITANGENT, A.COLOR
 from .tangents import generate_tangents
@@ -167,13 +167,6 @@ def deformed(asset, node, prim, pose, world, tangents=None):
     return positions, normals, tangents, world[node]
 
 
-@njit(cache=True)
-def _unit3(x, y, z):
-    """(x, y, z) / |(x, y, z)|; the zero vector stays zero."""
-    n = math.sqrt(x * x + y * y + z * z)
-    return (x / n, y / n, z / n) if n > 0.0 else (x, y, z)
-
-
 @njit(cache=True, nogil=True)
 def _view_attributes(mv, nm, positions, normals, tangents, colors, proj, attrs, clip):
     """The vertex stage of one draw, for instance k and vertex v into row ``k * N + v``.
@@ -199,15 +192,15 @@ def _view_attributes(mv, nm, positions, normals, tangents, colors, proj, attrs, 
                 clip[i, r] = proj[r, 0] * px + proj[r, 1] * py + proj[r, 2] * pz + proj[r, 3]
             if normals.shape[0] > 0:
                 a, b, c = normals[v, 0], normals[v, 1], normals[v, 2]
-                nx, ny, nz = _unit3(q[0, 0] * a + q[0, 1] * b + q[0, 2] * c, q[1, 0] * a + q[1, 1] * b + q[1, 2] * c,
+                nx, ny, nz = _normalize(q[0, 0] * a + q[0, 1] * b + q[0, 2] * c, q[1, 0] * a + q[1, 1] * b + q[1, 2] * c,
                                     q[2, 0] * a + q[2, 1] * b + q[2, 2] * c)
                 attrs[i, _NORMAL], attrs[i, _NORMAL + 1], attrs[i, _NORMAL + 2] = nx, ny, nz
                 if tangents.shape[0] > 0:
                     a, b, c, w = tangents[v, 0], tangents[v, 1], tangents[v, 2], tangents[v, 3]
-                    tx, ty, tz = _unit3(m[0, 0] * a + m[0, 1] * b + m[0, 2] * c, m[1, 0] * a + m[1, 1] * b + m[1, 2] * c,
+                    tx, ty, tz = _normalize(m[0, 0] * a + m[0, 1] * b + m[0, 2] * c, m[1, 0] * a + m[1, 1] * b + m[1, 2] * c,
                                         m[2, 0] * a + m[2, 1] * b + m[2, 2] * c)
                     attrs[i, _TANGENT], attrs[i, _TANGENT + 1], attrs[i, _TANGENT + 2] = tx, ty, tz
-                    bx, by, bz = _unit3((ny * tz - nz * ty) * w, (nz * tx - nx * tz) * w, (nx * ty - ny * tx) * w)
+                    bx, by, bz = _normalize((ny * tz - nz * ty) * w, (nz * tx - nx * tz) * w, (nx * ty - ny * tx) * w)
                     attrs[i, _BITANGENT], attrs[i, _BITANGENT + 1], attrs[i, _BITANGENT + 2] = bx, by, bz
             for r in range(4):
                 attrs[i, _COLOR + r] = colors[v, r] if colors.shape[0] > 0 else 1.0
