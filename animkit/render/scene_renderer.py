@@ -46,14 +46,24 @@ _NORMAL_SLOT = SLOTS.index("normal_texture")
 
 
 class _AssetCache:
-    """What a frame reuses from the last one: the texture atlas, generated tangents and
-    visibility buffers."""
+    """What a frame reuses from the last one: the texture atlas, generated tangents, the
+    material binding and visibility buffers."""
 
     def __init__(self, asset):
         self.atlas = TextureAtlas(asset.textures)
         self.tangents = {}
         self.mask_textures = {}
         self._buffers = ((), [])  # (width, height, samples) and the idle buffers of that size
+        self._binding = None  # (materials, their MaterialBinding) of the last frame
+
+    def binding(self, materials, default_material):
+        """:func:`bind_materials` of these materials, or the last frame's binding when they are
+        the same (frozen) objects, as they are unless a material property is animated."""
+        mats = (*materials, default_material)
+        last = self._binding
+        if last is None or len(last[0]) != len(mats) or any(a is not b for a, b in zip(last[0], mats)):
+            self._binding = last = (mats, bind_materials(materials, default_material, self.atlas))
+        return last[1]
 
     @contextmanager
     def visibility_buffer(self, width, height, samples, threads):
@@ -276,7 +286,8 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
             else:
                 tangents = None  # no normal, no tangent frame
             attrs, clip = np.zeros((k * n, A.SIZE)), np.empty((k * n, 4))
-            _view_attributes(modelview, mat4.normal_matrix(modelview), _rows(positions, 3), _rows(normals, 3),
+            nm, det = mat4.normal_matrix(modelview, return_det=True)
+            _view_attributes(modelview, nm, _rows(positions, 3), _rows(normals, 3),
                              _rows(tangents, 4), _rows(prim.colors, 4), proj, attrs, clip)
             row = binding.row(prim.material)
             uv_base = None
@@ -286,7 +297,7 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
                     attrs.reshape(k, n, A.SIZE)[:, :, A.UV + 2 * s:A.UV + 2 * s + 2] = uv
                     if s == 0:
                         uv_base = np.ascontiguousarray(attrs[:, A.UV:A.UV + 2])
-            if mat4.cofactor(modelview[0])[1] < 0:
+            if det[0] < 0:
                 flags |= MIRRORED
             origin = proj @ modelview[0, :, 3]
             tris = np.array(prim.indices, np.int64)  # writable: kernels specialize on read-only arrays
@@ -413,7 +424,7 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     """
     cache = _cache(asset)
     world = asset.scene.world_matrices(pose)
-    binding = bind_materials(state.materials, state.default_material, cache.atlas)
+    binding = cache.binding(state.materials, state.default_material)
     draws = scene_draws(asset, state, pose, world, view, proj, binding, cache)
     light = frame_lighting(mode, asset, state, asset.scene_nodes(), world, view)
     texels, levels, luts, records = cache.atlas.arrays()

@@ -190,7 +190,7 @@ def cofactor(m):
     return c, np.sum(a[..., 0, :] * c[..., 0, :], axis=-1)
 
 
-def normal_matrix(m):
+def normal_matrix(m, return_det=False):
     """Matrix that transforms surface normals: ``(A⁻¹)ᵀ`` of the upper-left 3x3 ``A``.
 
     Normals must stay perpendicular to tangents: ``(N n) · (A v) = 0`` whenever ``n · v = 0``.
@@ -204,15 +204,20 @@ def normal_matrix(m):
     ----------
     m : array_like, shape (..., 4, 4) or (..., 3, 3)
         Only the upper-left 3x3 is used.
+    return_det : bool
+        Also return ``det(A)`` (its sign tells a mirroring transform), computed on the way.
 
     Returns
     -------
     ndarray, shape (..., 3, 3)
         ``n' = N @ n``.  For a rotation this is the rotation itself; for a mirror the sign
         is kept right (normals stay outward), unlike the bare cofactor matrix.
+    det : ndarray, shape (...)
+        Only with ``return_det``.
     """
     c, det = cofactor(m)
-    return c / np.where(det == 0.0, 1.0, det)[..., None, None]
+    n = c / np.where(det == 0.0, 1.0, det)[..., None, None]
+    return (n, det) if return_det else n
 
 
 def rigid_inverse(m):
