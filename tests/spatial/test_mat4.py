@@ -130,6 +130,9 @@ def test_cofactor_is_adjugate_transpose_and_det():
     # C = det(A) (A^-1)^T, and Cᵀ A = det(A) I
     np.testing.assert_allclose(c, det[..., None, None] * np.swapaxes(np.linalg.inv(a), -1, -2), rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(np.swapaxes(c, -1, -2) @ a, det[..., None, None] * np.eye(3), atol=1e-12)
+    n, d = mat4.normal_matrix(m, return_det=True)
+    np.testing.assert_array_equal(n, mat4.normal_matrix(m))
+    np.testing.assert_allclose(d, np.linalg.det(a), rtol=1e-12, atol=1e-12)
 
 
 def test_normal_matrix_mirror_and_singular():
