@@ -599,9 +599,11 @@ class _Group:
             self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
         self.tau = np.zeros(len(tracks))
         self.err = np.zeros(size)
-        self.approx = np.empty(self.y.shape)  # the fitted curve at every sample (refine() fits all, evaluate() updates)
-        self.fitted = ref.fitted  # ... and in the reference's rows
-        self._no_rows = np.empty((0, self.y.shape[1]))  # what evaluate() writes of a path no pose holds
+        if fit == "cubic":  # the fitted curve at every sample (refine() fits all, evaluate() updates)
+            self.approx = np.empty(self.y.shape)
+        self.fitted = ref.fitted  # ... and in the reference's rows (LINEAR: only there)
+        # what evaluate() passes for what a kernel does not read (and what a path no pose holds)
+        self._none, self._no_index = np.empty((0, self.y.shape[1])), np.empty(0, dtype=np.intp)
         self.splittable = np.ones(size, dtype=bool)
 
     def share(self, err: np.ndarray, splittable: np.ndarray) -> None:
@@ -614,21 +616,24 @@ class _Group:
 
         One compiled pass (:func:`.reduce_kernels.fit_and_bound`): each sample's segment, the
         fitted curve (LINEAR: computed there; CUBICSPLINE: :meth:`_hermite` first), written into
-        the fitted pose, its one-track bound and whether a key can still be added there.
-        Returns ``(start, end, err)``: each sample's segment (kept sample indices) and error
-        bound, also stored in ``self.err``.
+        the fitted pose, its one-track bound (``self.err``) and whether a key can still be added
+        there.  A CUBICSPLINE fit returns ``(start, end, err)``: each sample's segment (kept
+        sample indices) and error bound (what its refinement splits by); LINEAR returns None.
         """
         kept = np.flatnonzero(self.keep)
+        rows = self.fitted.rows(self.path) if self.path != "weights" else self._none  # morph weights move no point
+        if self.fit == "linear":
+            fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of,
+                          self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, self._none,
+                          self.err, self.splittable, self.flat, rows)
+            return None
         start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
-        linear = self.fit == "linear"
-        if not linear:
-            segments(kept, sel, self.last_of, start, end)
-            u = (self.time[sel] - self.time[start]) / (self.time[end] - self.time[start])
-            self.approx[sel] = self._hermite(sel, start, end, u, kept)
-        rows = self.fitted.rows(self.path) if self.path != "weights" else self._no_rows  # morph weights move no point
+        segments(kept, sel, self.last_of, start, end)
+        u = (self.time[sel] - self.time[start]) / (self.time[end] - self.time[start])
+        self.approx[sel] = self._hermite(sel, start, end, u, kept)
         fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of, self.prev_cand,
-                      self.next_cand, self.mode, linear, start, end, self.approx, self.err, self.splittable,
-                      self.flat, rows)
+                      self.next_cand, self.mode, False, start, end, self.approx, self.err, self.splittable, self.flat,
+                      rows)
         return start, end, self.err[sel]
 
     def _room(self, at: np.ndarray):

@@ -580,12 +580,11 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
                   approx, err, splittable, flat, rows):
     """One pass over the samples ``sel`` of a group: their segments, fitted curve, one-track bounds and room.
 
-    Per sample ``i = sel[k]``: with ``linear``, its segment (:func:`_segment`) into
-    ``start[k], end[k]`` and the LINEAR curve through the kept samples (rotations by the
-    players' slerp, the rest by the lerp: :func:`_interpolate`) into ``approx[i]``; otherwise
-    ``start``, ``end`` (:func:`segments`) and ``approx[i]`` (a CUBICSPLINE fit) are given.
-    Then ``approx[i]`` is copied to ``rows[flat[i]]`` (the fitted pose; skipped where ``rows``
-    has no rows), the bound (:func:`_sample_error`; ``inf`` inside a rotation segment that
+    Per sample ``i = sel[k]``: with ``linear``, its segment (:func:`_segment`) and the LINEAR
+    curve through the kept samples there (rotations by the players' slerp, the rest by the
+    lerp: :func:`_interpolate`); otherwise its segment ``start[k], end[k]`` (:func:`segments`)
+    and the curve ``approx[i]`` (a CUBICSPLINE fit) are given.  The curve's value is copied to
+    ``rows[flat[i]]`` (the fitted pose; skipped where ``rows`` has no rows), the bound (:func:`_sample_error`; ``inf`` inside a rotation segment that
     crosses hemispheres, which turns the long way round and must be split) into ``err[i]``,
     and whether a key can still go next to it (:func:`_room_at`) into ``splittable[i]``.
 
@@ -606,7 +605,9 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
     mode : int
     linear : bool
     start, end : ndarray of intp, shape (N,)
+        Read when not ``linear`` (any size otherwise).
     approx : ndarray, shape (S, C)
+        Read when not ``linear`` (any size otherwise).
     err : ndarray, shape (S,)
     splittable : ndarray of bool, shape (S,)
     flat : ndarray of intp, shape (S,)
@@ -618,21 +619,25 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
     half = two_over_sin = 0.0
     sign = 1.0
     count, prev_i = 0, -1
+    scratch = np.empty((1, y.shape[1]))  # a LINEAR curve's value: the pose rows keep it, nothing else reads it
     for k in range(sel.size):
         i = sel[k]
         count = _kept_up_to(kept, i, prev_i, count)
         prev_i = i
         if linear:
             a, b = _segment(kept, count, i, last_of)
-            start[k], end[k] = a, b
             if mode == ROTATION and (a != a_prev or b != b_prev):  # once per segment
                 half, two_over_sin, sign = _slerp_terms(y, a, b)
                 a_prev, b_prev = a, b
-            _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, approx, i)
+            out, j = scratch, 0
+            _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, out, j)
+        else:
+            a, b = start[k], end[k]
+            out, j = approx, i
         if rows.shape[0]:
             for c in range(y.shape[1]):
-                rows[flat[i], c] = approx[i, c]
-        err[i] = np.inf if _long_way(y, start[k], end[k], mode) else _sample_error(y, fac, i, approx, i, mode)
+                rows[flat[i], c] = out[j, c]
+        err[i] = np.inf if _long_way(y, a, b, mode) else _sample_error(y, fac, i, out, j, mode)
         _, _, lo_ok, hi_ok = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
         splittable[i] = lo_ok or hi_ok
 
