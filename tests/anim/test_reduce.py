@@ -14,7 +14,8 @@ from animkit.anim.clip import Clip
 from animkit.anim.reduce import (_influence_distances, _skinned, _vertex_error, _vertex_set, _vertex_tables, measure,
                                  reduce, skeleton_height, virtual_points)
 from animkit.anim.reduce_kernels import (TRANSLATION, add_bounds, chain_bounds, distinct_rows, greedy_linear_keys,
-                                         skinned_vertex_errors, virtual_point_errors)
+                                         point_violations, skinned_vertex_errors, vertex_violations,
+                                         virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.errors import AnimationError, AnimkitWarning
 from animkit.io.writer import write
@@ -277,3 +278,36 @@ def test_distinct_rows_against_unique():
     _, idx, count = np.unique(rows.view(np.int64), axis=0, return_index=True, return_counts=True)
     order = np.argsort(idx)
     assert first[:m].tolist() == idx[order].tolist() and copies[:m].tolist() == count[order].tolist()
+
+
+def test_violations_listed_once_per_time_and_node_in_order_of_their_worst():
+    """point_violations + vertex_violations against the full list walked in Python: each
+    (time, node) once with its largest error, ordered by where the first of its largest came."""
+    rng = np.random.default_rng(13)
+    t_count, n, limit = 6, 5, 0.5
+    point_err = rng.uniform(0, 1, (t_count, n, 4))
+    joints = rng.integers(0, 3, (10, 2))
+    weights = rng.uniform(0, 1, (10, 2))
+    weights[3, 1] = 0.0  # an influence that blames nobody
+    joint_nodes = np.array([4, 1, 2])
+    time = np.repeat(np.arange(t_count), 3)
+    vertex = rng.integers(0, 10, time.size)
+    error = np.round(rng.uniform(0, 1, time.size), 1)  # ties among the vertices' errors
+    full = [(t, m, point_err[t, m].max()) for t in range(t_count) for m in range(n) if point_err[t, m].max() > limit]
+    full += [(t, joint_nodes[joints[v, k]], e) for t, v, e in zip(time, vertex, error) if e > limit
+             for k in range(2) if weights[v, k] > 0]
+    best = {}
+    for p, (t, m, e) in enumerate(full):
+        if (t, m) not in best or e > best[t, m][0]:
+            best[t, m] = (e, p)
+    expected = sorted(((p, t, m, e) for (t, m), (e, p) in best.items()))
+    slot = np.full(t_count * n, -1, dtype=np.intp)
+    pos, out_t, out_n = (np.empty(t_count * n, dtype=np.intp) for _ in range(3))
+    out_e = np.empty(t_count * n)
+    m, p = point_violations(point_err, limit, slot, pos, out_t, out_n, out_e)
+    m, p = vertex_violations(time, vertex, error, limit, joints, weights, joint_nodes, n, slot, pos, out_t, out_n,
+                             out_e, m, p)
+    order = np.argsort(pos[:m])
+    assert p == len(full) and m == len(expected)
+    assert [(int(a), int(b), float(c)) for a, b, c in zip(out_t[order], out_n[order], out_e[order])] == [
+        (t, m_, e) for _, t, m_, e in expected]
