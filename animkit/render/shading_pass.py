@@ -526,6 +526,16 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
     S, H, W = ids.shape
     n_frags = 0
     for px in range(W):
+        # Inside a triangle every sample has its id (or none): one fragment, no pairwise search.
+        t = ids[0, row, px]
+        same = True
+        for s in range(1, S):
+            same &= ids[s, row, px] == t
+        if same:
+            if t >= 0:
+                frag_tri[n_frags], frag_px[n_frags], frag_n[n_frags] = t, px, S
+                n_frags += 1
+            continue
         for s in range(S):
             t = ids[s, row, px]
             if t < 0:
@@ -574,6 +584,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
     steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
     bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
                 _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
+    inv_s = 1.0 / S
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
     _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
@@ -621,10 +632,10 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
             continue
         # Samples no fragment covers show the background, resolved in linear light.
         empty = S - wsum
-        r = (r + empty * background[0]) / S
-        g = (g + empty * background[1]) / S
-        b = (b + empty * background[2]) / S
-        a = (a + empty * background[3]) / S
+        r = (r + empty * background[0]) * inv_s  # S is a power of two: the product is the quotient
+        g = (g + empty * background[1]) * inv_s
+        b = (b + empty * background[2]) * inv_s
+        a = (a + empty * background[3]) * inv_s
         out[row, px, 0] = _encode_byte(r, steps, buckets)
         out[row, px, 1] = _encode_byte(g, steps, buckets)
         out[row, px, 2] = _encode_byte(b, steps, buckets)
