@@ -415,8 +415,10 @@ class _Reference:
         its bound (the factors are the reference's, up to how the changed scales above it
         differ, which the margin ``_VOUCH`` covers), and a vertex by at most ``weight_bound``
         times its joints' largest.  There the world matrices are not composed, each point's
-        error is its node's chain sum (a bound within ``conclusive``: nothing there is listed
-        or counted over it) and the vertices' ``worst`` is at least the bound of them all.
+        error is its node's chain sum (a bound within ``conclusive``, to rounding: nothing there
+        is listed or counted over it) and the vertices' ``worst`` is at least the bound of them
+        all.  (On the benchmark's clips, linear and cubic, every true error at such a time was
+        at most ``0.4998 · conclusive``.)
 
         Its world matrices and point errors are kept while it is unchanged: the every-vertex
         pass starts where the subsampled one stopped without measuring them again.

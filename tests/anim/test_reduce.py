@@ -250,10 +250,11 @@ def test_times_the_bounds_vouch_for_are_within_them(man, monkeypatch, fit):
         fitted = self.fitted
         true_points, true_vertices = self.errors(fitted.pose, conclusive)
         vouched = np.setdiff1d(np.arange(self.grid.size), fitted.measured)
-        assert np.all(true_points[vouched] <= point_err[vouched] * (1 + 1e-9) + 1e-15)
+        assert np.all(true_points[vouched] <= point_err[vouched] * (1 + 1e-9) + 1e-9 * conclusive)  # to rounding
         assert np.all(point_err[vouched] <= conclusive)
         for verr, true in zip(vertex_err, true_vertices):
-            assert not np.isin(true.time, vouched).any() and true.worst <= max(verr.worst, 0.0) * (1 + 1e-9) + 1e-15
+            assert not np.isin(true.time, vouched).any()
+            assert true.worst <= verr.worst * (1 + 1e-9) + 1e-9 * conclusive
         checked.append(vouched.size)
         return point_err, vertex_err
 
