@@ -62,8 +62,8 @@ from .pose import Pose
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
                              candidate_neighbours, chain_bounds, continuous_runs, distinct_rows, fit_and_bound,
                              greedy_linear_keys, group_samples, influence_distances, joint_lists, node_factors,
-                             point_violations, room, segments, skinned_vertex_errors, vertex_violations,
-                             virtual_point_errors, worst_per_segment)
+                             point_violations, room, scatter_tracks, segments, skinned_vertex_errors,
+                             vertex_violations, virtual_point_errors, worst_per_segment)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -468,6 +468,7 @@ class _Fitted:
 
     def __init__(self, pose: Pose):
         self.pose = Pose(pose.translation, pose.rotation, pose.scale)
+        self.n_nodes = pose.n_nodes
         # of the current pose (world None: not measured since it changed): the grid rows measured,
         # their world matrices, every point error, the bound of the vertex errors elsewhere and
         # the threshold of the chain sums that chose them (:meth:`_Reference.fitted_errors`)
@@ -568,7 +569,8 @@ class _Group:
             np.empty(size, dtype=np.intp) for _ in range(6))
         self.time, self.cand = np.empty(size), np.empty(size, dtype=bool)
         key_start = np.cumsum([0] + [t.times.size for t in tracks])
-        group_samples(grid, lo, hi, self.first, np.array([t.node for t in tracks], dtype=np.intp),
+        self.lo, self.track_nodes = lo, np.array([t.node for t in tracks], dtype=np.intp)  # tracks' first rows, nodes
+        group_samples(grid, lo, hi, self.first, self.track_nodes,
                       np.array([t.interpolation == "CUBICSPLINE" for t in tracks]),
                       np.concatenate([t.times for t in tracks]), key_start, ref.stride, ref.scene.n_nodes, self.rows,
                       self.flat, self.time, self.track_of, self.node, self.first_of, self.last_of, self.cand)
@@ -613,8 +615,8 @@ class _Group:
         err[:], splittable[:] = self.err, self.splittable
         self.err, self.splittable = err, splittable
 
-    def evaluate(self, sel: np.ndarray):
-        """Fit the segments of samples ``sel`` (every sample of each segment) and bound each sample's error.
+    def evaluate(self, sel: np.ndarray | None = None):
+        """Fit the segments of samples ``sel`` (all of each segment; None: every sample) and bound each sample's error.
 
         One compiled pass (:func:`.reduce_kernels.fit_and_bound`): each sample's segment, the
         fitted curve (LINEAR: computed there; CUBICSPLINE: :meth:`_hermite` first), written into
@@ -624,10 +626,16 @@ class _Group:
         """
         kept = np.flatnonzero(self.keep)
         rows = self.fitted.rows(self.path) if self.path != "weights" else self._none  # morph weights move no point
+        whole = sel is None and rows.shape[0] > 0  # every sample: the pose's rows written row by row
+        sel = np.arange(self.keep.size) if sel is None else sel
         if self.fit == "linear":
+            approx = np.empty(self.y.shape) if whole else self._none  # (else fit_and_bound needs no copy of it)
             fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of,
-                          self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, self._none,
-                          self.err, self.splittable, self.flat, rows)
+                          self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, approx,
+                          self.err, self.splittable, self.flat, self._none if whole else rows)
+            if whole:
+                scatter_tracks(approx, self.first, self.lo, self.last - self.first + 1, self.track_nodes,
+                               self.fitted.n_nodes, rows)
             return None
         start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
         segments(kept, sel, self.last_of, start, end)
@@ -635,7 +643,10 @@ class _Group:
         self.approx[sel] = self._hermite(sel, start, end, u, kept)
         fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of, self.prev_cand,
                       self.next_cand, self.mode, False, start, end, self.approx, self.err, self.splittable, self.flat,
-                      rows)
+                      self._none if whole else rows)
+        if whole:
+            scatter_tracks(self.approx, self.first, self.lo, self.last - self.first + 1, self.track_nodes,
+                           self.fitted.n_nodes, rows)
         return start, end, self.err[sel]
 
     def _room(self, at: np.ndarray):
@@ -681,15 +692,16 @@ class _Group:
         CUBICSPLINE: Douglas-Peucker splits, refitting the tangents after each pass.
         """
         self.tau[:] = tau
-        sel = np.arange(self.keep.size)
         if self.fit == "linear":
             keys = np.flatnonzero(self.cand | self.keep)  # candidates and each track's ends
             greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first),
                                np.searchsorted(keys, self.last), self.tau, self.mode, self.keep)
-            self.evaluate(sel)
+            self.evaluate()
             return
-        while True:  # only the segments split in the last pass change: the others are done
+        sel = None  # every sample, then the segments split in the last pass (the others are done)
+        while True:
             start, end, err = self.evaluate(sel)
+            sel = np.arange(self.keep.size) if sel is None else sel
             over = err > self.tau[self.track_of[sel]]
             if not over.any():
                 break

@@ -6,7 +6,8 @@ per-joint lists and its identical copies (:func:`influence_distances`, :func:`jo
 :func:`distinct_rows`); stage 2's greedy LINEAR scan
 (:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's samples and candidates,
 fitted curve, one-track bounds and room for keys (:func:`group_samples`,
-:func:`candidate_neighbours`, :func:`segments`, one pass of :func:`fit_and_bound`, :func:`room`:
+:func:`candidate_neighbours`, :func:`segments`, one pass of :func:`fit_and_bound`,
+:func:`scatter_tracks`, :func:`room`:
 one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
 :func:`skinned_vertex_errors`, :func:`chain_bounds`) and its blame (:func:`point_violations`,
 :func:`vertex_violations`, :func:`blame_culprits`, :func:`worst_per_segment`).
@@ -37,8 +38,9 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances", "distinct_rows",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "group_samples", "candidate_neighbours", "worst_per_segment", "virtual_point_errors", "add_bounds",
-           "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors", "blame_culprits"]
+           "group_samples", "candidate_neighbours", "scatter_tracks", "worst_per_segment", "virtual_point_errors",
+           "add_bounds", "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors",
+           "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -582,11 +584,13 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
 
     Per sample ``i = sel[k]``: with ``linear``, its segment (:func:`_segment`) and the LINEAR
     curve through the kept samples there (rotations by the players' slerp, the rest by the
-    lerp: :func:`_interpolate`); otherwise its segment ``start[k], end[k]`` (:func:`segments`)
-    and the curve ``approx[i]`` (a CUBICSPLINE fit) are given.  The curve's value is copied to
-    ``rows[flat[i]]`` (the fitted pose; skipped where ``rows`` has no rows), the bound (:func:`_sample_error`; ``inf`` inside a rotation segment that
-    crosses hemispheres, which turns the long way round and must be split) into ``err[i]``,
-    and whether a key can still go next to it (:func:`_room_at`) into ``splittable[i]``.
+    lerp: :func:`_interpolate`), into ``approx[i]`` where ``approx`` has rows; otherwise its
+    segment ``start[k], end[k]`` (:func:`segments`) and the curve ``approx[i]`` (a CUBICSPLINE
+    fit) are given.  The curve's value is copied to ``rows[flat[i]]`` (the fitted pose;
+    skipped where ``rows`` has no rows: :func:`scatter_tracks` writes every sample's faster),
+    the bound (:func:`_sample_error`; ``inf`` inside a rotation segment that crosses
+    hemispheres, which turns the long way round and must be split) into ``err[i]``, and
+    whether a key can still go next to it (:func:`_room_at`) into ``splittable[i]``.
 
     Parameters
     ----------
@@ -606,8 +610,8 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
     linear : bool
     start, end : ndarray of intp, shape (N,)
         Read when not ``linear`` (any size otherwise).
-    approx : ndarray, shape (S, C)
-        Read when not ``linear`` (any size otherwise).
+    approx : ndarray, shape (S, C) or (0, C)
+        Read when not ``linear``; written when ``linear`` and it has rows.
     err : ndarray, shape (S,)
     splittable : ndarray of bool, shape (S,)
     flat : ndarray of intp, shape (S,)
@@ -619,7 +623,7 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
     half = two_over_sin = 0.0
     sign = 1.0
     count, prev_i = 0, -1
-    scratch = np.empty((1, y.shape[1]))  # a LINEAR curve's value: the pose rows keep it, nothing else reads it
+    scratch = np.empty((1, y.shape[1]))  # a LINEAR curve's value where approx has no rows
     for k in range(sel.size):
         i = sel[k]
         count = _kept_up_to(kept, i, prev_i, count)
@@ -629,7 +633,7 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
             if mode == ROTATION and (a != a_prev or b != b_prev):  # once per segment
                 half, two_over_sin, sign = _slerp_terms(y, a, b)
                 a_prev, b_prev = a, b
-            out, j = scratch, 0
+            out, j = (approx, i) if approx.shape[0] else (scratch, 0)
             _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, out, j)
         else:
             a, b = start[k], end[k]
@@ -663,6 +667,36 @@ def worst_per_segment(kept, at, sev, last_of, best):
         a, _ = _segment(kept, np.searchsorted(kept, at[i], side="right"), at[i], last_of)
         if best[a] < 0 or sev[i] > sev[best[a]]:
             best[a] = i
+
+
+@njit(cache=True)
+def scatter_tracks(values, first, lo, counts, nodes, n_nodes, rows):
+    """``rows[(lo[k] + s) · n_nodes + nodes[k]] = values[first[k] + s]`` for each sample ``s`` of each track ``k``.
+
+    A group's fitted curve into the fitted pose, a block of tracks at a time, grid row by grid
+    row: the pose's rows of one time lie together, where one track's rows are ``n_nodes`` apart
+    (a page apart for a thousand nodes, every sample a cache and TLB miss written track by track).
+
+    Parameters
+    ----------
+    values : ndarray, shape (S, C)
+    first, lo, counts, nodes : ndarray of intp, shape (K,)
+        Each track's first sample, first grid row, sample count and node.
+    n_nodes : int
+    rows : ndarray, shape (T * n_nodes, C)
+    """
+    block = 32
+    for k0 in range(0, first.size, block):
+        k1 = min(k0 + block, first.size)
+        r0, r1 = lo[k0], lo[k0] + counts[k0]
+        for k in range(k0 + 1, k1):
+            r0, r1 = min(r0, lo[k]), max(r1, lo[k] + counts[k])
+        for r in range(r0, r1):
+            for k in range(k0, k1):
+                s = r - lo[k]
+                if 0 <= s < counts[k]:
+                    for c in range(values.shape[1]):
+                        rows[r * n_nodes + nodes[k], c] = values[first[k] + s, c]
 
 
 @njit(cache=True)
