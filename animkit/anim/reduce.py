@@ -468,7 +468,6 @@ class _Fitted:
 
     def __init__(self, pose: Pose):
         self.pose = Pose(pose.translation, pose.rotation, pose.scale)
-        self.n_nodes = pose.n_nodes
         # of the current pose (world None: not measured since it changed): the grid rows measured,
         # their world matrices, every point error, the bound of the vertex errors elsewhere and
         # the threshold of the chain sums that chose them (:meth:`_Reference.fitted_errors`)
@@ -574,6 +573,7 @@ class _Group:
                       np.array([t.interpolation == "CUBICSPLINE" for t in tracks]),
                       np.concatenate([t.times for t in tracks]), key_start, ref.stride, ref.scene.n_nodes, self.rows,
                       self.flat, self.time, self.track_of, self.node, self.first_of, self.last_of, self.cand)
+        self.count, self.n_nodes = counts, ref.scene.n_nodes  # samples per track; the pose rows per grid row
         flat = self.flat  # (grid row, node) as one index into (T * n) arrays
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
@@ -634,8 +634,7 @@ class _Group:
                           self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, approx,
                           self.err, self.splittable, self.flat, self._none if whole else rows)
             if whole:
-                scatter_tracks(approx, self.first, self.lo, self.last - self.first + 1, self.track_nodes,
-                               self.fitted.n_nodes, rows)
+                scatter_tracks(approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
             return None
         start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
         segments(kept, sel, self.last_of, start, end)
@@ -645,8 +644,7 @@ class _Group:
                       self.next_cand, self.mode, False, start, end, self.approx, self.err, self.splittable, self.flat,
                       self._none if whole else rows)
         if whole:
-            scatter_tracks(self.approx, self.first, self.lo, self.last - self.first + 1, self.track_nodes,
-                           self.fitted.n_nodes, rows)
+            scatter_tracks(self.approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
         return start, end, self.err[sel]
 
     def _room(self, at: np.ndarray):

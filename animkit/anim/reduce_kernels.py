@@ -675,7 +675,8 @@ def scatter_tracks(values, first, lo, counts, nodes, n_nodes, rows):
 
     A group's fitted curve into the fitted pose, a block of tracks at a time, grid row by grid
     row: the pose's rows of one time lie together, where one track's rows are ``n_nodes`` apart
-    (a page apart for a thousand nodes, every sample a cache and TLB miss written track by track).
+    (a page apart for a thousand nodes: every sample a cache and TLB miss, written track by
+    track).  (Gathering the other way, ``take`` is as fast: reads miss more cheaply.)
 
     Parameters
     ----------
