@@ -812,7 +812,8 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     -------
     Clip
         Same name, rest pose and track order; node tracks LINEAR or CUBICSPLINE (STEP ones
-        STEP), starting and ending where they did.
+        STEP), starting and ending where they did.  A cubic fit that would not have fewer
+        keys than ``clip`` gives ``clip`` itself.
 
     Raises
     ------
@@ -864,7 +865,15 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
             if tracks[k].node in chain:
                 tracks[k] = clip.tracks[k]
         result = Clip(clip.name, tracks, clip.rest)
+    if fit == "cubic" and _key_count(result) >= _key_count(clip):
+        # Nothing gained: the source is exact and no larger (a CUBICSPLINE source's own keys
+        # can be fewer than a new fit's, whose key times come from the grid).
+        return clip
     return result
+
+
+def _key_count(clip: Clip) -> int:
+    return sum(t.times.size for t in clip.tracks)
 
 
 def _assemble(clip, tracks, groups) -> Clip:

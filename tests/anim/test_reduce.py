@@ -96,6 +96,18 @@ def test_cubic_needs_fewer_keys():
     assert max(m["points_max"], m["vertices_max"]) <= 1e-4 * h
 
 
+def test_a_cubic_fit_never_has_more_keys_than_its_source(interp):
+    # InterpolationTest's CUBICSPLINE clips have 5 keys; a fit from the grid needs more (11-17).
+    cubic_sources = [c for c in interp.clips if any(t.interpolation == "CUBICSPLINE" for t in c.tracks)]
+    assert cubic_sources
+    for clip in interp.clips:
+        h = skeleton_height(interp.scene, clip, meshes=interp.meshes)
+        small = reduce(clip, interp.scene, 1e-4 * h, fit="cubic", meshes=interp.meshes)
+        assert keys(small) <= keys(clip)
+        m = measure(clip, small, interp.scene, distance=0.017 * h)
+        assert m["points_max"] <= 1e-4 * h
+
+
 def test_step_exact_and_others(interp):
     for clip in interp.clips:
         h = skeleton_height(interp.scene, clip, meshes=interp.meshes)
