@@ -34,8 +34,6 @@ from .lighting import lighting as frame_lighting
 from .lines import LineDraw, draw_lines
 from .shading_pass import (GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, _normalize, edge_planes,
                            shade_pixels)
-
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR = A.POS, A.NORMAL, A.TANGENT, A.BITANGENT, A.COLOR
 from .tangents import generate_tangents
 from .texture import prepare_texture
 from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
@@ -43,6 +41,7 @@ from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
 __all__ = ["Draw", "deformed", "scene_draws", "scene_lines", "render_scene"]
 
 _NORMAL_SLOT = SLOTS.index("normal_texture")
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR = A.POS, A.NORMAL, A.TANGENT, A.BITANGENT, A.COLOR
 
 
 class _AssetCache:
@@ -202,13 +201,15 @@ def _view_attributes(mv, nm, positions, normals, tangents, colors, proj, attrs, 
                 clip[i, r] = proj[r, 0] * px + proj[r, 1] * py + proj[r, 2] * pz + proj[r, 3]
             if normals.shape[0] > 0:
                 a, b, c = normals[v, 0], normals[v, 1], normals[v, 2]
-                nx, ny, nz = _normalize(q[0, 0] * a + q[0, 1] * b + q[0, 2] * c, q[1, 0] * a + q[1, 1] * b + q[1, 2] * c,
-                                    q[2, 0] * a + q[2, 1] * b + q[2, 2] * c)
+                nx, ny, nz = _normalize(q[0, 0] * a + q[0, 1] * b + q[0, 2] * c,
+                                        q[1, 0] * a + q[1, 1] * b + q[1, 2] * c,
+                                        q[2, 0] * a + q[2, 1] * b + q[2, 2] * c)
                 attrs[i, _NORMAL], attrs[i, _NORMAL + 1], attrs[i, _NORMAL + 2] = nx, ny, nz
                 if tangents.shape[0] > 0:
                     a, b, c, w = tangents[v, 0], tangents[v, 1], tangents[v, 2], tangents[v, 3]
-                    tx, ty, tz = _normalize(m[0, 0] * a + m[0, 1] * b + m[0, 2] * c, m[1, 0] * a + m[1, 1] * b + m[1, 2] * c,
-                                        m[2, 0] * a + m[2, 1] * b + m[2, 2] * c)
+                    tx, ty, tz = _normalize(m[0, 0] * a + m[0, 1] * b + m[0, 2] * c,
+                                            m[1, 0] * a + m[1, 1] * b + m[1, 2] * c,
+                                            m[2, 0] * a + m[2, 1] * b + m[2, 2] * c)
                     attrs[i, _TANGENT], attrs[i, _TANGENT + 1], attrs[i, _TANGENT + 2] = tx, ty, tz
                     bx, by, bz = _normalize((ny * tz - nz * ty) * w, (nz * tx - nx * tz) * w, (nx * ty - ny * tx) * w)
                     attrs[i, _BITANGENT], attrs[i, _BITANGENT + 1], attrs[i, _BITANGENT + 2] = bx, by, bz
