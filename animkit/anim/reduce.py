@@ -333,12 +333,16 @@ def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _sampled(clip: Clip, times: np.ndarray) -> Pose:
-    """``clip.sample_many(times)`` with every array C-contiguous ``(T, ...)``, read through flat (row, node) indices.
+    """``clip.sample_many(times)`` with the TRS arrays C-contiguous ``(T, n, C)``, read through flat (row, node) indices.
 
-    The clip's channels are written over the rest pose repeated time-major (``sample_many``'s
-    copies of the rest pose keep the rest pose's layout, the time axis innermost, which every
-    consumer here would copy again).
+    ``times`` lie within the clip's range.  The clip's tables (:meth:`Clip.sample_each`, one
+    compiled pass over every channel, the same arithmetic: the same bits on the 62 bench
+    reductions' grids) where it has them; otherwise its channels written over the rest pose
+    repeated time-major (``sample_many``'s copies of the rest pose keep the rest pose's layout,
+    the time axis innermost, which every consumer here would copy again).
     """
+    if clip.tables is not None:
+        return clip.sample_each(times)
     rest = clip.rest
 
     def rows(a):
