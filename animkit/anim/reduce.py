@@ -50,6 +50,7 @@ tracks (KHR_animation_pointer) pass through unchanged.
 from __future__ import annotations
 
 import copy
+import weakref
 from dataclasses import replace
 from typing import NamedTuple
 
@@ -74,6 +75,7 @@ _RIDGE = 1e-6  # pulls an under-determined tangent fit towards the chord
 _MODES = {"rotation": ROTATION, "translation": TRANSLATION, "scale": SCALE, "weights": WEIGHTS}
 _CHUNK = 2_000_000  # float64 values per block of skinned-vertex work (16 MB)
 _VOUCH = 0.5  # chain sums of one-track bounds within this part of stage 3's conclusive need no measuring
+_SKIN_CACHE_SIZE = 16  # scenes whose _SkinTables are kept (the benchmark reduces clips of 10)
 
 
 # --- the scene side: virtual points, reach, skinned vertices --------------------------------------
@@ -318,6 +320,75 @@ def _joint_reach(scene, vertex_set: list, influence: list) -> np.ndarray:
     return reach
 
 
+class _SkinTables:
+    """A scene's skinned vertices as one set (:func:`_vertex_set`) and what the stages derive from them alone.
+
+    Built by :func:`_skin_tables`, which keeps it for the next reduction over the same scene
+    while the arrays it was built from hold the same values.
+
+    Attributes
+    ----------
+    every : list of _Vertices
+        Every skinned vertex (a list of one set, empty without skinned meshes).
+    every_reach : list of ndarray, shape (N, K)
+        Their :func:`_influence_distances`.
+    joint_reach : ndarray, shape (n_nodes,)
+        :func:`_joint_reach` of every vertex.
+    weight_bound : float
+        A skinned vertex moves at most this times the most any of its joints' points do (at least 1).
+    """
+
+    def __init__(self, scene, skinned: list):
+        self.scene = weakref.ref(scene)
+        self.inputs = _skin_inputs(skinned, copy=True)
+        self.every = every = _vertex_set(skinned)
+        self.every_reach = [_influence_distances(vertices) for vertices in every]
+        self.joint_reach = _joint_reach(scene, every, self.every_reach)
+        self.weight_bound = max([1.0] + [float(np.abs(v.weights).sum(axis=1).max(initial=0.0)) for v in every])
+        self._measured: dict = {}
+
+    def measured(self, per_joint: int | None) -> tuple[list, list, list, list]:
+        """``(vertices, reach, copies, tables)`` stage 3 measures: :func:`_subsampled` by ``per_joint`` (None:
+        every vertex), :func:`_distinct`, :func:`_vertex_tables`; built on first use."""
+        got = self._measured.get(per_joint)
+        if got is None:
+            vertices, reach, copies = _distinct(*_subsampled(self.every, self.every_reach, per_joint))
+            got = self._measured[per_joint] = (vertices, reach, copies, _vertex_tables(vertices, reach))
+        return got
+
+    def holds(self, scene, skinned: list) -> bool:
+        """Whether this was built from ``scene`` (the same object) and arrays equal to ``skinned``'s."""
+        if self.scene() is not scene or len(self.inputs) != len(skinned):
+            return False
+        return all(a[0] == b[0] and all(np.array_equal(x, y) for x, y in zip(a[1:], b[1:]))
+                   for a, b in zip(self.inputs, _skin_inputs(skinned)))
+
+
+def _skin_inputs(skinned: list, copy: bool = False) -> list:
+    """What :class:`_SkinTables` is computed from, per primitive of :func:`_skinned`: its node, skin joints,
+    inverse bind matrices, positions, joints and weights (copies with ``copy``: an edit in place is seen)."""
+    take = np.array if copy else np.asarray
+    return [(node, take(skin.joints), take(skin.inverse_bind_matrices), take(pos), take(joints), take(weights))
+            for node, skin, pos, joints, weights in skinned]
+
+
+_skin_cache: dict = {}  # id(scene) -> _SkinTables (each checks it still holds before it is used)
+
+
+def _skin_tables(scene, meshes, skins) -> _SkinTables:
+    """:class:`_SkinTables` of the scene's skinned meshes, the one of the last reduction over it where its
+    inputs are unchanged (the vertex set's tables cost more than a small clip's whole reduction)."""
+    skinned = _skinned(scene, meshes, skins)
+    tables = _skin_cache.get(id(scene))
+    if tables is None or not tables.holds(scene, skinned):
+        tables = _SkinTables(scene, skinned)
+        _skin_cache.pop(id(scene), None)
+        while len(_skin_cache) >= _SKIN_CACHE_SIZE:
+            _skin_cache.pop(next(iter(_skin_cache)))  # the oldest
+        _skin_cache[id(scene)] = tables
+    return tables
+
+
 def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
     """``(ancestor, descendant)`` index pairs, self included, sorted by ancestor."""
     anc, desc = [np.arange(scene.n_nodes)], [np.arange(scene.n_nodes)]
@@ -370,14 +441,12 @@ class _Reference:
         self.pose = _sampled(clip, self.grid)
         self.world = scene.world_matrices(self.pose)
         self.points = virtual_points(scene, distance)
-        self.every = every = _vertex_set(_skinned(scene, meshes, skins))
-        self.every_reach = [_influence_distances(vertices) for vertices in every]
+        self.skin = skin = _skin_tables(scene, meshes, skins)
         # the vertices checked in stage 3 (one of each group of identical copies), their distances from
-        # their joints and how many copies each stands for
-        self.skinned, self.skinned_reach, self.copies = _distinct(*_subsampled(every, self.every_reach, per_joint))
-        self.tables = _vertex_tables(self.skinned, self.skinned_reach)
+        # their joints, how many copies each stands for and their kernel tables
+        self.skinned, self.skinned_reach, self.copies, self.tables = skin.measured(per_joint)
         offset = np.linalg.norm(self.points[:, 1, :3], axis=-1)
-        own_reach = np.maximum(offset, _joint_reach(scene, every, self.every_reach))  # all vertices
+        own_reach = np.maximum(offset, skin.joint_reach)  # all vertices
         self.parent = np.asarray(scene.parent, dtype=np.intp)
         self.order = np.concatenate(scene.levels).astype(np.intp)  # parents first
         # (T, n): each node's stretch, its parent's stretch, and its parent's condition times how
@@ -385,15 +454,14 @@ class _Reference:
         self.own_sigma, self.sigma, self.kappa_reach = (np.empty(self.world.shape[:2]) for _ in range(3))
         node_factors(self.world, self.parent, self.order, own_reach, self.own_sigma, self.sigma, self.kappa_reach)
         # a skinned vertex moves at most this times the most any of its joints' points do
-        self.weight_bound = max([1.0] + [float(np.abs(v.weights).sum(axis=1).max(initial=0.0)) for v in every])
+        self.weight_bound = skin.weight_bound
         self.morph = _morph_reach(scene, meshes)
         self.fitted = _Fitted(self.pose)
 
     def every_vertex(self) -> "_Reference":
         """The same reference watching every skinned vertex (it shares everything else)."""
         other = copy.copy(self)
-        other.skinned, other.skinned_reach, other.copies = _distinct(self.every, self.every_reach)
-        other.tables = _vertex_tables(other.skinned, other.skinned_reach)
+        other.skinned, other.skinned_reach, other.copies, other.tables = self.skin.measured(None)
         return other
 
     def errors(self, pose: Pose, conclusive: float = 0.0) -> tuple[np.ndarray, list]:

@@ -324,3 +324,34 @@ def test_violations_listed_once_per_time_and_node_in_order_of_their_worst():
     assert p == len(full) and m == len(expected)
     assert [(int(a), int(b), float(c)) for a, b, c in zip(out_t[order], out_n[order], out_e[order])] == [
         (t, m_, e) for _, t, m_, e in expected]
+
+
+def test_skin_tables_kept_per_scene_and_never_stale(monkeypatch):
+    from animkit.anim import reduce as reduce_module
+
+    man = load(DATA / "CesiumMan/glTF/CesiumMan.gltf")  # its own copy: its arrays are edited below
+    baked = edit.resample(man.clips[0], 30)
+    h = skeleton_height(man.scene, baked, meshes=man.meshes, skins=man.skins)
+    args = dict(distance=0.017 * h, meshes=man.meshes, skins=man.skins)
+    monkeypatch.setattr(reduce_module, "_skin_cache", {})
+
+    def fresh():  # the oracle: every table computed anew
+        reduce_module._skin_cache.clear()
+        return reduce(baked, man.scene, 1e-4 * h, **args)
+
+    def same(a, b):
+        return all(np.array_equal(s.times, t.times) and np.array_equal(s.values, t.values)
+                   for s, t in zip(a.tracks, b.tracks, strict=True))
+
+    first = fresh()
+    kept = reduce_module._skin_cache[id(man.scene)]
+    assert same(reduce(baked, man.scene, 1e-4 * h, **args), first)
+    assert reduce_module._skin_cache[id(man.scene)] is kept  # reused, not rebuilt
+    # an edit in place of the vertices the tables came from: rebuilt, as a fresh reduction would be
+    prim = next(p for m in man.meshes for p in m.primitives if p.joints is not None)
+    prim.positions.flags.writeable = True  # (the loader freezes them; a caller's own meshes need not be)
+    prim.positions[:] *= 4.0
+    edited = reduce(baked, man.scene, 1e-4 * h, **args)
+    assert reduce_module._skin_cache[id(man.scene)] is not kept
+    assert same(edited, fresh())
+    assert keys(edited) > keys(first)  # the vertices 4x farther from their joints need more keys
