@@ -60,6 +60,7 @@ from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
 from .clip import Clip
 from .pose import Pose
+from .track import Track
 from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, blame_culprits,
                              candidate_neighbours, chain_bounds, continuous_runs, distinct_rows, fit_and_bound,
                              greedy_linear_keys, group_samples, influence_distances, joint_lists, node_factors,
@@ -830,7 +831,9 @@ class _Group:
             values, interpolation = cubic, "CUBICSPLINE"
         else:
             interpolation = "LINEAR"
-        return [replace(t, times=times[a:b], values=values[a:b], interpolation=interpolation)
+        # a plain Track built directly (dataclasses.replace costs ~5 us a track: 840 tracks, 4 ms)
+        return [Track(t.node, t.path, times[a:b], values[a:b], interpolation, t.pointer) if type(t) is Track
+                else replace(t, times=times[a:b], values=values[a:b], interpolation=interpolation)
                 for t, a, b in zip(self.tracks, bounds[:-1], bounds[1:])]
 
 
@@ -1000,12 +1003,15 @@ class _Blame:
         # per node, the free tracks that move it (column = path), -1 for none
         slots = {"translation": 0, "rotation": 1, "scale": 2, "weights": 3}
         self.node_tracks = np.full((scene.n_nodes, 4), -1, dtype=np.intp)
-        where = []  # free track -> (group, track in group)
-        for g, (group, ks) in enumerate(groups):
-            for j, t in enumerate(group.tracks):
-                self.node_tracks[t.node, slots[t.path]] = len(where)
-                where.append((g, j))
-        self.group_of, self.local_of = np.array(where, dtype=np.int64).reshape(-1, 2).T
+        # free track -> (group, track in group), the groups' tracks numbered end to end
+        sizes = [len(group.tracks) for group, _ in groups]
+        self.group_of = np.repeat(np.arange(len(groups), dtype=np.int64), sizes)
+        self.local_of = np.arange(self.group_of.size, dtype=np.int64) - np.repeat(
+            np.cumsum([0] + sizes, dtype=np.int64)[:-1], sizes)
+        if groups:
+            self.node_tracks[np.concatenate([group.track_nodes for group, _ in groups]),
+                             np.repeat([slots[group.path] for group, _ in groups], sizes)] = np.arange(
+                                 self.group_of.size)
         # each free track's samples in the groups' samples laid end to end: offset, first grid row, count
         base = np.cumsum([0] + [group.rows.size for group, _ in groups])
         first = [(b + group.first, group.rows[group.first], group.last - group.first + 1)
