@@ -50,6 +50,7 @@ tracks (KHR_animation_pointer) pass through unchanged.
 from __future__ import annotations
 
 import copy
+import threading
 import weakref
 from dataclasses import replace
 from typing import NamedTuple
@@ -77,6 +78,7 @@ _MODES = {"rotation": ROTATION, "translation": TRANSLATION, "scale": SCALE, "wei
 _CHUNK = 2_000_000  # float64 values per block of skinned-vertex work (16 MB)
 _VOUCH = 0.5  # chain sums of one-track bounds within this part of stage 3's conclusive need no measuring
 _SKIN_CACHE_SIZE = 16  # scenes whose _SkinTables are kept (the benchmark reduces clips of 10)
+_SPARE_BYTES = 64 << 20  # memory of finished reductions' largest arrays kept for the next ones (_borrow)
 
 
 # --- the scene side: virtual points, reach, skinned vertices --------------------------------------
@@ -390,6 +392,34 @@ def _skin_tables(scene, meshes, skins) -> _SkinTables:
     return tables
 
 
+_spare: list = []  # 1-D float64 buffers of arrays finished reductions no longer use (_give_back), largest first
+_spare_lock = threading.Lock()  # reductions in several threads share _spare
+
+
+def _borrow(shape: tuple) -> np.ndarray:
+    """An uninitialized float64 array of ``shape`` in the smallest spare buffer that holds it (else a fresh one).
+
+    For the largest arrays a reduction writes (RecursiveSkeletons baked: the reference world
+    matrices 14 MB, the point errors 3.6 MB, a group's rotations 3.2 MB), which :func:`reduce`
+    gives back when it is done: fresh memory costs a page fault per 4 kB (~2.4 us each here).
+    """
+    size = int(np.prod(shape))
+    with _spare_lock:
+        fits = [k for k, buf in enumerate(_spare) if buf.size >= size]
+        buf = _spare.pop(fits[-1]) if fits else None  # the smallest that holds it
+    return np.empty(shape) if buf is None else buf[:size].reshape(shape)
+
+
+def _give_back(array: np.ndarray) -> None:
+    """Keep the buffer of a :func:`_borrow` array, no longer used, for the next (the smallest go past ``_SPARE_BYTES``)."""
+    buf = (array.base if array.base is not None else array).reshape(-1)  # the whole (contiguous) owner, flat
+    with _spare_lock:
+        _spare.append(buf)
+        _spare.sort(key=lambda b: -b.size)
+        while sum(b.nbytes for b in _spare) > _SPARE_BYTES:
+            _spare.pop()
+
+
 def _ancestor_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
     """``(ancestor, descendant)`` index pairs, self included, sorted by ancestor."""
     anc, desc = [np.arange(scene.n_nodes)], [np.arange(scene.n_nodes)]
@@ -440,7 +470,7 @@ class _Reference:
         self.stride = (4 if fit == "cubic" else 2) if between is None else between + 1
         self.grid = _check_grid(clip, self.stride - 1)
         self.pose = _sampled(clip, self.grid)
-        self.world = scene.world_matrices(self.pose)
+        self.world = scene.world_matrices(self.pose, out=_borrow((self.grid.size, scene.n_nodes, 4, 4)))
         self.points = virtual_points(scene, distance)
         self.skin = skin = _skin_tables(scene, meshes, skins)
         # the vertices checked in stage 3 (one of each group of identical copies), their distances from
@@ -508,7 +538,7 @@ class _Reference:
             fitted.measured = rows = np.flatnonzero(measured)
             fitted.world = self.scene.world_matrices(fitted.at(rows))
             if fitted.point_err is None:  # kept from round to round (only the last round's is used)
-                fitted.point_err = np.empty(own.shape + self.points.shape[1:2])
+                fitted.point_err = _borrow(own.shape + self.points.shape[1:2])
             fitted.point_err[:] = chain[:, :, None]
             virtual_point_errors(fitted.world, self.world, rows, self.points, fitted.point_err)
             fitted.vouched = self.weight_bound * chain[~measured].max(initial=0.0)
@@ -613,7 +643,7 @@ def _continuous_runs(q: np.ndarray, first: np.ndarray) -> np.ndarray:
     """
     starts = np.zeros(q.shape[0], dtype=bool)
     starts[first] = True
-    out = np.empty(q.shape)
+    out = _borrow(q.shape)  # every row written (the group's samples: given back when the reduction ends)
     continuous_runs(np.ascontiguousarray(q, dtype=np.float64), starts, out)
     return out
 
@@ -702,12 +732,13 @@ class _Group:
         whole = sel is None and rows.shape[0] > 0  # every sample: the pose's rows written row by row
         sel = np.arange(self.keep.size) if sel is None else sel
         if self.fit == "linear":
-            approx = np.empty(self.y.shape) if whole else self._none  # (else fit_and_bound needs no copy of it)
+            approx = _borrow(self.y.shape) if whole else self._none  # (else fit_and_bound needs no copy of it)
             fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of,
                           self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, approx,
                           self.err, self.splittable, self.flat, self._none if whole else rows)
             if whole:
                 scatter_tracks(approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
+                _give_back(approx)
             return None
         start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
         segments(kept, sel, self.last_of, start, end)
@@ -940,6 +971,12 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
             if tracks[k].node in chain:
                 tracks[k] = clip.tracks[k]
         result = Clip(clip.name, tracks, clip.rest)
+    # the largest arrays of this reduction, for the next (final shares ref's where it is not a reference of its own)
+    done = [ref.world, final.world, ref.fitted.point_err, final.fitted.point_err] + [
+        group.y for group, _ in groups if group.path == "rotation"]
+    for k, array in enumerate(done):
+        if array is not None and all(array is not other for other in done[:k]):
+            _give_back(array)
     if fit == "cubic" and _key_count(result) >= _key_count(clip):
         # Nothing gained: the source is exact and no larger (a CUBICSPLINE source's own keys
         # can be fewer than a new fit's, whose key times come from the grid).

@@ -165,7 +165,7 @@ class Scene:
         if pose.n_nodes != self.n_nodes:
             raise AnimationError(f"pose has {pose.n_nodes} nodes, the scene has {self.n_nodes}")
 
-    def world_matrices(self, pose: Pose | None = None) -> np.ndarray:
+    def world_matrices(self, pose: Pose | None = None, *, out: np.ndarray | None = None) -> np.ndarray:
         """World matrices of every node: ``W[i] = W[parent[i]] @ L[i]``, roots ``W = L``.
 
         One compiled pass over the nodes in topological order per pose.
@@ -174,15 +174,32 @@ class Scene:
         ----------
         pose : Pose, optional
             Single or batched; None means the rest pose.
+        out : ndarray, shape (*pose.batch_shape, n_nodes, 4, 4), optional
+            Writable, C-contiguous float64 array to write the matrices into and return (a
+            caller that composes the same shape again reuses its memory instead of a fresh
+            array's page faults).
 
         Returns
         -------
         ndarray, shape (*pose.batch_shape, n_nodes, 4, 4)
             ``p_world = W[i] @ p_local`` for a point of node ``i``.  Read-only (cached) for the
-            rest pose.
+            rest pose; ``out`` where given.
+
+        Raises
+        ------
+        AnimationError
+            For a pose of another node count, or an ``out`` of the wrong shape or kind.
         """
+        if out is not None:
+            shape = (pose.batch_shape if pose is not None else ()) + (self.n_nodes, 4, 4)
+            if (not isinstance(out, np.ndarray) or out.shape != shape or out.dtype != np.float64
+                    or not out.flags.c_contiguous or not out.flags.writeable):
+                raise AnimationError(f"out must be a writable C-contiguous float64 array of shape {shape}")
         if pose is None and self._rest_world is not None:
-            return self._rest_world
+            if out is None:
+                return self._rest_world
+            out[...] = self._rest_world
+            return out
         if pose is None:  # fresh copies: the kernel is compiled for writable arrays only
             rest = self.rest_pose()
             t, q, s, batch = rest.translation, rest.rotation, rest.scale, ()
@@ -190,10 +207,12 @@ class Scene:
             self._check_pose(pose)
             t, q, s, batch = pose.translation, pose.rotation, pose.scale, pose.batch_shape
         n, b = self.n_nodes, math.prod(batch)
-        world = np.empty(batch + (n, 4, 4))
+        world = np.empty(batch + (n, 4, 4)) if out is None else out
         _hierarchy().world_kernel(_rows(t, b, n, 3), _rows(q, b, n, 4), _rows(s, b, n, 3), self.parent,
                                   self._order, self.has_matrix, self.matrix, world.reshape(b, n, 4, 4))
         if pose is None:
+            if out is not None:
+                return out
             self._rest_world = _frozen(world)
         return world
 

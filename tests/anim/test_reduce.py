@@ -355,3 +355,21 @@ def test_skin_tables_kept_per_scene_and_never_stale(monkeypatch):
     assert reduce_module._skin_cache[id(man.scene)] is not kept
     assert same(edited, fresh())
     assert keys(edited) > keys(first)  # the vertices 4x farther from their joints need more keys
+
+
+def test_spare_buffers_reused_smallest_first_and_bounded(monkeypatch):
+    from animkit.anim import reduce as reduce_module
+
+    monkeypatch.setattr(reduce_module, "_spare", [])
+    big, small = reduce_module._borrow((10, 100)), reduce_module._borrow((3, 7, 4))
+    assert big.shape == (10, 100) and small.shape == (3, 7, 4)
+    reduce_module._give_back(big)
+    reduce_module._give_back(small)
+    again = reduce_module._borrow((5, 4))  # fits both: the smaller one's memory
+    assert np.shares_memory(again, small) and again.shape == (5, 4)
+    assert np.shares_memory(reduce_module._borrow((2, 50)), big)
+    assert not any(np.shares_memory(reduce_module._borrow((9,)), a) for a in (big, small))  # none left
+    monkeypatch.setattr(reduce_module, "_SPARE_BYTES", 1000 * 8)
+    for shape in ((900,), (500,), (400,)):
+        reduce_module._give_back(np.empty(shape))
+    assert [b.size for b in reduce_module._spare] == [900]  # within the bound, the largest kept

@@ -252,3 +252,31 @@ def test_world_matrices_any_node_order_batch_shape_and_array_layout():
             expect = oracle_from_arrays(base.parent, t[k, b][inv], q[k, b][inv], s[k, b][inv],
                                         base.matrix, base.has_matrix)
             np.testing.assert_allclose(world[b, k], expect[perm], rtol=1e-12, atol=1e-12)
+
+
+def test_world_matrices_into_out():
+    """``out=`` gets the matrices the oracle gives (over whatever it held) and is returned; a wrong
+    shape, dtype, layout or a read-only array is refused with an AnimationError."""
+    from animkit.errors import AnimationError
+
+    rng = np.random.default_rng(5)
+    scene = random_tree_scene(rng, 25)
+    q = rng.normal(size=(4, 25, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    pose = Pose(rng.normal(size=(4, 25, 3)), q, rng.uniform(0.5, 2, size=(4, 25, 3)))
+    out = np.full((4, 25, 4, 4), np.nan)
+    assert scene.world_matrices(pose, out=out) is out
+    for k in range(4):
+        expect = oracle_from_arrays(scene.parent, pose.translation[k], pose.rotation[k], pose.scale[k],
+                                    scene.matrix, scene.has_matrix)
+        np.testing.assert_allclose(out[k], expect, rtol=1e-10, atol=1e-10)
+    rest = np.full((25, 4, 4), np.nan)
+    assert scene.world_matrices(out=rest) is rest
+    np.testing.assert_allclose(rest, oracle_from_arrays(scene.parent, scene.translation, scene.rotation, scene.scale,
+                                                        scene.matrix, scene.has_matrix), rtol=1e-10, atol=1e-10)
+    frozen = np.empty((4, 25, 4, 4))
+    frozen.flags.writeable = False
+    for bad in (np.empty((3, 25, 4, 4)), np.empty((4, 25, 4, 4), dtype=np.float32),
+                np.empty((4, 25, 4, 8))[..., :4], frozen):
+        with pytest.raises(AnimationError):
+            scene.world_matrices(pose, out=bad)
