@@ -360,17 +360,39 @@ class _SkinTables:
         return got
 
     def holds(self, scene, skinned: list) -> bool:
-        """Whether this was built from ``scene`` (the same object) and arrays equal to ``skinned``'s."""
+        """Whether this was built from ``scene`` (the same object) and arrays equal to ``skinned``'s.
+
+        Each (array, kept copy) pair is compared once: primitives share arrays (RecursiveSkeletons'
+        84 skinned nodes show one primitive), and so do their copies (:func:`_skin_inputs`).
+        """
         if self.scene() is not scene or len(self.inputs) != len(skinned):
             return False
-        return all(a[0] == b[0] and all(np.array_equal(x, y) for x, y in zip(a[1:], b[1:]))
-                   for a, b in zip(self.inputs, _skin_inputs(skinned)))
+        same: dict = {}
+        for kept, now in zip(self.inputs, _skin_inputs(skinned)):
+            if kept[0] != now[0]:
+                return False
+            for a, b in zip(kept[1:], now[1:]):
+                key = (id(a), id(b))
+                if key not in same:
+                    same[key] = np.array_equal(a, b)
+                if not same[key]:
+                    return False
+        return True
 
 
 def _skin_inputs(skinned: list, copy: bool = False) -> list:
     """What :class:`_SkinTables` is computed from, per primitive of :func:`_skinned`: its node, skin joints,
-    inverse bind matrices, positions, joints and weights (copies with ``copy``: an edit in place is seen)."""
-    take = np.array if copy else np.asarray
+    inverse bind matrices, positions, joints and weights (with ``copy``, copies, one per array however many
+    primitives share it: an edit in place is seen)."""
+    copies: dict = {}
+
+    def take(a):
+        if not copy:
+            return a
+        if id(a) not in copies:
+            copies[id(a)] = (a, np.array(a))  # (a kept too: its id stays its own while the copy is made)
+        return copies[id(a)][1]
+
     return [(node, take(skin.joints), take(skin.inverse_bind_matrices), take(pos), take(joints), take(weights))
             for node, skin, pos, joints, weights in skinned]
 
