@@ -120,12 +120,16 @@ def _pick(table, value, what):
 
 
 def _vertex_array(a, n, cols, name):
+    """``a`` checked: shape (n, c) with c in cols, finite.  uint8 becomes float64 / 255 and other
+    non-float types float64; float32 stays (the float64 varyings it is copied into widen it
+    exactly, without a float64 copy of its own first)."""
     arr = np.asarray(a)
     if arr.ndim != 2 or arr.shape[0] != n or arr.shape[1] not in cols:
         raise RenderError(f"{name} must have shape (N={n}, {'|'.join(map(str, cols))}), got {arr.shape}")
     if arr.dtype == np.uint8:
-        arr = arr.astype(np.float64) / 255.0
-    arr = arr.astype(np.float64)
+        arr = arr / 255.0
+    elif arr.dtype not in (np.float32, np.float64):
+        arr = arr.astype(np.float64)
     if not np.all(np.isfinite(arr)):
         raise RenderError(f"{name} must be finite")
     return arr
@@ -289,18 +293,16 @@ class Framebuffer:
             raise RenderError(f"base_color must have 3 or 4 components, got {base.shape}")
         L = unit(light_dir)
 
-        # Varyings, packed in one (N, K) array; offsets -1 mark absent ones.
+        # Varyings, packed in one (N, K) array; offsets -1 mark absent ones.  cols holds the
+        # column blocks and their widths (an RGB colour's 4th column is alpha 1).
         cols, off = [], {"color": -1, "uv": -1, "normal": -1, "light": -1}
         k = 0
         if colors is not None:
-            c = _vertex_array(colors, n, (3, 4), "colors")
-            if c.shape[1] == 3:
-                c = np.concatenate([c, np.ones((n, 1))], axis=1)
-            cols.append(c)
+            cols.append((_vertex_array(colors, n, (3, 4), "colors"), 4))
             off["color"], k = k, k + 4
         has_tex = texture is not None and uv is not None
         if uv is not None:
-            cols.append(_vertex_array(uv, n, (2,), "uv"))
+            cols.append((_vertex_array(uv, n, (2,), "uv"), 2))
             off["uv"], k = k, k + 2
         tri_light = np.zeros((1, 2))
         if s_code != SHADING["unlit"]:
@@ -312,12 +314,17 @@ class Framebuffer:
                     raise RenderError(f"shading={shading!r} needs normals")
                 nrm = transform_normals(_vertex_array(normals, n, (3,), "normals"), normal_matrix)
                 if s_code == SHADING["gouraud"]:
-                    cols.append(light_terms(nrm, L, ambient, diffuse, specular, shininess))
+                    cols.append((light_terms(nrm, L, ambient, diffuse, specular, shininess), 2))
                     off["light"], k = k, k + 2
                 else:
-                    cols.append(nrm)
+                    cols.append((nrm, 3))
                     off["normal"], k = k, k + 3
-        attrs = np.ascontiguousarray(np.concatenate(cols, axis=1) if cols else np.zeros((n, 0)))
+        attrs = np.empty((n, k))  # filled block by block: no concatenated float64 copies first
+        at = 0
+        for block, width in cols:
+            attrs[:, at:at + block.shape[1]] = block
+            attrs[:, at + block.shape[1]:at + width] = 1.0
+            at += width
 
         order = None
         if amode == ALPHA["BLEND"] and len(tris):
