@@ -42,10 +42,12 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from numba import njit
 
 from ..errors import RenderError
 from .clipping import clip_triangles
 from .raster import ALPHA, DEPTH, INTERP, SHADING, F, I, raster_tiles
+from .runs import over_ranges, run_count
 from .shading import face_normals, half_vector, light_terms, transform_normals, unit
 from .texture import FILTERS, WRAPS, linear_to_srgb, prepare_texture, srgb_to_linear
 from .triangle import CULL_BACK, CULL_FRONT, CULL_NONE, TILE, bin_triangles
@@ -117,6 +119,18 @@ def _pick(table, value, what):
         return table[value]
     except (KeyError, TypeError):
         raise RenderError(f"unknown {what} {value!r}; expected one of {sorted(map(str, table))}") from None
+
+
+@njit(cache=True, nogil=True)
+def _copy_columns(lo, hi, src, dst, at, width):
+    """``dst[lo:hi, at:at + width]``: ``src``'s columns, widened to float64, then 1s (an RGB
+    colour's alpha).  A strided NumPy assignment into the packed varyings ran at 4 ns an
+    element on one thread; this runs on all of them (:func:`.runs.over_ranges`)."""
+    for i in range(lo, hi):
+        for j in range(src.shape[1]):
+            dst[i, at + j] = src[i, j]
+        for j in range(src.shape[1], width):
+            dst[i, at + j] = 1.0
 
 
 def _vertex_array(a, n, cols, name):
@@ -322,8 +336,8 @@ class Framebuffer:
         attrs = np.empty((n, k))  # filled block by block: no concatenated float64 copies first
         at = 0
         for block, width in cols:
-            attrs[:, at:at + block.shape[1]] = block
-            attrs[:, at + block.shape[1]:at + width] = 1.0
+            block = np.ascontiguousarray(block)
+            over_ranges(lambda lo, hi: _copy_columns(lo, hi, block, attrs, at, width), n, run_count(n))
             at += width
 
         order = None
