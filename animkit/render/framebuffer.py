@@ -47,7 +47,7 @@ from numba import njit
 from ..errors import RenderError
 from .clipping import clip_triangles
 from .raster import ALPHA, DEPTH, INTERP, SHADING, F, I, raster_tiles
-from .runs import over_ranges, run_count
+from .runs import in_parallel, over_ranges, run_count
 from .shading import face_normals, half_vector, light_terms, transform_normals, unit
 from .texture import FILTERS, WRAPS, linear_to_srgb, prepare_texture, srgb_to_linear
 from .triangle import CULL_BACK, CULL_FRONT, CULL_NONE, TILE, bin_triangles
@@ -131,6 +131,36 @@ def _copy_columns(lo, hi, src, dst, at, width):
             dst[i, at + j] = src[i, j]
         for j in range(src.shape[1], width):
             dst[i, at + j] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def _widen_run(lo, hi, src, dst, bounds):
+    """``dst[lo:hi] = src[lo:hi]`` as int64, and their smallest and largest entry into bounds."""
+    mn, mx = np.int64(0), np.int64(-1)
+    for i in range(lo, hi):
+        for j in range(3):
+            v = np.int64(src[i, j])
+            dst[i, j] = v
+            if i == lo and j == 0:
+                mn = mx = v
+            mn, mx = min(mn, v), max(mx, v)
+    bounds[0], bounds[1] = mn, mx
+
+
+def _int64_indices(tris):
+    """An (M, 3) integer array as a new int64 one, with its smallest and largest entry (0 and
+    -1 when empty), in one pass on all threads: astype, min and max were three serial passes
+    (9 ms of a 1M-triangle frame)."""
+    m = tris.shape[0]
+    out = np.empty((m, 3), np.int64)
+    if m == 0:
+        return out, 0, -1
+    src = np.ascontiguousarray(tris)
+    runs = run_count(m)
+    step = -(-m // runs)
+    bounds = np.empty((runs, 2), np.int64)
+    in_parallel(lambda r: _widen_run(r * step, min(m, (r + 1) * step), src, out, bounds[r]), runs)
+    return out, int(bounds[:, 0].min()), int(bounds[:, 1].max())
 
 
 def _vertex_array(a, n, cols, name):
@@ -286,9 +316,9 @@ class Framebuffer:
             tris = tris.reshape(0, 3)
         if tris.ndim != 2 or tris.shape[1] != 3 or not np.issubdtype(tris.dtype, np.integer):
             raise RenderError(f"indices must be an (M, 3) integer array, got {tris.shape} {tris.dtype}")
-        tris = tris.astype(np.int64)
-        if tris.size and (tris.min() < 0 or tris.max() >= n):
-            raise RenderError(f"indices must lie in [0, {n}), found [{tris.min()}, {tris.max()}]")
+        tris, lowest, highest = _int64_indices(tris)
+        if tris.size and (lowest < 0 or highest >= n):
+            raise RenderError(f"indices must lie in [0, {n}), found [{lowest}, {highest}]")
         if shading is None:
             shading = "unlit" if normals is None else "lambert"
         s_code = _pick(SHADING, shading, "shading")

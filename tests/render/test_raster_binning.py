@@ -75,3 +75,25 @@ def test_vertex_runs_give_the_same_arrays_on_one_and_two_threads():
         np.testing.assert_array_equal(a, b)
     # The transform itself, independently.
     np.testing.assert_allclose(results[0][0], np.c_[pos, np.ones(len(pos))] @ mvp.T, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("dtype", [np.uint32, np.int64, np.int16])
+def test_indices_are_widened_and_range_checked_over_every_run(dtype):
+    # 300k triangles: one run per thread (several where there are cores), the bad index in the last.
+    from animkit.errors import RenderError
+    from animkit.render import rasterize
+    from animkit.render.framebuffer import _int64_indices
+
+    rng = np.random.default_rng(5)
+    n = 3000
+    tris = rng.integers(0, n, (300_000, 3)).astype(dtype)
+    wide, lo, hi = _int64_indices(tris)
+    assert wide.dtype == np.int64 and np.array_equal(wide, tris.astype(np.int64))
+    assert (lo, hi) == (int(tris.min()), int(tris.max()))
+    assert _int64_indices(np.zeros((0, 3), dtype))[1:] == (0, -1)
+    pos = rng.uniform(-1, 1, (n, 3))
+    for bad in (n, -1) if np.issubdtype(dtype, np.signedinteger) else (n,):
+        t = tris.copy()
+        t[-1, 2] = bad
+        with pytest.raises(RenderError, match=rf"indices must lie in \[0, {n}\)"):
+            rasterize(positions=pos, indices=t, mvp=np.eye(4), width=32, height=32, threads=2)
