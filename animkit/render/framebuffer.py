@@ -135,14 +135,13 @@ def _copy_columns(lo, hi, src, dst, at, width):
 
 @njit(cache=True, nogil=True)
 def _widen_run(lo, hi, src, dst, bounds):
-    """``dst[lo:hi] = src[lo:hi]`` as int64, and their smallest and largest entry into bounds."""
-    mn, mx = np.int64(0), np.int64(-1)
+    """``dst[lo:hi] = src[lo:hi]`` as int64 (lo < hi), and their smallest and largest entry
+    into bounds."""
+    mn = mx = np.int64(src[lo, 0])
     for i in range(lo, hi):
         for j in range(3):
             v = np.int64(src[i, j])
             dst[i, j] = v
-            if i == lo and j == 0:
-                mn = mx = v
             mn, mx = min(mn, v), max(mx, v)
     bounds[0], bounds[1] = mn, mx
 
@@ -156,7 +155,7 @@ def _int64_indices(tris):
     if m == 0:
         return out, 0, -1
     src = np.ascontiguousarray(tris)
-    runs = run_count(m)
+    runs = run_count(m)  # one, or at most m // 65536: no run is empty
     step = -(-m // runs)
     bounds = np.empty((runs, 2), np.int64)
     in_parallel(lambda r: _widen_run(r * step, min(m, (r + 1) * step), src, out, bounds[r]), runs)
