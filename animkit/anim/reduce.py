@@ -66,7 +66,7 @@ from .reduce_kernels import (ROTATION, SCALE, TRANSLATION, WEIGHTS, add_bounds, 
                              candidate_neighbours, chain_bounds, continuous_runs, distinct_rows, fit_and_bound,
                              greedy_linear_keys, group_samples, influence_distances, joint_lists, node_factors,
                              point_violations, room, scatter_tracks, segments, skinned_vertex_errors,
-                             vertex_violations, virtual_point_errors, worst_per_segment)
+                             splittable_samples, vertex_violations, virtual_point_errors, worst_per_segment)
 
 __all__ = ["reduce", "skeleton_height", "virtual_points", "measure", "FITS"]
 
@@ -748,19 +748,16 @@ class _Group:
         the fitted pose, its one-track bound (``self.err``) and whether a key can still be added
         there.  A CUBICSPLINE fit returns ``(start, end, err)``: each sample's segment (kept
         sample indices) and error bound (what its refinement splits by); LINEAR returns None.
+        (Every sample of a LINEAR fit, after its greedy scan: :meth:`refine`.)
         """
         kept = np.flatnonzero(self.keep)
-        rows = self.fitted.rows(self.path) if self.path != "weights" else self._none  # morph weights move no point
+        rows = self._rows()
         whole = sel is None and rows.shape[0] > 0  # every sample: the pose's rows written row by row
         sel = np.arange(self.keep.size) if sel is None else sel
         if self.fit == "linear":
-            approx = _borrow(self.y.shape) if whole else self._none  # (else fit_and_bound needs no copy of it)
             fit_and_bound(self.y, self.fac, self.time, self.keep, kept, sel, self.first_of, self.last_of,
-                          self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, approx,
-                          self.err, self.splittable, self.flat, self._none if whole else rows)
-            if whole:
-                scatter_tracks(approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
-                _give_back(approx)
+                          self.prev_cand, self.next_cand, self.mode, True, self._no_index, self._no_index, self._none,
+                          self.err, self.splittable, self.flat, rows)
             return None
         start, end = np.empty(sel.size, dtype=np.intp), np.empty(sel.size, dtype=np.intp)
         segments(kept, sel, self.last_of, start, end)
@@ -772,6 +769,10 @@ class _Group:
         if whole:
             scatter_tracks(self.approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
         return start, end, self.err[sel]
+
+    def _rows(self) -> np.ndarray:
+        """The fitted pose's rows of this path (:meth:`_Fitted.rows`; none for morph weights, which move no point)."""
+        return self.fitted.rows(self.path) if self.path != "weights" else self._none
 
     def _room(self, at: np.ndarray):
         """:func:`.reduce_kernels.room`: the candidates nearest each sample ``at`` and whether each can be kept."""
@@ -812,15 +813,22 @@ class _Group:
     def refine(self, tau: np.ndarray) -> None:
         """Reduce every track until each segment is within its budget ``tau[track]`` ``(K,)``.
 
-        LINEAR: a compiled greedy forward scan (:func:`.reduce_kernels.greedy_linear_keys`);
+        LINEAR: a compiled greedy forward scan (:func:`.reduce_kernels.greedy_linear_keys`), which
+        also fits what it keeps (the curve, written into the fitted pose, and the bounds);
         CUBICSPLINE: Douglas-Peucker splits, refitting the tangents after each pass.
         """
         self.tau[:] = tau
         if self.fit == "linear":
             keys = np.flatnonzero(self.cand | self.keep)  # candidates and each track's ends
+            approx = _borrow(self.y.shape)  # every row written
             greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first),
-                               np.searchsorted(keys, self.last), self.tau, self.mode, self.keep)
-            self.evaluate()
+                               np.searchsorted(keys, self.last), self.tau, self.mode, self.keep, approx, self.err)
+            splittable_samples(self.keep, np.flatnonzero(self.keep), self.first_of, self.last_of, self.prev_cand,
+                               self.next_cand, self.splittable)
+            rows = self._rows()
+            if rows.shape[0]:
+                scatter_tracks(approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
+            _give_back(approx)
             return
         sel = None  # every sample, then the segments split in the last pass (the others are done)
         while True:

@@ -3,12 +3,12 @@
 Stage 1's per-node factors (:func:`node_factors`), the hemisphere of
 each rotation sample (:func:`continuous_runs`) and the skinned vertex set's distances and
 per-joint lists and its identical copies (:func:`influence_distances`, :func:`joint_lists`,
-:func:`distinct_rows`); stage 2's greedy LINEAR scan
-(:func:`greedy_linear_keys`) and, for stages 2 and 3, each group's samples and candidates,
-fitted curve, one-track bounds and room for keys (:func:`group_samples`,
-:func:`candidate_neighbours`, :func:`segments`, one pass of :func:`fit_and_bound`,
-:func:`scatter_tracks`, :func:`room`:
-one formula each, shared with the scan); stage 3's error checks (:func:`virtual_point_errors`,
+:func:`distinct_rows`); stage 2's greedy LINEAR scan, which fits the curve and bounds of
+what it keeps (:func:`greedy_linear_keys`, :func:`splittable_samples`) and, for stages 2 and 3,
+each group's samples and candidates, fitted curve, one-track bounds and room for keys
+(:func:`group_samples`, :func:`candidate_neighbours`, :func:`segments`, one pass of
+:func:`fit_and_bound`, :func:`scatter_tracks`, :func:`room`: one formula each, shared with the
+scan); stage 3's error checks (:func:`virtual_point_errors`,
 :func:`skinned_vertex_errors`, :func:`chain_bounds`) and its blame (:func:`point_violations`,
 :func:`vertex_violations`, :func:`blame_culprits`, :func:`worst_per_segment`).
 The helpers that read arrays are compiled without numba's reference counting (``_nrt=False``:
@@ -37,8 +37,8 @@ from numba import njit
 from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances", "distinct_rows",
-           "joint_lists", "continuous_runs", "greedy_linear_keys", "segments", "fit_and_bound", "room",
-           "group_samples", "candidate_neighbours", "scatter_tracks", "worst_per_segment", "virtual_point_errors",
+           "joint_lists", "continuous_runs", "greedy_linear_keys", "splittable_samples", "segments", "fit_and_bound",
+           "room", "group_samples", "candidate_neighbours", "scatter_tracks", "worst_per_segment", "virtual_point_errors",
            "add_bounds", "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors",
            "blame_culprits"]
 
@@ -448,27 +448,69 @@ def _long_way(y, a, b, mode):
 
 
 @njit(cache=True, _nrt=False)
-def _segment_fits(y, fac, time, a, b, tau, mode, scratch):
-    """Whether every sample strictly between keys ``a`` and ``b`` is within ``tau`` of their interpolation."""
+def _curve_at(y, fac, time, a, b, span, i, mode, half, two_over_sin, sign, out, j):
+    """The LINEAR curve from key ``a`` to ``b`` (``span = time[b] - time[a]``) at sample ``i`` into ``out[j]``
+    (:func:`_interpolate`); returns sample ``i``'s one-track bound there (:func:`_sample_error`)."""
+    _interpolate(y, a, b, (time[i] - time[a]) / span, mode, half, two_over_sin, sign, out, j)
+    return _sample_error(y, fac, i, out, j, mode)
+
+
+@njit(cache=True, _nrt=False)
+def _segment_fits(y, fac, time, a, b, tau, mode, curve, bound, at):
+    """Whether every sample strictly between keys ``a`` and ``b`` is within ``tau`` of their interpolation.
+
+    Sample ``i``'s curve and bound go to ``curve[at + i - a - 1]`` and ``bound[at + i - a - 1]``
+    (from the far end down to the first over ``tau``: where the span fits, every one of them).
+    """
     if _long_way(y, a, b, mode):
         return False
     half, two_over_sin, sign = _slerp_terms(y, a, b) if mode == ROTATION else (0.0, 0.0, 1.0)
     span = time[b] - time[a]
     for i in range(b - 1, a, -1):  # from the far end: a span too long fails there, the newest samples
-        _interpolate(y, a, b, (time[i] - time[a]) / span, mode, half, two_over_sin, sign, scratch, 0)
-        if _sample_error(y, fac, i, scratch, 0, mode) > tau:
+        j = at + i - a - 1
+        e = _curve_at(y, fac, time, a, b, span, i, mode, half, two_over_sin, sign, curve, j)
+        bound[j] = e
+        if e > tau:
             return False
     return True
 
 
+@njit(cache=True, _nrt=False)
+def _place_segment(y, fac, time, a, b, closes, mode, curve, bound, at, approx, err):
+    """The kept segment from key ``a`` to ``b``: its samples' LINEAR curve into ``approx`` and bounds into ``err``.
+
+    Its samples are ``a`` up to ``b`` (``b`` too where it ``closes`` its track: a track's last
+    sample ends the segment before it), as :func:`fit_and_bound` assigns them.  The samples
+    strictly inside come from the span's successful test (``curve`` and ``bound`` from ``at``,
+    :func:`_segment_fits`) where there was one (``at >= 0``); the others are computed here
+    (``inf`` in a span the long way round, as :func:`fit_and_bound` bounds it).
+    """
+    half, two_over_sin, sign = _slerp_terms(y, a, b) if mode == ROTATION else (0.0, 0.0, 1.0)
+    span, long_way = time[b] - time[a], _long_way(y, a, b, mode)
+    computed = b  # samples a up to (not including) this one are computed here: all but a tested span's inside
+    if at >= 0:
+        for i in range(a + 1, b):
+            _copy_row(curve, at + i - a - 1, approx, i)
+            err[i] = bound[at + i - a - 1]
+        computed = a + 1
+    for i in range(a, computed):
+        e = _curve_at(y, fac, time, a, b, span, i, mode, half, two_over_sin, sign, approx, i)
+        err[i] = np.inf if long_way else e
+    if closes:
+        e = _curve_at(y, fac, time, a, b, span, b, mode, half, two_over_sin, sign, approx, b)
+        err[b] = np.inf if long_way else e
+
+
 @njit(cache=True)
-def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
-    """Keep, along each track, keys as far apart as its budget allows (a greedy forward scan).
+def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep, approx, err):
+    """Keep, along each track, keys as far apart as its budget allows (a greedy forward scan), and fit them.
 
     From each kept key the next one is the farthest candidate key such that every sample in
     between stays within the track's budget, found by doubling the step and then bisecting
     (``O(w log w)`` for a segment of ``w`` samples); the next candidate is kept when not even
-    that one fits (what is over budget then lies between candidate times).
+    that one fits (what is over budget then lies between candidate times).  The kept segment's
+    curve and bounds are the ones its last successful test computed (and :func:`fit_and_bound`
+    would: the same formula, :func:`_curve_at`), so no second pass evaluates them.
 
     Parameters
     ----------
@@ -487,8 +529,18 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
         ROTATION, TRANSLATION, SCALE or WEIGHTS.
     keep : ndarray of bool, shape (S,)
         Set to the kept keys within each track's samples (cleared there first).
+    approx : ndarray, shape (S, C)
+        Receives the LINEAR curve through the kept keys at every sample of the tracks (slerp
+        for rotations, as the file is played).
+    err : ndarray, shape (S,)
+        Receives each of those samples' one-track bound (``inf`` inside a rotation segment the
+        long way round).
     """
-    scratch = np.empty((1, y.shape[1]))
+    width = 1  # the most samples strictly inside a span: a track's
+    for k in range(first.size):
+        width = max(width, keys[last[k]] - keys[first[k]] - 1)
+    # two spans' curves and bounds: the last span that fitted, and the one being tested
+    curve, bound = np.empty((2 * width, y.shape[1])), np.empty(2 * width)
     for k in range(first.size):
         p, end = first[k], last[k]
         keep[keys[p]:keys[end] + 1] = False
@@ -496,21 +548,26 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep):
         while p < end:
             good, step = p + 1, 1  # the next candidate is always possible
             bad = end + 1
+            held, trial = -1, 0  # the half of curve holding span (p, good) (-1: not tested), the next test's
             while good < end:  # doubling: the first step that does not fit
                 c = min(good + step, end)
-                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode, scratch):
+                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode, curve, bound, trial * width):
                     good = c
                     step *= 2
+                    held, trial = trial, 1 - trial
                 else:
                     bad = c
                     break
             while bad - good > 1:  # bisect between what fits and what does not
                 c = (good + bad) // 2
-                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode, scratch):
+                if _segment_fits(y, fac, time, keys[p], keys[c], tau[k], mode, curve, bound, trial * width):
                     good = c
+                    held, trial = trial, 1 - trial
                 else:
                     bad = c
             keep[keys[good]] = True
+            _place_segment(y, fac, time, keys[p], keys[good], good == end, mode, curve, bound,
+                           held * width if held >= 0 else -1, approx, err)
             p = good
 
 
@@ -584,13 +641,13 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
 
     Per sample ``i = sel[k]``: with ``linear``, its segment (:func:`_segment`) and the LINEAR
     curve through the kept samples there (rotations by the players' slerp, the rest by the
-    lerp: :func:`_interpolate`), into ``approx[i]`` where ``approx`` has rows; otherwise its
-    segment ``start[k], end[k]`` (:func:`segments`) and the curve ``approx[i]`` (a CUBICSPLINE
-    fit) are given.  The curve's value is copied to ``rows[flat[i]]`` (the fitted pose;
-    skipped where ``rows`` has no rows: :func:`scatter_tracks` writes every sample's faster),
-    the bound (:func:`_sample_error`; ``inf`` inside a rotation segment that crosses
-    hemispheres, which turns the long way round and must be split) into ``err[i]``, and
-    whether a key can still go next to it (:func:`_room_at`) into ``splittable[i]``.
+    lerp: :func:`_curve_at`, as :func:`greedy_linear_keys` fits them); otherwise its segment
+    ``start[k], end[k]`` (:func:`segments`) and the curve ``approx[i]`` (a CUBICSPLINE fit) are
+    given.  The curve's value is copied to ``rows[flat[i]]`` (the fitted pose; skipped where
+    ``rows`` has no rows: :func:`scatter_tracks` writes every sample's faster), the bound
+    (:func:`_sample_error`; ``inf`` inside a rotation segment that crosses hemispheres, which
+    turns the long way round and must be split) into ``err[i]``, and whether a key can still
+    go next to it (:func:`_room_at`) into ``splittable[i]``.
 
     Parameters
     ----------
@@ -610,8 +667,8 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
     linear : bool
     start, end : ndarray of intp, shape (N,)
         Read when not ``linear`` (any size otherwise).
-    approx : ndarray, shape (S, C) or (0, C)
-        Read when not ``linear``; written when ``linear`` and it has rows.
+    approx : ndarray, shape (S, C)
+        Read when not ``linear`` (any size otherwise).
     err : ndarray, shape (S,)
     splittable : ndarray of bool, shape (S,)
     flat : ndarray of intp, shape (S,)
@@ -623,7 +680,7 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
     half = two_over_sin = 0.0
     sign = 1.0
     count, prev_i = 0, -1
-    scratch = np.empty((1, y.shape[1]))  # a LINEAR curve's value where approx has no rows
+    scratch = np.empty((1, y.shape[1]))  # a LINEAR curve's value
     for k in range(sel.size):
         i = sel[k]
         count = _kept_up_to(kept, i, prev_i, count)
@@ -633,15 +690,45 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
             if mode == ROTATION and (a != a_prev or b != b_prev):  # once per segment
                 half, two_over_sin, sign = _slerp_terms(y, a, b)
                 a_prev, b_prev = a, b
-            out, j = (approx, i) if approx.shape[0] else (scratch, 0)
-            _interpolate(y, a, b, (time[i] - time[a]) / (time[b] - time[a]), mode, half, two_over_sin, sign, out, j)
+            e = _curve_at(y, fac, time, a, b, time[b] - time[a], i, mode, half, two_over_sin, sign, scratch, 0)
+            if rows.shape[0]:
+                _copy_row(scratch, 0, rows, flat[i])
         else:
             a, b = start[k], end[k]
-            out, j = approx, i
-        if rows.shape[0]:
-            for c in range(y.shape[1]):
-                rows[flat[i], c] = out[j, c]
-        err[i] = np.inf if _long_way(y, a, b, mode) else _sample_error(y, fac, i, out, j, mode)
+            e = _sample_error(y, fac, i, approx, i, mode)
+            if rows.shape[0]:
+                _copy_row(approx, i, rows, flat[i])
+        err[i] = np.inf if _long_way(y, a, b, mode) else e
+        _, _, lo_ok, hi_ok = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
+        splittable[i] = lo_ok or hi_ok
+
+
+@njit(cache=True, _nrt=False)
+def _copy_row(src, i, dst, j):
+    """``dst[j] = src[i]`` (rows of equal width)."""
+    for c in range(src.shape[1]):
+        dst[j, c] = src[i, c]
+
+
+@njit(cache=True)
+def splittable_samples(keep, kept, first_of, last_of, prev_cand, next_cand, splittable):
+    """Whether a key can still go next to each sample of a group (:func:`_room_at`), for all of them.
+
+    Parameters
+    ----------
+    keep : ndarray of bool, shape (S,)
+    kept : ndarray of intp, shape (K,)
+        ``flatnonzero(keep)``.
+    first_of, last_of : ndarray of intp, shape (S,)
+        Each sample's track's first and last sample.
+    prev_cand, next_cand : ndarray of intp, shape (S,)
+        The candidate at or before (after) each sample.
+    splittable : ndarray of bool, shape (S,)
+        Receives it.
+    """
+    count = 0
+    for i in range(keep.size):
+        count = _kept_up_to(kept, i, i - 1, count)
         _, _, lo_ok, hi_ok = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
         splittable[i] = lo_ok or hi_ok
 

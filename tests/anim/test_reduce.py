@@ -13,10 +13,12 @@ from animkit.anim import edit
 from animkit.anim.clip import Clip
 from animkit.anim.reduce import (_influence_distances, _skinned, _vertex_error, _vertex_set, _vertex_tables, measure,
                                  reduce, skeleton_height, virtual_points)
-from animkit.anim.reduce_kernels import (TRANSLATION, add_bounds, chain_bounds, distinct_rows, greedy_linear_keys,
-                                         point_violations, skinned_vertex_errors, vertex_violations,
+from animkit.anim.reduce_kernels import (ROTATION, TRANSLATION, add_bounds, candidate_neighbours, chain_bounds,
+                                         distinct_rows, fit_and_bound, greedy_linear_keys, point_violations,
+                                         skinned_vertex_errors, splittable_samples, vertex_violations,
                                          virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
+from animkit.spatial import quat
 from animkit.errors import AnimationError, AnimkitWarning
 from animkit.io.writer import write
 
@@ -223,7 +225,8 @@ def test_bad_arguments(man):
 
 def test_greedy_linear_keys_finds_the_kinks_and_respects_each_budget():
     """On piecewise-linear tracks the scan keeps exactly the kinks (and ends); on noisy ones every
-    kept span stays within the track's budget, checked by interpolating it here."""
+    kept span stays within the track's budget, checked by interpolating it here, and the curve
+    and bounds it gives are that interpolation and its distances."""
     rng = np.random.default_rng(11)
     n, kinks = 200, [0, 37, 90, 91, 150, 199]
     time = np.sort(rng.uniform(0, 10, n))
@@ -237,14 +240,79 @@ def test_greedy_linear_keys_finds_the_kinks_and_respects_each_budget():
     keep = np.zeros(2 * n, dtype=bool)
     keys = np.arange(2 * n)
     tau = np.array([1e-9, 5e-3])
-    greedy_linear_keys(y, fac, t2, keys, np.array([0, n]), np.array([n - 1, 2 * n - 1]), tau, TRANSLATION, keep)
+    approx, bound = np.full(y.shape, np.nan), np.full(2 * n, np.nan)
+    greedy_linear_keys(y, fac, t2, keys, np.array([0, n]), np.array([n - 1, 2 * n - 1]), tau, TRANSLATION, keep,
+                       approx, bound)
     assert np.flatnonzero(keep[:n]).tolist() == kinks
     kept = np.flatnonzero(keep[n:]) + n
     assert kept[0] == n and kept[-1] == 2 * n - 1 and kept.size < n // 4
     for a, b in zip(kept[:-1], kept[1:]):
         u = (t2[a:b + 1] - t2[a]) / (t2[b] - t2[a])
-        err = np.linalg.norm(y[a:b + 1] - (y[a] + u[:, None] * (y[b] - y[a])), axis=1)
+        curve = y[a] + u[:, None] * (y[b] - y[a])
+        err = np.linalg.norm(y[a:b + 1] - curve, axis=1)
         assert err.max() <= tau[1] or b == a + 1
+        np.testing.assert_allclose(approx[a:b + 1], curve, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(bound[a:b + 1], err, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(approx[:n], line, rtol=1e-12, atol=1e-12)  # the kinks' lines, every sample
+    assert np.all(bound[:n] <= 1e-9)
+
+
+def test_greedy_linear_keys_fits_what_fit_and_bound_does():
+    """The curve, bounds and room the scan leaves for its kept keys are the bits fit_and_bound gives for
+    them (stage 3 refits segments with it), and the slerp and angle they stand for: on rotations with
+    candidates every other sample, ends and spans the long way round (100 degrees a sample) included."""
+    rng = np.random.default_rng(5)
+    counts = [201, 9, 25]
+    y, time, cand, first = [], [], [], np.cumsum([0] + counts[:-1])
+    for k, m in enumerate(counts):
+        t = np.sort(rng.uniform(0, 1, m))
+        if k == 1:  # about z, 100 degrees a sample: two samples apart is the long way round
+            angle = np.radians(100.0) * np.arange(m)
+            q = np.stack([np.zeros(m), np.zeros(m), np.sin(angle / 2), np.cos(angle / 2)], axis=1)
+        else:  # a swing about a tilting axis, with a little noise
+            axis = np.stack([np.ones(m), t, np.zeros(m)], axis=1)
+            q = quat.from_axis_angle(axis / np.linalg.norm(axis, axis=1, keepdims=True), 1.5 * np.sin(3 * t))
+            q = q + rng.normal(scale=1e-4, size=q.shape)
+            q /= np.linalg.norm(q, axis=1, keepdims=True)
+        y.append(q)
+        time.append(t + 2.0 * k)
+        c = np.arange(m) % 2 == 0
+        c[-1] = True
+        cand.append(c)
+    y, time, cand = np.concatenate(y), np.concatenate(time), np.concatenate(cand)
+    size = y.shape[0]
+    last = first + np.array(counts) - 1
+    fac = rng.uniform(0.5, 2.0, (size, 1))
+    track = np.repeat(np.arange(len(counts)), counts)
+    first_of, last_of = first[track], last[track]
+    prev_cand, next_cand = np.empty(size, dtype=np.intp), np.empty(size, dtype=np.intp)
+    candidate_neighbours(cand, prev_cand, next_cand)
+    keys = np.flatnonzero(cand | np.isin(np.arange(size), first))
+    keep, approx, bound = np.zeros(size, dtype=bool), np.full(y.shape, np.nan), np.full(size, np.nan)
+    greedy_linear_keys(y, fac, time, keys, np.searchsorted(keys, first), np.searchsorted(keys, last),
+                       np.array([2e-3, 2e-3, 5e-3]), ROTATION, keep, approx, bound)
+    kept = np.flatnonzero(keep)
+    room = np.empty(size, dtype=bool)
+    splittable_samples(keep, kept, first_of, last_of, prev_cand, next_cand, room)
+    rows, err, expected_room = np.full(y.shape, np.nan), np.full(size, np.nan), np.empty(size, dtype=bool)
+    none = np.empty(0, dtype=np.intp)
+    fit_and_bound(y, fac, time, keep, kept, np.arange(size), first_of, last_of, prev_cand, next_cand, ROTATION, True,
+                  none, none, np.empty((0, 4)), err, expected_room, np.arange(size), rows)
+    np.testing.assert_array_equal(approx, rows)
+    np.testing.assert_array_equal(bound, err)
+    np.testing.assert_array_equal(room, expected_room)
+    assert kept.size > len(counts) * 2 and np.isinf(bound).any()  # some spans kept, some the long way round
+    for a, b in zip(kept[:-1], kept[1:]):
+        if track[a] != track[b]:
+            continue
+        inside = np.arange(a, b + (b == last_of[b]))
+        if y[a] @ y[b] < 0 and b > a + 1:  # the long way round: never within a budget
+            assert np.all(np.isinf(bound[inside]))
+            continue
+        expected = quat.slerp(y[a], y[b], (time[inside] - time[a]) / (time[b] - time[a]))
+        np.testing.assert_allclose(approx[inside], expected, atol=1e-12)
+        np.testing.assert_allclose(bound[inside], fac[inside, 0] * 2 * np.sin(quat.angle(y[inside], expected) / 2),
+                                   rtol=1e-6, atol=1e-12)
 
 
 @pytest.mark.parametrize("fit", ["linear", "cubic"])
