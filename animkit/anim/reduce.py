@@ -555,15 +555,15 @@ class _Reference:
             for group, _ in groups:
                 if group.path != "weights":  # morph weights move no point
                     add_bounds(own, group.rows, group.node, group.err)
-            chain, measured = np.empty(own.shape), np.empty(own.shape[0], dtype=bool)
-            chain_bounds(own, self.parent, self.order, threshold, chain, measured)
-            fitted.measured = rows = np.flatnonzero(measured)
-            fitted.world = self.scene.world_matrices(fitted.at(rows))
             if fitted.point_err is None:  # kept from round to round (only the last round's is used)
                 fitted.point_err = _borrow(own.shape + self.points.shape[1:2])
-            fitted.point_err[:] = chain[:, :, None]
+            measured = np.empty(own.shape[0], dtype=bool)
+            # the times vouched for get their points' bounds (the others are measured next)
+            largest = chain_bounds(own, self.parent, self.order, threshold, measured, fitted.point_err)
+            fitted.measured = rows = np.flatnonzero(measured)
+            fitted.world = self.scene.world_matrices(fitted.at(rows))
             virtual_point_errors(fitted.world, self.world, rows, self.points, fitted.point_err)
-            fitted.vouched = self.weight_bound * chain[~measured].max(initial=0.0)
+            fitted.vouched = self.weight_bound * largest
             fitted.threshold = threshold
         return fitted.point_err, self._vertex_errors(fitted.world, fitted.measured, conclusive, fitted.vouched)
 
@@ -645,7 +645,8 @@ def _check_grid(clip: Clip, between: int = 1) -> np.ndarray:
 
     Even rows are the key times (candidates), odd ones the points between them.
     """
-    keys = [t.times for t in clip.tracks if t.path in TARGET_PATHS]
+    # each key-time array once (channels of one glTF sampler input share theirs)
+    keys = list({id(t.times): t.times for t in clip.tracks if t.path in TARGET_PATHS}.values())
     if any(t.interpolation == "CUBICSPLINE" for t in clip.tracks):
         n = int(np.ceil(clip.duration * _CUBIC_RATE)) + 1
         keys.append(np.linspace(clip.start, clip.end, max(n, 2)))
@@ -683,8 +684,10 @@ class _Group:
     def __init__(self, ref: _Reference, tracks: list, path: str, fit: str):
         self.tracks, self.path, self.fit = tracks, path, fit
         grid = ref.grid
-        lo = np.searchsorted(grid, [t.start for t in tracks])
-        hi = np.searchsorted(grid, [t.end for t in tracks], side="right")
+        key_times = np.concatenate([t.times for t in tracks])  # track k's: key_start[k]:key_start[k + 1]
+        key_start = np.cumsum([0] + [t.times.size for t in tracks])
+        lo = np.searchsorted(grid, key_times[key_start[:-1]])  # each track's first and last key
+        hi = np.searchsorted(grid, key_times[key_start[1:] - 1], side="right")
         counts = hi - lo
         self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])
         self.last = self.first + counts - 1
@@ -692,12 +695,11 @@ class _Group:
         self.rows, self.flat, self.track_of, self.node, self.first_of, self.last_of = (
             np.empty(size, dtype=np.intp) for _ in range(6))
         self.time, self.cand = np.empty(size), np.empty(size, dtype=bool)
-        key_start = np.cumsum([0] + [t.times.size for t in tracks])
         self.lo, self.track_nodes = lo, np.array([t.node for t in tracks], dtype=np.intp)  # tracks' first rows, nodes
         group_samples(grid, lo, hi, self.first, self.track_nodes,
-                      np.array([t.interpolation == "CUBICSPLINE" for t in tracks]),
-                      np.concatenate([t.times for t in tracks]), key_start, ref.stride, ref.scene.n_nodes, self.rows,
-                      self.flat, self.time, self.track_of, self.node, self.first_of, self.last_of, self.cand)
+                      np.array([t.interpolation == "CUBICSPLINE" for t in tracks]), key_times, key_start, ref.stride,
+                      ref.scene.n_nodes, self.rows, self.flat, self.time, self.track_of, self.node, self.first_of,
+                      self.last_of, self.cand)
         self.count, self.n_nodes = counts, ref.scene.n_nodes  # samples per track; the pose rows per grid row
         flat = self.flat  # (grid row, node) as one index into (T * n) arrays
         if path == "weights":
@@ -981,7 +983,8 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         group.refine(np.full(ks.size, tolerance))
     limit = safety * tolerance
     settle = dict(limit=limit, tail=tail, max_rounds=max_rounds, progress=progress)
-    worst, errors = _settle(ref, _Blame(scene, ref, groups), **settle)
+    blame = _Blame(scene, ref, groups)
+    worst, errors = _settle(ref, blame, **settle)
     # Stage 3 watched the vertices farthest from each joint; now every vertex, and for a cubic,
     # which can bend between the grid's points, on a grid four times finer.
     final = _Reference(clip, scene, distance, meshes, skins, None, fit, between=7) if fit == "cubic" else ref.every_vertex()
@@ -991,7 +994,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         errors = final.errors(_sampled(result, final.grid), limit)
         worst = max([errors[0].max()] + [v.worst for v in errors[1]])
     else:
-        blame = _Blame(scene, final, groups)
+        blame = blame.watching(final)
         worst, errors = _settle(final, blame, **settle)
         result = _assemble(clip, tracks, groups)
     if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
@@ -1089,6 +1092,13 @@ class _Blame:
         self.err, self.splittable = np.empty(base[-1]), np.empty(base[-1], dtype=bool)
         for (group, _), a, b in zip(groups, base[:-1], base[1:]):
             group.share(self.err[a:b], self.splittable[a:b])
+
+    def watching(self, ref: _Reference) -> "_Blame":
+        """This blame over ``ref``, a reference on the same grid (:meth:`_Reference.every_vertex`): its
+        tables, scratch and the groups' bounds shared, as a new one over the same groups would build them."""
+        other = copy.copy(self)
+        other.ref = ref
+        return other
 
     def violations(self, point_err: np.ndarray, vertex_err: list, limit: float):
         """``(time rows, nodes, errors)`` over ``limit``: virtual points, and skinned vertices' joints.

@@ -247,31 +247,47 @@ def add_bounds(own, rows, nodes, err):
 
 
 @njit(cache=True)
-def chain_bounds(own, parent, order, threshold, chain, measure):
-    """Per (time, node), the sum of the one-track bounds on its chain, and the times where one is over ``threshold``.
+def chain_bounds(own, parent, order, threshold, measure, point_err):
+    """Per (time, node), the sum of the one-track bounds on its chain, the times where one is over ``threshold``,
+    and at the others every virtual point's bound: its node's chain sum.
 
     Parameters
     ----------
     own : ndarray, shape (T, n)
-        The bounds of the tracks of each node, summed (:func:`add_bounds`).
+        The bounds of the tracks of each node, summed (:func:`add_bounds`); receives them summed
+        from each node up to its root.
     parent : ndarray of intp, shape (n,)
         -1 for roots.
     order : ndarray of intp, shape (n,)
         The nodes parents first.
     threshold : float
-    chain : ndarray, shape (T, n)
-        Receives ``own`` summed from each node up to its root.
     measure : ndarray of bool, shape (T,)
         Receives whether some node's chain sum is over ``threshold`` (or not finite) at each time.
+    point_err : ndarray, shape (T, n, P)
+        Receives, at each time not measured, every point's node's chain sum (the other times are
+        left as they are: :func:`virtual_point_errors` measures them).
+
+    Returns
+    -------
+    float
+        The largest chain sum at the times not measured (0 for none).
     """
+    worst = 0.0
     for t in range(own.shape[0]):
         over = False
         for k in range(order.size):
             n = order[k]
             p = parent[n]
-            chain[t, n] = own[t, n] + (chain[t, p] if p >= 0 else 0.0)
-            over = over or not chain[t, n] <= threshold
+            own[t, n] = own[t, n] + (own[t, p] if p >= 0 else 0.0)  # the parent's chain sum: parents come first
+            over = over or not own[t, n] <= threshold
         measure[t] = over
+        if over:
+            continue
+        for n in range(own.shape[1]):
+            worst = max(worst, own[t, n])
+            for q in range(point_err.shape[2]):
+                point_err[t, n, q] = own[t, n]
+    return worst
 
 
 @njit(cache=True)

@@ -187,7 +187,8 @@ def test_error_kernels_against_skinning_and_matrices(man):
 
 
 def test_chain_bounds_sum_each_nodes_ancestors(man):
-    """add_bounds and chain_bounds against sums over each node's ancestors walked in Python."""
+    """add_bounds and chain_bounds against sums over each node's ancestors walked in Python; the points of
+    the times not measured get their node's sum, the others are left alone."""
     rng = np.random.default_rng(3)
     scene = man.scene
     t_count, n = 4, scene.n_nodes
@@ -200,17 +201,25 @@ def test_chain_bounds_sum_each_nodes_ancestors(man):
         expected_own[r, m] += e
     np.testing.assert_allclose(own, expected_own, rtol=1e-12)
     own[3, 0] = np.inf  # a span the long way round: never vouched for
-    chain, measured = np.empty(own.shape), np.empty(t_count, dtype=bool)
-    threshold = float(np.median(own[own > 0]))
-    chain_bounds(own, np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp), threshold,
-                 chain, measured)
+    expected = np.zeros((t_count, n))
     for m in range(n):
-        up, total = m, np.zeros(t_count)
+        up = m
         while up >= 0:
-            total += own[:, up]
+            expected[:, m] += own[:, up]
             up = scene.parent[up]
-        np.testing.assert_allclose(chain[:, m], total, rtol=1e-12)
+    measured = np.empty(t_count, dtype=bool)
+    threshold = float(expected[0].max())  # time 0 within it, time 3 not
+    point_err = np.full((t_count, n, 4), -1.0)
+    largest = chain_bounds(own, np.asarray(scene.parent, dtype=np.intp), np.concatenate(scene.levels).astype(np.intp),
+                           threshold, measured, point_err)
+    chain = own
+    np.testing.assert_allclose(chain, expected, rtol=1e-12)
     assert measured.tolist() == [bool((chain[r] > threshold).any()) for r in range(t_count)] and measured[3]
+    assert 0 < measured.sum() < t_count
+    vouched = ~measured
+    assert np.all(point_err[measured] == -1.0)
+    np.testing.assert_array_equal(point_err[vouched], np.repeat(chain[vouched][:, :, None], 4, axis=2))
+    assert largest == chain[vouched].max()
 
 
 def test_bad_arguments(man):
