@@ -78,10 +78,8 @@ class TextureAtlas:
                 self._packed = (np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64),
                                 np.zeros((1, 2, 256)), np.zeros((1, 8), np.int64))
             else:
-                # The float32 tables widened once (exactly): the sampler then reads doubles
-                # instead of converting each of a bilinear sample's 16 decoded channels.
                 self._packed = (np.concatenate(self._texels), np.concatenate(self._levels),
-                                np.stack(self._luts).astype(np.float64), np.array(self._records, np.int64))
+                                np.stack(self._luts), np.array(self._records, np.int64))
         return self._packed
 
 

@@ -391,7 +391,7 @@ class Framebuffer:
             tex, levels, lut = prepare_texture(texture, srgb=srgb_texture, mipmaps=f_code == FILTERS["trilinear"])
         else:
             tex, levels = np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64)
-            lut = np.zeros((2, 256), np.float32)
+            lut = np.zeros((2, 256))
         iopt = np.zeros(I.SIZE, np.int64)
         iopt[I.SHADING], iopt[I.INTERP] = s_code, _pick(INTERP, interpolation, "interpolation")
         iopt[I.DEPTH], iopt[I.ALPHA] = self.depth_mode, amode

@@ -16,7 +16,7 @@ perspective division, base colour, texel addresses, texel fetches and filtering,
 each a loop the compiler can vectorize where it has no divisions or gathers (it vectorizes no
 gathers on x86, so loads get loops of their own).  Spans of a few pixels take one fused loop of
 the same helpers.  Its arithmetic is ``_draw_tile``'s operation for operation (a linear texture
-is decoded by arithmetic that equals the decode table, :data:`_LINEAR_DECODE_EXACT`), so the
+is decoded by the arithmetic its decode table holds, :func:`.texture.linear_decode_table`), so the
 two produce the same images; the triangle setup and span solver are shared helpers.  Helpers
 with array arguments (the span stages, sampling) are inlined by numba (``inline="always"``): an
 out-of-line njit call with array arguments costs an atomic incref/decref of each array per
@@ -39,7 +39,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from .runs import over_chunks, run_count
-from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, sample
+from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, linear_decode_table, sample
 
 __all__ = ["I", "F", "SHADING", "INTERP", "DEPTH", "ALPHA", "raster_tiles"]
 
@@ -80,10 +80,9 @@ _ONE = 256
 #: Spans with at most this many visible pixels are shaded in one fused loop.
 _SHORT_SPAN = 8
 
-#: The decode table of a texture without sRGB (texture.prepare_texture) ...
-_LINEAR_LUT = (np.arange(256) / 255.0).astype(np.float32)
-#: ... and whether the arithmetic decode float32(c * (1 / 255)) of the span path reproduces it.
-_LINEAR_DECODE_EXACT = bool(np.array_equal((np.arange(256) * (1.0 / 255.0)).astype(np.float32), _LINEAR_LUT))
+#: The decode table of a texture without sRGB (texture.prepare_texture), which the span path
+#: computes by arithmetic instead (:func:`_unorm_decode`).
+_LINEAR_LUT = linear_decode_table()
 
 
 @njit(cache=True)
@@ -285,6 +284,16 @@ def _span_texel_addresses(m, s_q1, s_q2, u0, u1, u2, t0, t1, t2, tw0, th0, bilin
                           s_wa, s_wb):
     """Texel columns and rows (two each when bilinear) and the bilinear weights at the
     interpolated uv: arithmetic only, so that it vectorizes apart from the loads."""
+    if bilinear and wrap_s == 0 and wrap_t == 0:
+        # The common case (bilinear, repeat) as its own loop: with the modes constant the
+        # folds and index fixes are selects, and the loop vectorizes (3% of the lit quad).
+        for i in range(m):
+            q1 = s_q1[i]
+            q2 = s_q2[i]
+            fu = _fold(_lerp(q1, q2, u0, u1, u2), 0)
+            fv = _fold(_lerp(q1, q2, t0, t1, t2), 0)
+            s_i[0, i], s_i[1, i], s_j[0, i], s_j[1, i], s_wa[i], s_wb[i] = _bilinear_setup(fu, fv, tw0, th0, 0, 0)
+        return
     for i in range(m):
         q1 = s_q1[i]
         q2 = s_q2[i]
@@ -315,14 +324,14 @@ def _span_texel_fetch(m, tex, toff, tw0, lut64, bilinear, s_i, s_j, s_wa, s_wb, 
 @njit(cache=True)
 def _unorm_decode(p, shift):
     """The channel at bit ``shift`` of a packed RGBA8 texel (int32: signed arithmetic only,
-    which vectorizes) as the linear decode table has it, float32(c / 255)."""
-    return np.float64(np.float32(np.float64((p >> shift) & np.int32(255)) * (1.0 / 255.0)))
+    which vectorizes) as the linear decode table has it, ``c * (1 / 255)``."""
+    return np.float64((p >> shift) & np.int32(255)) * (1.0 / 255.0)
 
 
 @njit(cache=True, inline="always")
 def _span_texel_fetch_linear(m, tex, toff, tw0, bilinear, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
     """:func:`_span_texel_fetch` for a texture without sRGB decoding: the loads in one loop,
-    then decoding by arithmetic (equal to the table, see :data:`_LINEAR_DECODE_EXACT`) and
+    then decoding by arithmetic (what the table holds, :func:`_unorm_decode`) and
     filtering in a loop without loads, which vectorizes."""
     for i in range(m):
         r0 = toff + s_j[0, i] * tw0
@@ -732,7 +741,7 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         Varyings; the column offsets are in ``iopt``.
     tri_light : (P, 2) float64
         Flat shading: diffuse factor and specular term per input triangle.
-    tex : (n,) uint32, levels : (L, 3) int64, lut : (2, 256) float32
+    tex : (n,) uint32, levels : (L, 3) int64, lut : (2, 256) float64
         Prepared texture levels and decode table (any arrays when ``iopt[I.HAS_TEX] == 0``).
     iopt : (I.SIZE,) int64, fopt : (F.SIZE,) float64
         Options.
@@ -765,9 +774,8 @@ def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
         if iopt[I_HAS_TEX]:
             # (texels, as int32 when the decode table is linear so arithmetic can decode, else
             # the table in float64 (exact), level 0's offset, width and height, filter, wraps)
-            linear = bool(_LINEAR_DECODE_EXACT and np.array_equal(lut[0], _LINEAR_LUT)
-                          and np.array_equal(lut[1], _LINEAR_LUT))
-            texs = (tex, tex.view(np.int32) if linear else None, None if linear else lut.astype(np.float64),
+            linear = bool(np.array_equal(lut[0], _LINEAR_LUT) and np.array_equal(lut[1], _LINEAR_LUT))
+            texs = (tex, tex.view(np.int32) if linear else None, None if linear else lut,
                     int(levels[0, 0]), int(levels[0, 1]), int(levels[0, 2]), int(iopt[I_FILTER]),
                     int(iopt[I_WRAP_S]), int(iopt[I_WRAP_T]))
         over_chunks(lambda lo, hi: _raster_hoisted(lo, hi, order, tile_start, tile_tris, tris, swap, bbox, fx, fy,

@@ -24,6 +24,7 @@ __all__ = [
     "WRAPS",
     "prepare_texture",
     "srgb_to_linear",
+    "linear_decode_table",
     "linear_to_srgb",
     "sample",
     "sample_gl",
@@ -38,6 +39,19 @@ WRAPS = {
     "clamp": 1, "clamp_to_edge": 1, "CLAMP_TO_EDGE": 1, 33071: 1,
     "mirror": 2, "mirrored_repeat": 2, "MIRRORED_REPEAT": 2, 33648: 2,
 }
+
+
+def linear_decode_table():
+    """The decode table of an 8-bit channel without sRGB: ``c * (1 / 255)`` for c = 0 .. 255.
+
+    A multiply, not ``c / 255``: the span kernel (:mod:`.raster`) decodes linear texels by
+    this arithmetic instead of a table lookup, and both give the same doubles.
+
+    Returns
+    -------
+    numpy.ndarray, shape (256,), float64
+    """
+    return np.arange(256) * (1.0 / 255.0)
 
 
 def srgb_to_linear(c):
@@ -135,8 +149,9 @@ def prepare_texture(texture, srgb=False, mipmaps=False):
         Every level row-major, one RGBA8 texel per word, R in the low byte.
     levels : numpy.ndarray, shape (L, 3), int64
         ``(offset into texels, width, height)`` of each level, level 0 first.
-    lut : numpy.ndarray, shape (2, 256), float32
-        Row 0 decodes colour channels, row 1 alpha.
+    lut : numpy.ndarray, shape (2, 256), float64
+        Row 0 decodes colour channels, row 1 alpha.  A linear row is ``c * (1 / 255)``, the
+        arithmetic the span kernel decodes linear texels with (:func:`linear_decode_table`).
     """
     if hasattr(texture, "convert") and hasattr(texture, "mode"):
         texture = np.asarray(texture.convert("RGBA"))
@@ -156,8 +171,8 @@ def prepare_texture(texture, srgb=False, mipmaps=False):
             t = np.concatenate([t[:, :, :1]] * 3 + [t[:, :, 1:2] if ch == 2 else opaque], axis=2)
         else:
             t = np.concatenate([t, opaque], axis=2)
-    steps = np.arange(256) / 255.0
-    lut = np.stack([srgb_to_linear(steps) if srgb else steps, steps]).astype(np.float32)
+    steps = linear_decode_table()
+    lut = np.stack([srgb_to_linear(steps) if srgb else steps, steps])
     chain = _mip_chain(t, srgb) if mipmaps else [t]
     sizes = np.array([[lv.shape[1], lv.shape[0]] for lv in chain], np.int64)
     offsets = np.concatenate([[0], np.cumsum(sizes[:, 0] * sizes[:, 1])[:-1]])
@@ -251,7 +266,7 @@ def sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t):
     ----------
     tex : numpy.ndarray, shape (n,), uint32
     levels : numpy.ndarray, shape (L, 3), int64
-    lut : numpy.ndarray, shape (2, 256), float32
+    lut : numpy.ndarray, shape (2, 256), float64
         All from :func:`prepare_texture`.
     u, v : float
         Texture coordinates, (0, 0) = top-left corner of the image.

@@ -318,7 +318,7 @@ def _mask_inputs(mask, n):
     mfopt = np.zeros(2)
     muv = np.zeros((1, 2))
     malpha = np.ones((max(n, 1), 1))
-    tex, levels, lut = np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64), np.zeros((2, 256), np.float32)
+    tex, levels, lut = np.zeros(1, np.uint32), np.array([[0, 1, 1]], np.int64), np.zeros((2, 256))
     mfopt[:] = float(mask.base_alpha), float(mask.cutoff)
     if mask.vertex_alpha is not None:
         malpha = np.asarray(mask.vertex_alpha, np.float64).reshape(-1, 1)
