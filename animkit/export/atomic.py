@@ -5,6 +5,12 @@ Every file animkit exports is written to a temporary name in the same folder, fl
 POSIX and Windows.  A crash, a full disk or a ``KeyboardInterrupt`` therefore leaves either the
 old file or the new one, never a truncated one; the temporary file is removed on any error.
 
+``durable=False`` keeps the temporary name and the rename but skips both fsyncs (the file's
+and its folder's), for many small files whose loss in a power cut is detected and repaired
+anyway: the frames of a PNG sequence, which a resume verifies by their hashes.  A process that
+dies still leaves every renamed file whole (the data is in the OS's cache); only a crash of the
+machine itself can lose the last seconds of them.
+
 Targets that exist and are not regular files (``/dev/stdout``, ``/dev/full``, a FIFO) cannot be
 replaced — renaming over a device node would destroy it — so bytes are streamed into them
 directly.  OS errors become :class:`~animkit.errors.ExportError` with one clear sentence.
@@ -163,7 +169,7 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[written:]
 
 
-def atomic_write_bytes(path: os.PathLike | str, data: bytes) -> Path:
+def atomic_write_bytes(path: os.PathLike | str, data: bytes, *, durable: bool = True) -> Path:
     """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, replace).
 
     Parameters
@@ -172,6 +178,8 @@ def atomic_write_bytes(path: os.PathLike | str, data: bytes) -> Path:
         Final file name.  Its folder must exist.  An existing non-regular file (a device such
         as ``/dev/stdout``) is written directly instead, since it cannot be replaced.
     data : bytes
+    durable : bool
+        False: no fsyncs (still atomic; see the module notes).
 
     Returns
     -------
@@ -194,7 +202,7 @@ def atomic_write_bytes(path: os.PathLike | str, data: bytes) -> Path:
         except OSError as err:
             raise export_error(err, path) from err
         return path
-    with atomic_path(path) as tmp:
+    with atomic_path(path, durable=durable) as tmp:
         try:
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
         except OSError as err:
@@ -209,7 +217,7 @@ def atomic_write_bytes(path: os.PathLike | str, data: bytes) -> Path:
 
 
 @contextmanager
-def atomic_path(path: os.PathLike | str, *, suffix: str = "") -> Iterator[Path]:
+def atomic_path(path: os.PathLike | str, *, suffix: str = "", durable: bool = True) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it is fsynced and renamed to ``path``.
 
     For writers that need a file name rather than bytes (an ffmpeg subprocess).  If the block
@@ -222,6 +230,8 @@ def atomic_path(path: os.PathLike | str, *, suffix: str = "") -> Iterator[Path]:
         Final file name; must not be an existing device or folder.
     suffix : str
         Appended to the temporary name, for writers that pick a format from the extension.
+    durable : bool
+        False: renamed without the fsyncs (see the module notes).
 
     Yields
     ------
@@ -237,11 +247,12 @@ def atomic_path(path: os.PathLike | str, *, suffix: str = "") -> Iterator[Path]:
     try:
         yield tmp
         try:
-            fd = os.open(tmp, os.O_RDONLY)
-            try:
-                os.fsync(fd)
-            finally:
-                os.close(fd)
+            if durable:
+                fd = os.open(tmp, os.O_RDONLY)
+                try:
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
             os.replace(tmp, path)
         except OSError as err:
             raise export_error(err, path) from err
@@ -251,7 +262,8 @@ def atomic_path(path: os.PathLike | str, *, suffix: str = "") -> Iterator[Path]:
         except OSError:
             pass  # never created, or already gone
         raise
-    _fsync_folder(path.parent)
+    if durable:
+        _fsync_folder(path.parent)
 
 
 @contextmanager

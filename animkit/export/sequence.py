@@ -7,10 +7,12 @@ Layout of the output folder::
     manifest.journal       only while a run is in progress: one JSON line per finished frame
 
 Every frame file and ``manifest.json`` are written atomically (see :mod:`.atomic`).  While
-frames complete, their hashes are appended to the journal and fsynced, which costs O(1) per
-frame instead of rewriting the whole manifest each time; when the run ends the manifest is
-rewritten with every frame and the journal removed.  A run killed with SIGKILL therefore loses
-at most the frames that were in flight.
+frames complete, their hashes are appended to the journal, which costs O(1) per frame instead
+of rewriting the whole manifest each time; when the run ends the manifest is rewritten with
+every frame and the journal removed.  A run killed with SIGKILL therefore loses at most the
+frames that were in flight.  Frames and journal lines are not fsynced one by one (three fsyncs
+a frame cost 2-4 ms of a 30-40 ms frame here, more on a slow disk): what a crash of the machine
+itself loses of them, a resume finds by the hashes and renders again.  The manifest is fsynced.
 
 ``resume=True`` keeps a frame when the manifest (or journal) lists it with the same time and
 a file whose sha256 still matches; every other frame is rendered again.  The earlier run must
@@ -204,7 +206,7 @@ def _remove_stale(folder: Path, n: int) -> list[Path]:
 
 
 class _Journal:
-    """Append-only, fsynced record of finished frames."""
+    """Append-only record of finished frames (not fsynced: every kept frame is verified by its hash)."""
 
     def __init__(self, path: Path):
         self._path = path
@@ -217,7 +219,6 @@ class _Journal:
         line = (json.dumps(record) + "\n").encode("utf-8")
         try:
             os.write(self._fd, line)
-            os.fsync(self._fd)
         except OSError as err:
             raise export_error(err, self._path) from err
 
@@ -300,7 +301,7 @@ def _export_locked(source, folder: Path, times, fps, workers, resume, dask, prog
             for index, png in rendered:
                 name = frame_name(index)
                 in_flight = {"index": index, "file": name, "t": float(times[index]), "sha256": _sha256(png)}
-                atomic_write_bytes(folder / name, png)
+                atomic_write_bytes(folder / name, png, durable=False)
                 journal.append(in_flight)
                 frames[index], in_flight = in_flight, None
                 bar.update()

@@ -17,6 +17,24 @@ def test_write_replaces_and_leaves_nothing_else(tmp_path):
     assert os.listdir(tmp_path) == ["a.bin"]
 
 
+@pytest.mark.parametrize("durable", [True, False])
+def test_durable_decides_the_fsyncs_not_the_atomic_rename(tmp_path, monkeypatch, durable):
+    # durable=True: the file's and its folder's fsync; durable=False: none, and the write is
+    # still a temp file renamed over the old one (never the old file opened for writing).
+    target = tmp_path / "a.bin"
+    target.write_bytes(b"old")
+    synced, opened = [], []
+    real_fsync, real_open = os.fsync, os.open
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd))[1])
+    monkeypatch.setattr(os, "open", lambda p, *a, **k: (opened.append(os.fspath(p)), real_open(p, *a, **k))[1])
+    atomic_write_bytes(target, b"new bytes", durable=durable)
+    monkeypatch.undo()
+    assert len(synced) == (2 if durable else 0)
+    assert str(target) not in opened and is_temp_name(os.path.basename(opened[0]))
+    assert target.read_bytes() == b"new bytes"
+    assert os.listdir(tmp_path) == ["a.bin"]
+
+
 def test_failed_write_keeps_the_old_file_and_removes_the_temp(tmp_path, monkeypatch):
     target = tmp_path / "a.bin"
     target.write_bytes(b"old")
