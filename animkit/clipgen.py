@@ -28,6 +28,7 @@ import pygltflib as gl
 
 from .bundled import clips_dir
 from .errors import AnimkitError
+from .export import png
 
 __all__ = ["CLIP_BUILDERS", "build_clip", "write_clips", "main"]
 
@@ -233,13 +234,8 @@ def _png(rgb: np.ndarray) -> bytes:
         final = 1 if start + 65535 >= len(raw) else 0
         blocks.append(struct.pack("<BHH", final, len(chunk), len(chunk) ^ 0xFFFF) + chunk)
     stream = b"\x78\x01" + b"".join(blocks) + struct.pack(">I", zlib.adler32(raw))
-
-    def chunk(tag, data):
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
-
-    ihdr = struct.pack(">IIBBBBB", w, h, 8, 3, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"PLTE", palette.astype(np.uint8).tobytes()) \
-        + chunk(b"IDAT", stream) + chunk(b"IEND", b"")
+    return png.SIGNATURE + png.chunk(b"IHDR", png.header(w, h, 3)) \
+        + png.chunk(b"PLTE", palette.astype(np.uint8).tobytes()) + png.chunk(b"IDAT", stream) + png.chunk(b"IEND", b"")
 
 
 def _mix(a, b, t) -> np.ndarray:

@@ -29,7 +29,6 @@ import os
 import struct
 import subprocess
 import tempfile
-import zlib
 from contextlib import closing
 from pathlib import Path
 from typing import Sequence
@@ -38,6 +37,7 @@ import numpy as np
 from PIL import Image
 
 from ..errors import ExportError
+from . import png
 from .atomic import atomic_path, atomic_stream, atomic_write_bytes, ensure_folder, export_error
 from .parallel import render_frames
 from .progress import Progress
@@ -49,7 +49,6 @@ __all__ = ["ANIMATED_FORMATS", "check_memory", "memory_limit", "export_animated"
 #: Single-file formats this module writes.
 ANIMATED_FORMATS = ("gif", "apng", "webp", "mp4")
 
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _GIF_TRANSPARENT = 255
 _GIF_ALPHA_CUTOFF = 128
 # Palette estimation looks at up to this many frames and pixels; more adds time, not colours.
@@ -209,19 +208,6 @@ def _video_rgb(frame: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(rgb)
 
 
-def _png_chunk(kind: bytes, data: bytes) -> bytes:
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-
-
-def _png_chunks(png: bytes):
-    """``(type, data)`` of each chunk of a PNG file."""
-    at = len(_PNG_SIGNATURE)
-    while at < len(png):
-        (length,) = struct.unpack_from(">I", png, at)
-        yield png[at + 4 : at + 8], png[at + 8 : at + 8 + length]
-        at += 12 + length
-
-
 def _changed_box(frame: np.ndarray, previous: np.ndarray | None) -> tuple[int, int, int, int]:
     """``(x, y, width, height)`` of the pixels that differ from ``previous`` (1x1 if none)."""
     if previous is None:
@@ -238,9 +224,9 @@ def _write_apng(frames, n: int, path: Path, fps: float) -> None:
 
     Each frame after the first is only the box of pixels that changed, drawn with
     APNG_DISPOSE_OP_NONE and APNG_BLEND_OP_SOURCE (the box replaces what was there, alpha
-    too), so the file stays small and only the previous frame is held in memory.  Pillow
-    encodes each box as a PNG image; its IDAT data becomes the frame's IDAT (first frame) or
-    fdAT chunks.  One frame is a plain PNG image.
+    too), so the file stays small and only the previous frame is held in memory.  Each box's
+    filtered, deflated rows (:func:`.png.image_data`) are the frame's IDAT (first frame) or fdAT
+    chunk.  One frame is a plain PNG image.
     """
     durations = frame_durations_ms(n, fps)
     previous = None
@@ -248,29 +234,24 @@ def _write_apng(frames, n: int, path: Path, fps: float) -> None:
     with atomic_stream(path) as out:
         for index, rgba in frames:
             x, y, width, height = _changed_box(rgba, previous)
-            buf = io.BytesIO()
-            Image.fromarray(np.ascontiguousarray(rgba[y : y + height, x : x + width]), "RGBA").save(buf, format="PNG")
-            chunks = list(_png_chunks(buf.getvalue()))
+            data = png.image_data(rgba[y : y + height, x : x + width])
             if previous is None:
-                out.write(_PNG_SIGNATURE + _png_chunk(b"IHDR", dict(chunks)[b"IHDR"]))
+                out.write(png.SIGNATURE + png.chunk(b"IHDR", png.header(width, height, 6)))
                 if n > 1:
-                    out.write(_png_chunk(b"acTL", struct.pack(">II", n, 0)))  # n frames, loop forever
+                    out.write(png.chunk(b"acTL", struct.pack(">II", n, 0)))  # n frames, loop forever
             if n > 1:
                 # Delays are fractions of a second: milliseconds while they fit 16 bits.
                 delay = (int(durations[index]), 1000) if durations[index] < 1 << 16 else \
                     (int(round(durations[index] / 1000)), 1)
-                out.write(_png_chunk(b"fcTL", struct.pack(">IIIIIHHBB", sequence, width, height, x, y, *delay, 0, 0)))
+                out.write(png.chunk(b"fcTL", struct.pack(">IIIIIHHBB", sequence, width, height, x, y, *delay, 0, 0)))
                 sequence += 1
-            for kind, data in chunks:
-                if kind != b"IDAT":
-                    continue
-                if previous is None:
-                    out.write(_png_chunk(b"IDAT", data))
-                else:
-                    out.write(_png_chunk(b"fdAT", struct.pack(">I", sequence) + data))
-                    sequence += 1
+            if previous is None:
+                out.write(png.chunk(b"IDAT", data))
+            else:
+                out.write(png.chunk(b"fdAT", struct.pack(">I", sequence) + data))
+                sequence += 1
             previous = rgba
-        out.write(_png_chunk(b"IEND", b""))
+        out.write(png.chunk(b"IEND", b""))
 
 
 def _imageio_ffmpeg():

@@ -21,7 +21,6 @@ a watchdog thread polls the parent's pid, so a parent killed with SIGKILL leaves
 from __future__ import annotations
 
 import ctypes
-import io
 import math
 import os
 import pickle
@@ -40,6 +39,7 @@ from typing import Iterable, Iterator, Sequence
 import numpy as np
 
 from ..errors import AnimkitWarning, ExportError
+from . import png
 
 __all__ = ["KINDS", "check_workers", "render_chunk", "render_frames"]
 
@@ -71,10 +71,7 @@ def check_workers(workers) -> int:
 
 def _encode(image, kind: str):
     if kind == "png":
-        buf = io.BytesIO()
-        # No metadata chunks: the bytes depend on the pixels only.
-        image.save(buf, format="PNG")
-        return buf.getvalue()
+        return png.encode(np.asarray(image if image.mode in ("RGB", "RGBA") else image.convert("RGBA")))
     return np.asarray(image.convert("RGBA"), dtype=np.uint8)
 
 
