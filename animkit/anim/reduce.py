@@ -658,16 +658,17 @@ def _check_grid(clip: Clip, between: int = 1) -> np.ndarray:
 # --- one batch of tracks: the Douglas-Peucker split ----------------------------------------------
 
 
-def _continuous_runs(q: np.ndarray, first: np.ndarray) -> np.ndarray:
-    """:func:`animkit.spatial.quat.continuous` of each run of ``q`` ``(S, 4)`` starting at ``first``, in one pass.
+def _continuous_runs(rows: np.ndarray, index: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """:func:`animkit.spatial.quat.continuous` of each run of ``rows[index]`` ``(S, 4)`` starting at ``first``, in one
+    pass (gathered there: no copy of ``rows[index]`` first).
 
     Each quaternion takes the sign that puts it in the previous one's hemisphere; the first of
     each run is kept (:func:`.reduce_kernels.continuous_runs`).
     """
-    starts = np.zeros(q.shape[0], dtype=bool)
+    starts = np.zeros(index.size, dtype=bool)
     starts[first] = True
-    out = _borrow(q.shape)  # every row written (the group's samples: given back when the reduction ends)
-    continuous_runs(np.ascontiguousarray(q, dtype=np.float64), starts, out)
+    out = _borrow((index.size, 4))  # every row written (the group's samples: given back when the reduction ends)
+    continuous_runs(np.ascontiguousarray(rows, dtype=np.float64), index, starts, out)
     return out
 
 
@@ -704,11 +705,12 @@ class _Group:
         flat = self.flat  # (grid row, node) as one index into (T * n) arrays
         if path == "weights":
             self.y = np.concatenate([ref.pose.weights[t.node][a:b] for t, a, b in zip(tracks, lo, hi)])
+        elif path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
+            self.y = _continuous_runs(ref.pose.rotation.reshape(-1, 4), flat, self.first)
         else:
             values = getattr(ref.pose, path)
             self.y = values.reshape(-1, values.shape[-1]).take(flat, axis=0)
-        if path == "rotation":  # one hemisphere along each track, so kept keys interpolate the short way
-            self.y = _continuous_runs(self.y, self.first)
+        if path == "rotation":
             fac = ref.kappa_reach.take(flat)
         elif path == "translation":
             fac = ref.sigma.take(flat)
@@ -966,17 +968,15 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     if distance is None:
         distance = 0.017 * skeleton_height(scene, clip, meshes=meshes, skins=skins)
     tracks = list(clip.tracks)
-    free = [k for k, t in enumerate(tracks) if t.path in TARGET_PATHS and t.node >= 0
-            and t.interpolation != "STEP" and t.times.size > 2]
+    members: dict[tuple, list] = {}  # the free tracks (reduced) by path and component count, in clip order
     for k, t in enumerate(tracks):
         if t.interpolation == "STEP":
             tracks[k] = _exact_step(t)
-    if not free:
+        elif t.path in TARGET_PATHS and t.node >= 0 and t.times.size > 2:
+            members.setdefault((t.path, t.values.shape[-1]), []).append(k)
+    if not members:
         return Clip(clip.name, tracks, clip.rest)
     ref = _Reference(clip, scene, distance, meshes, skins, per_joint, fit)
-    members: dict[tuple, list] = {}
-    for k in free:
-        members.setdefault((tracks[k].path, tracks[k].values.shape[-1]), []).append(k)
     # every group built (its samples read from ref.pose) before any writes its fit there
     groups = [(_Group(ref, [tracks[k] for k in ks], key[0], fit), np.array(ks)) for key, ks in members.items()]
     for group, ks in groups:  # stage 2: every track within the tolerance on its own
@@ -1000,7 +1000,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
     if worst > limit:  # the last resort: the chains still over the limit keep their source tracks
         anc, desc = _ancestor_pairs(scene)
         chain = set(anc[np.isin(desc, blame.violations(*errors, limit)[1])].tolist())
-        for k in free:
+        for k in np.concatenate([ks for _, ks in groups]):
             if tracks[k].node in chain:
                 tracks[k] = clip.tracks[k]
         result = Clip(clip.name, tracks, clip.rest)

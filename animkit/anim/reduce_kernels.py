@@ -38,9 +38,9 @@ from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances", "distinct_rows",
            "joint_lists", "continuous_runs", "greedy_linear_keys", "splittable_samples", "segments", "fit_and_bound",
-           "room", "group_samples", "candidate_neighbours", "scatter_tracks", "worst_per_segment", "virtual_point_errors",
-           "add_bounds", "chain_bounds", "point_violations", "vertex_violations", "skinned_vertex_errors",
-           "blame_culprits"]
+           "room", "group_samples", "candidate_neighbours", "scatter_tracks", "worst_per_segment",
+           "virtual_point_errors", "add_bounds", "chain_bounds", "point_violations", "vertex_violations",
+           "skinned_vertex_errors", "blame_culprits"]
 
 
 @njit(cache=True, _nrt=False)
@@ -369,20 +369,31 @@ def _node_worst(point_err, t, n):
 
 
 @njit(cache=True)
-def continuous_runs(q, starts, out):
-    """Each quaternion of ``q`` ``(S, 4)`` with the sign that puts it in the previous one's hemisphere.
+def continuous_runs(rows, index, starts, out):
+    """``out[i]``: the quaternion ``rows[index[i]]`` with the sign that puts it in the previous one's hemisphere.
 
     The sign flips wherever the source's consecutive quaternions have a negative dot product;
     a sample with ``starts`` set begins a run and keeps its own sign.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (R, 4)
+    index, starts : ndarray of intp, bool, shape (S,)
+        The row of each sample, and where runs begin.
+    out : ndarray, shape (S, 4)
     """
     sign = 1.0
-    for i in range(q.shape[0]):
+    for i in range(index.size):
+        a = index[i]
         if starts[i]:
             sign = 1.0
-        elif q[i, 0] * q[i - 1, 0] + q[i, 1] * q[i - 1, 1] + q[i, 2] * q[i - 1, 2] + q[i, 3] * q[i - 1, 3] < 0.0:
-            sign = -sign
+        else:
+            b = index[i - 1]
+            dot = rows[a, 0] * rows[b, 0] + rows[a, 1] * rows[b, 1] + rows[a, 2] * rows[b, 2] + rows[a, 3] * rows[b, 3]
+            if dot < 0.0:
+                sign = -sign
         for c in range(4):
-            out[i, c] = sign * q[i, c]
+            out[i, c] = sign * rows[a, c]
 
 
 # --- stage 2 of a LINEAR fit: the greedy key placement (its curve and bound serve evaluations too) -

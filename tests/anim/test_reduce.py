@@ -14,9 +14,9 @@ from animkit.anim.clip import Clip
 from animkit.anim.reduce import (_influence_distances, _skinned, _vertex_error, _vertex_set, _vertex_tables, measure,
                                  reduce, skeleton_height, virtual_points)
 from animkit.anim.reduce_kernels import (ROTATION, TRANSLATION, add_bounds, candidate_neighbours, chain_bounds,
-                                         distinct_rows, fit_and_bound, greedy_linear_keys, point_violations,
-                                         skinned_vertex_errors, splittable_samples, vertex_violations,
-                                         virtual_point_errors)
+                                         continuous_runs, distinct_rows, fit_and_bound, greedy_linear_keys,
+                                         point_violations, skinned_vertex_errors, splittable_samples,
+                                         vertex_violations, virtual_point_errors)
 from animkit.anim.skinning import joint_matrices, skin_vertices
 from animkit.spatial import quat
 from animkit.errors import AnimationError, AnimkitWarning
@@ -352,6 +352,19 @@ def test_times_the_bounds_vouch_for_are_within_them(man, monkeypatch, fit):
     h = skeleton_height(man.scene, baked, meshes=man.meshes, skins=man.skins)
     reduce(baked, man.scene, 1e-4 * h, distance=0.017 * h, fit=fit, meshes=man.meshes, skins=man.skins)
     assert checked and sum(checked) > 0  # some times were vouched for
+
+
+def test_continuous_runs_gathers_each_run_into_one_hemisphere():
+    """continuous_runs of gathered rows against quat.continuous of each run, taken with fancy indexing."""
+    rng = np.random.default_rng(2)
+    rows = rng.normal(size=(50, 4))
+    index = rng.integers(0, 50, 30)
+    first = np.array([0, 7, 8, 20])
+    starts = np.isin(np.arange(30), first)
+    out = np.full((30, 4), np.nan)
+    continuous_runs(rows, index, starts, out)
+    for a, b in zip(first, np.append(first[1:], 30)):
+        np.testing.assert_array_equal(out[a:b], quat.continuous(rows[index[a:b]]))
 
 
 def test_distinct_rows_against_unique():
