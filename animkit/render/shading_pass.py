@@ -156,6 +156,14 @@ def _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     return _normalize(x, y, z)
 
 
+@njit(cache=True, _nrt=False)
+def _same_normal(attrs, v0, v1, v2):
+    """Whether the three vertices' normals are equal."""
+    return (attrs[v0, _NORMAL] == attrs[v1, _NORMAL] and attrs[v0, _NORMAL] == attrs[v2, _NORMAL]
+            and attrs[v0, _NORMAL + 1] == attrs[v1, _NORMAL + 1] and attrs[v0, _NORMAL + 1] == attrs[v2, _NORMAL + 1]
+            and attrs[v0, _NORMAL + 2] == attrs[v1, _NORMAL + 2] and attrs[v0, _NORMAL + 2] == attrs[v2, _NORMAL + 2])
+
+
 @njit(cache=True)
 def _sat(x):
     return min(max(x, 0.0), 1.0)
@@ -382,7 +390,12 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
     else:
         vx, vy, vz = _normalize(-px_, -py_, -pz_)
     geo = 0.0
-    if flags & _HAS_NORMALS:
+    if flags & _HAS_NORMALS and _same_normal(attrs, v0, v1, v2):
+        # A flat triangle (its three normals equal) has that normal everywhere: no geometric
+        # roughness to measure, and the same bits at every pixel, so the studio irradiance
+        # of the last fragment serves (interpolating would wobble the last bits).
+        nx, ny, nz = _normalize(attrs[v0, _NORMAL] * fd, attrs[v0, _NORMAL + 1] * fd, attrs[v0, _NORMAL + 2] * fd)
+    elif flags & _HAS_NORMALS:
         nx, ny, nz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _NORMAL)
         ax, ay, az = _unit_lerp3(attrs, v0, v1, v2, xp0, xp1, xp2, _NORMAL)
         ex, ey, ez = _unit_lerp3(attrs, v0, v1, v2, yp0, yp1, yp2, _NORMAL)
@@ -500,9 +513,11 @@ def _srgb_thresholds():
     return np.where(e <= 0.04045, e / 12.92, ((e + 0.055) / 1.055) ** 2.4)
 
 
-_SRGB_STEPS = _srgb_thresholds()
-#: Thresholds at or below each of 4096 equal buckets' lower end: the count starts there and at
-#: most a step or two (the steps are never closer than a bucket's width) remain to be counted.
+#: The thresholds, and +inf after the last so that a count of 255 needs no bounds test.
+_SRGB_STEPS = np.append(_srgb_thresholds(), np.inf)
+#: Thresholds at or below each of 4096 equal buckets' lower end: the count starts there, and
+#: since no two thresholds are closer than a bucket's width (the closest, near 0, are
+#: 1 / (12.92 * 255) = 3.0e-4 > 1 / 4096 apart) at most one more lies below a value in the bucket.
 _SRGB_BUCKETS = np.searchsorted(_SRGB_STEPS, np.arange(4096) / 4096.0, side="right").astype(np.int64)
 
 
@@ -514,9 +529,7 @@ def _encode_byte(c, steps, buckets):
     if c >= 1.0:
         return np.uint8(255)
     n = buckets[int(c * 4096.0)]
-    while n < 255 and steps[n] <= c:
-        n += 1
-    return np.uint8(n)
+    return np.uint8(n + (steps[n] <= c))
 
 
 @njit(cache=True)

@@ -26,13 +26,14 @@ def srgb_encode(c):
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
-def quad_gltf(tmp_path, factor, unlit=True, camera=True, material=None, name="quad.gltf"):
+def quad_gltf(tmp_path, factor, unlit=True, camera=True, material=None, name="quad.gltf", normals=None):
     """A unit quad at z = 0 facing +Z, one material, optionally a camera at z = 2.
 
-    ``material`` updates the material's JSON (e.g. metallic/roughness factors, alphaMode).
+    ``material`` updates the material's JSON (e.g. metallic/roughness factors, alphaMode);
+    ``normals`` (4, 3) replaces the +Z vertex normals.
     """
     pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
-    nrm = np.array([[0, 0, 1]] * 4, np.float32)
+    nrm = np.array([[0, 0, 1]] * 4 if normals is None else normals, np.float32)
     idx = np.array([0, 1, 2, 0, 2, 3], np.uint16)
     blob = pos.tobytes() + nrm.tobytes() + idx.tobytes()
     doc = {
@@ -124,6 +125,24 @@ def test_key_lighting_is_three_r187s_standard_material(tmp_path, metallic, rough
     want = np.floor(srgb_encode(np.clip(three_key(base[:3], metallic, roughness, np.array([0, 0, 1.0]),
                                                   -p / np.linalg.norm(p)), 0, 1)) * 255 + 0.5)
     assert np.abs(img[23, 31, :3].astype(int) - want).max() <= 1
+
+
+@pytest.mark.parametrize("lighting", ["key", "studio"])
+def test_flat_triangles_shade_like_interpolated_normals(tmp_path, lighting):
+    # Three equal vertex normals take the shade's flat-triangle path (the normal as it is, no
+    # geometric roughness); one normal off by a float32 step takes the interpolating path.
+    # The surface is the same, so the frames must be too.
+    material = {"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.5, 0.2, 1], "metallicFactor": 0.7,
+                                         "roughnessFactor": 0.35}}
+    tilted = np.array([[0.3, -0.2, 1.0]] * 4, np.float32) / np.float32(np.sqrt(1.13))
+    nearly = tilted.copy()
+    nearly[2, 0] += np.float32(1e-6)
+    frames = [np.asarray(animkit.render_frame(animkit.load(quad_gltf(tmp_path, (0.8, 0.5, 0.2, 1), unlit=False,
+                                                                     material=material, normals=n, name=f"{k}.gltf")),
+                                              0.0, size=(96, 64), lighting=lighting, aa=4)).astype(int)
+              for k, n in enumerate((tilted, nearly))]
+    assert frames[0][32, 48, 3] == 255  # the quad covers the centre
+    assert np.abs(frames[0] - frames[1]).max() <= 1
 
 
 def test_emissive_strength_and_unlit_modes(tmp_path):
