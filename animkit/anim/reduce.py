@@ -50,6 +50,7 @@ tracks (KHR_animation_pointer) pass through unchanged.
 from __future__ import annotations
 
 import copy
+import math
 import threading
 import weakref
 from dataclasses import replace
@@ -425,7 +426,7 @@ def _borrow(shape: tuple) -> np.ndarray:
     matrices 14 MB, the point errors 3.6 MB, a group's rotations 3.2 MB), which :func:`reduce`
     gives back when it is done: fresh memory costs a page fault per 4 kB (~2.4 us each here).
     """
-    size = int(np.prod(shape))
+    size = math.prod(shape)
     with _spare_lock:
         fits = [k for k, buf in enumerate(_spare) if buf.size >= size]
         buf = _spare.pop(fits[-1]) if fits else None  # the smallest that holds it
@@ -597,18 +598,38 @@ class _Fitted:
         # their world matrices, every point error, the bound of the vertex errors elsewhere and
         # the threshold of the chain sums that chose them (:meth:`_Reference.fitted_errors`)
         self.measured = self.world = self.point_err = self.vouched = self.threshold = None
+        # (group, curve at every sample) of the LINEAR groups' greedy fits, not written into the pose yet: a
+        # pose whose rows are all vouched for is never read (RecursiveSkeletons baked: 101,640 samples)
+        self.pending: list = []
 
     def at(self, rows: np.ndarray) -> Pose:
         """The pose at the grid rows ``rows`` (ascending)."""
+        if rows.size:
+            self.flush()
         if rows.size == self.pose.translation.shape[0]:
             return self.pose
         return Pose(*(getattr(self.pose, k).take(rows, axis=0) for k in ("translation", "rotation", "scale")))
 
     def rows(self, path: str) -> np.ndarray:
         """``path``'s values as ``(T * n, C)`` rows, one per (grid row, node), to be written (unmeasures the pose)."""
+        self.flush()
         array = getattr(self.pose, path)  # (T, n, C), contiguous
         self.world = None
         return array.reshape(-1, array.shape[-1])
+
+    def defer(self, group: "_Group", curve: np.ndarray) -> None:
+        """Write ``group``'s fitted curve at every sample ``curve`` ``(S, C)`` into the pose when it is first read."""
+        self.world = None
+        self.pending.append((group, curve))
+
+    def flush(self) -> None:
+        """Write the deferred curves (:meth:`defer`) into the pose, every sample."""
+        for group, curve in self.pending:
+            array = getattr(self.pose, group.path)
+            scatter_tracks(curve, group.first, group.lo, group.count, group.track_nodes, group.n_nodes,
+                           array.reshape(-1, array.shape[-1]))
+            _give_back(curve)
+        self.pending.clear()
 
 
 class _VertexErrors(NamedTuple):
@@ -829,10 +850,10 @@ class _Group:
                                np.searchsorted(keys, self.last), self.tau, self.mode, self.keep, approx, self.err)
             splittable_samples(self.keep, np.flatnonzero(self.keep), self.first_of, self.last_of, self.prev_cand,
                                self.next_cand, self.splittable)
-            rows = self._rows()
-            if rows.shape[0]:
-                scatter_tracks(approx, self.first, self.lo, self.count, self.track_nodes, self.n_nodes, rows)
-            _give_back(approx)
+            if self.path != "weights":  # (morph weights move no point)
+                self.fitted.defer(self, approx)
+            else:
+                _give_back(approx)
             return
         sel = None  # every sample, then the segments split in the last pass (the others are done)
         while True:
@@ -1006,7 +1027,7 @@ def reduce(clip: Clip, scene, tolerance: float, *, distance: float | None = None
         result = Clip(clip.name, tracks, clip.rest)
     # the largest arrays of this reduction, for the next (final shares ref's where it is not a reference of its own)
     done = [ref.world, final.world, ref.fitted.point_err, final.fitted.point_err] + [
-        group.y for group, _ in groups if group.path == "rotation"]
+        group.y for group, _ in groups if group.path == "rotation"] + [curve for _, curve in ref.fitted.pending]
     for k, array in enumerate(done):
         if array is not None and all(array is not other for other in done[:k]):
             _give_back(array)

@@ -337,7 +337,7 @@ def test_times_the_bounds_vouch_for_are_within_them(man, monkeypatch, fit):
     def checking(self, conclusive, groups):
         point_err, vertex_err = measure_all(self, conclusive, groups)
         fitted = self.fitted
-        true_points, true_vertices = self.errors(fitted.pose, conclusive)
+        true_points, true_vertices = self.errors(fitted.at(np.arange(self.grid.size)), conclusive)
         vouched = np.setdiff1d(np.arange(self.grid.size), fitted.measured)
         assert np.all(true_points[vouched] <= point_err[vouched] * (1 + 1e-9) + 1e-9 * conclusive)  # to rounding
         assert np.all(point_err[vouched] <= conclusive)
