@@ -586,10 +586,11 @@ class _Fitted:
     """The reduced clip on the grid, and its world matrices and virtual-point errors once measured.
 
     The reference pose with each group's fitted curve in its rows (written by
-    :meth:`_Group.evaluate`), in the reference pose's own arrays (not copied: the groups have
-    read their samples from them before the first write).  Outside a track's own range its
-    reduced version holds the same first and last keys, so those rows are the reference's;
-    morph weights move no point (and are not written).
+    :meth:`_Group.evaluate`, or for a LINEAR group's greedy fit when the pose is first read:
+    :meth:`defer`), in the reference pose's own arrays (not copied: the groups have read their
+    samples from them before the first write).  Outside a track's own range its reduced
+    version holds the same first and last keys, so those rows are the reference's; morph
+    weights move no point (and are not written).
     """
 
     def __init__(self, pose: Pose):
