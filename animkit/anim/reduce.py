@@ -749,6 +749,7 @@ class _Group:
         candidate_neighbours(self.cand, self.prev_cand, self.next_cand)
         self.keep = np.zeros(size, dtype=bool)
         self.keep[self.first] = self.keep[self.last] = True
+        self.kept = np.flatnonzero(self.keep)  # kept in step with keep (refine() and split() change it)
         if fit == "cubic":
             self.out_tangent = np.zeros(self.y.shape)  # td·b of the segment starting at a kept sample
             self.in_tangent = np.zeros(self.y.shape)  # td·a of the segment ending at a kept sample
@@ -776,7 +777,7 @@ class _Group:
         sample indices) and error bound (what its refinement splits by); LINEAR returns None.
         (Every sample of a LINEAR fit, after its greedy scan: :meth:`refine`.)
         """
-        kept = np.flatnonzero(self.keep)
+        kept = self.kept
         rows = self._rows()
         whole = sel is None and rows.shape[0] > 0  # every sample: the pose's rows written row by row
         sel = np.arange(self.keep.size) if sel is None else sel
@@ -804,8 +805,8 @@ class _Group:
         """:func:`.reduce_kernels.room`: the candidates nearest each sample ``at`` and whether each can be kept."""
         lo, hi = np.empty(at.size, dtype=np.intp), np.empty(at.size, dtype=np.intp)
         lo_ok, hi_ok = np.empty(at.size, dtype=bool), np.empty(at.size, dtype=bool)
-        room(self.keep, np.flatnonzero(self.keep), at, self.first_of, self.last_of, self.prev_cand, self.next_cand,
-             lo, hi, lo_ok, hi_ok)
+        room(self.keep, self.kept, at, self.first_of, self.last_of, self.prev_cand, self.next_cand, lo, hi, lo_ok,
+             hi_ok)
         return lo, hi, lo_ok, hi_ok
 
     def split(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -818,16 +819,16 @@ class _Group:
         ok = lo_ok | hi_ok
         pick = np.where(lo_ok & (~hi_ok | (at - lo <= hi - at)), lo, hi)[ok]
         self.keep[pick] = True
-        ends = self._neighbours(pick).ravel()
+        self.kept = np.flatnonzero(self.keep)
+        ends = np.concatenate(self._neighbours(pick))
         _, _, lo_ok, hi_ok = self._room(ends)
         self.splittable[ends] = lo_ok | hi_ok
         return pick, ok
 
-    def _neighbours(self, keys: np.ndarray) -> np.ndarray:
-        """The kept keys before and after each kept key ``keys`` (none of them a track's end), ``(2, K)``."""
-        kept = np.flatnonzero(self.keep)
-        pos = np.searchsorted(kept, keys)
-        return np.stack([kept[pos - 1], kept[pos + 1]])
+    def _neighbours(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The kept keys before and after each kept key ``keys`` (none of them a track's end), ``(K,)`` each."""
+        pos = np.searchsorted(self.kept, keys)
+        return self.kept[pos - 1], self.kept[pos + 1]
 
     def around(self, keys: np.ndarray) -> np.ndarray:
         """Every sample of the segments on either side of each new kept key ``keys`` (what :meth:`split` changes)."""
@@ -849,8 +850,9 @@ class _Group:
             approx = _borrow(self.y.shape)  # every row written
             greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first),
                                np.searchsorted(keys, self.last), self.tau, self.mode, self.keep, approx, self.err)
-            splittable_samples(self.keep, np.flatnonzero(self.keep), self.first_of, self.last_of, self.prev_cand,
-                               self.next_cand, self.splittable)
+            self.kept = np.flatnonzero(self.keep)
+            splittable_samples(self.keep, self.kept, self.first_of, self.last_of, self.prev_cand, self.next_cand,
+                               self.splittable)
             if self.path != "weights":  # (morph weights move no point)
                 self.fitted.defer(self, approx)
             else:
@@ -864,7 +866,7 @@ class _Group:
             if not over.any():
                 break
             # per failing segment, its worst sample (first on ties)
-            seg_of = np.searchsorted(np.flatnonzero(self.keep), start)
+            seg_of = np.searchsorted(self.kept, start)
             worst = np.full(seg_of.max() + 1, -1.0)
             np.maximum.at(worst, seg_of, np.where(over, err, -1.0))
             hit = np.flatnonzero(over & (err >= worst[seg_of]))
@@ -903,7 +905,7 @@ class _Group:
 
     def reduced(self) -> list:
         """The reduced tracks, in group order (their arrays views of one gather over the kept samples)."""
-        kept = np.flatnonzero(self.keep)
+        kept = self.kept
         bounds = np.searchsorted(kept, np.append(self.first, self.keep.size)).tolist()
         times, values = self.time.take(kept), self.y.take(kept, axis=0)
         if self.fit == "cubic":
@@ -1169,7 +1171,7 @@ class _Blame:
             if at.size == 0:
                 continue
             best = np.full(group.keep.size, -1, dtype=np.intp)  # the worst violation of each segment
-            worst_per_segment(np.flatnonzero(group.keep), at, sev, group.last_of, best)
+            worst_per_segment(group.kept, at, sev, group.last_of, best)
             pick, _ = group.split(at[best[best >= 0]])
             if pick.size:
                 added = True
