@@ -361,10 +361,12 @@ class _SkinTables:
         return got
 
     def holds(self, scene, skinned: list) -> bool:
-        """Whether this was built from ``scene`` (the same object) and arrays equal to ``skinned``'s.
+        """Whether this was built from ``scene`` (the same object) and arrays bit for bit equal to ``skinned``'s.
 
         Each (array, kept copy) pair is compared once: primitives share arrays (RecursiveSkeletons'
-        84 skinned nodes show one primitive), and so do their copies (:func:`_skin_inputs`).
+        84 skinned nodes show one primitive), and so do their copies (:func:`_skin_inputs`), bit for
+        bit (the same bits give the same tables): a byte comparison, where an array_equal costs ~3 us
+        a pair (RecursiveSkeletons: 171 pairs).
         """
         if self.scene() is not scene or len(self.inputs) != len(skinned):
             return False
@@ -375,7 +377,8 @@ class _SkinTables:
             for a, b in zip(kept[1:], now[1:]):
                 key = (id(a), id(b))
                 if key not in same:
-                    same[key] = np.array_equal(a, b)
+                    b = np.asarray(b)
+                    same[key] = a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
                 if not same[key]:
                     return False
         return True

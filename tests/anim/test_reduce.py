@@ -445,6 +445,13 @@ def test_skin_tables_kept_per_scene_and_never_stale(monkeypatch):
     assert reduce_module._skin_cache[id(man.scene)] is not kept
     assert same(edited, fresh())
     assert keys(edited) > keys(first)  # the vertices 4x farther from their joints need more keys
+    # one inverse bind matrix one ulp off: rebuilt too (the tables are kept for the same bits only)
+    rebuilt = reduce_module._skin_cache[id(man.scene)]
+    ibm = man.skins[0].inverse_bind_matrices
+    ibm.flags.writeable = True
+    ibm[0, 0, 0] = np.nextafter(ibm[0, 0, 0], np.inf)
+    reduce(baked, man.scene, 1e-4 * h, **args)
+    assert reduce_module._skin_cache[id(man.scene)] is not rebuilt
 
 
 def test_spare_buffers_reused_smallest_first_and_bounded(monkeypatch):
