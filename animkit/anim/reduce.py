@@ -844,8 +844,9 @@ class _Group:
         """Reduce every track until each segment is within its budget ``tau[track]`` ``(K,)``.
 
         LINEAR: a compiled greedy forward scan (:func:`.reduce_kernels.greedy_linear_keys`), which
-        also fits what it keeps (the curve, written into the fitted pose, and the bounds);
-        CUBICSPLINE: Douglas-Peucker splits, refitting the tangents after each pass.
+        also fits what it keeps (the bounds, and the curve, which the fitted pose takes when it is
+        first read: :meth:`_Fitted.defer`); CUBICSPLINE: Douglas-Peucker splits, refitting the
+        tangents after each pass.
         """
         self.tau[:] = tau
         if self.fit == "linear":
