@@ -49,7 +49,9 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = 0, 3, 6, 9, 12, 16, 26
+# NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
+# literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 26))
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
 

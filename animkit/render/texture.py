@@ -204,9 +204,14 @@ def _fix(i, n, mode):
     return i
 
 
+# Bit offsets of the channels in a packed texel (NumPy integers: a Python-int constant
+# argument would compile _ch once per channel).
+_RED, _GREEN, _BLUE, _ALPHA = (np.uint32(8 * c) for c in range(4))
+
+
 @njit(cache=True)
-def _ch(p, c):
-    return (p >> np.uint32(8 * c)) & np.uint32(255)
+def _ch(p, shift):
+    return (p >> shift) & np.uint32(255)
 
 
 @njit(cache=True)
@@ -218,7 +223,7 @@ def _nearest_setup(fu, fv, w, h, wrap_s, wrap_t):
 @njit(cache=True, inline="always")
 def _nearest_fetch(tex, off, w, lut, i, j, alpha=True):
     p = tex[off + j * w + i]
-    return lut[0, _ch(p, 0)], lut[0, _ch(p, 1)], lut[0, _ch(p, 2)], lut[1, _ch(p, 3)] if alpha else 1.0
+    return lut[0, _ch(p, _RED)], lut[0, _ch(p, _GREEN)], lut[0, _ch(p, _BLUE)], lut[1, _ch(p, _ALPHA)] if alpha else 1.0
 
 
 @njit(cache=True)
@@ -238,12 +243,16 @@ def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b, alpha=True):
     r1 = off + j1 * w
     p00, p10, p01, p11 = tex[r0 + i0], tex[r0 + i1], tex[r1 + i0], tex[r1 + i1]
     w00, w10, w01, w11 = (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
-    out0 = w00 * lut[0, _ch(p00, 0)] + w10 * lut[0, _ch(p10, 0)] + w01 * lut[0, _ch(p01, 0)] + w11 * lut[0, _ch(p11, 0)]
-    out1 = w00 * lut[0, _ch(p00, 1)] + w10 * lut[0, _ch(p10, 1)] + w01 * lut[0, _ch(p01, 1)] + w11 * lut[0, _ch(p11, 1)]
-    out2 = w00 * lut[0, _ch(p00, 2)] + w10 * lut[0, _ch(p10, 2)] + w01 * lut[0, _ch(p01, 2)] + w11 * lut[0, _ch(p11, 2)]
+    out0 = (w00 * lut[0, _ch(p00, _RED)] + w10 * lut[0, _ch(p10, _RED)]
+            + w01 * lut[0, _ch(p01, _RED)] + w11 * lut[0, _ch(p11, _RED)])
+    out1 = (w00 * lut[0, _ch(p00, _GREEN)] + w10 * lut[0, _ch(p10, _GREEN)]
+            + w01 * lut[0, _ch(p01, _GREEN)] + w11 * lut[0, _ch(p11, _GREEN)])
+    out2 = (w00 * lut[0, _ch(p00, _BLUE)] + w10 * lut[0, _ch(p10, _BLUE)]
+            + w01 * lut[0, _ch(p01, _BLUE)] + w11 * lut[0, _ch(p11, _BLUE)])
     if not alpha:
         return out0, out1, out2, 1.0
-    out3 = w00 * lut[1, _ch(p00, 3)] + w10 * lut[1, _ch(p10, 3)] + w01 * lut[1, _ch(p01, 3)] + w11 * lut[1, _ch(p11, 3)]
+    out3 = (w00 * lut[1, _ch(p00, _ALPHA)] + w10 * lut[1, _ch(p10, _ALPHA)]
+            + w01 * lut[1, _ch(p01, _ALPHA)] + w11 * lut[1, _ch(p11, _ALPHA)])
     return out0, out1, out2, out3
 
 
