@@ -71,6 +71,12 @@ class TextureAtlas:
             self._packed = None
         return self._index[key]
 
+    def footprint_key(self, record: int) -> tuple:
+        """What decides where a sample of ``record`` reads, besides its coordinates: the level
+        sizes (level 0's and the count: each level halves the one before) and the sampler."""
+        first, count, _, *sampler = self._records[record]
+        return (count, *self._levels[record][0, 1:].tolist(), *sampler)
+
     def arrays(self):
         """(texels, levels, luts, records) for :func:`~animkit.render.shading_pass.shade_pixels`."""
         if self._packed is None:
@@ -91,10 +97,12 @@ class MaterialBinding:
     ----------
     table : ndarray, shape (M, MAT.SIZE), float64
         Factors per material (see :class:`MAT`); row M - 1 is the default material.
-    textures : ndarray, shape (M, 10), int64
+    textures : ndarray, shape (M, 15), int64
         Atlas record per :data:`SLOTS` entry, -1 for none, ``-2 - j`` for the same record at the
         same coordinates as slot j (sampled once); then, per slot, the first slot with the same
-        coordinates (itself if none: their UVs, derivatives and LOD are computed once).
+        coordinates (itself if none: their UVs, derivatives and LOD are computed once); then,
+        per slot, the first slot with the same coordinates, level sizes and sampler (itself if
+        none: where their texels are read is found once, :func:`~.texture.footprint_gl`).
     refs : tuple of tuple
         The :class:`~animkit.io.materials.TextureRef` (or None) per material and slot, for
         the texture coordinates each slot samples with.
@@ -137,8 +145,8 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
     mats = list(materials) + [default_material]
     table = np.zeros((len(mats), MAT.SIZE))
     n_slots = len(SLOTS)
-    textures = np.full((len(mats), 2 * n_slots), -1, np.int64)
-    textures[:, n_slots:] = np.arange(n_slots)
+    textures = np.full((len(mats), 3 * n_slots), -1, np.int64)
+    textures[:, n_slots:] = np.tile(np.arange(n_slots), 2)
     refs = []
     n_tex = len(atlas._textures)
     for i, m in enumerate(mats):
@@ -163,5 +171,11 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
                 same = [j for j in coords if textures[i, j] == textures[i, k]]
                 if same:
                     textures[i, k] = -2 - same[0]
+                    continue
+                key = atlas.footprint_key(textures[i, k])
+                shared = [j for j in coords if textures[i, j] >= 0 and textures[i, 2 * n_slots + j] == j
+                          and atlas.footprint_key(textures[i, j]) == key]
+                if shared:
+                    textures[i, 2 * n_slots + k] = shared[0]
         refs.append(slots)
     return MaterialBinding(table, textures, tuple(refs))

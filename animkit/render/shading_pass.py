@@ -26,8 +26,9 @@ pressure).  The exceptions are the shade itself (:func:`_shade_one`), inlined at
 call site in the loop over a row's fragments, so the row makes one call with the frame arrays
 instead of one per fragment, and the texture slots (:func:`_sample_slots`), inlined at their
 one site in the shade: an out-of-line call passing the atlas and attribute arrays cost more
-than a nearest texel fetch.  The sampler they call (:func:`~.texture.sample_gl`) is compiled
-once on its own (inlining it too cost 5 s of cold compilation and no run time).  The helpers
+than a nearest texel fetch.  The sampler they call (:func:`~.texture.footprint_gl`, where to
+read, and :func:`~.texture.fetch_gl`, reading) is compiled once on its own (inlining it too
+cost 1.2 s of cold compilation for 2-3% of WaterBottle's frame).  The helpers
 that read arrays are compiled without numba's reference counting (``_nrt=False``: they never
 allocate): otherwise every call increfs and decrefs each array argument atomically, which cost
 more than an unlit shade.
@@ -42,7 +43,7 @@ from numba import njit
 
 from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct_terms, reflected
 from .runs import over_chunks, run_count
-from .texture import sample_gl
+from .texture import fetch_gl, footprint_gl
 
 __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
            "edge_planes", "shade_pixels"]
@@ -203,12 +204,15 @@ def _slot_lod(coord, c, w, h):
 
 @njit(cache=True, _nrt=False, inline="always")
 def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
-                  dx2, dy0, dy1, dy2, coord, out):
+                  dx2, dy0, dy1, dy2, coord, taps, weights, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
     each with the LOD of its UV derivatives.  Without lighting only the base colour is needed.
     Slots that share coordinates (``mat_tex[mi, 5 + slot]``) interpolate them, and their
-    derivatives and LOD for one texture size, once (coord is (5, 10) scratch).  One loop, so
-    the inlined sampler exists once."""
+    derivatives and LOD for one texture size, once (coord is (5, 10) scratch); slots that also
+    share level sizes and sampler (``mat_tex[mi, 10 + slot]``: the first of them) read their
+    texels at the same places, found once
+    (:func:`~.texture.footprint_gl` into the (5, 10) and (5, 5) scratch ``taps`` and
+    ``weights``).  One loop, so the inlined sampler exists once."""
     n = out.shape[0]
     for slot in range(n):
         coord[slot, 6], coord[slot, 7] = -1.0, -1.0
@@ -223,16 +227,19 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
             j = -r - 2
             out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = out[j, 0], out[j, 1], out[j, 2], out[j, 3]
             continue
-        c = mat_tex[mi, n + slot]
         lv0 = tex_rec[r, 0]
-        # The LOD picks a level or the min vs mag filter; with one level and one filter it
-        # picks nothing, and the derivatives and log2 are skipped.
-        needs_lod = tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]
-        _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, c, needs_lod, coord)
-        lod = _slot_lod(coord, c, levels[lv0, 1], levels[lv0, 2]) if needs_lod else -1.0
-        out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = sample_gl(
-            texels, levels, luts[tex_rec[r, 2]], lv0, tex_rec[r, 1], coord[c, 0], coord[c, 1], lod,
-            tex_rec[r, 5] != 0, tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4], slot == 0)
+        f = mat_tex[mi, 2 * n + slot]
+        if f == slot:
+            c = mat_tex[mi, n + slot]
+            # The LOD picks a level or the min vs mag filter; with one level and one filter it
+            # picks nothing, and the derivatives and log2 are skipped.
+            needs_lod = tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]
+            _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, c, needs_lod, coord)
+            lod = _slot_lod(coord, c, levels[lv0, 1], levels[lv0, 2]) if needs_lod else -1.0
+            footprint_gl(levels, lv0, tex_rec[r, 1], coord[c, 0], coord[c, 1], lod, tex_rec[r, 5] != 0,
+                         tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4], taps[slot], weights[slot])
+        out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = fetch_gl(
+            texels, levels[lv0, 0], luts[tex_rec[r, 2]], taps[f], weights[f], slot == 0)
 
 
 @njit(cache=True)
@@ -336,11 +343,12 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
 
 @njit(cache=True, _nrt=False)
 def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
-                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, irr,
-                     tex, rgba):
+                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
+                     weights, irr, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
-    (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex (5, 4) and
-    coord (5, 10) are scratch for the texture samples and their coordinates, irr (6,) the last
+    (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex (5, 4),
+    coord (5, 10), taps (5, 10) and weights (5, 5) are scratch for the texture samples, their
+    coordinates and where they read (:func:`_sample_slots`), irr (6,) the last
     world normal and its irradiance (studio; NaN at first, so the first normal misses).  One
     call per row, not per fragment: an out-of-line call with this many array arguments costs
     more than an unlit shade."""
@@ -348,12 +356,12 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
             t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-            lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, irr, tex)
+            lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
 
 
 @njit(cache=True, inline="always")
 def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-               lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, irr, tex):
+               lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     d = tri_draw[t]
@@ -375,7 +383,7 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
     # -- material: texture slots, base colour --
     lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
     _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
-                  dy0, dy1, dy2, coord, tex)
+                  dy0, dy1, dy2, coord, taps, weights, tex)
     cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
     cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
     cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
@@ -578,6 +586,8 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
     S, H, W = ids.shape
     tex = np.empty((5, 4))
     coord = np.empty((5, 10))
+    taps = np.empty((5, 10), np.int64)
+    weights = np.empty((5, 5))
     irr = np.full(6, np.nan)
     frag_tri = np.empty(S * W, np.int64)
     frag_px = np.empty(S * W, np.int64)
@@ -585,14 +595,14 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
     rgba = np.empty((S * W, 4))
     for row in range(first, end):
         _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, irr, tex,
-                   frag_tri, frag_px, frag_n, rgba)
+                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, taps, weights,
+                   irr, tex, frag_tri, frag_px, frag_n, rgba)
 
 
 @njit(cache=True)
 def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, irr, tex, frag_tri,
-               frag_px, frag_n, rgba):
+               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, taps, weights, irr, tex,
+               frag_tri, frag_px, frag_n, rgba):
     """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
     stored."""
     S, H, W = ids.shape
@@ -603,7 +613,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
     _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
-                     coord, irr, tex, rgba)
+                     coord, taps, weights, irr, tex, rgba)
     f = 0
     gap = 0  # the first pixel after the last one with fragments
     while True:

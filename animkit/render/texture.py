@@ -27,7 +27,8 @@ __all__ = [
     "linear_decode_table",
     "linear_to_srgb",
     "sample",
-    "sample_gl",
+    "footprint_gl",
+    "fetch_gl",
     "MIN_MODES",
 ]
 
@@ -317,38 +318,21 @@ def sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t):
     return r, g, b, a
 
 
-#: Minification modes of :func:`sample_gl` (``min_mode``): glTF/GL minFilter -> (texel filter
+#: Minification modes of :func:`footprint_gl` (``min_mode``): glTF/GL minFilter -> (texel filter
 #: linear?, mip mode 0 none / 1 nearest level / 2 linear between levels).
 MIN_MODES = {9728: (False, 0), 9729: (True, 0), 9984: (False, 1), 9985: (True, 1), 9986: (False, 2),
              9987: (True, 2), None: (True, 2)}
 
 
-@njit(cache=True, _nrt=False)
-def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t, alpha):
-    """Sample with OpenGL's full filter rules (OpenGL 4.6, 8.14-8.15).
+@njit(cache=True)
+def _mip_choice(lod, n_levels, mag_linear, min_linear, mip_mode):
+    """OpenGL's level selection (OpenGL 4.6, 8.14-8.15): the first level (after level 0), how
+    many (1 or 2), the weight of the second and whether texels are filtered (bilinear).
 
     ``lod <= 0`` magnifies: ``mag_linear`` on level 0.  Otherwise ``min_linear`` selects
     nearest or bilinear texels and ``mip_mode`` the levels: 0 level 0 only, 1 the nearest level
     (``ceil(lod + 0.5) - 1``), 2 both levels around ``lod``, blended.
-
-    Parameters
-    ----------
-    tex, levels, lut
-        As for :func:`sample`; the texture's levels are rows ``lv0 .. lv0 + n_levels - 1``.
-    u, v : float
-        glTF texture coordinates.
-    lod : float
-        ``log2`` of the larger screen-space derivative length in texels (level 0).
-    alpha : bool
-        False: alpha is not read and comes back 1 (the slots that use RGB only).
-
-    Returns
-    -------
-    tuple of 4 float
-        Filtered RGBA (decoded by ``lut``).
     """
-    fu = _fold(u, wrap_s)
-    fv = _fold(v, wrap_t)
     l0, n, f, linear = 0, 1, 0.0, mag_linear
     if lod > 0.0:
         linear = min_linear
@@ -361,12 +345,82 @@ def sample_gl(tex, levels, lut, lv0, n_levels, u, v, lod, mag_linear, min_linear
             f = d - l0
             if f != 0.0:
                 n = 2
-    r = g = b = a = 0.0
-    for l in range(lv0 + l0, lv0 + l0 + n):
-        r1, g1, b1, a1 = _sample_level(tex, levels[l, 0], levels[l, 1], levels[l, 2], lut, fu, fv, linear,
-                                       wrap_s, wrap_t, alpha)
-        if l == lv0 + l0:
-            r, g, b, a = r1, g1, b1, a1
+    return l0, n, f, linear
+
+
+@njit(cache=True, inline="always")
+def _level_taps(levels, lv0, l, fu, fv, linear, wrap_s, wrap_t):
+    """Where level row ``l`` is read at folded (fu, fv): where its two rows start (texels after
+    the first of level row ``lv0``), its two columns and the bilinear weights (nearest: one
+    texel, twice)."""
+    off, w, h = levels[l, 0] - levels[lv0, 0], levels[l, 1], levels[l, 2]
+    if linear:
+        i0, i1, j0, j1, a, b = _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t)
+    else:
+        i0, j0 = _nearest_setup(fu, fv, w, h, wrap_s, wrap_t)
+        i1, j1, a, b = i0, j0, 0.0, 0.0
+    return off + j0 * w, off + j1 * w, i0, i1, a, b
+
+
+@njit(cache=True, inline="always")
+def _fetch_level(tex, first, lut, r0, r1, i0, i1, a, b, linear, alpha):
+    """RGBA of the texels :func:`_level_taps` chose, in the texture whose level row ``lv0``
+    starts at texel ``first`` (the rows are texel indices after it: width 1)."""
+    if linear:
+        return _bilinear_fetch(tex, first, 1, lut, i0, i1, r0, r1, a, b, alpha)
+    return _nearest_fetch(tex, first, 1, lut, i0, r0, alpha)
+
+
+@njit(cache=True)
+def _mix(r, g, b, a, r1, g1, b1, a1, f):
+    return r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
+
+
+@njit(cache=True, _nrt=False)
+def footprint_gl(levels, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t, taps, weights):
+    """Where a sample with OpenGL's full filter rules (OpenGL 4.6, 8.14-8.15; the levels as
+    :func:`_mip_choice` picks them) reads, without reading (:func:`fetch_gl` does).  Textures
+    with the same level sizes and sampler, at the same coordinates, read at the same places:
+    the shading pass finds them once for all of a material's slots that share them.
+
+    Parameters
+    ----------
+    levels : numpy.ndarray, shape (L, 3), int64
+        As for :func:`sample`; the texture's levels are rows ``lv0 .. lv0 + n_levels - 1``.
+    u, v : float
+        glTF texture coordinates.
+    lod : float
+        ``log2`` of the larger screen-space derivative length in texels (level 0).
+    mag_linear, min_linear, mip_mode, wrap_s, wrap_t
+        The sampler (:data:`MIN_MODES`, :data:`WRAPS`).
+    taps : numpy.ndarray, shape (10,), int64
+        Out: level count (1 or 2), whether the texels are filtered, then per level
+        :func:`_level_taps`' rows and columns.
+    weights : numpy.ndarray, shape (5,), float64
+        Out: the weight of the second level, then per level the bilinear weights.
+    """
+    fu = _fold(u, wrap_s)
+    fv = _fold(v, wrap_t)
+    l0, n, f, linear = _mip_choice(lod, n_levels, mag_linear, min_linear, mip_mode)
+    taps[0], taps[1], weights[0] = n, linear, f
+    for k in range(n):
+        r0, r1, i0, i1, a, b = _level_taps(levels, lv0, lv0 + l0 + k, fu, fv, linear, wrap_s, wrap_t)
+        taps[2 + 4 * k], taps[3 + 4 * k], taps[4 + 4 * k], taps[5 + 4 * k] = r0, r1, i0, i1
+        weights[1 + 2 * k], weights[2 + 2 * k] = a, b
+
+
+@njit(cache=True, _nrt=False)
+def fetch_gl(tex, first, lut, taps, weights, alpha):
+    """Filtered RGBA (decoded by ``lut``) of the texels :func:`footprint_gl` chose, in the
+    texture whose sampled level row starts at texel ``first`` of ``tex``; ``alpha=False``:
+    alpha is not read and comes back 1."""
+    linear = taps[1] != 0
+    cr = cg = cb = ca = 0.0
+    for k in range(taps[0]):
+        r1_, g1, b1, a1 = _fetch_level(tex, first, lut, taps[2 + 4 * k], taps[3 + 4 * k], taps[4 + 4 * k],
+                                       taps[5 + 4 * k], weights[1 + 2 * k], weights[2 + 2 * k], linear, alpha)
+        if k == 0:
+            cr, cg, cb, ca = r1_, g1, b1, a1
         else:
-            r, g, b, a = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
-    return r, g, b, a
+            cr, cg, cb, ca = _mix(cr, cg, cb, ca, r1_, g1, b1, a1, weights[0])
+    return cr, cg, cb, ca

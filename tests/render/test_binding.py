@@ -29,10 +29,23 @@ def test_slots_share_coordinates_and_samples_and_drop_textures_without_effect():
     # metallic-roughness sample (-2 - 1); the emissive texture is dropped while its factor is 0.
     assert b.textures[0, :5].tolist() == [0, 1, 2, -3, -1]
     # Coordinates: every TEXCOORD_0 slot shares slot 0's; the normal map has its own.
-    assert b.textures[0, 5:].tolist() == [0, 0, 2, 0, 4]
+    assert b.textures[0, 5:10].tolist() == [0, 0, 2, 0, 4]
+    # Footprints: the 4x4 textures with one sampler at the same coordinates read at slot 0's
+    # places; the normal map (TEXCOORD_1) finds its own; slots not sampled keep their own.
+    assert b.textures[0, 10:].tolist() == [0, 0, 2, 3, 4]
     assert b.textures[1, :5].tolist() == [0, 1, 2, -3, 3]  # texture 2 decoded as sRGB
-    assert b.textures[1, 5:].tolist() == [0, 0, 2, 0, 0]
-    assert b.textures[2].tolist() == [-1] * 5 + [0, 1, 2, 3, 4]
+    assert b.textures[1, 5:10].tolist() == [0, 0, 2, 0, 0]
+    assert b.textures[1, 10:].tolist() == [0, 0, 2, 3, 0]
+    assert b.textures[2].tolist() == [-1] * 5 + [0, 1, 2, 3, 4] * 2
+
+
+def test_footprints_are_shared_only_by_the_same_level_sizes_and_sampler():
+    textures = _textures(3)
+    textures[1].image = np.full((8, 4, 4), 9, np.uint8)  # metallic-roughness: other level sizes
+    textures[2].min_filter = 9729  # normal / emissive: no mipmaps used
+    b = bind_materials([_material(emissive_factor=(1.0, 1.0, 1.0))], DEFAULT, TextureAtlas(textures))
+    assert b.textures[0, :5].tolist() == [0, 1, 2, -3, 3]
+    assert b.textures[0, 10:].tolist() == [0, 1, 2, 3, 4]
 
 
 def test_metallic_roughness_and_occlusion_dropped_only_when_their_factors_are_zero():
