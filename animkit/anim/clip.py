@@ -10,7 +10,7 @@ from ..errors import AnimationError
 from .pose import Pose
 from .properties import PropertyTable, write_property
 from .rotation import check_method
-from .sampler import Sampler, build_samplers, locate, seconds, seconds_array
+from .sampler import Sampler, build_samplers, check_interpolation, locate, seconds, seconds_array
 from .track import Track
 
 __all__ = ["Clip", "clips_of", "sample_clips"]
@@ -33,7 +33,7 @@ class Clip:
 
     samplers : list of Sampler, optional
         The tracks' samplers, already built (by :func:`build_samplers` over ``tracks``, as
-        :func:`clips_of` does for several clips at once); built here when omitted.
+        :func:`clips_of` does for several clips at once); built on first need when omitted.
 
     Attributes
     ----------
@@ -43,26 +43,57 @@ class Clip:
         Animation_NodeMisc_01 starts at 1 s).
     duration : float
         ``end - start``.
+    samplers : list of Sampler
+        One per track, in track order; built on first use.
+
+    Raises
+    ------
+    AnimationError
+        For a track whose interpolation is not a glTF one (checked here, not when sampled).
+
+    Notes
+    -----
+    The samplers' tables are built on the first sample (or :attr:`samplers` read), not here:
+    a clip that is only written (a reduced or edited one) never needs them, and for thousands
+    of tracks they are most of a clip's set-up.  What could refuse a track is checked here.
     """
 
     def __init__(self, name: str, tracks: Sequence[Track], rest: Pose, *, samplers=None):
         self.name = name
         self.tracks = list(tracks)
         self.rest = rest.copy()
-        # samplers: from build_samplers over these tracks (clips_of batches several clips' set-up)
-        self.samplers = build_samplers(self.tracks) if samplers is None else list(samplers)
-        # Channels of one glTF sampler input share their key times: one search per distinct
-        # key-time array instead of one per track.
-        groups: dict[bytes, list[Sampler]] = {}
-        for sampler in self.samplers:
-            groups.setdefault(sampler.times.tobytes(), []).append(sampler)
-        self._groups = [(members[0].times, members) for members in groups.values()]
-        self._tables = None  # ClipTables, built on the first single-pose sample (False: not possible)
+        for track in self.tracks:
+            check_interpolation(track)
+        # samplers and key-time groups as one pair, built by _setup on first need; where two
+        # threads race, each builds an equal pair and one of them stays
+        self._built = None if samplers is None else (list(samplers), None)
+        self._tables = None  # (ClipTables or None, PropertyTable), built by `tables` on first use
         if self.tracks:
             self.start = min(track.start for track in self.tracks)
             self.end = max(track.end for track in self.tracks)
         else:
             self.start = self.end = 0.0
+
+    def _setup(self) -> tuple[list, list]:
+        """The samplers (track order) and, per distinct key-time array, ``(times, samplers)``.
+
+        Channels of one glTF sampler input share their key times: one search per distinct
+        key-time array instead of one per track.
+        """
+        built = self._built
+        if built is None or built[1] is None:
+            # samplers: from build_samplers over these tracks (clips_of batches several clips' set-up)
+            samplers = build_samplers(self.tracks) if built is None else built[0]
+            groups: dict[bytes, list[Sampler]] = {}
+            for sampler in samplers:
+                groups.setdefault(sampler.times.tobytes(), []).append(sampler)
+            built = self._built = (samplers, [(members[0].times, members) for members in groups.values()])
+        return built
+
+    @property
+    def samplers(self) -> list:
+        """The tracks' samplers (list of Sampler, track order), built on first use."""
+        return self._setup()[0]
 
     @property
     def duration(self) -> float:
@@ -96,7 +127,7 @@ class Clip:
         """
         check_method(method)
         t = np.clip(np.asarray(t, dtype=np.float64), self.start, self.end)
-        for times, members in self._groups:
+        for times, members in self._setup()[1]:
             seg, u = locate(times, t)
             for sampler in members:
                 track = sampler.track
@@ -162,8 +193,9 @@ class Clip:
         """The pose(s) at clamped time(s) ``t`` (float or (N,)) from ``tables``, then the
         KHR_animation_pointer properties by their samplers."""
         pose = tables.pose(t) if np.ndim(t) == 0 else tables.poses(t)
-        if self._properties.samplers:
-            self._properties.write(pose, t)
+        properties = self._tables[1]
+        if properties.samplers:
+            properties.write(pose, t)
         return pose
 
     @property
@@ -171,19 +203,23 @@ class Clip:
         """The clip's node tracks as :class:`~animkit.anim.tables.ClipTables` (slerp rotations),
         built on first use; None where the batched path must do the job (morph weights also
         driven by KHR_animation_pointer, or weights that do not match the node's)."""
-        if self._tables is None:
+        built = self._tables
+        if built is None:
             from .tables import ClipTables  # compiled kernels: numba only when a pose is sampled
 
-            self._properties = PropertyTable([s for s in self.samplers if s.track.path not in _NODE_PATHS])
-            self._tables = False
-            if not any(getattr(s.track, "weight_nodes", ()) for s in self._properties.samplers):
+            samplers, groups = self._setup()
+            properties = PropertyTable([s for s in samplers if s.track.path not in _NODE_PATHS])
+            tables = None
+            if not any(getattr(s.track, "weight_nodes", ()) for s in properties.samplers):
                 try:
-                    self._tables = ClipTables(self._groups, self.rest)
+                    tables = ClipTables(groups, self.rest)
                 except ValueError:
                     # Weight tracks wider than the node's morph targets: the batched path
                     # handles (and reports) those, so single poses take it too.
-                    self._tables = False
-        return self._tables or None
+                    pass
+            # assigned whole, once built: a thread that reads it meanwhile builds an equal pair
+            built = self._tables = (tables, properties)
+        return built[0]
 
     def sample_many(self, times, method: str = "slerp", *, euler_seq: str = "XYZ") -> Pose:
         """Poses at many times in one call (one interval search per track over all times).

@@ -27,7 +27,16 @@ from ..errors import AnimationError
 from .rotation import check_method, make_kernel
 from .track import Track
 
-__all__ = ["Sampler", "build_samplers", "locate", "seconds", "seconds_array"]
+__all__ = ["Sampler", "build_samplers", "check_interpolation", "locate", "seconds", "seconds_array"]
+
+
+def check_interpolation(track: Track) -> None:
+    """:class:`~animkit.errors.AnimationError` unless ``track.interpolation`` is a glTF one
+    (``"STEP"``, ``"LINEAR"``, ``"CUBICSPLINE"``)."""
+    if track.interpolation not in INTERPOLATIONS:
+        raise AnimationError(
+            f"interpolation must be one of {INTERPOLATIONS}, got {track.interpolation!r}"
+        )
 
 
 def locate(times: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
@@ -102,10 +111,7 @@ class Sampler:
     """
 
     def __init__(self, track: Track):
-        if track.interpolation not in INTERPOLATIONS:
-            raise AnimationError(
-                f"interpolation must be one of {INTERPOLATIONS}, got {track.interpolation!r}"
-            )
+        check_interpolation(track)
         self.track = track
         self.times = times = np.asarray(track.times, dtype=np.float64)
         values = np.asarray(track.values, dtype=np.float64)
