@@ -2,13 +2,14 @@
 
 :meth:`Clip.sample_many` runs one NumPy pass per track over many times, which is fast per
 sample but costs several microseconds of call overhead per track: for one pose that overhead
-is everything.  :class:`ClipTables` concatenates every node track's key times and interpolation
-tables (the same tables the :class:`~animkit.anim.sampler.Sampler` objects hold, so the
-arithmetic is the batched path's) and :func:`sample_kernel` evaluates all channels of one or
+is everything.  :class:`ClipTables` concatenates every node track's key times and lays out the
+interpolation tables (the same tables the :class:`~animkit.anim.sampler.Sampler` objects hold,
+so the arithmetic is the batched path's) row by row over the tracks sharing key times, and :func:`sample_kernel` evaluates all channels of one or
 many times in a compiled loop:
 
-0. **rest**: a copy of the rest pose (translation, rotation, scale, morph weights as consecutive
-   blocks of one buffer, so a batch of poses is four C-contiguous arrays);
+0. **rest**: the rest pose's values where no channel writes (translation, rotation, scale,
+   morph weights as consecutive blocks of one buffer, so a batch of poses is four C-contiguous
+   arrays);
 1. **locate**: per distinct key-time array, the segment and position of the clamped time
    (:func:`animkit.spatial.keyframes.find_segment`, :func:`~animkit.spatial.keyframes.step_key`);
 2. **evaluate**: per channel, the interpolation's formula on the gathered keys, written over its
@@ -48,7 +49,7 @@ def _hermite(u):
 
 
 @njit(cache=True)
-def sample_kernel(t, times, groups, channels, data, rest, blocks, out):
+def sample_kernel(t, times, groups, channels, data, rest, blocks, fill, out):
     """Poses at times ``t``: the rest pose with every channel of the tables written over it.
 
     Parameters
@@ -57,18 +58,23 @@ def sample_kernel(t, times, groups, channels, data, rest, blocks, out):
         Seconds (already clamped to the clip's range; each group clamps to its own keys).
     times : ndarray, shape (sum K,)
         Every distinct key-time array, concatenated.
-    groups : ndarray of int64, shape (G, 2)
-        Start in ``times`` and key count of each key-time array.
+    groups : ndarray of int64, shape (G, 3)
+        Start in ``times`` and key count of each key-time array, and the length of a row of its
+        tables in ``data``.
     channels : ndarray of int64, shape (n_channels, 6)
         Per channel: destination array (translation, rotation, scale, weights), kind, group,
-        start of its tables in ``data``, component count and start in one pose's row of the
-        destination array.
+        start of its tables' first row in ``data``, component count and start in one pose's
+        row of the destination array.
     data : ndarray, shape (...)
-        Every channel's tables, concatenated.
+        Every group's tables, one block of (key count, row length) each: row ``r`` holds table
+        row ``r`` of each of the group's channels (a key, or a segment's coefficients).
     rest : ndarray, shape (10 n + W,)
         The rest pose's translation, rotation, scale and morph weights, flat, side by side.
     blocks : ndarray of int64, shape (4, 2)
         Start in ``rest`` and length of each of the four.
+    fill : ndarray of int64, shape (R, 3)
+        The runs of a pose's values that no channel writes, which keep the rest pose's: block
+        (0-3), start within the block's row and length.
     out : ndarray, shape (N (10 n + W),)
         Written with the poses, one block per array: all N translations ``(N, n, 3)``, then all
         rotations ``(N, n, 4)``, scales ``(N, n, 3)`` and morph weights ``(N, W)``.
@@ -86,12 +92,14 @@ def sample_kernel(t, times, groups, channels, data, rest, blocks, out):
     step = np.empty(n_groups, np.int64)
     row = np.empty(4, np.int64)  # start of pose i's row in each block of out
     for i in range(n_poses):
-        # Stage 0: the rest pose.
+        # Stage 0: the rest pose, where no channel writes over it.
         for p in range(4):
-            start, size = blocks[p, 0], blocks[p, 1]
-            row[p] = n_poses * start + i * size
-            for k in range(size):
-                out[row[p] + k] = rest[start + k]
+            row[p] = n_poses * blocks[p, 0] + i * blocks[p, 1]
+        for r in range(fill.shape[0]):
+            p, start = fill[r, 0], fill[r, 1]
+            src, dst = blocks[p, 0] + start, row[p] + start
+            for k in range(fill[r, 2]):
+                out[dst + k] = rest[src + k]
         # Stage 1: locate t in every key-time group.
         for g in range(n_groups):
             seg[g], u[g] = find_segment(times, groups[g, 0], groups[g, 1], t[i])
@@ -101,24 +109,25 @@ def sample_kernel(t, times, groups, channels, data, rest, blocks, out):
             kind = channels[ch, _KIND]
             g = channels[ch, _GROUP]
             base = channels[ch, _DATA]
+            stride = groups[g, 2]  # from one table row to the next
             width = channels[ch, _WIDTH]
             dst = row[channels[ch, _PATH]] + channels[ch, _OFFSET]
             if kind == _CONSTANT or kind == _STEP:
-                key = base + (step[g] * width if kind == _STEP else 0)
+                key = base + (step[g] * stride if kind == _STEP else 0)
                 for c in range(width):
                     out[dst + c] = data[key + c]
             elif kind == _LINEAR:  # v_k + u (v_{k+1} - v_k)
-                key = base + seg[g] * width
+                key = base + seg[g] * stride
                 for c in range(width):
                     v0 = data[key + c]
-                    out[dst + c] = v0 + u[g] * (data[key + width + c] - v0)
+                    out[dst + c] = v0 + u[g] * (data[key + stride + c] - v0)
             elif kind == _SLERP:  # per segment: q0 (4), q1 (4), θ/2, 2/sin θ
-                key = base + seg[g] * 10
+                key = base + seg[g] * stride
                 a, b = slerp_weights(data[key + 8], data[key + 9], u[g])
                 for c in range(4):
                     out[dst + c] = data[key + c] * a + data[key + 4 + c] * b
             else:  # per segment: v_k, td·b_k, v_{k+1}, td·a_{k+1} (width each)
-                key = base + seg[g] * 4 * width
+                key = base + seg[g] * stride
                 h00, h10, h01, h11 = _hermite(u[g])
                 norm2 = 0.0
                 for c in range(width):
@@ -174,17 +183,21 @@ class ClipTables:
         self._starts = (3 * n, 7 * n, 10 * n)  # of rotation, scale and weights, per pose
         self._n_weights = n_weights
 
+        # Tables by key-time group, row-major: row r of a group holds every one of its channels'
+        # table row r side by side (column `col`), so one pose reads one stretch of memory per
+        # group rather than one far-off row per channel (a baked skeleton's tables are MBs).
         group_of: dict[bytes, int] = {}
-        times, groups, channels, data = [], [], [], []
-        n_times = n_data = 0
+        times, groups, channels, tables = [], [], [], []
+        n_times = 0
         for sampler in samplers:
             track = sampler.track
             key = sampler.times.tobytes()
             if key not in group_of:
                 group_of[key] = len(groups)
-                groups.append((n_times, sampler.times.shape[0]))
+                groups.append([n_times, sampler.times.shape[0], 0])
                 times.append(sampler.times)
                 n_times += sampler.times.shape[0]
+            g = group_of[key]
             kind, table = _channel_table(sampler)
             width = sampler.n_components
             path = _PATHS[track.path]
@@ -194,13 +207,24 @@ class ClipTables:
                     raise ValueError(f"{track.pointer}: {width} morph weights, the node has {count}")
             else:
                 offset = track.node * _PATH_WIDTHS[path]
-            channels.append((path, kind, group_of[key], n_data, width, offset))
-            data.append(table.reshape(-1))
-            n_data += table.size
+            table = table.reshape(table.shape[0], -1)
+            channels.append([path, kind, g, groups[g][2], width, offset])  # _DATA: the column, for now
+            tables.append(table)
+            groups[g][2] += table.shape[1]
+        # each group's block: (key count, row length), rows past a table's end (a segment
+        # table's last) left zero and never read
+        sizes = [k * stride for _, k, stride in groups]
+        base = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self.data = np.zeros(int(base[-1]))
+        for ch, table in zip(channels, tables):
+            _, k, stride = groups[ch[_GROUP]]
+            block = self.data[base[ch[_GROUP]]:base[ch[_GROUP] + 1]].reshape(k, stride)
+            block[:table.shape[0], ch[_DATA]:ch[_DATA] + table.shape[1]] = table
+            ch[_DATA] += base[ch[_GROUP]]
         self.times = np.concatenate(times) if times else np.zeros(0)
-        self.groups = np.array(groups, dtype=np.int64).reshape(-1, 2)
+        self.groups = np.array(groups, dtype=np.int64).reshape(-1, 3)
         self.channels = np.array(channels, dtype=np.int64).reshape(-1, 6)
-        self.data = np.concatenate(data) if data else np.zeros(0)
+        self.fill = _unwritten(self.channels, self.blocks)
 
     def sample(self, t: np.ndarray, batch: tuple) -> Pose:
         """Poses at times ``t``, shape (N,) (already clamped), as a Pose of batch shape ``batch``
@@ -211,7 +235,7 @@ class ClipTables:
         """
         n_poses, n = t.shape[0], self.n_nodes
         out = np.empty(n_poses * self.rest.shape[0])
-        sample_kernel(t, self.times, self.groups, self.channels, self.data, self.rest, self.blocks, out)
+        sample_kernel(t, self.times, self.groups, self.channels, self.data, self.rest, self.blocks, self.fill, out)
         r, s, w = (n_poses * start for start in self._starts)
         weights = out[w:].reshape(batch + (self._n_weights,))
         return Pose(out[:r].reshape(batch + (n, 3)), out[r:s].reshape(batch + (n, 4)),
@@ -226,6 +250,37 @@ class ClipTables:
         """Poses at times ``t`` (N,) (already clamped), batch shape ``(N,)``."""
         t = np.ascontiguousarray(t, dtype=np.float64)
         return self.sample(t, t.shape)
+
+
+def _unwritten(channels: np.ndarray, blocks: np.ndarray) -> np.ndarray:
+    """The runs of a pose's values that no channel writes, as :func:`sample_kernel`'s ``fill``.
+
+    Every channel writes all its components at every time, so what channels cover needs no
+    copy of the rest pose first (on a baked skeleton, nearly all of it).
+
+    Parameters
+    ----------
+    channels : ndarray of int64, shape (n_channels, 6)
+    blocks : ndarray of int64, shape (4, 2)
+
+    Returns
+    -------
+    ndarray of int64, shape (R, 3)
+        Block, start within the block's row and length of each run (runs end at a block's end).
+    """
+    size = int(blocks[-1, 0] + blocks[-1, 1])
+    starts = blocks[channels[:, _PATH], 0] + channels[:, _OFFSET]
+    # channels over each value: a running sum of +1 where one starts and -1 past its end
+    depth = (np.bincount(starts, minlength=size + 1)
+             - np.bincount(starts + channels[:, _WIDTH], minlength=size + 1))
+    free = np.zeros(size + 2, dtype=bool)
+    free[1:-1] = np.cumsum(depth[:-1]) == 0
+    edge = np.zeros(size + 1, dtype=bool)
+    edge[blocks[:, 0]] = True  # a run ends at its block's end
+    begin = np.flatnonzero(free[1:] & (~free[:-1] | edge))
+    end = np.flatnonzero(free[:-1] & (~free[1:] | edge))
+    block = np.searchsorted(blocks[:, 0], begin, side="right") - 1
+    return np.stack([block, begin - blocks[block, 0], end - begin], axis=1).astype(np.int64)
 
 
 def _channel_table(sampler) -> tuple[int, np.ndarray]:

@@ -206,3 +206,36 @@ def test_random_clips_of_every_kind(seed):
 
 def _unit(q):
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_rest_runs_are_exactly_what_no_channel_writes(seed):
+    """The kernel copies the rest pose only where no channel writes: ``_unwritten``'s runs against
+    a mask marked channel by channel (overlapping, repeated and block-edge channels)."""
+    from animkit.anim.tables import _unwritten
+
+    rng = np.random.default_rng(seed)
+    n, n_weights = int(rng.integers(0, 5)), int(rng.integers(0, 6))
+    sizes = [3 * n, 4 * n, 3 * n, n_weights]
+    blocks = np.array([(sum(sizes[:p]), sizes[p]) for p in range(4)], dtype=np.int64)
+    channels = []
+    for _ in range(int(rng.integers(0, 9))):
+        path = int(rng.choice([p for p in range(4) if sizes[p]])) if any(sizes) else None
+        if path is None:
+            break
+        width = (3, 4, 3)[path] if path < 3 else int(rng.integers(1, n_weights + 1))
+        offset = width * int(rng.integers(n)) if path < 3 else int(rng.integers(n_weights - width + 1))
+        channels.append((path, 0, 0, 0, width, offset))
+    channels = np.array(channels, dtype=np.int64).reshape(-1, 6)
+    written = np.zeros(sum(sizes), dtype=bool)
+    for path, _, _, _, width, offset in channels:
+        written[blocks[path, 0] + offset:blocks[path, 0] + offset + width] = True
+    runs = _unwritten(channels, blocks)
+    assert runs.dtype == np.int64 and runs.shape[1] == 3
+    copied = np.zeros(sum(sizes), dtype=int)
+    for block, start, length in runs:
+        assert length > 0 and 0 <= start and start + length <= blocks[block, 1]  # within one block
+        copied[blocks[block, 0] + start:blocks[block, 0] + start + length] += 1
+    np.testing.assert_array_equal(copied, ~written)  # every unwritten value once, no written one
+    ends = {(b, s + k) for b, s, k in runs.tolist()}
+    assert not any((b, s) in ends for b, s, _ in runs.tolist())  # maximal: no run starts where another ends
