@@ -75,19 +75,8 @@ def image_data(image: np.ndarray, level: int = LEVEL) -> bytes:
 
 
 def encode(image: np.ndarray, level: int = LEVEL) -> bytes:
-    """PNG file bytes of an RGB or RGBA image (:func:`image_data` in one IDAT chunk).
-
-    Parameters
-    ----------
-    image : numpy.ndarray, shape (h, w, c), uint8
-        RGB (c = 3) or RGBA (c = 4), top row first.
-    level : int
-        zlib compression level, 0-9.
-
-    Returns
-    -------
-    bytes
-    """
+    """PNG file bytes of an RGB or RGBA image: :func:`image_data` (same arguments) in one IDAT
+    chunk, after the signature and header, before the end chunk."""
     h, w = image.shape[:2]
     return (SIGNATURE + chunk(b"IHDR", header(w, h, _COLOUR_TYPES[_channels(image)]))
             + chunk(b"IDAT", image_data(image, level)) + chunk(b"IEND", b""))
