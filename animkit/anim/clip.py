@@ -69,8 +69,10 @@ class Clip:
         self._built = None if samplers is None else (list(samplers), None)
         self._tables = None  # (ClipTables or None, PropertyTable), built by `tables` on first use
         if self.tracks:
-            self.start = min(track.start for track in self.tracks)
-            self.end = max(track.end for track in self.tracks)
+            # min and max over the arrays' scalars, one float() each (track.start per track is
+            # twice the time: 2,053 tracks in the bench's reductions)
+            self.start = float(min([track.times[0] for track in self.tracks]))
+            self.end = float(max([track.times[-1] for track in self.tracks]))
         else:
             self.start = self.end = 0.0
 

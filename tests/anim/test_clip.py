@@ -145,3 +145,14 @@ def test_threads_racing_to_build_get_the_same_poses():
         for got in results:
             assert all(same_bits(a, b) for a, b in zip(got, expected))
         assert clip.tables is not None  # the compiled path stays taken after the race
+
+
+def test_start_and_end_span_every_track_as_floats():
+    rest = Pose(np.zeros((3, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (3, 1)), np.ones((3, 3)))
+    tracks = [Track(0, "translation", np.array([1.5, 2.0]), np.zeros((2, 3)), "LINEAR"),
+              Track(1, "scale", np.array([0.25]), np.ones((1, 3)), "STEP"),
+              Track(2, "translation", np.array([0.5, 1.0, 4.75]), np.zeros((3, 3)), "LINEAR")]
+    clip = Clip("spans", tracks, rest)
+    assert (clip.start, clip.end, clip.duration) == (0.25, 4.75, 4.5)
+    assert type(clip.start) is float and type(clip.end) is float
+    assert (Clip("none", [], rest).start, Clip("none", [], rest).end) == (0.0, 0.0)
