@@ -4,8 +4,8 @@
 sample but costs several microseconds of call overhead per track: for one pose that overhead
 is everything.  :class:`ClipTables` concatenates every node track's key times and lays out the
 interpolation tables (the same tables the :class:`~animkit.anim.sampler.Sampler` objects hold,
-so the arithmetic is the batched path's) row by row over the tracks sharing key times, and :func:`sample_kernel` evaluates all channels of one or
-many times in a compiled loop:
+so the arithmetic is the batched path's) row by row over the tracks sharing key times, and
+:func:`sample_kernel` evaluates all channels of one or many times in a compiled loop:
 
 0. **rest**: the rest pose's values where no channel writes (translation, rotation, scale,
    morph weights as consecutive blocks of one buffer, so a batch of poses is four C-contiguous
@@ -184,8 +184,8 @@ class ClipTables:
         self._n_weights = n_weights
 
         # Tables by key-time group, row-major: row r of a group holds every one of its channels'
-        # table row r side by side (column `col`), so one pose reads one stretch of memory per
-        # group rather than one far-off row per channel (a baked skeleton's tables are MBs).
+        # table row r side by side, so one pose reads one stretch of memory per group rather
+        # than one far-off row per channel (a baked skeleton's tables are MBs).
         group_of: dict[bytes, int] = {}
         times, groups, channels, tables = [], [], [], []
         n_times = 0
@@ -208,7 +208,8 @@ class ClipTables:
             else:
                 offset = track.node * _PATH_WIDTHS[path]
             table = table.reshape(table.shape[0], -1)
-            channels.append([path, kind, g, groups[g][2], width, offset])  # _DATA: the column, for now
+            # _DATA: the channel's column in its group's rows, until the groups' blocks are placed
+            channels.append([path, kind, g, groups[g][2], width, offset])
             tables.append(table)
             groups[g][2] += table.shape[1]
         # each group's block: (key count, row length), rows past a table's end (a segment
@@ -266,7 +267,8 @@ def _unwritten(channels: np.ndarray, blocks: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray of int64, shape (R, 3)
-        Block, start within the block's row and length of each run (runs end at a block's end).
+        Block, start within the block's row and length of each run (no run crosses a block's
+        end).
     """
     size = int(blocks[-1, 0] + blocks[-1, 1])
     starts = blocks[channels[:, _PATH], 0] + channels[:, _OFFSET]
