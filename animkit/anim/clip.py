@@ -165,7 +165,7 @@ class Clip:
         tables = self.tables if method == "slerp" else None
         if tables is None:
             return self.write(self.rest.copy(), t, method, euler_seq=euler_seq)
-        return self._compiled(tables, t)
+        return self._with_properties(tables.pose(t), t)
 
     def sample_each(self, times) -> Pose:
         """Poses at many times by the single-pose path: what :meth:`sample` gives at each.
@@ -189,12 +189,15 @@ class Clip:
         tables = self.tables
         if tables is None or times.ndim != 1:
             return self.sample_many(times)
-        return self._compiled(tables, times)
+        return self._with_properties(tables.poses(times), times)
 
-    def _compiled(self, tables, t) -> Pose:
-        """The pose(s) at clamped time(s) ``t`` (float or (N,)) from ``tables``, then the
-        KHR_animation_pointer properties by their samplers."""
-        pose = tables.pose(t) if np.ndim(t) == 0 else tables.poses(t)
+    def _with_properties(self, pose: Pose, t) -> Pose:
+        """``pose`` (from the tables, at clamped time(s) ``t``: float or (N,)) with the
+        KHR_animation_pointer properties written by their samplers.
+
+        The callers pick the tables' single or batched call themselves: ``np.ndim`` of a
+        Python float costs 0.7 us, an eighth of a single pose.
+        """
         properties = self._tables[1]
         if properties.samplers:
             properties.write(pose, t)

@@ -237,7 +237,8 @@ class ClipTables:
         n_poses, n = t.shape[0], self.n_nodes
         out = np.empty(n_poses * self.rest.shape[0])
         sample_kernel(t, self.times, self.groups, self.channels, self.data, self.rest, self.blocks, self.fill, out)
-        r, s, w = (n_poses * start for start in self._starts)
+        r, s, w = self._starts
+        r, s, w = n_poses * r, n_poses * s, n_poses * w  # no generator: ~0.3 us of a single pose's ~6
         weights = out[w:].reshape(batch + (self._n_weights,))
         return Pose(out[:r].reshape(batch + (n, 3)), out[r:s].reshape(batch + (n, 4)),
                     out[s:w].reshape(batch + (n, 3)),
