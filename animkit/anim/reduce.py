@@ -60,6 +60,7 @@ import numpy as np
 
 from ..conventions import TARGET_PATHS
 from ..errors import AnimationError
+from ..render.runs import in_parallel, run_count
 from .clip import Clip
 from .pose import Pose
 from .track import Track
@@ -80,6 +81,7 @@ _CHUNK = 2_000_000  # float64 values per block of skinned-vertex work (16 MB)
 _VOUCH = 0.5  # chain sums of one-track bounds within this part of stage 3's conclusive need no measuring
 _SKIN_CACHE_SIZE = 16  # scenes whose _SkinTables are kept (the benchmark reduces clips of 10)
 _SPARE_BYTES = 64 << 20  # memory of finished reductions' largest arrays kept for the next ones (_borrow)
+_PARALLEL_SAMPLES = 1 << 15  # samples of a group from which its greedy scan is shared among the numba threads
 
 
 # --- the scene side: virtual points, reach, skinned vertices --------------------------------------
@@ -852,8 +854,15 @@ class _Group:
         if self.fit == "linear":
             keys = np.flatnonzero(self.cand | self.keep)  # candidates and each track's ends
             approx = _borrow(self.y.shape)  # every row written
-            greedy_linear_keys(self.y, self.fac, self.time, keys, np.searchsorted(keys, self.first),
-                               np.searchsorted(keys, self.last), self.tau, self.mode, self.keep, approx, self.err)
+            first, last = np.searchsorted(keys, self.first), np.searchsorted(keys, self.last)
+            # Tracks are scanned independently (each writes only its own samples): many samples
+            # go to the numba threads, whole tracks each, in runs of about equal samples.
+            runs = run_count(self.keep.size, _PARALLEL_SAMPLES)
+            cut = np.concatenate([[0], np.searchsorted(self.first, np.arange(1, runs) * self.keep.size // runs),
+                                  [len(self.tracks)]])
+            in_parallel(lambda r: greedy_linear_keys(self.y, self.fac, self.time, keys, first[cut[r]:cut[r + 1]],
+                                                     last[cut[r]:cut[r + 1]], self.tau[cut[r]:cut[r + 1]], self.mode,
+                                                     self.keep, approx, self.err), runs)
             self.kept = np.flatnonzero(self.keep)
             splittable_samples(self.keep, self.kept, self.first_of, self.last_of, self.prev_cand, self.next_cand,
                                self.splittable)

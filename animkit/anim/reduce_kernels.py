@@ -528,7 +528,7 @@ def _place_segment(y, fac, time, a, b, closes, mode, curve, bound, at, approx, e
         err[b] = np.inf if long_way else e
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep, approx, err):
     """Keep, along each track, keys as far apart as its budget allows (a greedy forward scan), and fit them.
 

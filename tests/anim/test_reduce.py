@@ -470,3 +470,31 @@ def test_spare_buffers_reused_smallest_first_and_bounded(monkeypatch):
     for shape in ((900,), (500,), (400,)):
         reduce_module._give_back(np.empty(shape))
     assert [b.size for b in reduce_module._spare] == [900]  # within the bound, the largest kept
+
+
+def test_greedy_scan_shared_among_threads_keeps_the_same_keys(man, monkeypatch):
+    # Tracks are scanned in runs on the numba threads once a group has enough samples: the
+    # keys and values must be the same bits as one thread's scan of every track.
+    import numba
+
+    import animkit.anim.reduce as reducer
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one numba thread: nothing is shared")
+    clip = edit.resample(man.clips[0], 60)
+    h = skeleton_height(man.scene, clip, meshes=man.meshes, skins=man.skins)
+    results = []
+    for share in (False, True):
+        monkeypatch.setattr(reducer, "_PARALLEL_SAMPLES", 64 if share else 1 << 40)
+        previous = numba.get_num_threads()
+        numba.set_num_threads(2)
+        try:
+            results.append(reduce(clip, man.scene, 1e-4 * h, distance=0.017 * h, meshes=man.meshes, skins=man.skins))
+        finally:
+            numba.set_num_threads(previous)
+    one, shared = results
+    assert keys(shared) < keys(clip) // 2
+    for a, b in zip(one.tracks, shared.tracks):
+        assert (a.node, a.path) == (b.node, b.path)
+        np.testing.assert_array_equal(a.times, b.times)
+        np.testing.assert_array_equal(a.values, b.values)
