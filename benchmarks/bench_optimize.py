@@ -48,7 +48,7 @@ FILES = {"Fox": ROOT / "clips/Fox.glb", "CesiumMan": ROOT / "clips/CesiumMan.glb
          "RecursiveSkeletons": SHARED / "RecursiveSkeletons/glTF-Binary/RecursiveSkeletons.glb",
          "InterpolationTest": SHARED / "InterpolationTest/glTF-Binary/InterpolationTest.glb"}
 NODE = ROOT / "tests" / "node"
-REPEATS = 3  # reduce calls per clip for the throughput figures; the fastest counts
+REPEATS = 7  # reduce calls per clip for the throughput figures; the fastest counts (3 left a 10% spread)
 
 
 def load(path):
