@@ -32,8 +32,8 @@ blends through a dense ``(N, J)`` weight matrix instead.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import helper, kernel
 from ..spatial.keyframes import slerp_weights
 
 __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influence_distances", "distinct_rows",
@@ -43,7 +43,7 @@ __all__ = ["ROTATION", "TRANSLATION", "SCALE", "WEIGHTS", "node_factors", "influ
            "skinned_vertex_errors", "blame_culprits"]
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _joint_delta(world, ref_world, k, t, joint_nodes, inverse_bind, j, delta):
     """Stage 1: ``delta[j] = (world[k] - ref_world[t])[joint_nodes[j]] @ inverse_bind[j]``, rows 0-2."""
     n = joint_nodes[j]
@@ -55,7 +55,7 @@ def _joint_delta(world, ref_world, k, t, joint_nodes, inverse_bind, j, delta):
             delta[j, r, c] = acc
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _blend_distance(delta, px, py, pz, joints_v, weights_v):
     """Stage 2: the length of ``Σ_k w_k ΔM_{j_k} [p, 1]`` for one vertex."""
     x = y = z = 0.0
@@ -70,7 +70,7 @@ def _blend_distance(delta, px, py, pz, joints_v, weights_v):
     return np.sqrt(x * x + y * y + z * z)
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _joint_bounds(world, ref_world, k, t, joint_nodes, shift, stretch):
     """Stage 0: per joint, ``|ΔW[:3, 3]|`` and ``ΔW[:3, :3]``'s Frobenius norm, ``ΔW = world[k] - ref_world[t]``."""
     for j in range(joint_nodes.size):
@@ -85,7 +85,7 @@ def _joint_bounds(world, ref_world, k, t, joint_nodes, shift, stretch):
         shift[j], stretch[j] = np.sqrt(s), np.sqrt(f)
 
 
-@njit(cache=True)
+@helper
 def _grow(a, n):
     """``a`` with room for twice its length, its first ``n`` entries kept."""
     out = np.empty(2 * max(a.size, 1), a.dtype)
@@ -93,7 +93,7 @@ def _grow(a, n):
     return out
 
 
-@njit(cache=True)
+@kernel
 def skinned_vertex_errors(world, ref_world, rows, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
                           weight_sum, joint_start, joint_vertices, conclusive):
     """Distance between the skinned vertices of two batches of world matrices, where it is over ``conclusive``.
@@ -165,7 +165,7 @@ def skinned_vertex_errors(world, ref_world, rows, pos, joints, weights, reach, j
     return worst, t_out[:n_out], v_out[:n_out], e_out[:n_out]
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _vertex_errors_at(world, ref_world, k, t, pos, joints, weights, reach, joint_nodes, inverse_bind, joint_reach,
                       weight_sum, joint_start, joint_vertices, conclusive, delta, shift, stretch, seen, done, t_out,
                       v_out, e_out, n_out, worst):
@@ -210,7 +210,7 @@ def _vertex_errors_at(world, ref_world, k, t, pos, joints, weights, reach, joint
     return n_out, worst
 
 
-@njit(cache=True)
+@kernel
 def virtual_point_errors(world, ref_world, rows, points, out):
     """Distance between the virtual points placed by two batches of world matrices.
 
@@ -239,14 +239,14 @@ def virtual_point_errors(world, ref_world, rows, points, out):
                 out[t, n, p] = np.sqrt(sq)
 
 
-@njit(cache=True)
+@kernel
 def add_bounds(own, rows, nodes, err):
     """``own[rows[i], nodes[i]] += err[i]``: a group's one-track bounds summed per (time, node)."""
     for i in range(rows.size):
         own[rows[i], nodes[i]] += err[i]
 
 
-@njit(cache=True)
+@kernel
 def chain_bounds(own, parent, order, threshold, measure, point_err):
     """Per (time, node), the sum of the one-track bounds on its chain, the times where one is over ``threshold``,
     and at the others every virtual point's bound: its node's chain sum.
@@ -290,7 +290,7 @@ def chain_bounds(own, parent, order, threshold, measure, point_err):
     return worst
 
 
-@njit(cache=True)
+@kernel
 def point_violations(point_err, limit, slot, pos, out_t, out_n, out_e):
     """Start a violation list (:func:`_merge`) with the (time, node) pairs whose virtual points are over ``limit``.
 
@@ -319,7 +319,7 @@ def point_violations(point_err, limit, slot, pos, out_t, out_n, out_e):
     return m, p
 
 
-@njit(cache=True)
+@kernel
 def vertex_violations(time, vertex, error, limit, joints, weights, joint_nodes, n_nodes, slot, pos, out_t, out_n,
                       out_e, m, p):
     """Add to a violation list (:func:`_merge`) the (time, joint node) pairs of the listed vertex errors over ``limit``.
@@ -340,7 +340,7 @@ def vertex_violations(time, vertex, error, limit, joints, weights, joint_nodes, 
     return m, p
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _merge(t, n, e, n_nodes, slot, pos, out_t, out_n, out_e, m, p):
     """Violation number ``p``, error ``e`` at (time ``t``, node ``n``), into a list of distinct pairs of length ``m``.
 
@@ -359,7 +359,7 @@ def _merge(t, n, e, n_nodes, slot, pos, out_t, out_n, out_e, m, p):
     return m
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _node_worst(point_err, t, n):
     """The largest of node ``n``'s virtual-point errors at time ``t``."""
     worst = point_err[t, n, 0]
@@ -368,7 +368,7 @@ def _node_worst(point_err, t, n):
     return worst
 
 
-@njit(cache=True)
+@kernel
 def continuous_runs(rows, index, starts, out):
     """``out[i]``: the quaternion ``rows[index[i]]`` with the sign that puts it in the previous one's hemisphere.
 
@@ -402,7 +402,7 @@ def continuous_runs(rows, index, starts, out):
 ROTATION, TRANSLATION, SCALE, WEIGHTS = 0, 1, 2, 3
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _slerp_terms(y, a, b):
     """``(θ/2, 2 / sin θ, sign)`` of the slerp from sample ``a`` to ``b``, as ``quat.slerp_segments`` has them.
 
@@ -421,7 +421,7 @@ def _slerp_terms(y, a, b):
     return 0.5 * theta, 2.0 / np.sin(theta), sign
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _interpolate(y, a, b, u, mode, half, two_over_sin, sign, out, j):
     """``out[j]``: the LINEAR curve from sample ``a`` to ``b`` at ``u``, as the file is played.
 
@@ -438,7 +438,7 @@ def _interpolate(y, a, b, u, mode, half, two_over_sin, sign, out, j):
             out[j, c] = y[a, c] + u * (y[b, c] - y[a, c])
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _sample_error(y, fac, i, approx, j, mode):
     """One-track bound of sample ``i`` where the fitted curve gives ``approx[j]`` (see :mod:`animkit.anim.reduce`).
 
@@ -467,14 +467,14 @@ def _sample_error(y, fac, i, approx, j, mode):
     return fac[i, 0] * np.sqrt(total) if mode == TRANSLATION else total
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _long_way(y, a, b, mode):
     """Whether the rotation span from sample ``a`` to ``b`` crosses hemispheres (and so must be split)."""
     return mode == ROTATION and b - a > 1 and (
         y[a, 0] * y[b, 0] + y[a, 1] * y[b, 1] + y[a, 2] * y[b, 2] + y[a, 3] * y[b, 3] < 0.0)
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _curve_at(y, fac, time, a, b, span, i, mode, half, two_over_sin, sign, out, j):
     """The LINEAR curve from key ``a`` to ``b`` (``span = time[b] - time[a]``) at sample ``i`` into ``out[j]``
     (:func:`_interpolate`); returns sample ``i``'s one-track bound there (:func:`_sample_error`)."""
@@ -482,7 +482,7 @@ def _curve_at(y, fac, time, a, b, span, i, mode, half, two_over_sin, sign, out, 
     return _sample_error(y, fac, i, out, j, mode)
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _segment_fits(y, fac, time, a, b, tau, mode, curve, bound, at):
     """Whether every sample strictly between keys ``a`` and ``b`` is within ``tau`` of their interpolation.
 
@@ -502,7 +502,7 @@ def _segment_fits(y, fac, time, a, b, tau, mode, curve, bound, at):
     return True
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _place_segment(y, fac, time, a, b, closes, mode, curve, bound, at, approx, err):
     """The kept segment from key ``a`` to ``b``: its samples' LINEAR curve into ``approx`` and bounds into ``err``.
 
@@ -528,7 +528,7 @@ def _place_segment(y, fac, time, a, b, closes, mode, curve, bound, at, approx, e
         err[b] = np.inf if long_way else e
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep, approx, err):
     """Keep, along each track, keys as far apart as its budget allows (a greedy forward scan), and fit them.
 
@@ -601,7 +601,7 @@ def greedy_linear_keys(y, fac, time, keys, first, last, tau, mode, keep, approx,
 # --- stages 2 and 3: a group's fitted curves, their bounds and where keys can still go -------------
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _kept_up_to(kept, i, prev_i, count):
     """How many kept samples are ``<= i``, given ``count`` of them ``<= prev_i``.
 
@@ -615,7 +615,7 @@ def _kept_up_to(kept, i, prev_i, count):
     return count
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _segment(kept, count, i, last_of):
     """Positions in ``kept`` of the kept samples before and after sample ``i`` (``count`` of them ``<= i``).
 
@@ -626,7 +626,7 @@ def _segment(kept, count, i, last_of):
     return kept[p], kept[p + 1]
 
 
-@njit(cache=True)
+@kernel
 def segments(kept, sel, last_of, start, end):
     """The segment of each sample ``sel``: the kept samples before and after it (:func:`_segment`).
 
@@ -648,7 +648,7 @@ def segments(kept, sel, last_of, start, end):
         start[k], end[k] = _segment(kept, count, i, last_of)
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand):
     """``(lo, hi, lo_ok, hi_ok)`` of sample ``i`` (``count`` kept samples ``<= i``): see :func:`room`."""
     n = keep.size
@@ -661,7 +661,7 @@ def _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand):
             hi < after and hi <= last_of[i] and hi > i - off)
 
 
-@njit(cache=True)
+@kernel
 def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, next_cand, mode, linear, start, end,
                   approx, err, splittable, flat, rows):
     """One pass over the samples ``sel`` of a group: their segments, fitted curve, one-track bounds and room.
@@ -730,14 +730,14 @@ def fit_and_bound(y, fac, time, keep, kept, sel, first_of, last_of, prev_cand, n
         splittable[i] = lo_ok or hi_ok
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _copy_row(src, i, dst, j):
     """``dst[j] = src[i]`` (rows of equal width)."""
     for c in range(src.shape[1]):
         dst[j, c] = src[i, c]
 
 
-@njit(cache=True)
+@kernel
 def splittable_samples(keep, kept, first_of, last_of, prev_cand, next_cand, splittable):
     """Whether a key can still go next to each sample of a group (:func:`_room_at`), for all of them.
 
@@ -760,7 +760,7 @@ def splittable_samples(keep, kept, first_of, last_of, prev_cand, next_cand, spli
         splittable[i] = lo_ok or hi_ok
 
 
-@njit(cache=True)
+@kernel
 def worst_per_segment(kept, at, sev, last_of, best):
     """The violation with the largest ``sev`` in each segment (the first of equals), at its first kept sample.
 
@@ -783,7 +783,7 @@ def worst_per_segment(kept, at, sev, last_of, best):
             best[a] = i
 
 
-@njit(cache=True)
+@kernel
 def scatter_tracks(values, first, lo, counts, nodes, n_nodes, rows):
     """``rows[(lo[k] + s) · n_nodes + nodes[k]] = values[first[k] + s]`` for each sample ``s`` of each track ``k``.
 
@@ -814,7 +814,7 @@ def scatter_tracks(values, first, lo, counts, nodes, n_nodes, rows):
                         rows[r * n_nodes + nodes[k], c] = values[first[k] + s, c]
 
 
-@njit(cache=True)
+@kernel
 def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok, hi_ok):
     """The candidates nearest each sample ``at`` on either side, and whether each can be kept.
 
@@ -845,7 +845,7 @@ def room(keep, kept, at, first_of, last_of, prev_cand, next_cand, lo, hi, lo_ok,
         lo[k], hi[k], lo_ok[k], hi_ok[k] = _room_at(keep, kept, count, i, first_of, last_of, prev_cand, next_cand)
 
 
-@njit(cache=True)
+@kernel
 def group_samples(grid, lo, hi, first, nodes, cubic, key_times, key_start, stride, n_nodes, rows, flat, time, track_of,
                   node, first_of, last_of, cand):
     """Where each sample of a group of tracks lies: its grid row and time, track, node and whether it is a candidate.
@@ -886,7 +886,7 @@ def group_samples(grid, lo, hi, first, nodes, cubic, key_times, key_start, strid
                 cand[first[k] + a - lo[k]] = True
 
 
-@njit(cache=True)
+@kernel
 def candidate_neighbours(cand, prev_cand, next_cand):
     """The candidate at or before (``prev_cand``, -1 for none) and after (``next_cand``, ``S`` for none) each sample.
 
@@ -911,7 +911,7 @@ def candidate_neighbours(cand, prev_cand, next_cand):
 # --- stage 1: per-node factors of the one-track bounds ---------------------------------------------
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _stretch_bound(world, t, n):
     """Upper bounds ``(σ_max, κ)`` of the largest singular value and the condition number of ``world[t, n, :3, :3]``.
 
@@ -937,7 +937,7 @@ def _stretch_bound(world, t, n):
     return big, big / np.sqrt(small2) if small2 > 0 else np.inf
 
 
-@njit(cache=True)
+@kernel
 def node_factors(world, parent, order, own_reach, own_sigma, sigma, kappa_reach):
     """Stage 1: the per-(time, node) factors of the one-track bounds, from the reference's world matrices.
 
@@ -984,7 +984,7 @@ def node_factors(world, parent, order, own_reach, own_sigma, sigma, kappa_reach)
 # --- the vertex set: distances from the joints, and each joint's vertices ---------------------------
 
 
-@njit(cache=True)
+@kernel
 def influence_distances(pos, joints, inverse_bind, out):
     """``out[v, k] = |inverse_bind[joints[v, k]] @ [pos[v], 1]|``: each vertex's distance from each of its joints.
 
@@ -1006,7 +1006,7 @@ def influence_distances(pos, joints, inverse_bind, out):
             out[v, k] = np.sqrt(sq)
 
 
-@njit(cache=True)
+@kernel
 def distinct_rows(bits, first, copies):
     """The rows of ``bits`` ``(N, W)`` that are the first of their bit-identical copies, by a hash table.
 
@@ -1054,7 +1054,7 @@ def distinct_rows(bits, first, copies):
     return m
 
 
-@njit(cache=True)
+@kernel
 def joint_lists(joints, weights, reach, n_joints):
     """The vertices weighted to each joint (ascending, each once) and the farthest of them.
 
@@ -1101,7 +1101,7 @@ def joint_lists(joints, weights, reach, n_joints):
 # --- stage 3: which track to blame ------------------------------------------------------------------
 
 
-@njit(cache=True)
+@kernel
 def blame_culprits(rows, nodes, parent, node_tracks, bounds, splittable, track_start, track_row, track_count, culprit):
     """Per violation, the track with the largest one-track bound on the chain from its node to the root.
 

@@ -24,8 +24,8 @@ morph weights are also driven by KHR_animation_pointer, go through the batched p
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from ..spatial.keyframes import find_segment, slerp_weights, step_key
 from .pose import Pose
 
@@ -40,7 +40,7 @@ _PATH_WIDTHS = (3, 4, 3, 1)  # per node (weights: per morph weight)
 _PATH, _KIND, _GROUP, _DATA, _WIDTH, _OFFSET = range(6)
 
 
-@njit(cache=True)
+@kernel
 def _hermite(u):
     """Weights of ``v_k, td·b_k, v_{k+1}, td·a_{k+1}`` in glTF's cubic spline (Appendix C)."""
     u2 = u * u
@@ -48,7 +48,7 @@ def _hermite(u):
     return 2.0 * u3 - 3.0 * u2 + 1.0, u3 - 2.0 * u2 + u, 3.0 * u2 - 2.0 * u3, u3 - u2
 
 
-@njit(cache=True)
+@kernel
 def sample_kernel(t, times, groups, channels, data, rest, blocks, fill, out):
     """Poses at times ``t``: the rest pose with every channel of the tables written over it.
 

@@ -27,8 +27,9 @@ __all__ = ["NOTICE", "kernels_cold"]
 NOTICE = "compiling the rasterizer (first run only) ..."
 
 _PACKAGE = Path(__file__).resolve().parent.parent
-# The arguments of every numba decorator (njit, jit, numba.njit, ...) in a module's source.
-_DECORATOR = re.compile(r"@[\w.]*jit\(([^)]*)\)")
+# Every numba decorator in a module's source and its arguments: animkit's own (kernel and
+# helper, :mod:`animkit._jit`, always cached) and numba's (njit, jit, numba.njit, ...).
+_DECORATOR = re.compile(r"^[ \t]*@(kernel|helper|[\w.]*jit)\b(?:\(([^)]*)\))?", re.M)
 
 
 def _cache_dir(module: Path) -> Path:
@@ -43,8 +44,8 @@ def _cache_state(module: Path) -> str | None:
     """``"fresh"``, ``"stale"`` or ``"none"`` (no index yet); None without cached kernels."""
     try:
         # Functions inlined into their callers (inline="always") are never cached on their own.
-        cached = [args for args in _DECORATOR.findall(module.read_text(encoding="utf-8"))
-                  if re.search(r"\bcache\s*=\s*True", args) and "always" not in args]
+        cached = [args for name, args in _DECORATOR.findall(module.read_text(encoding="utf-8"))
+                  if (name in ("kernel", "helper") or re.search(r"\bcache\s*=\s*True", args)) and "always" not in args]
         if not cached:
             return None
         source_time = module.stat().st_mtime

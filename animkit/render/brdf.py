@@ -21,7 +21,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .._jit import kernel
 
 __all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
            "direct_terms", "reflected", "ambient_diffuse_weight"]
@@ -63,7 +64,7 @@ DFG = np.frombuffer(bytes.fromhex("".join(_DFG_HEX)), dtype=">u2").astype(np.uin
     .astype(np.float32).reshape(16, 16, 2)
 
 
-@njit(cache=True)
+@kernel
 def fresnel_weight(x, three):
     """Schlick's weight ``s`` of ``F = f0 (1 - s) + f90 s`` at ``x = v.h`` (or n.v)."""
     if three:
@@ -73,7 +74,7 @@ def fresnel_weight(x, three):
     return m2 * m2 * m
 
 
-@njit(cache=True)
+@kernel
 def d_ggx(alpha, nh):
     """GGX normal distribution, alpha = roughness^2."""
     a2 = alpha * alpha
@@ -81,7 +82,7 @@ def d_ggx(alpha, nh):
     return a2 / (math.pi * d * d)
 
 
-@njit(cache=True)
+@kernel
 def v_smith(alpha, nl, nv):
     """Height-correlated Smith visibility ``G / (4 n.l n.v)``."""
     a2 = alpha * alpha
@@ -90,7 +91,7 @@ def v_smith(alpha, nl, nv):
     return 0.5 / max(gv + gl, 1e-6)
 
 
-@njit(cache=True)
+@kernel
 def dfg_lookup(dfg, roughness, nv):
     """``(A, B)`` of the DFG table, bilinear with clamp to edge like a LINEAR GL texture."""
     s = min(max(roughness * 16.0 - 0.5, 0.0), 15.0)
@@ -104,7 +105,7 @@ def dfg_lookup(dfg, roughness, nv):
     return fa, fb
 
 
-@njit(cache=True)
+@kernel
 def direct_terms(nl, nv, nh, vh, roughness, three):
     """The colour-independent factors of one light's reflection: (``V D``, ``s``).
 
@@ -115,7 +116,7 @@ def direct_terms(nl, nv, nh, vh, roughness, three):
     return v_smith(alpha, nl, nv) * d_ggx(alpha, nh), fresnel_weight(vh, three)
 
 
-@njit(cache=True)
+@kernel
 def reflected(c, metallic, vd, s, inv_ess):
     """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
 
@@ -139,7 +140,7 @@ def reflected(c, metallic, vd, s, inv_ess):
     return specular + c * (1.0 - metallic) * _INV_PI * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
 
 
-@njit(cache=True)
+@kernel
 def ambient_diffuse_weight(f0, fa, fb):
     """``1 - FssEss - Fms Ems``: the share of uniform ambient light left to the diffuse layer
     (f90 = 1), per colour channel of the dielectric ``f0``."""

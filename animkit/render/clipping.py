@@ -18,8 +18,8 @@ clip space like any attribute, hence interpolated the same way.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import helper, kernel
 from .runs import over_ranges, run_count
 
 __all__ = ["clip_triangles", "guard_band"]
@@ -48,7 +48,7 @@ def guard_band(width, height):
     return GUARD_PIXELS / (0.5 * max(width, height)) - 1.0
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _plane_dist(c, i, k, g):
     """Signed distance (inside >= 0) of row i of c (x, y, z, w, ...) to clip plane k."""
     x, y, z, w = c[i, 0], c[i, 1], c[i, 2], c[i, 3]
@@ -67,14 +67,14 @@ def _plane_dist(c, i, k, g):
     return g * w - y
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _lerp_row(dst, m, src, i, j, s):
     """Row m of dst = row i + s (row j - row i) of src (element by element)."""
     for c in range(src.shape[1]):
         dst[m, c] = src[i, c] + s * (src[j, c] - src[i, c])
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _outcodes_run(lo, hi, clip, g, oc):
     # Bit k of oc[i]: vertex i is outside clip plane k; vertices lo .. hi - 1.
     for i in range(lo, hi):
@@ -91,7 +91,7 @@ def _outcodes(clip, g):
     return oc
 
 
-@njit(cache=True)
+@kernel
 def _count_outside(oc, tris):
     n_cross = 0
     n_out = 0
@@ -105,7 +105,7 @@ def _count_outside(oc, tris):
     return n_cross, n_out
 
 
-@njit(cache=True)
+@kernel
 def _clip_kernel(clip, attrs, tris, oc, n_cross, g):
     n_in = tris.shape[0]
     n_attr = attrs.shape[1]

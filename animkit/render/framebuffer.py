@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from ..errors import RenderError
 from .clipping import clip_triangles
 from .raster import ALPHA, DEPTH, INTERP, SHADING, F, I, raster_tiles
@@ -121,7 +121,7 @@ def _pick(table, value, what):
         raise RenderError(f"unknown {what} {value!r}; expected one of {sorted(map(str, table))}") from None
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _copy_columns(lo, hi, src, dst, at, width):
     """``dst[lo:hi, at:at + width]``: ``src``'s columns, widened to float64, then 1s (an RGB
     colour's alpha).  A strided NumPy assignment into the packed varyings ran at 4 ns an
@@ -133,7 +133,7 @@ def _copy_columns(lo, hi, src, dst, at, width):
             dst[i, at + j] = 1.0
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _widen_run(lo, hi, src, dst, bounds):
     """``dst[lo:hi] = src[lo:hi]`` as int64 (lo < hi), and their smallest and largest entry
     into bounds."""

@@ -33,8 +33,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from .._jit import helper, kernel
 from .texture import linear_to_srgb, srgb_to_linear
 from .viewport import window_coords
 
@@ -96,21 +96,21 @@ def _window_points(clip, width, height):
                                           np.rint(wv.y * _SUBPIXELS) / _SUBPIXELS, wv.z, wv.inv_w], axis=1))
 
 
-@njit(cache=True)
+@helper
 def _column(x):
     """The pixel column a point at window x covers: centres in [x - 1/2, x + 1/2), the left
     edge inclusive, so a point on a pixel boundary takes the pixel on its left."""
     return int(np.ceil(x)) - 1
 
 
-@njit(cache=True)
+@helper
 def _row(y):
     """The pixel row (window, y up) a point at window y covers: centres in [y - 1/2, y + 1/2),
     the lower edge inclusive (the top edge of the image's y-down rows)."""
     return int(np.ceil(y)) - 1
 
 
-@njit(cache=True)
+@helper
 def _fragment(px, py, z, r, g, b, a, depth, layer):
     """Depth-test one fragment at window pixel (px, py) on every sample and write the depth
     where it passes; the layer pixel takes its colour and the passing share of the samples
@@ -130,7 +130,7 @@ def _fragment(px, py, z, r, g, b, a, depth, layer):
         layer[row, px, 4] = passed / n_samples
 
 
-@njit(cache=True)
+@helper
 def _segment(a, b, ca0, ca1, depth, layer):
     """One segment between window points a and b (x, y, z, 1 / w), colour ca0 at a, ca1 at b."""
     n_samples, height, width = depth.shape
@@ -158,7 +158,7 @@ def _segment(a, b, ca0, ca1, depth, layer):
             _fragment(_column(xa + t * dx), i, za + t * dz, r, g, bl, al, depth, layer)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _rasterize(points, point_rgba, ends, end_rgba, depth, layer):
     """Every point, then every segment, in order, into ``layer`` (H, W, 5): linear RGBA and
     the covered share of the pixel's samples (0: nothing drawn).  ``points`` (P, 4) and

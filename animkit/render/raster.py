@@ -35,9 +35,10 @@ import math
 import sys
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 
+from .._jit import helper, kernel
 from .runs import over_chunks, run_count
 from .texture import _bilinear_fetch, _bilinear_setup, _fold, _nearest_fetch, _nearest_setup, linear_decode_table, sample
 
@@ -85,7 +86,7 @@ _SHORT_SPAN = 8
 _LINEAR_LUT = linear_decode_table()
 
 
-@njit(cache=True)
+@helper
 def _edge_row(xa, ya, xb, yb, py, ox, oy):
     """Row constant and per-pixel step of the edge a->b for the sample points
     (256 px + ox, 256 py + oy) of pixel row py, in 1/256 pixel (fill rule biased)."""
@@ -98,7 +99,7 @@ def _edge_row(xa, ya, xb, yb, py, ox, oy):
     return c, -_ONE * dy
 
 
-@njit(cache=True)
+@helper
 def _span(c, a, inv_a, lo, hi):
     """Narrow [lo, hi] to the pixels with c + a * px >= 0 (exact); inv_a = 1 / a."""
     if a > 0:
@@ -118,7 +119,7 @@ def _span(c, a, inv_a, lo, hi):
     return lo, hi
 
 
-@njit(cache=True)
+@helper
 def _unorm8(c, srgb):
     """Quantize like a GL unorm8 store: clamp, optional sRGB encode, round to nearest (an int)."""
     c = min(max(c, 0.0), 1.0)
@@ -128,12 +129,12 @@ def _unorm8(c, srgb):
     return np.uint32(c * 255.0 + 0.5)
 
 
-@njit(cache=True)
+@helper
 def _store(c, srgb):
     return np.uint8(_unorm8(c, srgb))
 
 
-@njit(cache=True)
+@helper
 def _persp(b1, b2, iw0, iw1, iw2):
     """Perspective-correct barycentrics of v1, v2 from screen-space ones (1 / w interpolated);
     with the same w at all three vertices (orthographic views) they are the screen-space ones."""
@@ -143,7 +144,7 @@ def _persp(b1, b2, iw0, iw1, iw2):
     return b1 * iw1 * r, b2 * iw2 * r
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _tri_planes(t, tris, swap, fx, fy, wx, wy):
     """Vertices (counter-clockwise), snapped corners, v0's window position and the screen-space
     barycentric planes of v1 and v2 in (x - x0, y - y0)."""
@@ -170,7 +171,7 @@ def _tri_planes(t, tris, swap, fx, fy, wx, wy):
     return v0, v1, v2, X0, Y0, X1, Y1, X2, Y2, x0, y0, b1x, b1y, b2x, b2y
 
 
-@njit(cache=True)
+@helper
 def _tile_box(k, tiles_x, tile, width, height):
     """Pixel bounds (x0, y0, x1, y1), inclusive, of tile k (row-major from the lower left)."""
     tx0 = (k % tiles_x) * tile
@@ -178,14 +179,14 @@ def _tile_box(k, tiles_x, tile, width, height):
     return tx0, ty0, min(tx0 + tile, width) - 1, min(ty0 + tile, height) - 1
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _plane(val, v0, v1, v2):
     """A per-vertex value at v0 and its differences at v1 and v2 (a screen-space plane)."""
     a = val[v0]
     return a, val[v1] - a, val[v2] - a
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2):
     """The triangle's rows within the tile, its column range and the inverted edge steps."""
     ya = max(int(bbox[t, 2]), ty0)
@@ -200,7 +201,7 @@ def _tri_rows(t, bbox, ty0, ty1, Y0, Y1, Y2):
     return ya, yb, bx0, bx1, ia0, ia1, ia2
 
 
-@njit(cache=True)
+@helper
 def _row_span(X0, Y0, X1, Y1, X2, Y2, ia0, ia1, ia2, bx0, bx1, py, ox=_HALF, oy=_HALF):
     """The pixels [lo, hi] of row py whose sample point (256 px + ox, 256 py + oy) is covered
     (empty when lo > hi; default: the pixel centre), solved from the edges."""
@@ -221,7 +222,7 @@ def _hoisted(iopt):
                 and iopt[I_WANT_IDS] == 0 and iopt[I_WANT_COUNT] == 0 and sys.byteorder == "little")
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_depth(lo, hi, fy_, x0, b1x, b1y, b2x, b2y, d0, dd1, dd2, depth, row, s_px):
     """Coverage is [lo, hi]: depth test and write (nothing is discarded later), packing the
     visible pixels' columns into s_px (branch-free).  Returns their number."""
@@ -240,7 +241,7 @@ def _span_depth(lo, hi, fy_, x0, b1x, b1y, b2x, b2y, d0, dd1, dd2, depth, row, s
     return m
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1, s_q2):
     """Perspective-correct barycentrics of v1 and v2 (as :func:`_persp`)."""
     if iw0 == iw1 and iw1 == iw2:
@@ -255,19 +256,19 @@ def _span_perspective(m, s_px, fy_, x0, b1x, b1y, b2x, b2y, iw0, iw1, iw2, s_q1,
         s_q1[i], s_q2[i] = _persp(b1x * fx_ + b1y * fy_, b2x * fx_ + b2y * fy_, iw0, iw1, iw2)
 
 
-@njit(cache=True)
+@kernel
 def _lerp(q1, q2, a0, a1, a2):
     return a0 + q1 * a1 + q2 * a2
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _base(q1, q2, oc, base, c0, c1, c2, k):
     """Channel k of base_color x the interpolated vertex colour (c0 at v0, c1 and c2 the
     differences to it; no vertex colour when oc < 0)."""
     return base[k] * _lerp(q1, q2, c0[k], c1[k], c2[k]) if oc >= 0 else base[k]
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba):
     """:func:`_base` over the span."""
     for k in range(4):
@@ -279,7 +280,7 @@ def _span_base(m, s_q1, s_q2, oc, base, c0, c1, c2, s_rgba):
                 s_rgba[k, i] = base[k]
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_texel_addresses(m, s_q1, s_q2, u0, u1, u2, t0, t1, t2, tw0, th0, bilinear, wrap_s, wrap_t, s_i, s_j,
                           s_wa, s_wb):
     """Texel columns and rows (two each when bilinear) and the bilinear weights at the
@@ -306,7 +307,7 @@ def _span_texel_addresses(m, s_q1, s_q2, u0, u1, u2, t0, t1, t2, tw0, th0, bilin
             s_i[0, i], s_j[0, i] = _nearest_setup(fu, fv, tw0, th0, wrap_s, wrap_t)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_texel_fetch(m, tex, toff, tw0, lut64, bilinear, s_i, s_j, s_wa, s_wb, s_rgba):
     """Fetch, decode (table lookups) and filter the texels; multiply them into the colour."""
     for i in range(m):
@@ -321,14 +322,14 @@ def _span_texel_fetch(m, tex, toff, tw0, lut64, bilinear, s_i, s_j, s_wa, s_wb, 
         s_rgba[3, i] *= sa_
 
 
-@njit(cache=True)
+@helper
 def _unorm_decode(p, shift):
     """The channel at bit ``shift`` of a packed RGBA8 texel (int32: signed arithmetic only,
     which vectorizes) as the linear decode table has it, ``c * (1 / 255)``."""
     return np.float64((p >> shift) & np.int32(255)) * (1.0 / 255.0)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_texel_fetch_linear(m, tex, toff, tw0, bilinear, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
     """:func:`_span_texel_fetch` for a texture without sRGB decoding: the loads in one loop,
     then decoding by arithmetic (what the table holds, :func:`_unorm_decode`) and
@@ -384,7 +385,7 @@ def _texture_span_impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb,
     return impl
 
 
-@njit(cache=True)
+@helper
 def _lambert(nx, ny, nz, lx, ly, lz, ambient, diffuse):
     """ambient + diffuse * max(n.L, 0) for an unnormalized normal (zero normal: n.L = 0)."""
     nn = nx * nx + ny * ny + nz * nz
@@ -394,7 +395,7 @@ def _lambert(nx, ny, nz, lx, ly, lz, ambient, diffuse):
     return ambient + diffuse * max(ndl, 0.0)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_light(m, s_q1, s_q2, n0, n1, n2, lx, ly, lz, ambient, diffuse, s_rgba):
     """Per-pixel Lambert with the interpolated normal (colour channels only)."""
     for i in range(m):
@@ -407,14 +408,14 @@ def _span_light(m, s_q1, s_q2, n0, n1, n2, lx, ly, lz, ambient, diffuse, s_rgba)
         s_rgba[2, i] *= dif
 
 
-@njit(cache=True)
+@helper
 def _pack_rgba8(r, g, b, a, srgb_out, opaque):
     """Quantize to one little-endian RGBA8 word (alpha is never sRGB-encoded)."""
     a8 = np.uint32(255) if opaque else _unorm8(a, False)
     return _unorm8(r, srgb_out) | (_unorm8(g, srgb_out) << 8) | (_unorm8(b, srgb_out) << 16) | (a8 << 24)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _span_store(m, n, lo, s_px, s_rgba, opaque, srgb_out, s_word, color32, row):
     """Quantize (a loop of arithmetic that vectorizes unless sRGB-encoding) and write the
     words: contiguously when every pixel of the span [lo, lo + n) is visible."""
@@ -432,7 +433,7 @@ def _span_store(m, n, lo, s_px, s_rgba, opaque, srgb_out, s_word, color32, row):
             color32[row, s_px[i]] = s_word[i]
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _attr4(attrs, v, off, width):
     """Columns off .. off + width - 1 of vertex v as a 4-tuple, zero-padded (zeros if off < 0)."""
     if off < 0:
@@ -441,7 +442,7 @@ def _attr4(attrs, v, off, width):
             attrs[v, off + 3] if width > 3 else 0.0)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _corner_attrs(attrs, off, width, v0, v1, v2):
     """An attribute's value at v0 and its differences at v1 and v2, as 4-tuples."""
     a0 = _attr4(attrs, v0, off, width)
@@ -451,7 +452,7 @@ def _corner_attrs(attrs, off, width, v0, v1, v2):
             (a2[0] - a0[0], a2[1] - a0[1], a2[2] - a0[2], a2[3] - a0[3]))
 
 
-@njit(cache=True)
+@helper
 def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
                        texs, iopt, fopt, color32, depth):
     """:func:`_draw_tile` for the case :func:`_hoisted` accepts: each row span runs in stages
@@ -526,7 +527,7 @@ def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, w
             _span_store(m, hi - lo + 1, lo, s_px, s_rgba, amode == 1, srgb_out, s_word, color32, row)
 
 
-@njit(cache=True)
+@helper
 def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, dval,
                attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf, idbuf,
                countbuf):
@@ -699,7 +700,7 @@ def _draw_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, w
                     idbuf[row, px] = p + 1
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _raster_general(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w,
                     dval, attrs, tri_light, tex, levels, lut, iopt, fopt, color, out_lut, depth, zbuf, uvbuf,
                     idbuf, countbuf):
@@ -709,7 +710,7 @@ def _raster_general(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bb
                    uvbuf, idbuf, countbuf)
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _raster_hoisted(lo, hi, order, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
                     texs, iopt, fopt, color32, depth):
     for k in range(lo, hi):

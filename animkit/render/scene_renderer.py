@@ -23,8 +23,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from ..anim.morph import morph
 from ..anim.skinning import joint_matrices, skin_vertices
 from ..spatial import mat4
@@ -176,7 +176,7 @@ def deformed(asset, node, prim, pose, world, tangents=None):
     return positions, normals, tangents, world[node]
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _view_attributes(mv, nm, positions, normals, tangents, colors, proj, attrs, clip):
     """The vertex stage of one draw, for instance k and vertex v into row ``k * N + v``.
 

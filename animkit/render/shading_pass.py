@@ -39,8 +39,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .._jit import helper, kernel
 from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct_terms, reflected
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
@@ -105,7 +105,7 @@ def edge_planes(tris, clip):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _edge_planes(tris, clip, out):
     # One loop over the triangles (NumPy's gather of clip[tris] and 30 column passes cost
     # more than the visibility pass on small frames).
@@ -119,7 +119,7 @@ def _edge_planes(tris, clip, out):
         out[t, 9] = clip[v, 0] * out[t, 0] + clip[v, 1] * out[t, 1] + clip[v, 3] * out[t, 2]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _bary(planes, t, xn, yn):
     """Perspective-correct barycentrics of triangle t at NDC (xn, yn) and ``det C``
     (:func:`edge_planes`)."""
@@ -133,18 +133,18 @@ def _bary(planes, t, xn, yn):
     return l0 * r, l1 * r, l2 * r, planes[t, 9]
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _lerp(attrs, v0, v1, v2, b0, b1, b2, k):
     return b0 * attrs[v0, k] + b1 * attrs[v1, k] + b2 * attrs[v2, k]
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     return (_lerp(attrs, v0, v1, v2, b0, b1, b2, k), _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 1),
             _lerp(attrs, v0, v1, v2, b0, b1, b2, k + 2))
 
 
-@njit(cache=True)
+@helper
 def _normalize(x, y, z):
     n = math.sqrt(x * x + y * y + z * z)
     if n == 0.0:
@@ -153,13 +153,13 @@ def _normalize(x, y, z):
     return x * r, y * r, z * r
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, k):
     x, y, z = _lerp3(attrs, v0, v1, v2, b0, b1, b2, k)
     return _normalize(x, y, z)
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _same_normal(attrs, v0, v1, v2):
     """Whether the three vertices' normals are equal."""
     return (attrs[v0, _NORMAL] == attrs[v1, _NORMAL] and attrs[v0, _NORMAL] == attrs[v2, _NORMAL]
@@ -167,12 +167,12 @@ def _same_normal(attrs, v0, v1, v2):
             and attrs[v0, _NORMAL + 2] == attrs[v1, _NORMAL + 2] and attrs[v0, _NORMAL + 2] == attrs[v2, _NORMAL + 2])
 
 
-@njit(cache=True)
+@helper
 def _sat(x):
     return min(max(x, 0.0), 1.0)
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, slot, with_derivatives, coord):
     """Interpolate slot's UV (and, when asked, its quad derivatives) into coord[slot]: u, v,
     du/dx, dv/dx, du/dy, dv/dy, then what is there (-1 nothing yet, 0 the UV, 1 both)."""
@@ -189,7 +189,7 @@ def _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, sl
         coord[slot, 6] = 1.0
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _slot_lod(coord, c, w, h):
     """log2 of the larger quad derivative length, in texels of a w x h level 0 (-1 for none),
     of the coordinates in coord[c]; kept in coord[c, 7:10] for slots of the same size."""
@@ -202,7 +202,7 @@ def _slot_lod(coord, c, w, h):
     return lod
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@helper(_nrt=False, inline="always")
 def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
                   dx2, dy0, dy1, dy2, coord, taps, weights, out):
     """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
@@ -242,7 +242,7 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
             texels, levels[lv0, 0], luts[tex_rec[r, 2]], taps[f], weights[f], slot == 0)
 
 
-@njit(cache=True)
+@helper
 def _tonemap_neutral(r, g, b):
     """Khronos PBR Neutral tone mapping (the reference GLSL of the Khronos PBR Neutral spec)."""
     start, desat = 0.8 - 0.04, 0.15
@@ -260,7 +260,7 @@ def _tonemap_neutral(r, g, b):
     return r + (new_peak - r) * gg, g + (new_peak - g) * gg, b + (new_peak - b) * gg
 
 
-@njit(cache=True)
+@helper
 def _oct_texels(n, x, y, z):
     """The 2x2 texels and bilinear weights of an n x n octahedral map along world (x, y, z)
     (:func:`animkit.render.environment.direction_of`; clamped at the square's edges)."""
@@ -276,7 +276,7 @@ def _oct_texels(n, x, y, z):
     return i0, i1, j0, j1, (1 - wa) * (1 - wb), wa * (1 - wb), (1 - wa) * wb, wa * wb
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _env_texels(env, i0, i1, j0, j1, w00, w10, w01, w11):
     """Bilinear blend of the texels :func:`_oct_texels` picked, in one (n, n, 3) level."""
     out0 = w00 * env[j0, i0, 0] + w10 * env[j0, i1, 0] + w01 * env[j1, i0, 0] + w11 * env[j1, i1, 0]
@@ -285,14 +285,14 @@ def _env_texels(env, i0, i1, j0, j1, w00, w10, w01, w11):
     return out0, out1, out2
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _env(env, x, y, z):
     """Bilinear lookup of one (n, n, 3) octahedral environment level along world (x, y, z)."""
     i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env.shape[0], x, y, z)
     return _env_texels(env, i0, i1, j0, j1, w00, w10, w01, w11)
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def _sh_irradiance(sh, x, y, z):
     """Irradiance along world (x, y, z) from 9 spherical-harmonic coefficients per channel
     (:func:`animkit.render.environment.irradiance_sh`)."""
@@ -322,7 +322,7 @@ def _sh_irradiance(sh, x, y, z):
     return r, g, b
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz):
     """three r187's getTangentFrame: tangent and bitangent from the quad derivatives of the
     view-space position (q0, q1) and of the normal map's UV (st0, st1), around normal n."""
@@ -341,7 +341,7 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
     return tx * scale, ty * scale, tz * scale, ux * scale, uy * scale, uz * scale
 
 
-@njit(cache=True, _nrt=False)
+@helper(_nrt=False)
 def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
                      tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
                      weights, irr, tex, rgba):
@@ -359,7 +359,7 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
             lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
                lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
@@ -531,7 +531,7 @@ _SRGB_STEPS = np.append(_srgb_thresholds(), np.inf)
 _SRGB_BUCKETS = np.searchsorted(_SRGB_STEPS, np.arange(4096) / 4096.0, side="right").astype(np.int64)
 
 
-@njit(cache=True)
+@kernel
 def _encode_byte(c, steps, buckets):
     """Clamp, sRGB-encode and round to a byte (see :func:`_srgb_thresholds`)."""
     if not c > 0.0:
@@ -542,7 +542,7 @@ def _encode_byte(c, steps, buckets):
     return np.uint8(n + (steps[n] <= c))
 
 
-@njit(cache=True)
+@helper
 def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
     """The distinct (pixel, triangle) fragments of one image row, in pixel order, with the
     number of the pixel's samples each covers; returns their count."""
@@ -578,7 +578,7 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
     return n_frags
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
                 lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
@@ -599,7 +599,7 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
                    irr, tex, frag_tri, frag_px, frag_n, rgba)
 
 
-@njit(cache=True)
+@helper
 def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
                ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, taps, weights, irr, tex,
                frag_tri, frag_px, frag_n, rgba):

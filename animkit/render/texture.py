@@ -15,8 +15,8 @@ import math
 import sys
 
 import numpy as np
-from numba import njit
 
+from .._jit import helper, kernel
 from ..errors import RenderError
 
 __all__ = [
@@ -181,7 +181,7 @@ def prepare_texture(texture, srgb=False, mipmaps=False):
     return np.ascontiguousarray(texels), np.ascontiguousarray(np.c_[offsets, sizes]), lut
 
 
-@njit(cache=True)
+@helper
 def _fold(u, mode):
     # Wrap the coordinate itself into [0, 1] (float ops only: an integer modulo in the texel
     # path costs more than the whole nearest lookup).  Folding first and fixing the two
@@ -195,7 +195,7 @@ def _fold(u, mode):
     return 2.0 - t if t > 1.0 else t
 
 
-@njit(cache=True)
+@helper
 def _fix(i, n, mode):
     # i is in [-1, n] after folding: one step past either edge.
     if i < 0:
@@ -210,24 +210,24 @@ def _fix(i, n, mode):
 _RED, _GREEN, _BLUE, _ALPHA = (np.uint32(8 * c) for c in range(4))
 
 
-@njit(cache=True)
+@helper
 def _ch(p, shift):
     return (p >> shift) & np.uint32(255)
 
 
-@njit(cache=True)
+@helper
 def _nearest_setup(fu, fv, w, h, wrap_s, wrap_t):
     # fu, fv: folded coordinates in [0, 1] -> texel column and row.
     return _fix(int(fu * w), w, wrap_s), _fix(int(fv * h), h, wrap_t)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _nearest_fetch(tex, off, w, lut, i, j, alpha=True):
     p = tex[off + j * w + i]
     return lut[0, _ch(p, _RED)], lut[0, _ch(p, _GREEN)], lut[0, _ch(p, _BLUE)], lut[1, _ch(p, _ALPHA)] if alpha else 1.0
 
 
-@njit(cache=True)
+@helper
 def _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t):
     # fu, fv: folded coordinates in [0, 1] -> the two columns and rows and the weights.
     # After folding s, t >= -0.5, so truncating s + 1 is the floor (cheaper than floor()).
@@ -238,7 +238,7 @@ def _bilinear_setup(fu, fv, w, h, wrap_s, wrap_t):
             s - fs, t - ft)
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b, alpha=True):
     r0 = off + j0 * w
     r1 = off + j1 * w
@@ -257,7 +257,7 @@ def _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b, alpha=True):
     return out0, out1, out2, out3
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t, alpha=True):
     # fu, fv: folded coordinates in [0, 1].  Setup and fetch are separate so that the tile
     # kernel can run them as separate passes over a span.  alpha=False: alpha is 1 (not read).
@@ -268,7 +268,7 @@ def _sample_level(tex, off, w, h, lut, fu, fv, bilinear, wrap_s, wrap_t, alpha=T
     return _bilinear_fetch(tex, off, w, lut, i0, i1, j0, j1, a, b, alpha)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def sample(tex, levels, lut, u, v, lod, filt, wrap_s, wrap_t):
     """Sample a prepared texture at one glTF texture coordinate.
 
@@ -324,7 +324,7 @@ MIN_MODES = {9728: (False, 0), 9729: (True, 0), 9984: (False, 1), 9985: (True, 1
              9987: (True, 2), None: (True, 2)}
 
 
-@njit(cache=True)
+@helper
 def _mip_choice(lod, n_levels, mag_linear, min_linear, mip_mode):
     """OpenGL's level selection (OpenGL 4.6, 8.14-8.15): the first level (after level 0), how
     many (1 or 2), the weight of the second and whether texels are filtered (bilinear).
@@ -348,7 +348,7 @@ def _mip_choice(lod, n_levels, mag_linear, min_linear, mip_mode):
     return l0, n, f, linear
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _level_taps(levels, lv0, l, fu, fv, linear, wrap_s, wrap_t):
     """Where level row ``l`` is read at folded (fu, fv): where its two rows start (texels after
     the first of level row ``lv0``), its two columns and the bilinear weights (nearest: one
@@ -362,7 +362,7 @@ def _level_taps(levels, lv0, l, fu, fv, linear, wrap_s, wrap_t):
     return off + j0 * w, off + j1 * w, i0, i1, a, b
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _fetch_level(tex, first, lut, r0, r1, i0, i1, a, b, linear, alpha):
     """RGBA of the texels :func:`_level_taps` chose, in the texture whose level row ``lv0``
     starts at texel ``first`` (the rows are texel indices after it: width 1)."""
@@ -371,12 +371,12 @@ def _fetch_level(tex, first, lut, r0, r1, i0, i1, a, b, linear, alpha):
     return _nearest_fetch(tex, first, 1, lut, i0, r0, alpha)
 
 
-@njit(cache=True)
+@kernel
 def _mix(r, g, b, a, r1, g1, b1, a1, f):
     return r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b), a + f * (a1 - a)
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def footprint_gl(levels, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_mode, wrap_s, wrap_t, taps, weights):
     """Where a sample with OpenGL's full filter rules (OpenGL 4.6, 8.14-8.15; the levels as
     :func:`_mip_choice` picks them) reads, without reading (:func:`fetch_gl` does).  Textures
@@ -409,7 +409,7 @@ def footprint_gl(levels, lv0, n_levels, u, v, lod, mag_linear, min_linear, mip_m
         weights[1 + 2 * k], weights[2 + 2 * k] = a, b
 
 
-@njit(cache=True, _nrt=False)
+@kernel(_nrt=False)
 def fetch_gl(tex, first, lut, taps, weights, alpha):
     """Filtered RGBA (decoded by ``lut``) of the texels :func:`footprint_gl` chose, in the
     texture whose sampled level row starts at texel ``first`` of ``tex``; ``alpha=False``:

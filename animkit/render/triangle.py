@@ -12,8 +12,8 @@ each bin), with the same output as a serial pass.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from .runs import in_parallel, run_count
 
 __all__ = ["TILE", "CULL_NONE", "CULL_BACK", "CULL_FRONT", "bin_triangles"]
@@ -28,7 +28,7 @@ _ONE = 256
 _CHUNK_MIN = 16384
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
     """Cull one triangle and store its pixel bounding box and winding; False when not drawn."""
     a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
@@ -54,7 +54,7 @@ def _setup(t, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap):
     return True
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _count_run(lo, hi, tris, fx, fy, cull, front_ccw, width, height, reach, bbox, swap, kept, counts):
     """Set up triangles lo .. hi - 1 and count them in every tile their box touches."""
     tiles_x = (width + TILE - 1) // TILE
@@ -66,7 +66,7 @@ def _count_run(lo, hi, tris, fx, fy, cull, front_ccw, width, height, reach, bbox
                     counts[ty * tiles_x + tx] += 1
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _fill_run(lo, hi, width, bbox, kept, fill, tile_tris):
     """Write triangles lo .. hi - 1 into their tiles' slots from ``fill`` on, in order."""
     tiles_x = (width + TILE - 1) // TILE
@@ -80,7 +80,7 @@ def _fill_run(lo, hi, width, bbox, kept, fill, tile_tris):
                 fill[k] += 1
 
 
-@njit(cache=True)
+@kernel
 def _run_offsets(counts):
     """Exclusive prefix sums over (tile, run): bin k holds runs 0, 1, ... in order.  Turns
     counts into each run's first slot per tile; returns tile_start."""

@@ -6,8 +6,8 @@ Column vectors (``clip = mvp @ [x, y, z, 1]``), OpenGL clip space (z in [-w, w])
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from ..errors import RenderError
 from .runs import over_ranges, run_count
 
@@ -44,7 +44,7 @@ def clip_coords(positions, mvp):
     return out
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _transform(lo, hi, p, m, out):
     # Rows lo .. hi - 1.
     for i in range(lo, hi):

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from .runs import over_ranges, run_count
 
 __all__ = ["SUBPIXEL_BITS", "WindowVertices", "window_coords"]
@@ -45,7 +45,7 @@ class WindowVertices:
     fy: np.ndarray
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _window_run(lo, hi, clip, width, height, xw, yw, zw, inv_w, fx, fy):
     # Vertices lo .. hi - 1; the outputs start zeroed (w <= 0 or far outside stay zero).
     sx, sy = 0.5 * width, 0.5 * height

@@ -69,9 +69,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 
+from .._jit import helper, kernel
 from ..errors import RenderError
 from .clipping import clip_triangles
 from .framebuffer import _threads, _tile_order
@@ -133,13 +134,13 @@ class AlphaMask:
 
 # --- stages of the tile kernel -------------------------------------------------------------
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _corner_bary(v, n_in, vbary):
     """(b1, b2) of vertex v relative to its input triangle (pieces of clipped triangles)."""
     return vbary[v - n_in, 0], vbary[v - n_in, 1]
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _corners(t, tris, swap, n_in, vbary):
     """Barycentrics of the kernel's corners (v0, v1, v2: counter-clockwise order) relative to
     the input triangle's corners 0, 1, 2."""
@@ -154,26 +155,26 @@ def _corners(t, tris, swap, n_in, vbary):
     return a0, c0, a1 - a0, c1 - c0, a2 - a0, c2 - c0
 
 
-@njit(cache=True)
+@kernel
 def _interpolate(b1, b2, iw0, iw1, iw2, a0, c0, da1, dc1, da2, dc2):
     """Perspective-correct barycentrics of the input triangle at screen barycentrics (b1, b2)."""
     q1, q2 = _persp(b1, b2, iw0, iw1, iw2)
     return a0 + q1 * da1 + q2 * da2, c0 + q1 * dc1 + q2 * dc2
 
 
-@njit(cache=True)
+@helper
 def _depth(d0, dd1, dd2, b1, b2):
     """Window z of the plane at screen barycentrics (b1, b2), float32, clamped to [0, 1]."""
     d = np.float32(d0 + b1 * dd1 + b2 * dd2)
     return min(max(d, np.float32(0.0)), np.float32(1.0))
 
 
-@njit(cache=True, inline="always")
+@helper(inline="always")
 def _lerp3(x, i0, i1, i2, r1, r2, col):
     return x[i0, col] + r1 * (x[i1, col] - x[i0, col]) + r2 * (x[i2, col] - x[i0, col])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _alpha_passes(r1, r2, n1, n2, m1, m2, i0, i1, i2, muv, malpha, tex, levels, lut, mopt, mfopt):
     """The alpha test: base x vertex x texture alpha >= cutoff at input barycentrics (r1, r2);
     (n1, n2) and (m1, m2) are the barycentrics one pixel to the right and up (for the lod)."""
@@ -246,7 +247,7 @@ def _store_barycentrics_impl(bary, smp, row, px, r1, r2):
     return _store_barycentrics
 
 
-@njit(cache=True)
+@helper
 def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in, vbary,
               points, tri_base, write_depth, otris, mask, depth, tri_buf, bary):
     """Draw one tile's bin.  ``mask`` is None or the alpha test's arrays: two specializations,
@@ -294,7 +295,7 @@ def _vis_tile(k, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy
                     tri_buf[smp, row, px] = gid
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _vis_tiles(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bbox, fx, fy, wx, wy, wz, inv_w, n_in,
                vbary, points, tri_base, write_depth, otris, mask, depth, tri_buf, bary):
     # Tiles order[lo:hi], each drawing its bin in submission order (one thread per call).

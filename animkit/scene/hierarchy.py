@@ -11,12 +11,13 @@ single pose of a 20-node rig costs a microsecond rather than a NumPy call per de
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .._jit import helper, kernel
 
 __all__ = ["world_kernel", "joint_kernel"]
 
 
-@njit(cache=True)
+@helper
 def _trs_rows(tx, ty, tz, x, y, z, w, sx, sy, sz):
     """Top three rows of ``T(t) R(q) S(s)``: the rotation matrix's columns scaled by ``s``, then ``t``."""
     x2, y2, z2 = 2.0 * x, 2.0 * y, 2.0 * z
@@ -28,7 +29,7 @@ def _trs_rows(tx, ty, tz, x, y, z, w, sx, sy, sz):
             (xz - wy) * sx, (yz + wx) * sy, (1.0 - (xx + yy)) * sz, tz)
 
 
-@njit(cache=True)
+@kernel
 def world_kernel(translation, rotation, scale, parent, order, has_matrix, matrix, out):
     """World matrices of a batch of poses.
 
@@ -84,7 +85,7 @@ def world_kernel(translation, rotation, scale, parent, order, has_matrix, matrix
                         out[b, i, r, c] = a0 * local[0, c] + a1 * local[1, c] + a2 * local[2, c] + a3 * local[3, c]
 
 
-@njit(cache=True)
+@kernel
 def joint_kernel(world, joints, inverse_bind, out):
     """Joint matrices ``world[joints[j]] @ inverse_bind[j]`` of a batch of poses.
 

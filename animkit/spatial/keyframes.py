@@ -29,7 +29,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .._jit import helper, kernel
 
 __all__ = ["find_segment", "step_key", "slerp_weights", "segment_slerp_kernel", "bucket_table",
            "sample_slerp_kernel"]
@@ -39,7 +40,7 @@ __all__ = ["find_segment", "step_key", "slerp_weights", "segment_slerp_kernel", 
 _BUCKETS_PER_KEY = 2
 
 
-@njit(cache=True)
+@helper
 def count_at_or_before(times, start, count, x):
     """How many of ``times[start:start + count]`` (ascending) are ``<= x`` (binary search)."""
     lo = 0
@@ -53,7 +54,7 @@ def count_at_or_before(times, start, count, x):
     return lo
 
 
-@njit(cache=True)
+@helper
 def find_segment(times, start, n_keys, x):
     """Segment and position of time ``x`` in the keys ``times[start:start + n_keys]``.
 
@@ -71,14 +72,14 @@ def find_segment(times, start, n_keys, x):
     return seg, (x - t0) / (times[start + seg + 1] - t0)
 
 
-@njit(cache=True)
+@helper
 def step_key(times, start, n_keys, x):
     """Index (from ``start``) of the STEP key shown at time ``x``: the last key at or before it."""
     x = min(max(x, times[start]), times[start + n_keys - 1])
     return count_at_or_before(times, start, n_keys, x) - 1
 
 
-@njit(cache=True)
+@helper
 def slerp_weights(half, two_over_sin, u):
     """Weights ``(sin((1-u)θ) / sin θ, sin(uθ) / sin θ)`` of a segment's two (aligned) ends."""
     tau0 = math.tan((1.0 - u) * half)
@@ -87,7 +88,7 @@ def slerp_weights(half, two_over_sin, u):
             tau1 / (tau1 * tau1 + 1.0) * two_over_sin)
 
 
-@njit(cache=True)
+@kernel
 def segment_slerp_kernel(q0, q1, angle, seg, u, out):
     """Slerp of segment ``seg[i]`` at ``u[i]`` for every ``i``: ``out[i] = a q0[seg] + b q1[seg]``.
 
@@ -107,7 +108,7 @@ def segment_slerp_kernel(q0, q1, angle, seg, u, out):
             out[i, c] = q0[k, c] * a + q1[k, c] * b
 
 
-@njit(cache=True)
+@helper
 def bucket_table(times):
     """First segment of each of ``_BUCKETS_PER_KEY · K`` equal buckets over the key range.
 
@@ -128,7 +129,7 @@ def bucket_table(times):
     return first, scale
 
 
-@njit(cache=True)
+@kernel
 def sample_slerp_kernel(times, q0, q1, angle, t, out):
     """Piecewise slerp at every time of ``t``: search, gather and slerp in one pass.
 
