@@ -543,6 +543,14 @@ def _encode_byte(c, steps, buckets):
 
 
 @helper
+def _pack_rgba(rgba):
+    """The 4 bytes as the word they make in memory: R the lowest byte (numba's targets are
+    all little-endian)."""
+    return (np.uint32(rgba[0]) | (np.uint32(rgba[1]) << np.uint32(8)) | (np.uint32(rgba[2]) << np.uint32(16))
+            | (np.uint32(rgba[3]) << np.uint32(24)))
+
+
+@helper
 def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
     """The distinct (pixel, triangle) fragments of one image row, in pixel order, with the
     number of the pixel's samples each covers; returns their count."""
@@ -580,7 +588,7 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 
 @kernel(nogil=True)
 def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
+                lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
     (one thread per call)."""
     S, H, W = ids.shape
@@ -595,20 +603,21 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
     rgba = np.empty((S * W, 4))
     for row in range(first, end):
         _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, taps, weights,
-                   irr, tex, frag_tri, frag_px, frag_n, rgba)
+                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
+                   weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
 
 
 @helper
 def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, coord, taps, weights, irr, tex,
-               frag_tri, frag_px, frag_n, rgba):
+               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps, weights, irr,
+               tex, frag_tri, frag_px, frag_n, rgba):
     """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
     stored."""
     S, H, W = ids.shape
     steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
     bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
                 _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
+    bg32 = _pack_rgba(bg_bytes)
     inv_s = 1.0 / S
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
     _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
@@ -622,7 +631,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
             # The pixels without fragments up to the next one with some: the background, in a
             # tight run of stores (most of a frame is background).
             for q in range(gap, px):
-                out[row, q, 0], out[row, q, 1], out[row, q, 2], out[row, q, 3] = bg_bytes
+                out32[row, q] = bg32
         if px == W:
             return
         gap = px + 1
@@ -702,9 +711,11 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     """
     # Bands of _BAND rows (one set of scratch arrays each), pulled by the threads as they
     # finish (plain threads over a nogil kernel, :mod:`.runs`: a numba parallel region costs
-    # seconds of compilation).
+    # seconds of compilation).  out32 is out with each pixel's 4 bytes as one word: the
+    # background is stored with one store a pixel, not four.
     H = ids.shape[1]
+    out32 = out.view(np.uint32).reshape(out.shape[:2])
     over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
                                                tex_rec, texels, levels, luts, lights, ambient, mode, env_spec,
-                                               env_diffuse, env_rot, background, blend, out),
+                                               env_diffuse, env_rot, background, blend, out, out32),
                 H, run_count(H, _BAND), _BAND)
