@@ -153,6 +153,14 @@ class Material:
         sRGB.
     emissive_strength : float
         KHR_materials_emissive_strength (1 by default).
+    sheen_color_factor : ndarray, shape (3,)
+        KHR_materials_sheen colour, linear (0 without the extension: no sheen).
+    sheen_roughness_factor : float
+        KHR_materials_sheen roughness (0 by default).
+    sheen_color_texture : TextureRef or None
+        sRGB; RGB scales the sheen colour.
+    sheen_roughness_texture : TextureRef or None
+        A scales the sheen roughness, linear.
     """
 
     name: str
@@ -170,6 +178,10 @@ class Material:
     occlusion_texture: TextureRef | None = None
     emissive_texture: TextureRef | None = None
     emissive_strength: float = 1.0
+    sheen_color_factor: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    sheen_roughness_factor: float = 0.0
+    sheen_color_texture: TextureRef | None = None
+    sheen_roughness_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -415,8 +427,8 @@ def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str
 
 def read_materials(doc: dict, n_textures: int) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
-    KHR_materials_emissive_strength), alpha, double-sided, unlit; KHR_texture_transform on
-    every texture reference."""
+    KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen;
+    KHR_texture_transform on every texture reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -427,6 +439,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         extensions = get_obj(mat, "extensions", ptr, {})
         eptr = child(ptr, "extensions")
         strength = get_obj(extensions, "KHR_materials_emissive_strength", eptr, {})
+        sheen = get_obj(extensions, "KHR_materials_sheen", eptr, {})
+        sptr = child(eptr, "KHR_materials_sheen")
         materials.append(Material(
             name=get_str(mat, "name", ptr, ""),
             base_color_factor=get_numbers(pbr, "baseColorFactor", pptr, 4, (1.0, 1.0, 1.0, 1.0), minimum=0.0,
@@ -445,5 +459,11 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
             emissive_texture=_optional_ref(mat, "emissiveTexture", ptr, n_textures),
             emissive_strength=float(get_number(strength, "emissiveStrength",
                                                child(eptr, "KHR_materials_emissive_strength"), 1.0, minimum=0.0)),
+            sheen_color_factor=get_numbers(sheen, "sheenColorFactor", sptr, 3, (0.0, 0.0, 0.0), minimum=0.0,
+                                           maximum=1.0),
+            sheen_roughness_factor=float(get_number(sheen, "sheenRoughnessFactor", sptr, 0.0, minimum=0.0,
+                                                    maximum=1.0)),
+            sheen_color_texture=_optional_ref(sheen, "sheenColorTexture", sptr, n_textures),
+            sheen_roughness_texture=_optional_ref(sheen, "sheenRoughnessTexture", sptr, n_textures),
         ))
     return materials

@@ -32,6 +32,8 @@ _MATERIAL_FIELDS = {
     ("emissiveFactor",): "emissive_factor",
     ("alphaCutoff",): "alpha_cutoff",
     ("extensions", "KHR_materials_emissive_strength", "emissiveStrength"): "emissive_strength",
+    ("extensions", "KHR_materials_sheen", "sheenColorFactor"): "sheen_color_factor",
+    ("extensions", "KHR_materials_sheen", "sheenRoughnessFactor"): "sheen_roughness_factor",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -40,6 +42,8 @@ _TEXTURE_SLOTS = {
     ("normalTexture",): "normal_texture",
     ("occlusionTexture",): "occlusion_texture",
     ("emissiveTexture",): "emissive_texture",
+    ("extensions", "KHR_materials_sheen", "sheenColorTexture"): "sheen_color_texture",
+    ("extensions", "KHR_materials_sheen", "sheenRoughnessTexture"): "sheen_roughness_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

@@ -19,19 +19,20 @@ __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bin
 
 #: Texture slots in kernel order and the Material attribute of each.
 SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
-         "emissive_texture")
-#: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5).
-SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture"})
+         "emissive_texture", "sheen_color_texture", "sheen_roughness_texture")
+#: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen).
+SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture"})
 _ALPHA = {"OPAQUE": 0.0, "MASK": 1.0, "BLEND": 2.0}
 _NEAREST = 9728
 
 
 class MAT:
-    """Columns of the material table."""
+    """Columns of the material table (the shading pass reads them by number)."""
 
     BASE, METALLIC, ROUGHNESS, NORMAL_SCALE, OCCLUSION, EMISSIVE = 0, 4, 5, 6, 7, 8
     CUTOFF, ALPHA, UNLIT, DOUBLE_SIDED = 11, 12, 13, 14
-    SIZE = 15
+    SHEEN_COLOR, SHEEN_ROUGHNESS = 15, 18
+    SIZE = 19
 
 
 class TextureAtlas:
@@ -97,7 +98,7 @@ class MaterialBinding:
     ----------
     table : ndarray, shape (M, MAT.SIZE), float64
         Factors per material (see :class:`MAT`); row M - 1 is the default material.
-    textures : ndarray, shape (M, 15), int64
+    textures : ndarray, shape (M, 3 len(SLOTS)), int64
         Atlas record per :data:`SLOTS` entry, -1 for none, ``-2 - j`` for the same record at the
         same coordinates as slot j (sampled once); then, per slot, the first slot with the same
         coordinates (itself if none: their UVs, derivatives and LOD are computed once); then,
@@ -126,13 +127,16 @@ def _same_coords(a, b) -> bool:
 
 def _no_effect(slot: str, factors) -> bool:
     """Whether a slot's texels cannot change the shade: every factor that scales them is 0
-    (metallic and roughness, occlusion strength, emissive colour x strength)."""
+    (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
+    both sheen textures)."""
     if slot == "metallic_roughness_texture":
         return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
     if slot == "occlusion_texture":
         return factors[MAT.OCCLUSION] == 0.0
     if slot == "emissive_texture":
         return not np.any(factors[MAT.EMISSIVE:MAT.EMISSIVE + 3])
+    if slot in ("sheen_color_texture", "sheen_roughness_texture"):
+        return not np.any(factors[MAT.SHEEN_COLOR:MAT.SHEEN_COLOR + 3])
     return False
 
 
@@ -161,6 +165,8 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.ALPHA] = _ALPHA[m.alpha_mode]
         table[i, MAT.UNLIT] = m.unlit
         table[i, MAT.DOUBLE_SIDED] = m.double_sided
+        table[i, MAT.SHEEN_COLOR:MAT.SHEEN_COLOR + 3] = m.sheen_color_factor
+        table[i, MAT.SHEEN_ROUGHNESS] = m.sheen_roughness_factor
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

@@ -14,6 +14,14 @@ fresnel_mix), ambient/IBL diffuse ``E c_diff / pi (1 - FssEss - Fms Ems)`` (Fdez
 ``(A, B)`` is three's 16x16 DFG table (:data:`DFG`, ``src/renderers/shaders/DFGLUTData.js``,
 MIT licence) sampled bilinearly at ``(roughness, n.v)``.  ``F0m = mix(0.04, C, metallic)``,
 ``c_diff = C (1 - metallic)``.  Irradiances carry no pi (three r155+).
+
+KHR_materials_sheen, as three r187 adds it: the Charlie distribution
+``D_s = (2 + 1/a) (1 - (n.h)^2)^(1/(2a)) / (2 pi)``, ``a = r_s^2`` (sin^2 at least 2^-7), Neubelt's
+visibility ``V_s = sat(1 / (4 (n.l + n.v - n.l n.v)))``, and the sheen albedo (three's fit
+``IBLSheenBRDF``, :func:`sheen_albedo`): per light ``E C_s D_s V_s`` is added and the light's
+irradiance for the base layer scaled by ``1 - max(C_s) max(albedo(n.v), albedo(n.l))``; ambient
+and environment light add ``E C_s albedo(n.v) / pi`` and scale the base layer by
+``1 - max(C_s) albedo(n.v)``.
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ import numpy as np
 from .._jit import kernel
 
 __all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
-           "direct_terms", "reflected", "ambient_diffuse_weight"]
+           "direct_terms", "reflected", "ambient_diffuse_weight", "d_charlie", "v_neubelt", "sheen_albedo"]
 
 #: Smallest perceptual roughness (three's, after Filament): punctual highlights stay finite.
 MIN_ROUGHNESS = 0.045
@@ -150,3 +158,28 @@ def ambient_diffuse_weight(f0, fa, fb):
     favg = f0 + (1.0 - f0) * (1.0 / 21.0)
     fms = fss_ess * favg / (1.0 - ems * favg)
     return 1.0 - fss_ess - fms * ems
+
+
+@kernel
+def d_charlie(roughness, nh):
+    """Charlie sheen distribution (Estevez and Kulla 2017), ``a = roughness^2``."""
+    inv_alpha = 1.0 / (roughness * roughness)
+    sin2h = max(1.0 - nh * nh, 0.0078125)  # three's floor: sin^2 h stays representable in fp16
+    return (2.0 + inv_alpha) * sin2h ** (0.5 * inv_alpha) * (0.5 * _INV_PI)
+
+
+@kernel
+def v_neubelt(nv, nl):
+    """Neubelt and Pettineo's sheen visibility, clamped to [0, 1] as three does."""
+    return min(max(1.0 / (4.0 * (nl + nv - nl * nv)), 0.0), 1.0)
+
+
+@kernel
+def sheen_albedo(x, roughness):
+    """three's fit of the Charlie sheen BRDF integrated over the hemisphere, at ``x = n.v``
+    (or n.l), clamped to [0, 1] (``IBLSheenBRDF``)."""
+    r2 = roughness * roughness
+    r_inv = 1.0 / (roughness + 0.1)
+    a = -1.9362 + 1.0678 * roughness + 0.4573 * r2 - 0.8469 * r_inv
+    b = -0.6014 + 0.5538 * roughness - 0.4670 * r2 - 0.1255 * r_inv
+    return min(max(math.exp(a * x + b), 0.0), 1.0)

@@ -41,7 +41,8 @@ import math
 import numpy as np
 
 from .._jit import helper, kernel
-from .brdf import DFG, DIELECTRIC_F0, ambient_diffuse_weight, dfg_lookup, direct_terms, reflected
+from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms, reflected,
+                   sheen_albedo, v_neubelt)
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
 
@@ -49,10 +50,14 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
            "edge_planes", "shade_pixels"]
 
 
-# Columns of the per-vertex attribute array (class A below names them for Python callers).
+# Columns of the per-vertex attribute array (class A below names them for Python callers): one
+# UV pair per texture slot (binding.SLOTS, 7 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 26))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 30))
+# Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness; the
+# slots every lit material reads (the sheen slots 5 and 6 come after them).
+_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _CORE_SLOTS = 0, 6, 5
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
 
@@ -203,20 +208,21 @@ def _slot_lod(coord, c, w, h):
 
 
 @helper(_nrt=False, inline="always")
-def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
-                  dx2, dy0, dy1, dy2, coord, taps, weights, out):
-    """Sample every texture slot of material mi into out[slot] (RGBA; white for an empty slot),
-    each with the LOD of its UV derivatives.  Without lighting only the base colour is needed.
-    Slots that share coordinates (``mat_tex[mi, 5 + slot]``) interpolate them, and their
-    derivatives and LOD for one texture size, once (coord is (5, 10) scratch); slots that also
-    share level sizes and sampler (``mat_tex[mi, 10 + slot]``: the first of them) read their
-    texels at the same places, found once
-    (:func:`~.texture.footprint_gl` into the (5, 10) and (5, 5) scratch ``taps`` and
+def _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0,
+                  dx1, dx2, dy0, dy1, dy2, coord, taps, weights, out):
+    """Sample the first n_sampled texture slots of material mi into out[slot] (RGBA; white for
+    an empty slot), each with the LOD of its UV derivatives.  Without lighting only the base
+    colour is needed.
+    With n slots, slots that share coordinates (``mat_tex[mi, n + slot]``) interpolate them, and
+    their derivatives and LOD for one texture size, once (coord is (n, 10) scratch); slots that
+    also share level sizes and sampler (``mat_tex[mi, 2 n + slot]``: the first of them) read
+    their texels at the same places, found once
+    (:func:`~.texture.footprint_gl` into the (n, 10) and (n, 5) scratch ``taps`` and
     ``weights``).  One loop, so the inlined sampler exists once."""
     n = out.shape[0]
-    for slot in range(n):
+    for slot in range(n_sampled):
         coord[slot, 6], coord[slot, 7] = -1.0, -1.0
-    for slot in range(n):
+    for slot in range(n_sampled):
         r = mat_tex[mi, slot]
         if r == -1 or (slot > 0 and not lit):
             out[slot, 0] = out[slot, 1] = out[slot, 2] = out[slot, 3] = 1.0
@@ -239,7 +245,8 @@ def _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1
             footprint_gl(levels, lv0, tex_rec[r, 1], coord[c, 0], coord[c, 1], lod, tex_rec[r, 5] != 0,
                          tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4], taps[slot], weights[slot])
         out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = fetch_gl(
-            texels, levels[lv0, 0], luts[tex_rec[r, 2]], taps[f], weights[f], slot == 0)
+            texels, levels[lv0, 0], luts[tex_rec[r, 2]], taps[f], weights[f],
+            slot == _BASE_SLOT or slot == _SHEEN_ROUGHNESS_SLOT)
 
 
 @helper
@@ -346,10 +353,11 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
                      tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
                      weights, irr, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
-    (GL window, row 0 at the bottom), for the n_frags fragments of one row; tex (5, 4),
-    coord (5, 10), taps (5, 10) and weights (5, 5) are scratch for the texture samples, their
-    coordinates and where they read (:func:`_sample_slots`), irr (6,) the last
-    world normal and its irradiance (studio; NaN at first, so the first normal misses).  One
+    (GL window, row 0 at the bottom), for the n_frags fragments of one row; with n texture
+    slots, tex (n, 4), coord (n, 10), taps (n, 10) and weights (n, 5) are scratch for the
+    texture samples, their coordinates and where they read (:func:`_sample_slots`), irr (6,)
+    the last world normal and its irradiance (studio; NaN at first, so the first normal
+    misses).  One
     call per row, not per fragment: an out-of-line call with this many array arguments costs
     more than an unlit shade."""
     for f in range(n_frags):
@@ -382,8 +390,10 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
     fd = 1.0 if (front or not double) else -1.0
     # -- material: texture slots, base colour --
     lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
-    _sample_slots(mi, lit, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2,
-                  dy0, dy1, dy2, coord, taps, weights, tex)
+    # The sheen slots are sampled (and read) only for materials with a sheen colour.
+    sheen = mat_f[mi, 15] > 0.0 or mat_f[mi, 16] > 0.0 or mat_f[mi, 17] > 0.0
+    _sample_slots(mi, lit, tex.shape[0] if sheen else _CORE_SLOTS, mat_tex, tex_rec, texels, levels, luts, attrs, v0,
+                  v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, coord, taps, weights, tex)
     cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
     cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
     cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
@@ -445,7 +455,19 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
     dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
     inv_ess = 1.0 / (fa + fb) - 1.0
     three = mode == 1
+    # -- material: sheen (KHR_materials_sheen) --
+    scr = scg = scb = s_max = s_rough = albedo_v = 0.0
+    if sheen:
+        scr, scg, scb = mat_f[mi, 15] * tex[5, 0], mat_f[mi, 16] * tex[5, 1], mat_f[mi, 17] * tex[5, 2]
+        s_max = max(scr, scg, scb)
+        sheen = s_max > 0.0  # the colour texture can be black
+        # three clamps the factor to [1e-4, 1] before the texture scales it; so does the
+        # product here (a roughness of 0 has no Charlie lobe to evaluate).
+        s_rough = max(min(max(mat_f[mi, 18], 1e-4), 1.0) * tex[6, 3], 1e-4)
+        albedo_v = sheen_albedo(nv, s_rough)
+    comp_v = 1.0 - s_max * albedo_v  # the base layer's share of ambient and environment light
     lr = lg = lb = 0.0
+    shr = shg = shb = 0.0  # the sheen layer's reflection
     for j in range(lights.shape[0]):
         kind = lights[j, _L_TYPE]
         if kind == 0.0:
@@ -471,10 +493,17 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
         vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
         vd, s = direct_terms(nl, nv, nh, vh, rough, three)
         e = nl * att
+        if sheen:
+            es = e * d_charlie(s_rough, nh) * v_neubelt(nv, nl)
+            shr += es * lights[j, _L_COLOR] * scr
+            shg += es * lights[j, _L_COLOR + 1] * scg
+            shb += es * lights[j, _L_COLOR + 2] * scb
+            e *= 1.0 - s_max * max(albedo_v, sheen_albedo(nl, s_rough))
         lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess)
         lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess)
         lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess)
-    wamb = ambient_diffuse_weight(DIELECTRIC_F0, fa, fb) * ao
+    base_ao = ao * comp_v  # exactly ao without sheen
+    wamb = ambient_diffuse_weight(DIELECTRIC_F0, fa, fb) * base_ao
     ir, ig, ib = ambient[0], ambient[1], ambient[2]
     if mode == 3:
         # Image-based lighting: irradiance along the normal, prefiltered radiance along the
@@ -501,12 +530,15 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
         sr0, sg0, sb0 = _env_texels(env_spec[l0], i0, i1, j0, j1, w00, w10, w01, w11)
         sr1, sg1, sb1 = _env_texels(env_spec[l0 + 1], i0, i1, j0, j1, w00, w10, w01, w11)
         sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
-        lr += sr * (f0r * fa + fb) * ao
-        lg += sg * (f0g * fa + fb) * ao
-        lb += sb * (f0b * fa + fb) * ao
-    lr += ir * dr * wamb + er
-    lg += ig * dg * wamb + eg
-    lb += ib * db * wamb + eb
+        lr += sr * (f0r * fa + fb) * base_ao
+        lg += sg * (f0g * fa + fb) * base_ao
+        lb += sb * (f0b * fa + fb) * base_ao
+    if sheen:
+        ks = albedo_v * _INV_PI * ao
+        shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
+    lr += ir * dr * wamb + er + shr
+    lg += ig * dg * wamb + eg + shg
+    lb += ib * db * wamb + eb + shb
     if mode == 3:
         lr, lg, lb = _tonemap_neutral(lr, lg, lb)
     return lr, lg, lb, ca
@@ -592,10 +624,11 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
     (one thread per call)."""
     S, H, W = ids.shape
-    tex = np.empty((5, 4))
-    coord = np.empty((5, 10))
-    taps = np.empty((5, 10), np.int64)
-    weights = np.empty((5, 5))
+    n_slots = mat_tex.shape[1] // 3
+    tex = np.empty((n_slots, 4))
+    coord = np.empty((n_slots, 10))
+    taps = np.empty((n_slots, 10), np.int64)
+    weights = np.empty((n_slots, 5))
     irr = np.full(6, np.nan)
     frag_tri = np.empty(S * W, np.int64)
     frag_px = np.empty(S * W, np.int64)

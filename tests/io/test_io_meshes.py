@@ -97,6 +97,29 @@ def test_materials_defaults_and_unlit(tmp_path):
     assert asset.material(None).base_color_factor.tolist() == [1, 1, 1, 1]
 
 
+def test_materials_sheen(tmp_path):
+    doc = embedded("BoxTextured")
+    mat = doc["materials"][0]
+    mat["extensions"] = {"KHR_materials_sheen": {"sheenColorFactor": [1.0, 0.5, 0.25], "sheenRoughnessFactor": 0.3,
+                                                 "sheenColorTexture": {"index": 0, "texCoord": 1},
+                                                 "sheenRoughnessTexture": {"index": 0}}}
+    doc["extensionsUsed"] = ["KHR_materials_sheen"]
+    m = animkit.load(write_gltf(tmp_path, doc)).materials[0]
+    np.testing.assert_array_equal(m.sheen_color_factor, [1.0, 0.5, 0.25])
+    assert m.sheen_roughness_factor == 0.3
+    assert (m.sheen_color_texture.index, m.sheen_color_texture.texcoord) == (0, 1)
+    assert (m.sheen_roughness_texture.index, m.sheen_roughness_texture.texcoord) == (0, 0)
+    # Without the extension (and by default): no sheen colour, so no sheen layer.
+    plain = animkit.load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert plain.sheen_color_factor.tolist() == [0, 0, 0] and plain.sheen_roughness_factor == 0.0
+    assert plain.sheen_color_texture is None and plain.sheen_roughness_texture is None
+    # Out-of-range factors are refused with the pointer of the offending member.
+    mat["extensions"]["KHR_materials_sheen"]["sheenRoughnessFactor"] = 1.5
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc, "bad.gltf"))
+    assert err.value.pointer == "/materials/0/extensions/KHR_materials_sheen/sheenRoughnessFactor"
+
+
 def test_texture_sampler_enums():
     path = sample("TextureSettingsTest")
     doc = read_json(path)

@@ -5,7 +5,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from animkit.io.materials import Material, TextureRef
-from animkit.render.binding import TextureAtlas, bind_materials
+from animkit.render.binding import SLOTS, TextureAtlas, bind_materials
+
+N = len(SLOTS)  # the table's three blocks: records, coordinate sources, footprint sources
 
 
 def _textures(n):
@@ -29,14 +31,14 @@ def test_slots_share_coordinates_and_samples_and_drop_textures_without_effect():
     # metallic-roughness sample (-2 - 1); the emissive texture is dropped while its factor is 0.
     assert b.textures[0, :5].tolist() == [0, 1, 2, -3, -1]
     # Coordinates: every TEXCOORD_0 slot shares slot 0's; the normal map has its own.
-    assert b.textures[0, 5:10].tolist() == [0, 0, 2, 0, 4]
+    assert b.textures[0, N:N + 5].tolist() == [0, 0, 2, 0, 4]
     # Footprints: the 4x4 textures with one sampler at the same coordinates read at slot 0's
     # places; the normal map (TEXCOORD_1) finds its own; slots not sampled keep their own.
-    assert b.textures[0, 10:].tolist() == [0, 0, 2, 3, 4]
+    assert b.textures[0, 2 * N:2 * N + 5].tolist() == [0, 0, 2, 3, 4]
     assert b.textures[1, :5].tolist() == [0, 1, 2, -3, 3]  # texture 2 decoded as sRGB
-    assert b.textures[1, 5:10].tolist() == [0, 0, 2, 0, 0]
-    assert b.textures[1, 10:].tolist() == [0, 0, 2, 3, 0]
-    assert b.textures[2].tolist() == [-1] * 5 + [0, 1, 2, 3, 4] * 2
+    assert b.textures[1, N:N + 5].tolist() == [0, 0, 2, 0, 0]
+    assert b.textures[1, 2 * N:2 * N + 5].tolist() == [0, 0, 2, 3, 0]
+    assert b.textures[2].tolist() == [-1] * N + list(range(N)) * 2
 
 
 def test_footprints_are_shared_only_by_the_same_level_sizes_and_sampler():
@@ -45,7 +47,7 @@ def test_footprints_are_shared_only_by_the_same_level_sizes_and_sampler():
     textures[2].min_filter = 9729  # normal / emissive: no mipmaps used
     b = bind_materials([_material(emissive_factor=(1.0, 1.0, 1.0))], DEFAULT, TextureAtlas(textures))
     assert b.textures[0, :5].tolist() == [0, 1, 2, -3, 3]
-    assert b.textures[0, 10:].tolist() == [0, 1, 2, 3, 4]
+    assert b.textures[0, 2 * N:2 * N + 5].tolist() == [0, 1, 2, 3, 4]
 
 
 def test_metallic_roughness_and_occlusion_dropped_only_when_their_factors_are_zero():
@@ -55,3 +57,22 @@ def test_metallic_roughness_and_occlusion_dropped_only_when_their_factors_are_ze
     assert row(_material(metallic=0.0, roughness=0.0))[1] == -1
     assert row(_material(metallic=0.0, roughness=0.0))[3] == 1  # occlusion samples on its own
     assert row(_material(occlusion_strength=0.0))[3] == -1
+
+
+def test_sheen_slots_and_factors():
+    import dataclasses
+
+    from animkit.render.binding import MAT
+    ref = lambda i: TextureRef(i, 0, None, 1.0)  # noqa: E731
+    sheen = dataclasses.replace(_material(), sheen_color_factor=np.array([1.0, 0.5, 0.0]), sheen_roughness_factor=0.25,
+                                sheen_color_texture=ref(0), sheen_roughness_texture=ref(1))
+    atlas = TextureAtlas(_textures(3))
+    b = bind_materials([sheen, dataclasses.replace(sheen, sheen_color_factor=np.zeros(3))], DEFAULT, atlas)
+    col, rough = SLOTS.index("sheen_color_texture"), SLOTS.index("sheen_roughness_texture")
+    # The colour texture is the base colour's texture at its coordinates and in sRGB: the same
+    # sample; the roughness texture is the metallic-roughness one (linear).
+    assert (b.textures[0, col], b.textures[0, rough]) == (-2, -3)
+    assert b.table[0, MAT.SHEEN_COLOR:MAT.SHEEN_COLOR + 3].tolist() == [1.0, 0.5, 0.0]
+    assert b.table[0, MAT.SHEEN_ROUGHNESS] == 0.25
+    # Without a sheen colour neither texture can change the shade: both are dropped.
+    assert (b.textures[1, col], b.textures[1, rough]) == (-1, -1)

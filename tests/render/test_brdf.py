@@ -97,3 +97,29 @@ def test_dfg_lookup_is_bilinear_with_clamp_to_edge():
     # Smooth, head-on: all energy in the single-scattering lobe (A + B ~ 1, B ~ 0).
     a, b = brdf.dfg_lookup(brdf.DFG, 0.0, 1.0)
     assert a == pytest.approx(1.0, abs=2e-3) and b == pytest.approx(0.0, abs=2e-3)
+
+
+def test_charlie_sheen_distribution_is_normalized():
+    # A normal distribution integrates to 1 against n.h over the hemisphere; three's floor on
+    # sin^2 h (2^-7) moves that by < 1e-3 at these roughnesses.
+    t = np.linspace(0.0, np.pi / 2, 4001)
+    for rough in (0.3, 0.5, 0.7, 1.0):
+        d = np.array([brdf.d_charlie(rough, np.cos(x)) for x in t])
+        total = np.trapezoid(d * np.cos(t) * np.sin(t) * 2 * np.pi, t)
+        assert total == pytest.approx(1.0, abs=1e-3)
+
+
+def test_sheen_terms_match_three_formulas():
+    # lights_physical_pars_fragment.glsl.js (three r187): D_Charlie, V_Neubelt, IBLSheenBRDF.
+    nl, nv, nh, _ = random_geometry(300)
+    rough = RNG.uniform(1e-2, 1.0, 300)
+    for i in range(300):
+        inv_a = 1.0 / rough[i] ** 2
+        want_d = (2 + inv_a) * max(1 - nh[i] ** 2, 0.0078125) ** (inv_a / 2) / (2 * np.pi)
+        assert brdf.d_charlie(rough[i], nh[i]) == pytest.approx(want_d, rel=1e-12)
+        assert brdf.v_neubelt(nv[i], nl[i]) == pytest.approx(np.clip(1 / (4 * (nl[i] + nv[i] - nl[i] * nv[i])), 0, 1),
+                                                          rel=1e-12)
+        r = rough[i]
+        a = -1.9362 + 1.0678 * r + 0.4573 * r * r - 0.8469 / (r + 0.1)
+        b = -0.6014 + 0.5538 * r - 0.4670 * r * r - 0.1255 / (r + 0.1)
+        assert brdf.sheen_albedo(nv[i], r) == pytest.approx(np.clip(np.exp(a * nv[i] + b), 0, 1), rel=1e-12)

@@ -1,6 +1,8 @@
 """render_frame against three.js r187 (threeview) on real glTF samples, ``key`` and ``unlit``.
 
-Each case (and WaterBottle without its TANGENTs, for three's derivative tangent frame) is
+Each case (and WaterBottle without its TANGENTs, for three's derivative tangent frame, and the
+Duck with a KHR_materials_sheen layer added: colour factor and texture, roughness factor and
+texture) is
 rendered by threeview once per lighting mode (all its times in one call, two calls
 at a time) and by animkit with the camera matrices threeview reports, at aa=1 (three without
 MSAA samples pixel centres too).  The figures are issue 10's: SSIM mean and minimum, the
@@ -38,6 +40,23 @@ def without_tangents(case, folder):
     return Case(f"{case.name}-no-tangents", path, case.times, case.animation)
 
 
+def with_sheen(case, folder):
+    """A copy of a .gltf case whose materials get a KHR_materials_sheen layer: an orange sheen
+    colour scaled by the base colour texture, roughness 0.45 scaled by that texture's alpha
+    (without the sheen, animkit's frame misses three's by 4.5 levels on the Duck)."""
+    shutil.copytree(case.path.parent, folder)
+    doc = json.loads((folder / case.path.name).read_text())
+    for mat in doc["materials"]:
+        texture = mat["pbrMetallicRoughness"]["baseColorTexture"]["index"]
+        mat.setdefault("extensions", {})["KHR_materials_sheen"] = {
+            "sheenColorFactor": [1.0, 0.45, 0.2], "sheenRoughnessFactor": 0.45,
+            "sheenColorTexture": {"index": texture}, "sheenRoughnessTexture": {"index": texture}}
+    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {"KHR_materials_sheen"})
+    path = folder / f"{case.path.stem}_sheen.gltf"
+    path.write_text(json.dumps(doc))
+    return Case(f"{case.name}-sheen", path, case.times, case.animation)
+
+
 @pytest.fixture(scope="module")
 def cases(tmp_path_factory):
     why = available()
@@ -47,7 +66,9 @@ def cases(tmp_path_factory):
     if missing:
         pytest.skip(f"../shared samples missing: {missing}")
     bottle = next(c for c in CASES if c.name == "WaterBottle")
-    return CASES + [without_tangents(bottle, tmp_path_factory.mktemp("no_tangents") / "WaterBottle")]
+    duck = next(c for c in CASES if c.name == "Duck")
+    return CASES + [without_tangents(bottle, tmp_path_factory.mktemp("no_tangents") / "WaterBottle"),
+                    with_sheen(duck, tmp_path_factory.mktemp("sheen") / "Duck")]
 
 
 @pytest.fixture(scope="module")
