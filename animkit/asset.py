@@ -51,7 +51,8 @@ def strict_loading(enabled: bool = True):
 SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit",
                                   "KHR_lights_punctual", "EXT_mesh_gpu_instancing", "KHR_draco_mesh_compression",
                                   "EXT_meshopt_compression", "EXT_texture_webp", "KHR_materials_emissive_strength",
-                                  "KHR_materials_sheen", "KHR_animation_pointer", "KHR_node_visibility"})
+                                  "KHR_materials_sheen", "KHR_materials_clearcoat", "KHR_animation_pointer",
+                                  "KHR_node_visibility"})
 
 #: Ignored extensions that change nothing animkit shows (metadata, or alternatives to data the
 #: file also has in core form); any other ignored extension gets an EXTENSION_NOT_IMPLEMENTED warning.
@@ -238,7 +239,7 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     acc = Accessors(container, budget, warn)
     images = read_images(doc, acc, container, budget, warn)  # base_dir resolved only if needed
     textures = read_textures(doc, images, warn)
-    materials = read_materials(doc, len(textures))
+    materials = read_materials(doc, len(textures), warn)
     meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used, warn)
     cameras = read_cameras(doc, warn)
     n_skins = len(get_list(doc, "skins", ""))

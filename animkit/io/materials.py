@@ -161,6 +161,11 @@ class Material:
         sRGB; RGB scales the sheen colour.
     sheen_roughness_texture : TextureRef or None
         A scales the sheen roughness, linear.
+    clearcoat_factor, clearcoat_roughness_factor : float
+        KHR_materials_clearcoat (0 and 0 by default: no clear coat).
+    clearcoat_texture, clearcoat_roughness_texture : TextureRef or None
+        R scales the clear coat, G its roughness; linear.  (``clearcoatNormalTexture`` is not
+        shaded: the coat takes the surface's normal before its normal map.)
     """
 
     name: str
@@ -182,6 +187,10 @@ class Material:
     sheen_roughness_factor: float = 0.0
     sheen_color_texture: TextureRef | None = None
     sheen_roughness_texture: TextureRef | None = None
+    clearcoat_factor: float = 0.0
+    clearcoat_roughness_factor: float = 0.0
+    clearcoat_texture: TextureRef | None = None
+    clearcoat_roughness_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -425,10 +434,11 @@ def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str
     return None if info is None else _texture_ref(info, child(ptr, key), n_textures, scale_key)
 
 
-def read_materials(doc: dict, n_textures: int) -> list[Material]:
+def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
-    KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen;
-    KHR_texture_transform on every texture reference."""
+    KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
+    KHR_materials_clearcoat; KHR_texture_transform on every texture reference.  ``warn(message,
+    code, pointer)`` is told of a clear-coat normal map (not shaded)."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -441,6 +451,11 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         strength = get_obj(extensions, "KHR_materials_emissive_strength", eptr, {})
         sheen = get_obj(extensions, "KHR_materials_sheen", eptr, {})
         sptr = child(eptr, "KHR_materials_sheen")
+        coat = get_obj(extensions, "KHR_materials_clearcoat", eptr, {})
+        cptr = child(eptr, "KHR_materials_clearcoat")
+        if "clearcoatNormalTexture" in coat and warn is not None:
+            warn("the clear coat's normal map is not shaded: the coat takes the surface normal before the normal map",
+                 "FEATURE_NOT_IMPLEMENTED", child(cptr, "clearcoatNormalTexture"), repair=False)
         materials.append(Material(
             name=get_str(mat, "name", ptr, ""),
             base_color_factor=get_numbers(pbr, "baseColorFactor", pptr, 4, (1.0, 1.0, 1.0, 1.0), minimum=0.0,
@@ -465,5 +480,10 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
                                                     maximum=1.0)),
             sheen_color_texture=_optional_ref(sheen, "sheenColorTexture", sptr, n_textures),
             sheen_roughness_texture=_optional_ref(sheen, "sheenRoughnessTexture", sptr, n_textures),
+            clearcoat_factor=float(get_number(coat, "clearcoatFactor", cptr, 0.0, minimum=0.0, maximum=1.0)),
+            clearcoat_roughness_factor=float(get_number(coat, "clearcoatRoughnessFactor", cptr, 0.0, minimum=0.0,
+                                                        maximum=1.0)),
+            clearcoat_texture=_optional_ref(coat, "clearcoatTexture", cptr, n_textures),
+            clearcoat_roughness_texture=_optional_ref(coat, "clearcoatRoughnessTexture", cptr, n_textures),
         ))
     return materials

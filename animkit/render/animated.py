@@ -6,7 +6,7 @@
 and ``KHR_node_visibility`` resolved over the hierarchy (a node is visible when its own flag
 and every ancestor's are true).
 
-Pointers of the object model that no renderer field stands for (e.g. clearcoat factors) stay in
+Pointers of the object model that no renderer field stands for (e.g. transmission factors) stay in
 ``pose.properties`` only.
 """
 
@@ -34,6 +34,8 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_emissive_strength", "emissiveStrength"): "emissive_strength",
     ("extensions", "KHR_materials_sheen", "sheenColorFactor"): "sheen_color_factor",
     ("extensions", "KHR_materials_sheen", "sheenRoughnessFactor"): "sheen_roughness_factor",
+    ("extensions", "KHR_materials_clearcoat", "clearcoatFactor"): "clearcoat_factor",
+    ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessFactor"): "clearcoat_roughness_factor",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -44,6 +46,8 @@ _TEXTURE_SLOTS = {
     ("emissiveTexture",): "emissive_texture",
     ("extensions", "KHR_materials_sheen", "sheenColorTexture"): "sheen_color_texture",
     ("extensions", "KHR_materials_sheen", "sheenRoughnessTexture"): "sheen_roughness_texture",
+    ("extensions", "KHR_materials_clearcoat", "clearcoatTexture"): "clearcoat_texture",
+    ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessTexture"): "clearcoat_roughness_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

@@ -39,10 +39,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from .._jit import helper, kernel
-from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms, reflected,
-                   sheen_albedo, v_neubelt)
+from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms, fresnel_weight,
+                   reflected, sheen_albedo, v_neubelt)
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
 
@@ -51,13 +53,15 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 7 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 9 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 30))
-# Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness; the
-# slots every lit material reads (the sheen slots 5 and 6 come after them).
-_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _CORE_SLOTS = 0, 6, 5
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 34))
+# Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
+# many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
+# then the clear-coat slots (7, 8).
+_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT = 0, 6
+_CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
 
@@ -207,6 +211,32 @@ def _slot_lod(coord, c, w, h):
     return lod
 
 
+def _has_sheen(layers, mi):
+    """Whether material mi has a sheen colour (``layers`` is the material table); False when
+    ``layers`` is None, a frame without sheen or clear coat: resolved while compiling (see the
+    overload), so that such frames run a shade without the layers' code."""
+    return layers is not None and (layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0)
+
+
+def _has_coat(layers, mi):
+    """Whether material mi has a clear coat; False when ``layers`` is None (see the overload)."""
+    return layers is not None and layers[mi, 19] > 0.0
+
+
+@overload(_has_sheen, inline="always")
+def _has_sheen_impl(layers, mi):
+    if isinstance(layers, types.NoneType):
+        return lambda layers, mi: False
+    return _has_sheen
+
+
+@overload(_has_coat, inline="always")
+def _has_coat_impl(layers, mi):
+    if isinstance(layers, types.NoneType):
+        return lambda layers, mi: False
+    return _has_coat
+
+
 @helper(_nrt=False, inline="always")
 def _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0,
                   dx1, dx2, dy0, dy1, dy2, coord, taps, weights, out):
@@ -349,7 +379,7 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
 
 
 @helper(_nrt=False)
-def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
+def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex,
                      tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
                      weights, irr, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
@@ -363,13 +393,13 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
-            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-            lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
+            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+            luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
 
 
 @helper(inline="always")
-def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-               lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
+def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+               luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     d = tri_draw[t]
@@ -390,10 +420,13 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
     fd = 1.0 if (front or not double) else -1.0
     # -- material: texture slots, base colour --
     lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
-    # The sheen slots are sampled (and read) only for materials with a sheen colour.
-    sheen = mat_f[mi, 15] > 0.0 or mat_f[mi, 16] > 0.0 or mat_f[mi, 17] > 0.0
-    _sample_slots(mi, lit, tex.shape[0] if sheen else _CORE_SLOTS, mat_tex, tex_rec, texels, levels, luts, attrs, v0,
-                  v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, coord, taps, weights, tex)
+    # The sheen and clear-coat slots are sampled (and read) only for materials with a sheen
+    # colour or a clear coat (never in a frame without such materials: layers is None).
+    sheen = _has_sheen(layers, mi)
+    coat = _has_coat(layers, mi)
+    n_sampled = tex.shape[0] if coat else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
+    _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
+                  dx2, dy0, dy1, dy2, coord, taps, weights, tex)
     cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
     cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
     cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
@@ -426,6 +459,9 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
         gx, gy, gz = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
         hx, hy, hz = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
         nx, ny, nz = _normalize(gy * hz - gz * hy, gz * hx - gx * hz, gx * hy - gy * hx)
+    # The clear coat lies over the surface as it is before its normal map (three's
+    # nonPerturbedNormal).
+    ccx, ccy, ccz = nx, ny, nz
     # -- material: metallic-roughness, normal map, occlusion, emission --
     metal = mat_f[mi, 4] * tex[1, 2]
     rough = mat_f[mi, 5] * tex[1, 1]
@@ -466,6 +502,13 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
         s_rough = max(min(max(mat_f[mi, 18], 1e-4), 1.0) * tex[6, 3], 1e-4)
         albedo_v = sheen_albedo(nv, s_rough)
     comp_v = 1.0 - s_max * albedo_v  # the base layer's share of ambient and environment light
+    # -- material: clear coat (KHR_materials_clearcoat; f0 0.04, f90 1) --
+    clearcoat = cc_rough = cc_nv = 0.0
+    if coat:
+        clearcoat = _sat(mat_f[mi, 19] * tex[7, 0])
+        cc_rough = min(max(mat_f[mi, 20] * tex[8, 1], 0.045) + geo, 1.0)
+        cc_nv = _sat(ccx * vx + ccy * vy + ccz * vz)
+    ccr = ccg = ccb = 0.0  # the coat's reflection
     lr = lg = lb = 0.0
     shr = shg = shb = 0.0  # the sheen layer's reflection
     for j in range(lights.shape[0]):
@@ -486,11 +529,20 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
                 s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
                 att *= s * s
         nl = _sat(nx * lx + ny * ly + nz * lz)
-        if nl <= 0.0 or att <= 0.0:
+        cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) if coat else 0.0
+        if (nl <= 0.0 and cc_nl <= 0.0) or att <= 0.0:
             continue
         hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
-        nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
         vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
+        if cc_nl > 0.0:
+            vdc, sc = direct_terms(cc_nl, cc_nv, _sat(ccx * hx_ + ccy * hy_ + ccz * hz_), vh, cc_rough, three)
+            ec = att * cc_nl * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * sc) * vdc
+            ccr += ec * lights[j, _L_COLOR]
+            ccg += ec * lights[j, _L_COLOR + 1]
+            ccb += ec * lights[j, _L_COLOR + 2]
+        if nl <= 0.0:
+            continue
+        nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
         vd, s = direct_terms(nl, nv, nh, vh, rough, three)
         e = nl * att
         if sheen:
@@ -517,28 +569,46 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, mat
             irr[3], irr[4], irr[5] = _sh_irradiance(env_diffuse, wx, wy, wz)
         er0, eg0, eb0 = irr[3], irr[4], irr[5]
         ir, ig, ib = ir + er0, ig + eg0, ib + eb0
-        rdot = 2.0 * (nx * vx + ny * vy + nz * vz)
-        rx, ry, rz = rdot * nx - vx, rdot * ny - vy, rdot * nz - vz
-        wx = env_rot[0, 0] * rx + env_rot[0, 1] * ry + env_rot[0, 2] * rz
-        wy = env_rot[1, 0] * rx + env_rot[1, 1] * ry + env_rot[1, 2] * rz
-        wz = env_rot[2, 0] * rx + env_rot[2, 1] * ry + env_rot[2, 2] * rz
-        lvl = rough * (env_spec.shape[0] - 1)
-        l0 = min(int(lvl), env_spec.shape[0] - 2)
-        f = lvl - l0
-        # Every level has the same size: one set of texels and weights serves both.
-        i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env_spec.shape[1], wx, wy, wz)
-        sr0, sg0, sb0 = _env_texels(env_spec[l0], i0, i1, j0, j1, w00, w10, w01, w11)
-        sr1, sg1, sb1 = _env_texels(env_spec[l0 + 1], i0, i1, j0, j1, w00, w10, w01, w11)
-        sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
-        lr += sr * (f0r * fa + fb) * base_ao
-        lg += sg * (f0g * fa + fb) * base_ao
-        lb += sb * (f0b * fa + fb) * base_ao
+        # Prefiltered radiance along the reflection: the surface's, then the clear coat's (its
+        # own normal and roughness), one loop so the lookup exists once.
+        for layer in range(2 if coat else 1):
+            if layer == 0:
+                qx, qy, qz, q_rough = nx, ny, nz, rough
+            else:
+                qx, qy, qz, q_rough = ccx, ccy, ccz, cc_rough
+            rdot = 2.0 * (qx * vx + qy * vy + qz * vz)
+            rx, ry, rz = rdot * qx - vx, rdot * qy - vy, rdot * qz - vz
+            wx = env_rot[0, 0] * rx + env_rot[0, 1] * ry + env_rot[0, 2] * rz
+            wy = env_rot[1, 0] * rx + env_rot[1, 1] * ry + env_rot[1, 2] * rz
+            wz = env_rot[2, 0] * rx + env_rot[2, 1] * ry + env_rot[2, 2] * rz
+            lvl = q_rough * (env_spec.shape[0] - 1)
+            l0 = min(int(lvl), env_spec.shape[0] - 2)
+            f = lvl - l0
+            # Every level has the same size: one set of texels and weights serves both.
+            i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env_spec.shape[1], wx, wy, wz)
+            sr0, sg0, sb0 = _env_texels(env_spec[l0], i0, i1, j0, j1, w00, w10, w01, w11)
+            sr1, sg1, sb1 = _env_texels(env_spec[l0 + 1], i0, i1, j0, j1, w00, w10, w01, w11)
+            sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
+            if layer == 0:
+                # split sum with the DFG table
+                lr += sr * (f0r * fa + fb) * base_ao
+                lg += sg * (f0g * fa + fb) * base_ao
+                lb += sb * (f0b * fa + fb) * base_ao
+            else:
+                cfa, cfb = dfg_lookup(DFG, cc_rough, cc_nv)
+                kc = (DIELECTRIC_F0 * cfa + cfb) * ao
+                ccr, ccg, ccb = ccr + sr * kc, ccg + sg * kc, ccb + sb * kc
     if sheen:
         ks = albedo_v * _INV_PI * ao
         shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
     lr += ir * dr * wamb + er + shr
     lg += ig * dg * wamb + eg + shg
     lb += ib * db * wamb + eb + shb
+    if coat:
+        # The coat reflects F(0.04, 1, n.v) of the light and passes the rest (three's
+        # meshphysical composition, after emission and sheen).
+        keep = 1.0 - clearcoat * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * fresnel_weight(cc_nv, three))
+        lr, lg, lb = lr * keep + ccr * clearcoat, lg * keep + ccg * clearcoat, lb * keep + ccb * clearcoat
     if mode == 3:
         lr, lg, lb = _tonemap_neutral(lr, lg, lb)
     return lr, lg, lb, ca
@@ -619,8 +689,8 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 
 
 @kernel(nogil=True)
-def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
+def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+                luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
     (one thread per call)."""
     S, H, W = ids.shape
@@ -635,15 +705,15 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, ma
     frag_n = np.empty(S * W, np.int64)
     rgba = np.empty((S * W, 4))
     for row in range(first, end):
-        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
-                   lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
-                   weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
+        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+                   luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord,
+                   taps, weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
 
 
 @helper
-def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-               ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps, weights, irr,
-               tex, frag_tri, frag_px, frag_n, rgba):
+def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels, luts,
+               lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
+               weights, irr, tex, frag_tri, frag_px, frag_n, rgba):
     """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
     stored."""
     S, H, W = ids.shape
@@ -653,7 +723,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, t
     bg32 = _pack_rgba(bg_bytes)
     inv_s = 1.0 / S
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
-    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
+    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
                      coord, taps, weights, irr, tex, rgba)
     f = 0
@@ -748,7 +818,10 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     # background is stored with one store a pixel, not four.
     H = ids.shape[1]
     out32 = out.view(np.uint32).reshape(out.shape[:2])
-    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex,
-                                               tex_rec, texels, levels, luts, lights, ambient, mode, env_spec,
-                                               env_diffuse, env_rot, background, blend, out, out32),
+    # The material table again when a material has a sheen colour or a clear coat, else None:
+    # a frame without them runs the shade compiled without the layers' code (faster).
+    layers = mat_f if (mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() else None
+    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers,
+                                               mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode,
+                                               env_spec, env_diffuse, env_rot, background, blend, out, out32),
                 H, run_count(H, _BAND), _BAND)

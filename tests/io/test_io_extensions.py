@@ -136,15 +136,31 @@ def test_bad_lights(tmp_path, edit, code, pointer):
 
 def test_unimplemented_appearance_extension_warns(tmp_path):
     doc = embedded("Box")
-    doc["extensionsUsed"] = ["KHR_materials_clearcoat", "KHR_xmp_json_ld"]
-    doc["materials"][0]["extensions"] = {"KHR_materials_clearcoat": {"clearcoatFactor": 1.0}}
-    with pytest.warns(AnimkitWarning, match="KHR_materials_clearcoat") as caught:
+    doc["extensionsUsed"] = ["KHR_materials_transmission", "KHR_xmp_json_ld"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_transmission": {"transmissionFactor": 1.0}}
+    with pytest.warns(AnimkitWarning, match="KHR_materials_transmission") as caught:
         asset = animkit.load(write_gltf(tmp_path, doc))
     codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
     assert codes == [("EXTENSION_NOT_IMPLEMENTED", "/extensionsUsed/0")]  # metadata changes nothing shown
-    assert asset.extensions_ignored == ["KHR_materials_clearcoat", "KHR_xmp_json_ld"]
-    with pytest.warns(AnimkitWarning, match="KHR_materials_clearcoat"):
+    assert asset.extensions_ignored == ["KHR_materials_transmission", "KHR_xmp_json_ld"]
+    with pytest.warns(AnimkitWarning, match="KHR_materials_transmission"):
         animkit.load(write_gltf(tmp_path, doc), strict=True)  # an ignored extension is no repair
+
+
+def test_clear_coat_normal_map_warns(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_clearcoat"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_clearcoat": {
+        "clearcoatFactor": 0.5, "clearcoatRoughnessFactor": 0.25, "clearcoatTexture": {"index": 0},
+        "clearcoatRoughnessTexture": {"index": 0, "texCoord": 1}, "clearcoatNormalTexture": {"index": 0}}}
+    with pytest.warns(AnimkitWarning, match="normal map is not shaded") as caught:
+        m = animkit.load(write_gltf(tmp_path, doc)).materials[0]
+    codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
+    assert codes == [("FEATURE_NOT_IMPLEMENTED", "/materials/0/extensions/KHR_materials_clearcoat/clearcoatNormalTexture")]
+    assert (m.clearcoat_factor, m.clearcoat_roughness_factor) == (0.5, 0.25)
+    assert (m.clearcoat_texture.index, m.clearcoat_roughness_texture.texcoord) == (0, 1)
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.clearcoat_factor, plain.clearcoat_texture, plain.clearcoat_roughness_texture) == (0.0, None, None)
 
 
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):

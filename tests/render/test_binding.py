@@ -76,3 +76,18 @@ def test_sheen_slots_and_factors():
     assert b.table[0, MAT.SHEEN_ROUGHNESS] == 0.25
     # Without a sheen colour neither texture can change the shade: both are dropped.
     assert (b.textures[1, col], b.textures[1, rough]) == (-1, -1)
+
+
+def test_clear_coat_slots_and_factors():
+    import dataclasses
+
+    from animkit.render.binding import MAT
+    ref = lambda i: TextureRef(i, 0, None, 1.0)  # noqa: E731
+    coat = dataclasses.replace(_material(), clearcoat_factor=0.75, clearcoat_roughness_factor=0.5,
+                               clearcoat_texture=ref(1), clearcoat_roughness_texture=ref(1))
+    b = bind_materials([coat, dataclasses.replace(coat, clearcoat_factor=0.0)], DEFAULT, TextureAtlas(_textures(3)))
+    factor, rough = SLOTS.index("clearcoat_texture"), SLOTS.index("clearcoat_roughness_texture")
+    # Both read the metallic-roughness texture at its coordinates (linear): its sample.
+    assert (b.textures[0, factor], b.textures[0, rough]) == (-3, -3)
+    assert (b.table[0, MAT.CLEARCOAT], b.table[0, MAT.CLEARCOAT_ROUGHNESS]) == (0.75, 0.5)
+    assert (b.textures[1, factor], b.textures[1, rough]) == (-1, -1)  # no coat: dropped

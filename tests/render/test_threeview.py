@@ -1,8 +1,8 @@
 """render_frame against three.js r187 (threeview) on real glTF samples, ``key`` and ``unlit``.
 
 Each case (and WaterBottle without its TANGENTs, for three's derivative tangent frame, and the
-Duck with a KHR_materials_sheen layer added: colour factor and texture, roughness factor and
-texture) is
+Duck with a KHR_materials_sheen layer, then a KHR_materials_clearcoat one, added: factors and
+textures) is
 rendered by threeview once per lighting mode (all its times in one call, two calls
 at a time) and by animkit with the camera matrices threeview reports, at aa=1 (three without
 MSAA samples pixel centres too).  The figures are issue 10's: SSIM mean and minimum, the
@@ -27,34 +27,56 @@ pytest.importorskip("skimage")
 LIMITS = {"key": (0.975, 0.96, 3.0, 0.90), "unlit": (0.99, 0.98, 2.0, 0.95)}
 
 
-def without_tangents(case, folder):
-    """A copy of a .gltf case with its TANGENT attributes removed: three then builds the normal
-    map's frame from screen-space derivatives (and so must animkit's key mode)."""
+def variant(case, folder, suffix, edit):
+    """A copy of a .gltf case whose JSON ``edit(doc)`` changed, as the case ``<name>-<suffix>``."""
     shutil.copytree(case.path.parent, folder)
     doc = json.loads((folder / case.path.name).read_text())
+    edit(doc)
+    path = folder / f"{case.path.stem}_{suffix}.gltf"
+    path.write_text(json.dumps(doc))
+    return Case(f"{case.name}-{suffix}", path, case.times, case.animation)
+
+
+def drop_tangents(doc):
+    """No TANGENT attributes: three then builds the normal map's frame from screen-space
+    derivatives (and so must animkit's key mode)."""
     for mesh in doc["meshes"]:
         for prim in mesh["primitives"]:
             prim["attributes"].pop("TANGENT", None)
-    path = folder / f"{case.path.stem}_no_tangents.gltf"
-    path.write_text(json.dumps(doc))
-    return Case(f"{case.name}-no-tangents", path, case.times, case.animation)
 
 
-def with_sheen(case, folder):
-    """A copy of a .gltf case whose materials get a KHR_materials_sheen layer: an orange sheen
-    colour scaled by the base colour texture, roughness 0.45 scaled by that texture's alpha
-    (without the sheen, animkit's frame misses three's by 4.5 levels on the Duck)."""
-    shutil.copytree(case.path.parent, folder)
-    doc = json.loads((folder / case.path.name).read_text())
+def _use_extension(doc, name, params):
     for mat in doc["materials"]:
+        mat.setdefault("extensions", {})[name] = params(mat)
+    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {name})
+
+
+def add_sheen(doc):
+    """A KHR_materials_sheen layer: an orange sheen colour scaled by the base colour texture,
+    roughness 0.45 scaled by that texture's alpha (without the sheen, animkit's frame misses
+    three's by 4.5 levels on the Duck)."""
+    def params(mat):
         texture = mat["pbrMetallicRoughness"]["baseColorTexture"]["index"]
-        mat.setdefault("extensions", {})["KHR_materials_sheen"] = {
-            "sheenColorFactor": [1.0, 0.45, 0.2], "sheenRoughnessFactor": 0.45,
-            "sheenColorTexture": {"index": texture}, "sheenRoughnessTexture": {"index": texture}}
-    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {"KHR_materials_sheen"})
-    path = folder / f"{case.path.stem}_sheen.gltf"
-    path.write_text(json.dumps(doc))
-    return Case(f"{case.name}-sheen", path, case.times, case.animation)
+        return {"sheenColorFactor": [1.0, 0.45, 0.2], "sheenRoughnessFactor": 0.45,
+                "sheenColorTexture": {"index": texture}, "sheenRoughnessTexture": {"index": texture}}
+    _use_extension(doc, "KHR_materials_sheen", params)
+
+
+def add_clearcoat(doc):
+    """A KHR_materials_clearcoat layer over a rough (0.9) surface: the coat's factor 1 scaled by
+    the base colour image's R, roughness 0.35 by its G (without the coat, animkit's frame is 9
+    levels off in blue on the Duck).  The coat reads the image through a texture of its own
+    with a sampler of its own: three shares one Texture object per (image, sampler) and the
+    last colour space set wins, so with the base colour's texture it would decode the coat's
+    texels as sRGB."""
+    doc["samplers"].append(dict(doc["samplers"][doc["textures"][0].get("sampler", 0)]))
+    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": doc["textures"][0]["source"]})
+    coat = len(doc["textures"]) - 1
+    for mat in doc["materials"]:
+        mat["pbrMetallicRoughness"]["roughnessFactor"] = 0.9
+    _use_extension(doc, "KHR_materials_clearcoat", lambda mat: {
+        "clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.35, "clearcoatTexture": {"index": coat},
+        "clearcoatRoughnessTexture": {"index": coat}})
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +89,10 @@ def cases(tmp_path_factory):
         pytest.skip(f"../shared samples missing: {missing}")
     bottle = next(c for c in CASES if c.name == "WaterBottle")
     duck = next(c for c in CASES if c.name == "Duck")
-    return CASES + [without_tangents(bottle, tmp_path_factory.mktemp("no_tangents") / "WaterBottle"),
-                    with_sheen(duck, tmp_path_factory.mktemp("sheen") / "Duck")]
+    return CASES + [variant(bottle, tmp_path_factory.mktemp("no_tangents") / "WaterBottle", "no-tangents",
+                            drop_tangents),
+                    variant(duck, tmp_path_factory.mktemp("sheen") / "Duck", "sheen", add_sheen),
+                    variant(duck, tmp_path_factory.mktemp("clearcoat") / "Duck", "clearcoat", add_clearcoat)]
 
 
 @pytest.fixture(scope="module")

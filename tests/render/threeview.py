@@ -57,6 +57,8 @@ CASES = [
     # beyond the list: an NPOT texture's mipmaps, and point and line primitives
     Case("BoxTexturedNonPowerOfTwo", SAMPLES / "BoxTexturedNonPowerOfTwo/glTF/BoxTexturedNonPowerOfTwo.gltf"),
     Case("MeshPrimitiveModes", SAMPLES / "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf"),
+    # clear coats with texture transforms and texCoord 1 (its clear-coat normal maps are not shaded)
+    Case("TextureTransformMultiTest", PBR / "TextureTransformMultiTest/glTF-Binary/TextureTransformMultiTest.glb"),
 ]
 
 
