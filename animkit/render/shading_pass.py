@@ -39,8 +39,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import types
-from numba.extending import overload
 
 from .._jit import helper, kernel
 from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms, fresnel_weight,
@@ -211,32 +209,6 @@ def _slot_lod(coord, c, w, h):
     return lod
 
 
-def _has_sheen(layers, mi):
-    """Whether material mi has a sheen colour (``layers`` is the material table); False when
-    ``layers`` is None, a frame without sheen or clear coat: resolved while compiling (see the
-    overload), so that such frames run a shade without the layers' code."""
-    return layers is not None and (layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0)
-
-
-def _has_coat(layers, mi):
-    """Whether material mi has a clear coat; False when ``layers`` is None (see the overload)."""
-    return layers is not None and layers[mi, 19] > 0.0
-
-
-@overload(_has_sheen, inline="always")
-def _has_sheen_impl(layers, mi):
-    if isinstance(layers, types.NoneType):
-        return lambda layers, mi: False
-    return _has_sheen
-
-
-@overload(_has_coat, inline="always")
-def _has_coat_impl(layers, mi):
-    if isinstance(layers, types.NoneType):
-        return lambda layers, mi: False
-    return _has_coat
-
-
 @helper(_nrt=False, inline="always")
 def _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0,
                   dx1, dx2, dy0, dy1, dy2, coord, taps, weights, out):
@@ -379,6 +351,55 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
 
 
 @helper(_nrt=False)
+def _layers(layers, mi, tex, sheen, coat, nv, geo, ccx, ccy, ccz, vx, vy, vz):
+    """The sheen (KHR_materials_sheen) and clear coat (KHR_materials_clearcoat; f0 0.04, f90 1)
+    of material mi: whether it has a sheen, its colour (3), largest channel, roughness and
+    albedo along v, then the coat's strength, roughness and n.v on its normal cc (zeros for a
+    layer the material has not).  Out of line: only frames with such materials call it."""
+    scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
+    if sheen:
+        scr, scg, scb = layers[mi, 15] * tex[5, 0], layers[mi, 16] * tex[5, 1], layers[mi, 17] * tex[5, 2]
+        s_max = max(scr, scg, scb)
+        sheen = s_max > 0.0  # the colour texture can be black
+        # three clamps the factor to [1e-4, 1] before the texture scales it; so does the
+        # product here (a roughness of 0 has no Charlie lobe to evaluate).
+        s_rough = max(min(max(layers[mi, 18], 1e-4), 1.0) * tex[6, 3], 1e-4)
+        albedo_v = sheen_albedo(nv, s_rough)
+    if coat:
+        clearcoat = _sat(layers[mi, 19] * tex[7, 0])
+        cc_rough = min(max(layers[mi, 20] * tex[8, 1], 0.045) + geo, 1.0)
+        cc_nv = _sat(ccx * vx + ccy * vy + ccz * vz)
+    return sheen, scr, scg, scb, s_max, s_rough, albedo_v, clearcoat, cc_rough, cc_nv
+
+
+@helper
+def _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx, hy, hz, vh, cc_rough, three):
+    """The coat's reflection of a light of unit irradiance along its normal: F(0.04, 1, v.h) V D
+    n.l (0 when the light is below the coat)."""
+    if cc_nl <= 0.0:
+        return 0.0
+    vd, s = direct_terms(cc_nl, cc_nv, _sat(ccx * hx + ccy * hy + ccz * hz), vh, cc_rough, three)
+    return cc_nl * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * s) * vd
+
+
+@helper
+def _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh):
+    """(the sheen's reflection per unit sheen colour, the base layer's irradiance) for one
+    light of irradiance e: ``e D_Charlie V_Neubelt`` and e scaled by
+    ``1 - max(C_s) max(albedo(n.v), albedo(n.l))`` (0 and e without a sheen)."""
+    if not sheen:
+        return 0.0, e
+    return e * d_charlie(s_rough, nh) * v_neubelt(nv, nl), e * (1.0 - s_max * max(albedo_v, sheen_albedo(nl, s_rough)))
+
+
+@helper
+def _coat_split_sum(cc_rough, cc_nv):
+    """The coat's share of prefiltered radiance: ``0.04 A + B`` of the DFG table."""
+    fa, fb = dfg_lookup(DFG, cc_rough, cc_nv)
+    return DIELECTRIC_F0 * fa + fb
+
+
+@helper(_nrt=False)
 def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex,
                      tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
                      weights, irr, tex, rgba):
@@ -421,9 +442,13 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     # -- material: texture slots, base colour --
     lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
     # The sheen and clear-coat slots are sampled (and read) only for materials with a sheen
-    # colour or a clear coat (never in a frame without such materials: layers is None).
-    sheen = _has_sheen(layers, mi)
-    coat = _has_coat(layers, mi)
+    # colour or a clear coat.  A frame without such materials passes layers=None: numba then
+    # prunes every `layers is not None` block while compiling, so its shade carries (and
+    # compiles) none of the layers' code.
+    sheen = coat = False
+    if layers is not None:
+        sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
+        coat = layers[mi, 19] > 0.0
     n_sampled = tex.shape[0] if coat else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
     _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
                   dx2, dy0, dy1, dy2, coord, taps, weights, tex)
@@ -492,22 +517,12 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     inv_ess = 1.0 / (fa + fb) - 1.0
     three = mode == 1
     # -- material: sheen (KHR_materials_sheen) --
-    scr = scg = scb = s_max = s_rough = albedo_v = 0.0
-    if sheen:
-        scr, scg, scb = mat_f[mi, 15] * tex[5, 0], mat_f[mi, 16] * tex[5, 1], mat_f[mi, 17] * tex[5, 2]
-        s_max = max(scr, scg, scb)
-        sheen = s_max > 0.0  # the colour texture can be black
-        # three clamps the factor to [1e-4, 1] before the texture scales it; so does the
-        # product here (a roughness of 0 has no Charlie lobe to evaluate).
-        s_rough = max(min(max(mat_f[mi, 18], 1e-4), 1.0) * tex[6, 3], 1e-4)
-        albedo_v = sheen_albedo(nv, s_rough)
+    # -- material: sheen and clear coat (:func:`_layers`) --
+    scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
+    if layers is not None:
+        sheen, scr, scg, scb, s_max, s_rough, albedo_v, clearcoat, cc_rough, cc_nv = _layers(
+            layers, mi, tex, sheen, coat, nv, geo, ccx, ccy, ccz, vx, vy, vz)
     comp_v = 1.0 - s_max * albedo_v  # the base layer's share of ambient and environment light
-    # -- material: clear coat (KHR_materials_clearcoat; f0 0.04, f90 1) --
-    clearcoat = cc_rough = cc_nv = 0.0
-    if coat:
-        clearcoat = _sat(mat_f[mi, 19] * tex[7, 0])
-        cc_rough = min(max(mat_f[mi, 20] * tex[8, 1], 0.045) + geo, 1.0)
-        cc_nv = _sat(ccx * vx + ccy * vy + ccz * vz)
     ccr = ccg = ccb = 0.0  # the coat's reflection
     lr = lg = lb = 0.0
     shr = shg = shb = 0.0  # the sheen layer's reflection
@@ -529,14 +544,15 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
                 s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
                 att *= s * s
         nl = _sat(nx * lx + ny * ly + nz * lz)
-        cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) if coat else 0.0
+        cc_nl = 0.0
+        if layers is not None:
+            cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) * coat
         if (nl <= 0.0 and cc_nl <= 0.0) or att <= 0.0:
             continue
         hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
         vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
-        if cc_nl > 0.0:
-            vdc, sc = direct_terms(cc_nl, cc_nv, _sat(ccx * hx_ + ccy * hy_ + ccz * hz_), vh, cc_rough, three)
-            ec = att * cc_nl * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * sc) * vdc
+        if layers is not None:
+            ec = _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx_, hy_, hz_, vh, cc_rough, three) * att
             ccr += ec * lights[j, _L_COLOR]
             ccg += ec * lights[j, _L_COLOR + 1]
             ccb += ec * lights[j, _L_COLOR + 2]
@@ -545,12 +561,11 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
         nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
         vd, s = direct_terms(nl, nv, nh, vh, rough, three)
         e = nl * att
-        if sheen:
-            es = e * d_charlie(s_rough, nh) * v_neubelt(nv, nl)
+        if layers is not None:
+            es, e = _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh)
             shr += es * lights[j, _L_COLOR] * scr
             shg += es * lights[j, _L_COLOR + 1] * scg
             shb += es * lights[j, _L_COLOR + 2] * scb
-            e *= 1.0 - s_max * max(albedo_v, sheen_albedo(nl, s_rough))
         lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess)
         lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess)
         lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess)
@@ -594,19 +609,19 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
                 lr += sr * (f0r * fa + fb) * base_ao
                 lg += sg * (f0g * fa + fb) * base_ao
                 lb += sb * (f0b * fa + fb) * base_ao
-            else:
-                cfa, cfb = dfg_lookup(DFG, cc_rough, cc_nv)
-                kc = (DIELECTRIC_F0 * cfa + cfb) * ao
+            elif layers is not None:
+                kc = _coat_split_sum(cc_rough, cc_nv) * ao
                 ccr, ccg, ccb = ccr + sr * kc, ccg + sg * kc, ccb + sb * kc
-    if sheen:
+    if layers is not None:
+        # ambient and environment light on the sheen (0 without a sheen colour)
         ks = albedo_v * _INV_PI * ao
         shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
     lr += ir * dr * wamb + er + shr
     lg += ig * dg * wamb + eg + shg
     lb += ib * db * wamb + eb + shb
-    if coat:
+    if layers is not None:
         # The coat reflects F(0.04, 1, n.v) of the light and passes the rest (three's
-        # meshphysical composition, after emission and sheen).
+        # meshphysical composition, after emission and sheen; 1 without a coat).
         keep = 1.0 - clearcoat * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * fresnel_weight(cc_nv, three))
         lr, lg, lb = lr * keep + ccr * clearcoat, lg * keep + ccg * clearcoat, lb * keep + ccb * clearcoat
     if mode == 3:
