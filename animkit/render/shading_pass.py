@@ -516,7 +516,6 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
     inv_ess = 1.0 / (fa + fb) - 1.0
     three = mode == 1
-    # -- material: sheen (KHR_materials_sheen) --
     # -- material: sheen and clear coat (:func:`_layers`) --
     scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
     if layers is not None:
