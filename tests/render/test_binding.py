@@ -91,3 +91,17 @@ def test_clear_coat_slots_and_factors():
     assert (b.textures[0, factor], b.textures[0, rough]) == (-3, -3)
     assert (b.table[0, MAT.CLEARCOAT], b.table[0, MAT.CLEARCOAT_ROUGHNESS]) == (0.75, 0.5)
     assert (b.textures[1, factor], b.textures[1, rough]) == (-1, -1)  # no coat: dropped
+
+
+def test_the_shading_pass_agrees_with_the_slot_order():
+    # The shading pass reads slots and UV columns by number (compiled code cannot look names up).
+    from animkit.render import shading_pass as sp
+    from animkit.render.shading_pass import A
+    assert A.SIZE == A.UV + 2 * len(SLOTS)
+    assert SLOTS[sp._BASE_SLOT] == "base_color_texture"
+    assert SLOTS[sp._SHEEN_ROUGHNESS_SLOT] == "sheen_roughness_texture"
+    assert SLOTS[sp._CORE_SLOTS:sp._SHEEN_SLOTS] == ("sheen_color_texture", "sheen_roughness_texture")
+    assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture")
+    # ... and material columns by number: these are the ones its shade reads for the layers.
+    from animkit.render.binding import MAT
+    assert (MAT.SHEEN_COLOR, MAT.SHEEN_ROUGHNESS, MAT.CLEARCOAT, MAT.CLEARCOAT_ROUGHNESS) == (15, 18, 19, 20)
