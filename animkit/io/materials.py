@@ -166,6 +166,10 @@ class Material:
     clearcoat_texture, clearcoat_roughness_texture : TextureRef or None
         R scales the clear coat, G its roughness; linear.  (``clearcoatNormalTexture`` is not
         shaded: the coat takes the surface's normal before its normal map.)
+    transmission_factor : float
+        KHR_materials_transmission (0 by default: an opaque surface).
+    transmission_texture : TextureRef or None
+        R scales the transmission, linear.
     """
 
     name: str
@@ -191,6 +195,8 @@ class Material:
     clearcoat_roughness_factor: float = 0.0
     clearcoat_texture: TextureRef | None = None
     clearcoat_roughness_texture: TextureRef | None = None
+    transmission_factor: float = 0.0
+    transmission_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -437,7 +443,8 @@ def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str
 def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
-    KHR_materials_clearcoat; KHR_texture_transform on every texture reference.  ``warn(message,
+    KHR_materials_clearcoat, KHR_materials_transmission; KHR_texture_transform on every texture
+    reference.  ``warn(message,
     code, pointer)`` is told of a clear-coat normal map (not shaded)."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
@@ -453,6 +460,8 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
         sptr = child(eptr, "KHR_materials_sheen")
         coat = get_obj(extensions, "KHR_materials_clearcoat", eptr, {})
         cptr = child(eptr, "KHR_materials_clearcoat")
+        transmission = get_obj(extensions, "KHR_materials_transmission", eptr, {})
+        tptr = child(eptr, "KHR_materials_transmission")
         if "clearcoatNormalTexture" in coat and warn is not None:
             warn("the clear coat's normal map is not shaded: the coat takes the surface normal before the normal map",
                  "FEATURE_NOT_IMPLEMENTED", child(cptr, "clearcoatNormalTexture"), repair=False)
@@ -485,5 +494,8 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
                                                         maximum=1.0)),
             clearcoat_texture=_optional_ref(coat, "clearcoatTexture", cptr, n_textures),
             clearcoat_roughness_texture=_optional_ref(coat, "clearcoatRoughnessTexture", cptr, n_textures),
+            transmission_factor=float(get_number(transmission, "transmissionFactor", tptr, 0.0, minimum=0.0,
+                                                 maximum=1.0)),
+            transmission_texture=_optional_ref(transmission, "transmissionTexture", tptr, n_textures),
         ))
     return materials

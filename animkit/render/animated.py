@@ -6,7 +6,7 @@
 and ``KHR_node_visibility`` resolved over the hierarchy (a node is visible when its own flag
 and every ancestor's are true).
 
-Pointers of the object model that no renderer field stands for (e.g. transmission factors) stay in
+Pointers of the object model that no renderer field stands for (e.g. volume thickness) stay in
 ``pose.properties`` only.
 """
 
@@ -36,6 +36,7 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_sheen", "sheenRoughnessFactor"): "sheen_roughness_factor",
     ("extensions", "KHR_materials_clearcoat", "clearcoatFactor"): "clearcoat_factor",
     ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessFactor"): "clearcoat_roughness_factor",
+    ("extensions", "KHR_materials_transmission", "transmissionFactor"): "transmission_factor",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -48,6 +49,7 @@ _TEXTURE_SLOTS = {
     ("extensions", "KHR_materials_sheen", "sheenRoughnessTexture"): "sheen_roughness_texture",
     ("extensions", "KHR_materials_clearcoat", "clearcoatTexture"): "clearcoat_texture",
     ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessTexture"): "clearcoat_roughness_texture",
+    ("extensions", "KHR_materials_transmission", "transmissionTexture"): "transmission_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

@@ -20,7 +20,7 @@ __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bin
 #: Texture slots in kernel order and the Material attribute of each.
 SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
          "emissive_texture", "sheen_color_texture", "sheen_roughness_texture", "clearcoat_texture",
-         "clearcoat_roughness_texture")
+         "clearcoat_roughness_texture", "transmission_texture")
 #: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen).
 SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture"})
 _ALPHA = {"OPAQUE": 0.0, "MASK": 1.0, "BLEND": 2.0}
@@ -32,8 +32,8 @@ class MAT:
 
     BASE, METALLIC, ROUGHNESS, NORMAL_SCALE, OCCLUSION, EMISSIVE = 0, 4, 5, 6, 7, 8
     CUTOFF, ALPHA, UNLIT, DOUBLE_SIDED = 11, 12, 13, 14
-    SHEEN_COLOR, SHEEN_ROUGHNESS, CLEARCOAT, CLEARCOAT_ROUGHNESS = 15, 18, 19, 20
-    SIZE = 21
+    SHEEN_COLOR, SHEEN_ROUGHNESS, CLEARCOAT, CLEARCOAT_ROUGHNESS, TRANSMISSION = 15, 18, 19, 20, 21
+    SIZE = 22
 
 
 class TextureAtlas:
@@ -129,7 +129,7 @@ def _same_coords(a, b) -> bool:
 def _no_effect(slot: str, factors) -> bool:
     """Whether a slot's texels cannot change the shade: every factor that scales them is 0
     (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
-    both sheen textures, the clear coat for both clear-coat textures)."""
+    both sheen textures, the clear coat for both clear-coat textures, the transmission)."""
     if slot == "metallic_roughness_texture":
         return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
     if slot == "occlusion_texture":
@@ -140,6 +140,8 @@ def _no_effect(slot: str, factors) -> bool:
         return not np.any(factors[MAT.SHEEN_COLOR:MAT.SHEEN_COLOR + 3])
     if slot in ("clearcoat_texture", "clearcoat_roughness_texture"):
         return factors[MAT.CLEARCOAT] == 0.0
+    if slot == "transmission_texture":
+        return factors[MAT.TRANSMISSION] == 0.0
     return False
 
 
@@ -172,6 +174,7 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.SHEEN_ROUGHNESS] = m.sheen_roughness_factor
         table[i, MAT.CLEARCOAT] = m.clearcoat_factor
         table[i, MAT.CLEARCOAT_ROUGHNESS] = m.clearcoat_roughness_factor
+        table[i, MAT.TRANSMISSION] = m.transmission_factor
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

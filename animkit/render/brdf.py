@@ -125,7 +125,7 @@ def direct_terms(nl, nv, nh, vh, roughness, three):
 
 
 @kernel
-def reflected(c, metallic, vd, s, inv_ess):
+def reflected(c, metallic, vd, s, inv_ess, kd):
     """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
 
     Parameters
@@ -137,15 +137,17 @@ def reflected(c, metallic, vd, s, inv_ess):
         From :func:`direct_terms`.
     inv_ess : float
         ``1 / (A + B) - 1`` of the DFG table (0 switches the multi-scattering compensation off).
+    kd : float
+        The diffuse layer's share: 1, or ``1 - transmission`` (KHR_materials_transmission).
 
     Returns
     -------
     float
-        ``F(F0m, 1, s) V D k_ms + c (1 - metallic) / pi (1 - F(0.04, 1, s))``.
+        ``F(F0m, 1, s) V D k_ms + kd c (1 - metallic) / pi (1 - F(0.04, 1, s))``.
     """
     f0 = DIELECTRIC_F0 + (c - DIELECTRIC_F0) * metallic
     specular = (f0 * (1.0 - s) + s) * vd * (1.0 + f0 * inv_ess)
-    return specular + c * (1.0 - metallic) * _INV_PI * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
+    return specular + kd * c * (1.0 - metallic) * _INV_PI * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
 
 
 @kernel

@@ -12,7 +12,9 @@ Stages, in order:
    the visible samples, resolved in linear light and sRGB-encoded.
 4. **Lines and points** (:mod:`~animkit.render.lines`): one-pixel GL lines and points,
    unlit, depth-tested against the opaque surfaces.
-5. **BLEND** draws, back to front by their node's depth (three.js sorts objects the same way),
+5. **Transmissive** draws (KHR_materials_transmission, :mod:`~animkit.render.transmission`):
+   one layer in front of the opaque depth that sees the image so far, then the lines again.
+6. **BLEND** draws, back to front by their node's depth (three.js sorts objects the same way),
    each its own layer in front of the opaque depth, shaded and blended onto the image.
 """
 
@@ -28,14 +30,15 @@ from .._jit import kernel
 from ..anim.morph import morph
 from ..anim.skinning import joint_matrices, skin_vertices
 from ..spatial import mat4
-from .binding import SLOTS, TextureAtlas, bind_materials
+from .binding import MAT, SLOTS, TextureAtlas, bind_materials
 from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
 from .lines import LineDraw, draw_lines
-from .shading_pass import (GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, ORTHO, A, _normalize, edge_planes,
-                           shade_pixels)
+from .shading_pass import (GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, MODE, ORTHO, A, _normalize,
+                           edge_planes, shade_pixels)
 from .tangents import generate_tangents
 from .texture import prepare_texture
+from .transmission import behind_image
 from .visibility import CULL_BACK, CULL_NONE, AlphaMask, VisibilityBuffer
 
 __all__ = ["Draw", "deformed", "scene_draws", "scene_lines", "render_scene"]
@@ -374,14 +377,17 @@ def _visibility_order(draws):
     return sorted(draws, key=lambda d: (rank[d.alpha_mode], _cull_key(d) if d.alpha_mode == "OPAQUE" else ()))
 
 
-def _opaque_batches(draws):
+def _opaque_batches(draws, see_through):
     """``(first, end)`` draw ranges for the visibility pass: runs of OPAQUE draws with the same
-    culling, each MASK draw on its own (it has its own alpha test)."""
+    culling, each MASK draw on its own (it has its own alpha test); transmissive draws
+    (``see_through[i]``) are left out."""
     out = []
     for i, d in enumerate(draws):
         if d.alpha_mode == "BLEND":
             break
-        if out and d.alpha_mode == "OPAQUE" and draws[out[-1][0]].alpha_mode == "OPAQUE" \
+        if see_through[i]:
+            continue
+        if out and out[-1][1] == i and d.alpha_mode == "OPAQUE" and draws[out[-1][0]].alpha_mode == "OPAQUE" \
                 and _cull_key(draws[out[-1][0]]) == _cull_key(d):
             out[-1][1] = i + 1
         else:
@@ -442,9 +448,15 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
     args = (tris, tri_draw, edge_planes(tris, clip), attrs, table, binding.table, binding.textures, records, texels, levels,
             luts, light.lights, light.ambient, light.mode, light.env_spec, light.env_diffuse, light.env_rot)
     blend = sorted((i for i, d in enumerate(draws) if d.alpha_mode == "BLEND"), key=lambda i: -draws[i].depth_key)
+    # Materials with KHR_materials_transmission (lit): the OPAQUE and MASK ones are drawn after
+    # the opaque pass, as one layer that sees it (:mod:`.transmission`), as three does.
+    table = binding.table
+    clear = [light.mode != MODE["unlit"] and table[d.material, MAT.TRANSMISSION] > 0.0
+             and not table[d.material, MAT.UNLIT] for d in draws]
+    see_through = [c and d.alpha_mode != "BLEND" for c, d in zip(clear, draws)]
     # The shading pass evaluates barycentrics from the triangles' edge planes: none are stored.
     with _threads(threads), cache.visibility_buffer(width, height, samples, threads) as vis:
-        for i, j in _opaque_batches(draws):
+        for i, j in _opaque_batches(draws, see_through):
             d = draws[i]
             mask = _mask(d, binding, cache, asset.textures) if d.alpha_mode == "MASK" else None
             # One visibility draw for a run of draws with the same culling: the frame arrays
@@ -454,12 +466,24 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
                      cull=CULL_NONE if d.double_sided else CULL_BACK, front_ccw=not d.flags & MIRRORED, mask=mask)
         shade_pixels(vis.tri, *args, bg, False, out)
         draw_lines(lines, vis.depth, out)
+        behind, front = None, vis
+        if any(clear):
+            behind = behind_image(out)
+        if any(see_through):
+            front = vis.layer()
+            for i in np.flatnonzero(see_through):
+                d = draws[i]
+                mask = _mask(d, binding, cache, asset.textures) if d.alpha_mode == "MASK" else None
+                front.draw(d.clip, d.tris, int(t_off[i]), cull=CULL_NONE if d.double_sided else CULL_BACK,
+                           front_ccw=not d.flags & MIRRORED, mask=mask)
+            shade_pixels(front.tri, *args, bg, True, out, behind)
+            draw_lines(lines, front.depth, out)  # the lines in front of them
         for i in blend:
             d = draws[i]
-            layer = vis.layer()
+            layer = front.layer()
             layer.draw(d.clip, d.tris, int(t_off[i]), cull=CULL_NONE if d.double_sided else CULL_BACK,
                        front_ccw=not d.flags & MIRRORED, depth_write=False)
-            shade_pixels(layer.tri, *args, bg, True, out)
+            shade_pixels(layer.tri, *args, bg, True, out, behind)
     return out
 
 

@@ -45,20 +45,21 @@ from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lo
                    reflected, sheen_albedo, v_neubelt)
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
+from .transmission import behind_sample
 
 __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
            "edge_planes", "shade_pixels"]
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 9 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 10 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 34))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 36))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
-# then the clear-coat slots (7, 8).
-_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT = 0, 6
+# then the clear-coat slots (7, 8) and the transmission slot (9).
+_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT = 0, 6, 9
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -400,7 +401,7 @@ def _coat_split_sum(cc_rough, cc_nv):
 
 
 @helper(_nrt=False)
-def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex,
+def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex,
                      tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
                      weights, irr, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
@@ -414,12 +415,12 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
-            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
             luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
 
 
 @helper(inline="always")
-def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
                luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
@@ -449,7 +450,12 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     if layers is not None:
         sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
         coat = layers[mi, 19] > 0.0
-    n_sampled = tex.shape[0] if coat else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
+    # Transmission is shaded in the passes after the opaque one (behind: what they see
+    # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
+    clear = False
+    if behind is not None:
+        clear = mat_f[mi, 21] > 0.0
+    n_sampled = tex.shape[0] if (coat or clear) else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
     _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
                   dx2, dy0, dy1, dy2, coord, taps, weights, tex)
     cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
@@ -516,6 +522,18 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
     inv_ess = 1.0 / (fa + fb) - 1.0
     three = mode == 1
+    # -- material: transmission: the diffuse layer becomes mix(diffuse, (1 - F) c_diff T, t)
+    # (three's transmission_fragment; F the split-sum Fresnel, T what lies behind) --
+    kd = 1.0  # the diffuse layer's share
+    tlr = tlg = tlb = 0.0
+    if behind is not None:
+        if clear:
+            tr = mat_f[mi, 21] * tex[_TRANSMISSION_SLOT, 0]
+            kd = 1.0 - tr
+            br, bg, bb = behind_sample(behind, (px + 0.5) / W, (py + 0.5) / H, rough)
+            tlr = tr * (1.0 - (f0r * fa + fb)) * cr * (1.0 - metal) * br
+            tlg = tr * (1.0 - (f0g * fa + fb)) * cg * (1.0 - metal) * bg
+            tlb = tr * (1.0 - (f0b * fa + fb)) * cb * (1.0 - metal) * bb
     # -- material: sheen and clear coat (:func:`_layers`) --
     scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
     if layers is not None:
@@ -565,11 +583,11 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
             shr += es * lights[j, _L_COLOR] * scr
             shg += es * lights[j, _L_COLOR + 1] * scg
             shb += es * lights[j, _L_COLOR + 2] * scb
-        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess)
-        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess)
-        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess)
+        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd)
+        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd)
+        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd)
     base_ao = ao * comp_v  # exactly ao without sheen
-    wamb = ambient_diffuse_weight(DIELECTRIC_F0, fa, fb) * base_ao
+    wamb = ambient_diffuse_weight(DIELECTRIC_F0, fa, fb) * base_ao * kd
     ir, ig, ib = ambient[0], ambient[1], ambient[2]
     if mode == 3:
         # Image-based lighting: irradiance along the normal, prefiltered radiance along the
@@ -615,9 +633,9 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
         # ambient and environment light on the sheen (0 without a sheen colour)
         ks = albedo_v * _INV_PI * ao
         shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
-    lr += ir * dr * wamb + er + shr
-    lg += ig * dg * wamb + eg + shg
-    lb += ib * db * wamb + eb + shb
+    lr += ir * dr * wamb + tlr + er + shr
+    lg += ig * dg * wamb + tlg + eg + shg
+    lb += ib * db * wamb + tlb + eb + shb
     if layers is not None:
         # The coat reflects F(0.04, 1, n.v) of the light and passes the rest (three's
         # meshphysical composition, after emission and sheen; 1 without a coat).
@@ -703,7 +721,7 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 
 
 @kernel(nogil=True)
-def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
                 luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
     (one thread per call)."""
@@ -719,13 +737,13 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, la
     frag_n = np.empty(S * W, np.int64)
     rgba = np.empty((S * W, 4))
     for row in range(first, end):
-        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels,
+        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
                    luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord,
                    taps, weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
 
 
 @helper
-def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, mat_tex, tex_rec, texels, levels, luts,
+def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels, luts,
                lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
                weights, irr, tex, frag_tri, frag_px, frag_n, rgba):
     """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
@@ -737,7 +755,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, ma
     bg32 = _pack_rgba(bg_bytes)
     inv_s = 1.0 / S
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
-    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers,
+    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind,
                      mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
                      coord, taps, weights, irr, tex, rgba)
     f = 0
@@ -794,7 +812,7 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, ma
 
 
 def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
-                 ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out):
+                 ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, behind=None):
     """Shade, resolve and store every pixel of a visibility buffer.
 
     Parameters
@@ -823,8 +841,12 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     background : ndarray, shape (4,)
         Linear RGBA of empty samples.
     blend : bool
-        Blend onto ``out`` (a BLEND layer) instead of resolving with the background.
+        Blend onto ``out`` (a BLEND or transmissive layer) instead of resolving with the
+        background.
     out : ndarray, shape (H, W, 4), uint8
+    behind : tuple of ndarray, optional
+        :func:`~.transmission.behind_image` of the opaque pass, for a layer with transmissive
+        materials (KHR_materials_transmission); None: transmission is not shaded.
     """
     # Bands of _BAND rows (one set of scratch arrays each), pulled by the threads as they
     # finish (plain threads over a nogil kernel, :mod:`.runs`: a numba parallel region costs
@@ -835,7 +857,7 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     # The material table again when a material has a sheen colour or a clear coat, else None:
     # a frame without them runs the shade compiled without the layers' code (faster).
     layers = mat_f if (mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() else None
-    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers,
+    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind,
                                                mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode,
                                                env_spec, env_diffuse, env_rot, background, blend, out, out32),
                 H, run_count(H, _BAND), _BAND)

@@ -136,14 +136,14 @@ def test_bad_lights(tmp_path, edit, code, pointer):
 
 def test_unimplemented_appearance_extension_warns(tmp_path):
     doc = embedded("Box")
-    doc["extensionsUsed"] = ["KHR_materials_transmission", "KHR_xmp_json_ld"]
-    doc["materials"][0]["extensions"] = {"KHR_materials_transmission": {"transmissionFactor": 1.0}}
-    with pytest.warns(AnimkitWarning, match="KHR_materials_transmission") as caught:
+    doc["extensionsUsed"] = ["KHR_materials_volume", "KHR_xmp_json_ld"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_volume": {"thicknessFactor": 1.0}}
+    with pytest.warns(AnimkitWarning, match="KHR_materials_volume") as caught:
         asset = animkit.load(write_gltf(tmp_path, doc))
     codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
     assert codes == [("EXTENSION_NOT_IMPLEMENTED", "/extensionsUsed/0")]  # metadata changes nothing shown
-    assert asset.extensions_ignored == ["KHR_materials_transmission", "KHR_xmp_json_ld"]
-    with pytest.warns(AnimkitWarning, match="KHR_materials_transmission"):
+    assert asset.extensions_ignored == ["KHR_materials_volume", "KHR_xmp_json_ld"]
+    with pytest.warns(AnimkitWarning, match="KHR_materials_volume"):
         animkit.load(write_gltf(tmp_path, doc), strict=True)  # an ignored extension is no repair
 
 
@@ -161,6 +161,21 @@ def test_clear_coat_normal_map_warns(tmp_path):
     assert (m.clearcoat_texture.index, m.clearcoat_roughness_texture.texcoord) == (0, 1)
     plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
     assert (plain.clearcoat_factor, plain.clearcoat_texture, plain.clearcoat_roughness_texture) == (0.0, None, None)
+
+
+def test_transmission_is_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_transmission"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_transmission": {
+        "transmissionFactor": 0.75, "transmissionTexture": {"index": 0, "texCoord": 1}}}
+    m = quiet_load(write_gltf(tmp_path, doc)).materials[0]
+    assert (m.transmission_factor, m.transmission_texture.index, m.transmission_texture.texcoord) == (0.75, 0, 1)
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.transmission_factor, plain.transmission_texture) == (0.0, None)
+    doc["materials"][0]["extensions"]["KHR_materials_transmission"]["transmissionFactor"] = 1.5
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc, "bad.gltf"))
+    assert err.value.pointer == "/materials/0/extensions/KHR_materials_transmission/transmissionFactor"
 
 
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):

@@ -93,6 +93,19 @@ def test_clear_coat_slots_and_factors():
     assert (b.textures[1, factor], b.textures[1, rough]) == (-1, -1)  # no coat: dropped
 
 
+def test_transmission_slot_and_factor():
+    import dataclasses
+
+    from animkit.render.binding import MAT
+    ref = lambda i: TextureRef(i, 0, None, 1.0)  # noqa: E731
+    glass = dataclasses.replace(_material(), transmission_factor=0.5, transmission_texture=ref(2))
+    b = bind_materials([glass, dataclasses.replace(glass, transmission_factor=0.0)], DEFAULT,
+                       TextureAtlas(_textures(3)))
+    slot = SLOTS.index("transmission_texture")
+    assert b.table[0, MAT.TRANSMISSION] == 0.5 and b.textures[0, slot] >= 0
+    assert b.table[1, MAT.TRANSMISSION] == 0.0 and b.textures[1, slot] == -1  # no transmission: dropped
+
+
 def test_the_shading_pass_agrees_with_the_slot_order():
     # The shading pass reads slots and UV columns by number (compiled code cannot look names up).
     from animkit.render import shading_pass as sp
@@ -101,7 +114,9 @@ def test_the_shading_pass_agrees_with_the_slot_order():
     assert SLOTS[sp._BASE_SLOT] == "base_color_texture"
     assert SLOTS[sp._SHEEN_ROUGHNESS_SLOT] == "sheen_roughness_texture"
     assert SLOTS[sp._CORE_SLOTS:sp._SHEEN_SLOTS] == ("sheen_color_texture", "sheen_roughness_texture")
-    assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture")
+    assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture", "transmission_texture")
+    assert SLOTS[sp._TRANSMISSION_SLOT] == "transmission_texture"
     # ... and material columns by number: these are the ones its shade reads for the layers.
     from animkit.render.binding import MAT
-    assert (MAT.SHEEN_COLOR, MAT.SHEEN_ROUGHNESS, MAT.CLEARCOAT, MAT.CLEARCOAT_ROUGHNESS) == (15, 18, 19, 20)
+    assert (MAT.SHEEN_COLOR, MAT.SHEEN_ROUGHNESS, MAT.CLEARCOAT, MAT.CLEARCOAT_ROUGHNESS, MAT.TRANSMISSION) == \
+        (15, 18, 19, 20, 21)

@@ -45,7 +45,7 @@ def test_reflected_is_the_spec_brdf_without_multiscattering():
     c = RNG.uniform(0, 1, 400)
     for i in range(400):
         vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough[i], False)
-        got = brdf.reflected(c[i], metal[i], vd, s, 0.0)
+        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0)
         want = spec_brdf(c[i], metal[i], rough[i], nl[i], nv[i], nh[i], vh[i])
         assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
 
@@ -75,7 +75,7 @@ def test_multiscattering_and_ambient_weight_follow_three():
         f0m = 0.04 + (c - 0.04) * metal
         fresnel = f0m * (1 - s) + s
         want = fresnel * vd * (1 + f0m * inv_ess) + c * (1 - metal) / np.pi * (1 - (0.04 * (1 - s) + s))
-        assert brdf.reflected(c, metal, vd, s, inv_ess) == pytest.approx(want, rel=1e-9)
+        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0) == pytest.approx(want, rel=1e-9)
         fss_ess = 0.04 * fa + fb
         ems = 1 - (fa + fb)
         favg = 0.04 + 0.96 / 21

@@ -79,6 +79,17 @@ def add_clearcoat(doc):
         "clearcoatRoughnessTexture": {"index": coat}})
 
 
+def add_glass(doc):
+    """The truck's windows as light, slightly rough glass (KHR_materials_transmission 0.9,
+    roughness 0.3: the cab is seen through them, blurred from the second mip level on).
+    Shaded opaque, these windows put animkit's frame at MAE 18.6 levels from three's."""
+    for mat in doc["materials"]:
+        if mat["name"] == "glass":
+            mat["pbrMetallicRoughness"].update(baseColorFactor=[0.7, 0.9, 0.8, 1.0], roughnessFactor=0.3)
+            mat["extensions"] = {"KHR_materials_transmission": {"transmissionFactor": 0.9}}
+    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {"KHR_materials_transmission"})
+
+
 @pytest.fixture(scope="module")
 def cases(tmp_path_factory):
     why = available()
@@ -89,10 +100,12 @@ def cases(tmp_path_factory):
         pytest.skip(f"../shared samples missing: {missing}")
     bottle = next(c for c in CASES if c.name == "WaterBottle")
     duck = next(c for c in CASES if c.name == "Duck")
+    truck = next(c for c in CASES if c.name == "CesiumMilkTruck")
     return CASES + [variant(bottle, tmp_path_factory.mktemp("no_tangents") / "WaterBottle", "no-tangents",
                             drop_tangents),
                     variant(duck, tmp_path_factory.mktemp("sheen") / "Duck", "sheen", add_sheen),
-                    variant(duck, tmp_path_factory.mktemp("clearcoat") / "Duck", "clearcoat", add_clearcoat)]
+                    variant(duck, tmp_path_factory.mktemp("clearcoat") / "Duck", "clearcoat", add_clearcoat),
+                    variant(truck, tmp_path_factory.mktemp("glass") / "CesiumMilkTruck", "glass", add_glass)]
 
 
 @pytest.fixture(scope="module")

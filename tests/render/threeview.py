@@ -59,6 +59,8 @@ CASES = [
     Case("MeshPrimitiveModes", SAMPLES / "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf"),
     # clear coats with texture transforms and texCoord 1 (its clear-coat normal maps are not shaded)
     Case("TextureTransformMultiTest", PBR / "TextureTransformMultiTest/glTF-Binary/TextureTransformMultiTest.glb"),
+    # sheen cloth, a clear-coated body and transmissive glass in one real file
+    Case("ToyCar", PBR / "ToyCar/glTF/ToyCar.gltf"),
 ]
 
 
