@@ -170,6 +170,17 @@ class Material:
         KHR_materials_transmission (0 by default: an opaque surface).
     transmission_texture : TextureRef or None
         R scales the transmission, linear.
+    ior : float
+        KHR_materials_ior (1.5 by default; 0, the spec's "infinite" index, is kept as 0).
+    specular_factor : float
+        KHR_materials_specular strength of the dielectric reflection (1 by default).
+    specular_color_factor : ndarray, shape (3,)
+        KHR_materials_specular colour of the dielectric reflection at normal incidence, linear
+        (1 by default; may exceed 1).
+    specular_texture : TextureRef or None
+        A scales the specular factor, linear.
+    specular_color_texture : TextureRef or None
+        sRGB; RGB scales the specular colour.
     """
 
     name: str
@@ -197,6 +208,11 @@ class Material:
     clearcoat_roughness_texture: TextureRef | None = None
     transmission_factor: float = 0.0
     transmission_texture: TextureRef | None = None
+    ior: float = 1.5
+    specular_factor: float = 1.0
+    specular_color_factor: np.ndarray = field(default_factory=lambda: np.ones(3))
+    specular_texture: TextureRef | None = None
+    specular_color_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -443,8 +459,8 @@ def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str
 def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
-    KHR_materials_clearcoat, KHR_materials_transmission; KHR_texture_transform on every texture
-    reference.  ``warn(message,
+    KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
+    KHR_materials_specular; KHR_texture_transform on every texture reference.  ``warn(message,
     code, pointer)`` is told of a clear-coat normal map (not shaded)."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
@@ -462,6 +478,12 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
         cptr = child(eptr, "KHR_materials_clearcoat")
         transmission = get_obj(extensions, "KHR_materials_transmission", eptr, {})
         tptr = child(eptr, "KHR_materials_transmission")
+        specular = get_obj(extensions, "KHR_materials_specular", eptr, {})
+        spptr = child(eptr, "KHR_materials_specular")
+        iptr = child(eptr, "KHR_materials_ior")
+        ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
+        if 0.0 < ior < 1.0:
+            raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
         if "clearcoatNormalTexture" in coat and warn is not None:
             warn("the clear coat's normal map is not shaded: the coat takes the surface normal before the normal map",
                  "FEATURE_NOT_IMPLEMENTED", child(cptr, "clearcoatNormalTexture"), repair=False)
@@ -497,5 +519,10 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
             transmission_factor=float(get_number(transmission, "transmissionFactor", tptr, 0.0, minimum=0.0,
                                                  maximum=1.0)),
             transmission_texture=_optional_ref(transmission, "transmissionTexture", tptr, n_textures),
+            ior=ior,
+            specular_factor=float(get_number(specular, "specularFactor", spptr, 1.0, minimum=0.0, maximum=1.0)),
+            specular_color_factor=get_numbers(specular, "specularColorFactor", spptr, 3, (1.0, 1.0, 1.0), minimum=0.0),
+            specular_texture=_optional_ref(specular, "specularTexture", spptr, n_textures),
+            specular_color_texture=_optional_ref(specular, "specularColorTexture", spptr, n_textures),
         ))
     return materials

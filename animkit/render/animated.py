@@ -37,6 +37,9 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_clearcoat", "clearcoatFactor"): "clearcoat_factor",
     ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessFactor"): "clearcoat_roughness_factor",
     ("extensions", "KHR_materials_transmission", "transmissionFactor"): "transmission_factor",
+    ("extensions", "KHR_materials_ior", "ior"): "ior",
+    ("extensions", "KHR_materials_specular", "specularFactor"): "specular_factor",
+    ("extensions", "KHR_materials_specular", "specularColorFactor"): "specular_color_factor",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -50,6 +53,8 @@ _TEXTURE_SLOTS = {
     ("extensions", "KHR_materials_clearcoat", "clearcoatTexture"): "clearcoat_texture",
     ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessTexture"): "clearcoat_roughness_texture",
     ("extensions", "KHR_materials_transmission", "transmissionTexture"): "transmission_texture",
+    ("extensions", "KHR_materials_specular", "specularTexture"): "specular_texture",
+    ("extensions", "KHR_materials_specular", "specularColorTexture"): "specular_color_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

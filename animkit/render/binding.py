@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .brdf import dielectric_f0
 from .texture import MIN_MODES, WRAPS, prepare_texture
 
 __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bind_materials"]
@@ -20,9 +21,10 @@ __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bin
 #: Texture slots in kernel order and the Material attribute of each.
 SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
          "emissive_texture", "sheen_color_texture", "sheen_roughness_texture", "clearcoat_texture",
-         "clearcoat_roughness_texture", "transmission_texture")
-#: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen).
-SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture"})
+         "clearcoat_roughness_texture", "transmission_texture", "specular_texture", "specular_color_texture")
+#: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen and
+#: KHR_materials_specular).
+SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture", "specular_color_texture"})
 _ALPHA = {"OPAQUE": 0.0, "MASK": 1.0, "BLEND": 2.0}
 _NEAREST = 9728
 
@@ -33,7 +35,10 @@ class MAT:
     BASE, METALLIC, ROUGHNESS, NORMAL_SCALE, OCCLUSION, EMISSIVE = 0, 4, 5, 6, 7, 8
     CUTOFF, ALPHA, UNLIT, DOUBLE_SIDED = 11, 12, 13, 14
     SHEEN_COLOR, SHEEN_ROUGHNESS, CLEARCOAT, CLEARCOAT_ROUGHNESS, TRANSMISSION = 15, 18, 19, 20, 21
-    SIZE = 22
+    # KHR_materials_ior and KHR_materials_specular: the ior, the dielectric F0 it gives
+    # (((ior - 1) / (ior + 1))^2), the specular factor and colour
+    IOR, F0, SPECULAR, SPECULAR_COLOR = 22, 23, 24, 25
+    SIZE = 28
 
 
 class TextureAtlas:
@@ -129,7 +134,8 @@ def _same_coords(a, b) -> bool:
 def _no_effect(slot: str, factors) -> bool:
     """Whether a slot's texels cannot change the shade: every factor that scales them is 0
     (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
-    both sheen textures, the clear coat for both clear-coat textures, the transmission)."""
+    both sheen textures, the clear coat for both clear-coat textures, the transmission, the
+    specular factor for both specular textures and the specular colour for its texture)."""
     if slot == "metallic_roughness_texture":
         return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
     if slot == "occlusion_texture":
@@ -142,6 +148,10 @@ def _no_effect(slot: str, factors) -> bool:
         return factors[MAT.CLEARCOAT] == 0.0
     if slot == "transmission_texture":
         return factors[MAT.TRANSMISSION] == 0.0
+    if slot == "specular_texture":
+        return factors[MAT.SPECULAR] == 0.0
+    if slot == "specular_color_texture":
+        return factors[MAT.SPECULAR] == 0.0 or not np.any(factors[MAT.SPECULAR_COLOR:MAT.SPECULAR_COLOR + 3])
     return False
 
 
@@ -175,6 +185,11 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.CLEARCOAT] = m.clearcoat_factor
         table[i, MAT.CLEARCOAT_ROUGHNESS] = m.clearcoat_roughness_factor
         table[i, MAT.TRANSMISSION] = m.transmission_factor
+        # an ior of 0 (the spec's "infinite") is 1000, as three.js reads it
+        table[i, MAT.IOR] = 1000.0 if m.ior == 0.0 else m.ior
+        table[i, MAT.F0] = dielectric_f0(table[i, MAT.IOR])
+        table[i, MAT.SPECULAR] = m.specular_factor
+        table[i, MAT.SPECULAR_COLOR:MAT.SPECULAR_COLOR + 3] = m.specular_color_factor
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

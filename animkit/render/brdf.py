@@ -9,11 +9,14 @@ approximation, used by ``lighting="key"`` to match three pixel for pixel)
 
 and three's composition of the terms (``ShaderChunk/lights_physical_pars_fragment.glsl.js``):
 direct specular ``E F(F0m) V D k_ms`` with the multi-scattering compensation
-``k_ms = 1 + F0m (1 / (A + B) - 1)``, direct diffuse ``E c_diff / pi (1 - F(0.04))`` (glTF's
+``k_ms = 1 + F0m (1 / (A + B) - 1)``, direct diffuse ``E c_diff / pi (1 - F(f0d))`` (glTF's
 fresnel_mix), ambient/IBL diffuse ``E c_diff / pi (1 - FssEss - Fms Ems)`` (Fdez-Aguera), where
 ``(A, B)`` is three's 16x16 DFG table (:data:`DFG`, ``src/renderers/shaders/DFGLUTData.js``,
-MIT licence) sampled bilinearly at ``(roughness, n.v)``.  ``F0m = mix(0.04, C, metallic)``,
-``c_diff = C (1 - metallic)``.  Irradiances carry no pi (three r155+).
+MIT licence) sampled bilinearly at ``(roughness, n.v)``.  ``F0m = mix(f0d, C, metallic)``,
+``c_diff = C (1 - metallic)``.  Irradiances carry no pi (three r155+).  The dielectric's
+``f0d`` is 0.04 and ``f90`` 1, or with KHR_materials_ior and KHR_materials_specular (three's
+``lights_physical_fragment``) ``f0d = min(((ior - 1) / (ior + 1))^2 S_c, 1) S``,
+``f90 = mix(S, 1, metallic)`` for the specular colour S_c and factor S.
 
 KHR_materials_sheen, as three r187 adds it: the Charlie distribution
 ``D_s = (2 + 1/a) (1 - (n.h)^2)^(1/(2a)) / (2 pi)``, ``a = r_s^2`` (sin^2 at least 2^-7), Neubelt's
@@ -32,13 +35,20 @@ import numpy as np
 
 from .._jit import kernel
 
-__all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
+__all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "dielectric_f0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
            "direct_terms", "reflected", "ambient_diffuse_weight", "d_charlie", "v_neubelt", "sheen_albedo"]
 
 #: Smallest perceptual roughness (three's, after Filament): punctual highlights stay finite.
 MIN_ROUGHNESS = 0.045
 #: Specular reflectance at normal incidence of glTF dielectrics (ior 1.5).
 DIELECTRIC_F0 = 0.04
+
+
+def dielectric_f0(ior: float) -> float:
+    """Reflectance at normal incidence of a dielectric of index ``ior`` (KHR_materials_ior):
+    ``((ior - 1) / (ior + 1))^2``, and exactly :data:`DIELECTRIC_F0` at the default 1.5 (the
+    float64 formula gives 0.04000000000000001)."""
+    return DIELECTRIC_F0 if ior == 1.5 else ((ior - 1.0) / (ior + 1.0)) ** 2
 _LN2 = math.log(2.0)
 _INV_PI = 1.0 / math.pi  # a multiply: the divide by a constant is not folded (it is not exact)
 
@@ -125,7 +135,7 @@ def direct_terms(nl, nv, nh, vh, roughness, three):
 
 
 @kernel
-def reflected(c, metallic, vd, s, inv_ess, kd):
+def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f90):
     """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
 
     Parameters
@@ -139,22 +149,29 @@ def reflected(c, metallic, vd, s, inv_ess, kd):
         ``1 / (A + B) - 1`` of the DFG table (0 switches the multi-scattering compensation off).
     kd : float
         The diffuse layer's share: 1, or ``1 - transmission`` (KHR_materials_transmission).
+    f0d : float
+        The dielectric's reflectance at normal incidence: 0.04, or its KHR_materials_ior and
+        KHR_materials_specular value (three's ``specularColor``).
+    f90 : float
+        Reflectance at grazing incidence, ``mix(specular, 1, metallic)`` (1 without
+        KHR_materials_specular; three's ``specularF90``).
 
     Returns
     -------
     float
-        ``F(F0m, 1, s) V D k_ms + kd c (1 - metallic) / pi (1 - F(0.04, 1, s))``.
+        ``F(F0m, f90, s) V D k_ms + kd c (1 - metallic) / pi (1 - F(f0d, f90, s))``,
+        ``F0m = mix(f0d, c, metallic)``.
     """
-    f0 = DIELECTRIC_F0 + (c - DIELECTRIC_F0) * metallic
-    specular = (f0 * (1.0 - s) + s) * vd * (1.0 + f0 * inv_ess)
-    return specular + kd * c * (1.0 - metallic) * _INV_PI * (1.0 - (DIELECTRIC_F0 * (1.0 - s) + s))
+    f0 = f0d + (c - f0d) * metallic
+    specular = (f0 * (1.0 - s) + f90 * s) * vd * (1.0 + f0 * inv_ess)
+    return specular + kd * c * (1.0 - metallic) * _INV_PI * (1.0 - (f0d * (1.0 - s) + f90 * s))
 
 
 @kernel
-def ambient_diffuse_weight(f0, fa, fb):
-    """``1 - FssEss - Fms Ems``: the share of uniform ambient light left to the diffuse layer
-    (f90 = 1), per colour channel of the dielectric ``f0``."""
-    fss_ess = f0 * fa + fb
+def ambient_diffuse_weight(f0, f90, fa, fb):
+    """``1 - FssEss - Fms Ems``: the share of uniform ambient light left to the diffuse layer,
+    per colour channel of the dielectric ``f0`` (f90 as for :func:`reflected`)."""
+    fss_ess = f0 * fa + f90 * fb
     ess = fa + fb
     ems = 1.0 - ess
     favg = f0 + (1.0 - f0) * (1.0 / 21.0)

@@ -52,14 +52,14 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 10 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 12 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 36))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 40))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
-# then the clear-coat slots (7, 8) and the transmission slot (9).
-_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT = 0, 6, 9
+# then the clear-coat slots (7, 8), the transmission slot (9) and the specular slots (10, 11).
+_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT = 0, 6, 9, 10
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -249,7 +249,7 @@ def _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, at
                          tex_rec[r, 6] != 0, tex_rec[r, 7], tex_rec[r, 3], tex_rec[r, 4], taps[slot], weights[slot])
         out[slot, 0], out[slot, 1], out[slot, 2], out[slot, 3] = fetch_gl(
             texels, levels[lv0, 0], luts[tex_rec[r, 2]], taps[f], weights[f],
-            slot == _BASE_SLOT or slot == _SHEEN_ROUGHNESS_SLOT)
+            slot == _BASE_SLOT or slot == _SHEEN_ROUGHNESS_SLOT or slot == _SPECULAR_SLOT)
 
 
 @helper
@@ -373,6 +373,22 @@ def _layers(layers, mi, tex, sheen, coat, nv, geo, ccx, ccy, ccz, vx, vy, vz):
     return sheen, scr, scg, scb, s_max, s_rough, albedo_v, clearcoat, cc_rough, cc_nv
 
 
+@helper(_nrt=False)
+def _specular(layers, mat_tex, mi, tex):
+    """The dielectric's reflectance at normal incidence per channel and at grazing incidence
+    before the metal mix (three's ``specularColor`` and ``specularIntensityFactor``):
+    ``min(F0(ior) S_c T_c, 1) S T_a`` and ``S T_a`` for the specular colour S_c, factor S and
+    their textures T (KHR_materials_ior, KHR_materials_specular).  The slots are read only when
+    the material has their textures (only then were they sampled)."""
+    strength = layers[mi, 24]
+    if mat_tex[mi, _SPECULAR_SLOT] != -1:
+        strength *= tex[_SPECULAR_SLOT, 3]
+    f0r, f0g, f0b = layers[mi, 23] * layers[mi, 25], layers[mi, 23] * layers[mi, 26], layers[mi, 23] * layers[mi, 27]
+    if mat_tex[mi, _SPECULAR_SLOT + 1] != -1:
+        f0r, f0g, f0b = f0r * tex[_SPECULAR_SLOT + 1, 0], f0g * tex[_SPECULAR_SLOT + 1, 1], f0b * tex[_SPECULAR_SLOT + 1, 2]
+    return min(f0r, 1.0) * strength, min(f0g, 1.0) * strength, min(f0b, 1.0) * strength, strength
+
+
 @helper
 def _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx, hy, hz, vh, cc_rough, three):
     """The coat's reflection of a light of unit irradiance along its normal: F(0.04, 1, v.h) V D
@@ -442,20 +458,21 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     fd = 1.0 if (front or not double) else -1.0
     # -- material: texture slots, base colour --
     lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
-    # The sheen and clear-coat slots are sampled (and read) only for materials with a sheen
-    # colour or a clear coat.  A frame without such materials passes layers=None: numba then
-    # prunes every `layers is not None` block while compiling, so its shade carries (and
-    # compiles) none of the layers' code.
-    sheen = coat = False
+    # The sheen, clear-coat and specular slots are sampled (and read) only for materials with a
+    # sheen colour, a clear coat or specular textures.  A frame without sheen, coat, ior or
+    # specular passes layers=None: numba then prunes every `layers is not None` block while
+    # compiling, so its shade carries (and compiles) none of the layers' code.
+    sheen = coat = every_slot = False
     if layers is not None:
         sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
         coat = layers[mi, 19] > 0.0
+        every_slot = coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
     # Transmission is shaded in the passes after the opaque one (behind: what they see
     # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
     clear = False
     if behind is not None:
         clear = mat_f[mi, 21] > 0.0
-    n_sampled = tex.shape[0] if (coat or clear) else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
+    n_sampled = tex.shape[0] if (every_slot or clear) else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
     _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
                   dx2, dy0, dy1, dy2, coord, taps, weights, tex)
     cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
@@ -517,8 +534,15 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     rough = min(max(rough, 0.045) + geo, 1.0)
     nv = _sat(nx * vx + ny * vy + nz * vz)
     fa, fb = dfg_lookup(DFG, rough, nv)
-    f0r, f0g, f0b = (DIELECTRIC_F0 + (cr - DIELECTRIC_F0) * metal, DIELECTRIC_F0 + (cg - DIELECTRIC_F0) * metal,
-                     DIELECTRIC_F0 + (cb - DIELECTRIC_F0) * metal)
+    # the dielectric's reflectance at normal and grazing incidence (KHR_materials_ior and
+    # KHR_materials_specular, :func:`_specular`; glTF's 0.04 and 1 without them), and the
+    # layer's mixed with the metal's
+    sdr = sdg = sdb = DIELECTRIC_F0
+    f90 = 1.0
+    if layers is not None:
+        sdr, sdg, sdb, f90 = _specular(layers, mat_tex, mi, tex)
+    f90 = f90 + (1.0 - f90) * metal
+    f0r, f0g, f0b = sdr + (cr - sdr) * metal, sdg + (cg - sdg) * metal, sdb + (cb - sdb) * metal
     dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
     inv_ess = 1.0 / (fa + fb) - 1.0
     three = mode == 1
@@ -530,10 +554,12 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
         if clear:
             tr = mat_f[mi, 21] * tex[_TRANSMISSION_SLOT, 0]
             kd = 1.0 - tr
-            br, bg, bb = behind_sample(behind, (px + 0.5) / W, (py + 0.5) / H, rough)
-            tlr = tr * (1.0 - (f0r * fa + fb)) * cr * (1.0 - metal) * br
-            tlg = tr * (1.0 - (f0g * fa + fb)) * cg * (1.0 - metal) * bg
-            tlb = tr * (1.0 - (f0b * fa + fb)) * cb * (1.0 - metal) * bb
+            # three's applyIorToRoughness: no blur at ior 1, the full roughness from 1.5 on
+            ior_rough = rough * min(max(2.0 * mat_f[mi, 22] - 2.0, 0.0), 1.0)
+            br, bg, bb = behind_sample(behind, (px + 0.5) / W, (py + 0.5) / H, ior_rough)
+            tlr = tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * br
+            tlg = tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * bg
+            tlb = tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * bb
     # -- material: sheen and clear coat (:func:`_layers`) --
     scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
     if layers is not None:
@@ -583,11 +609,13 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
             shr += es * lights[j, _L_COLOR] * scr
             shg += es * lights[j, _L_COLOR + 1] * scg
             shb += es * lights[j, _L_COLOR + 2] * scb
-        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd)
-        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd)
-        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd)
+        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f90)
+        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f90)
+        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f90)
     base_ao = ao * comp_v  # exactly ao without sheen
-    wamb = ambient_diffuse_weight(DIELECTRIC_F0, fa, fb) * base_ao * kd
+    wr = ambient_diffuse_weight(sdr, f90, fa, fb) * base_ao * kd
+    wg = ambient_diffuse_weight(sdg, f90, fa, fb) * base_ao * kd
+    wb = ambient_diffuse_weight(sdb, f90, fa, fb) * base_ao * kd
     ir, ig, ib = ambient[0], ambient[1], ambient[2]
     if mode == 3:
         # Image-based lighting: irradiance along the normal, prefiltered radiance along the
@@ -623,9 +651,9 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
             sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
             if layer == 0:
                 # split sum with the DFG table
-                lr += sr * (f0r * fa + fb) * base_ao
-                lg += sg * (f0g * fa + fb) * base_ao
-                lb += sb * (f0b * fa + fb) * base_ao
+                lr += sr * (f0r * fa + f90 * fb) * base_ao
+                lg += sg * (f0g * fa + f90 * fb) * base_ao
+                lb += sb * (f0b * fa + f90 * fb) * base_ao
             elif layers is not None:
                 kc = _coat_split_sum(cc_rough, cc_nv) * ao
                 ccr, ccg, ccb = ccr + sr * kc, ccg + sg * kc, ccb + sb * kc
@@ -633,9 +661,9 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
         # ambient and environment light on the sheen (0 without a sheen colour)
         ks = albedo_v * _INV_PI * ao
         shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
-    lr += ir * dr * wamb + tlr + er + shr
-    lg += ig * dg * wamb + tlg + eg + shg
-    lb += ib * db * wamb + tlb + eb + shb
+    lr += ir * dr * wr + tlr + er + shr
+    lg += ig * dg * wg + tlg + eg + shg
+    lb += ib * db * wb + tlb + eb + shb
     if layers is not None:
         # The coat reflects F(0.04, 1, n.v) of the light and passes the rest (three's
         # meshphysical composition, after emission and sheen; 1 without a coat).
@@ -811,6 +839,14 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, be
         out[row, px, 3] = np.uint8(min(max(a, 0.0), 1.0) * 255.0 + 0.5)
 
 
+def _layered(mat_f, mat_tex):
+    """Whether a material of the table has a sheen colour, a clear coat, or an ior or
+    specular other than glTF's defaults (or a specular texture)."""
+    n = mat_tex.shape[1] // 3
+    return bool((mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() or (mat_f[:, 23] != DIELECTRIC_F0).any()
+                or (mat_f[:, 24:28] != 1.0).any() or (mat_tex[:, _SPECULAR_SLOT:n] != -1).any())
+
+
 def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
                  ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, behind=None):
     """Shade, resolve and store every pixel of a visibility buffer.
@@ -854,9 +890,10 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     # background is stored with one store a pixel, not four.
     H = ids.shape[1]
     out32 = out.view(np.uint32).reshape(out.shape[:2])
-    # The material table again when a material has a sheen colour or a clear coat, else None:
-    # a frame without them runs the shade compiled without the layers' code (faster).
-    layers = mat_f if (mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() else None
+    # The material table again when a material has a sheen, a clear coat, an ior or a specular
+    # (:func:`_layered`), else None: a frame without them runs the shade compiled without the
+    # layers' code (faster).
+    layers = mat_f if _layered(mat_f, mat_tex) else None
     over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind,
                                                mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode,
                                                env_spec, env_diffuse, env_rot, background, blend, out, out32),

@@ -6,9 +6,9 @@ target where its refracted ray leaves the volume (``transmission_pars_fragment.g
 ``getIBLVolumeRefraction``).  Without KHR_materials_volume the thickness is 0, so the ray
 leaves where it enters: the fragment reads the target at its own pixel, with three's mipped
 bicubic filter (a cubic B-spline, four bilinear taps per level, N8's construction) at
-``lod = log2(width) roughness`` (``applyIorToRoughness`` with the default ior 1.5).  The diffuse
+``lod = log2(width) roughness clamp(2 ior - 2, 0, 1)`` (``applyIorToRoughness``).  The diffuse
 layer then becomes ``mix(diffuse, (1 - F) c_diff T, transmission)``, ``F`` the split-sum
-Fresnel ``F0m A + B`` (``EnvironmentBRDF``); specular, emission, sheen and coat stay.
+Fresnel ``F0m A + f90 B`` (``EnvironmentBRDF``); specular, emission, sheen and coat stay.
 
 Here the target is the frame's opaque pass as stored (sRGB bytes decoded back to linear, so
 to 8-bit precision where three keeps half floats, and after the studio tone mapping where
@@ -125,8 +125,9 @@ def _bicubic(texels, levels, level, x, y):
 @kernel(_nrt=False)
 def behind_sample(behind, x, y, roughness):
     """Linear RGB behind a transmissive fragment at normalized window coordinates (x, y)
-    (``(px + 0.5) / W``, GL rows), blurred for its roughness: three's ``getTransmissionSample``
-    (levels floor(lod) and ceil(lod), each clamped to the last, mixed by fract(lod))."""
+    (``(px + 0.5) / W``, GL rows), blurred for its roughness (already scaled for the ior, three's
+    ``applyIorToRoughness``): three's ``getTransmissionSample`` (levels floor(lod) and ceil(lod),
+    each clamped to the last, mixed by fract(lod))."""
     texels, levels = behind
     top = levels.shape[0] - 1
     lod = math.log2(levels[0, 1]) * roughness

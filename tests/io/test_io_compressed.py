@@ -22,7 +22,7 @@ from PIL import Image
 import animkit
 from animkit.errors import AnimkitWarning, GltfError
 
-from gltf_files import DATA, NODE_DIR, assert_same_geometry, glb_bytes, glb_json, sample, world_primitives
+from gltf_files import NODE_DIR, assert_same_geometry, glb_bytes, glb_json, sample, world_primitives
 
 MESHOPT = ["BoxAnimated", "AnimatedMorphCube"]
 HAVE_TRANSFORM = shutil.which("node") is not None and (NODE_DIR / "node_modules" / "@gltf-transform" / "core").is_dir()

@@ -178,6 +178,28 @@ def test_transmission_is_read(tmp_path):
     assert err.value.pointer == "/materials/0/extensions/KHR_materials_transmission/transmissionFactor"
 
 
+def test_ior_and_specular_are_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_ior", "KHR_materials_specular"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_ior": {"ior": 1.33}, "KHR_materials_specular": {
+        "specularFactor": 0.5, "specularColorFactor": [2.0, 1.0, 0.25], "specularTexture": {"index": 0},
+        "specularColorTexture": {"index": 0, "texCoord": 1}}}
+    m = quiet_load(write_gltf(tmp_path, doc)).materials[0]
+    assert (m.ior, m.specular_factor, m.specular_color_factor.tolist()) == (1.33, 0.5, [2.0, 1.0, 0.25])
+    assert (m.specular_texture.index, m.specular_color_texture.texcoord) == (0, 1)
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.ior, plain.specular_factor, plain.specular_color_factor.tolist()) == (1.5, 1.0, [1.0, 1.0, 1.0])
+    assert (plain.specular_texture, plain.specular_color_texture) == (None, None)
+    for ext, field, value in (("KHR_materials_ior", "ior", 0.5), ("KHR_materials_specular", "specularFactor", 1.5)):
+        bad = copy.deepcopy(doc)
+        bad["materials"][0]["extensions"][ext][field] = value
+        with pytest.raises(GltfError) as err:
+            animkit.load(write_gltf(tmp_path, bad, "bad.gltf"))
+        assert (err.value.code, err.value.pointer) == ("VALUE_NOT_IN_RANGE", f"/materials/0/extensions/{ext}/{field}")
+    doc["materials"][0]["extensions"]["KHR_materials_ior"]["ior"] = 0  # the spec's special value
+    assert quiet_load(write_gltf(tmp_path, doc, "zero.gltf")).materials[0].ior == 0.0
+
+
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):
     """EXT_texture_webp's source is the one shown; KHR_texture_basisu (not required) shows its
     PNG fallback ``source`` and never reads the KTX2 image."""

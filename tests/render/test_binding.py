@@ -106,6 +106,24 @@ def test_transmission_slot_and_factor():
     assert b.table[1, MAT.TRANSMISSION] == 0.0 and b.textures[1, slot] == -1  # no transmission: dropped
 
 
+def test_ior_and_specular_columns():
+    import dataclasses
+
+    from animkit.render.binding import MAT
+    ref = lambda i: TextureRef(i, 0, None, 1.0)  # noqa: E731
+    shiny = dataclasses.replace(_material(), ior=2.0, specular_factor=0.5, specular_color_factor=np.array([1.0, 0.5, 0.0]),
+                                specular_texture=ref(2), specular_color_texture=ref(2))
+    b = bind_materials([shiny, dataclasses.replace(shiny, ior=0.0, specular_factor=0.0), _material()], DEFAULT,
+                       TextureAtlas(_textures(3)))
+    assert (b.table[0, MAT.IOR], b.table[0, MAT.F0], b.table[0, MAT.SPECULAR]) == (2.0, (1 / 3) ** 2, 0.5)
+    assert b.table[0, MAT.SPECULAR_COLOR:MAT.SPECULAR_COLOR + 3].tolist() == [1.0, 0.5, 0.0]
+    spec, colour = SLOTS.index("specular_texture"), SLOTS.index("specular_color_texture")
+    assert b.textures[0, spec] >= 0 and b.textures[0, colour] >= 0
+    # an ior of 0 reads as 1000 (three.js); a specular factor of 0 drops both textures
+    assert b.table[1, MAT.IOR] == 1000.0 and (b.textures[1, spec], b.textures[1, colour]) == (-1, -1)
+    assert (b.table[2, MAT.IOR], b.table[2, MAT.F0]) == (1.5, 0.04)  # the defaults, 0.04 exactly
+
+
 def test_the_shading_pass_agrees_with_the_slot_order():
     # The shading pass reads slots and UV columns by number (compiled code cannot look names up).
     from animkit.render import shading_pass as sp
@@ -114,9 +132,12 @@ def test_the_shading_pass_agrees_with_the_slot_order():
     assert SLOTS[sp._BASE_SLOT] == "base_color_texture"
     assert SLOTS[sp._SHEEN_ROUGHNESS_SLOT] == "sheen_roughness_texture"
     assert SLOTS[sp._CORE_SLOTS:sp._SHEEN_SLOTS] == ("sheen_color_texture", "sheen_roughness_texture")
-    assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture", "transmission_texture")
+    assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture", "transmission_texture",
+                                       "specular_texture", "specular_color_texture")
     assert SLOTS[sp._TRANSMISSION_SLOT] == "transmission_texture"
+    assert SLOTS[sp._SPECULAR_SLOT] == "specular_texture"
     # ... and material columns by number: these are the ones its shade reads for the layers.
     from animkit.render.binding import MAT
     assert (MAT.SHEEN_COLOR, MAT.SHEEN_ROUGHNESS, MAT.CLEARCOAT, MAT.CLEARCOAT_ROUGHNESS, MAT.TRANSMISSION) == \
         (15, 18, 19, 20, 21)
+    assert (MAT.IOR, MAT.F0, MAT.SPECULAR, MAT.SPECULAR_COLOR, MAT.SIZE) == (22, 23, 24, 25, 28)

@@ -45,7 +45,7 @@ def test_reflected_is_the_spec_brdf_without_multiscattering():
     c = RNG.uniform(0, 1, 400)
     for i in range(400):
         vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough[i], False)
-        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0)
+        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0, 0.04, 1.0)
         want = spec_brdf(c[i], metal[i], rough[i], nl[i], nv[i], nh[i], vh[i])
         assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
 
@@ -63,24 +63,36 @@ def test_terms_match_the_spec_formulas():
         assert brdf.fresnel_weight(vh[i], True) == pytest.approx(2 ** ((-5.55473 * vh[i] - 6.98316) * vh[i]), rel=1e-12)
 
 
-def test_multiscattering_and_ambient_weight_follow_three():
+@pytest.mark.parametrize("extensions", [False, True])
+def test_multiscattering_and_ambient_weight_follow_three(extensions):
     # threeview README: k_ms = 1 + F0m (1 / (A + B) - 1); ambient diffuse weight
-    # 1 - FssEss - Fms Ems with FssEss = F0 A + B, Favg = F0 + (1 - F0) / 21.
+    # 1 - FssEss - Fms Ems with FssEss = F0 A + f90 B, Favg = F0 + (1 - F0) / 21.  With
+    # KHR_materials_ior and KHR_materials_specular (three's lights_physical_fragment):
+    # F0 = min(((ior - 1) / (ior + 1))^2 S_c, 1) S and f90 = mix(S, 1, metallic).
     nl, nv, nh, vh = random_geometry(200)
     for i in range(200):
         rough, metal, c = RNG.uniform(0.05, 1), RNG.uniform(0, 1), RNG.uniform(0, 1)
+        ior, strength, tint = (RNG.uniform(1, 3), RNG.uniform(0, 1), RNG.uniform(0, 2)) if extensions else (1.5, 1, 1)
+        f0d = min(((ior - 1) / (ior + 1)) ** 2 * tint, 1) * strength
+        f90 = strength + (1 - strength) * metal
         fa, fb = brdf.dfg_lookup(brdf.DFG, rough, nv[i])
         inv_ess = 1 / (fa + fb) - 1
         vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough, True)
-        f0m = 0.04 + (c - 0.04) * metal
-        fresnel = f0m * (1 - s) + s
-        want = fresnel * vd * (1 + f0m * inv_ess) + c * (1 - metal) / np.pi * (1 - (0.04 * (1 - s) + s))
-        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0) == pytest.approx(want, rel=1e-9)
-        fss_ess = 0.04 * fa + fb
+        f0m = f0d + (c - f0d) * metal
+        fresnel = f0m * (1 - s) + f90 * s
+        want = fresnel * vd * (1 + f0m * inv_ess) + c * (1 - metal) / np.pi * (1 - (f0d * (1 - s) + f90 * s))
+        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0, f0d, f90) == pytest.approx(want, rel=1e-9)
+        fss_ess = f0d * fa + f90 * fb
         ems = 1 - (fa + fb)
-        favg = 0.04 + 0.96 / 21
+        favg = f0d + (1 - f0d) / 21
         fms = fss_ess * favg / (1 - ems * favg)
-        assert brdf.ambient_diffuse_weight(0.04, fa, fb) == pytest.approx(1 - fss_ess - fms * ems, rel=1e-9)
+        assert brdf.ambient_diffuse_weight(f0d, f90, fa, fb) == pytest.approx(1 - fss_ess - fms * ems, rel=1e-9)
+
+
+def test_dielectric_f0_of_an_ior():
+    assert brdf.dielectric_f0(1.5) == 0.04  # exactly glTF's constant
+    for ior in RNG.uniform(1, 4, 20):
+        assert brdf.dielectric_f0(ior) == pytest.approx(((ior - 1) / (ior + 1)) ** 2, rel=1e-15)
 
 
 def test_dfg_lookup_is_bilinear_with_clamp_to_edge():

@@ -81,13 +81,29 @@ def add_clearcoat(doc):
 
 def add_glass(doc):
     """The truck's windows as light, slightly rough glass (KHR_materials_transmission 0.9,
-    roughness 0.3: the cab is seen through them, blurred from the second mip level on).
-    Shaded opaque, these windows put animkit's frame at MAE 18.6 levels from three's."""
+    roughness 0.3, KHR_materials_ior 1.25: the cab is seen through them, blurred by half the
+    roughness, as three scales it for the ior).  Shaded opaque, these windows put animkit's
+    frame at MAE 21.3 levels from three's."""
     for mat in doc["materials"]:
         if mat["name"] == "glass":
             mat["pbrMetallicRoughness"].update(baseColorFactor=[0.7, 0.9, 0.8, 1.0], roughnessFactor=0.3)
-            mat["extensions"] = {"KHR_materials_transmission": {"transmissionFactor": 0.9}}
-    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {"KHR_materials_transmission"})
+            mat["extensions"] = {"KHR_materials_transmission": {"transmissionFactor": 0.9},
+                                 "KHR_materials_ior": {"ior": 1.25}}
+    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {"KHR_materials_transmission",
+                                                                        "KHR_materials_ior"})
+
+
+def add_specular(doc):
+    """KHR_materials_ior 2.2 and KHR_materials_specular (factor 0.7, an orange colour scaled by
+    the base colour image, sRGB, and the factor by its alpha) on a smoother (0.35) Duck: the
+    plain smoother Duck is 8 levels off three's frame."""
+    texture = doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"]
+    for mat in doc["materials"]:
+        mat["pbrMetallicRoughness"]["roughnessFactor"] = 0.35
+    _use_extension(doc, "KHR_materials_ior", lambda mat: {"ior": 2.2})
+    _use_extension(doc, "KHR_materials_specular", lambda mat: {
+        "specularFactor": 0.7, "specularColorFactor": [1.0, 0.45, 0.2], "specularColorTexture": {"index": texture},
+        "specularTexture": {"index": texture}})
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +121,8 @@ def cases(tmp_path_factory):
                             drop_tangents),
                     variant(duck, tmp_path_factory.mktemp("sheen") / "Duck", "sheen", add_sheen),
                     variant(duck, tmp_path_factory.mktemp("clearcoat") / "Duck", "clearcoat", add_clearcoat),
-                    variant(truck, tmp_path_factory.mktemp("glass") / "CesiumMilkTruck", "glass", add_glass)]
+                    variant(truck, tmp_path_factory.mktemp("glass") / "CesiumMilkTruck", "glass", add_glass),
+                    variant(duck, tmp_path_factory.mktemp("specular") / "Duck", "specular", add_specular)]
 
 
 @pytest.fixture(scope="module")
