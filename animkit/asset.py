@@ -52,7 +52,8 @@ SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transfor
                                   "KHR_lights_punctual", "EXT_mesh_gpu_instancing", "KHR_draco_mesh_compression",
                                   "EXT_meshopt_compression", "EXT_texture_webp", "KHR_materials_emissive_strength",
                                   "KHR_materials_sheen", "KHR_materials_clearcoat", "KHR_materials_transmission",
-                                  "KHR_materials_ior", "KHR_materials_specular", "KHR_animation_pointer",
+                                  "KHR_materials_ior", "KHR_materials_specular", "KHR_materials_volume",
+                                  "KHR_animation_pointer",
                                   "KHR_node_visibility"})
 
 #: Ignored extensions that change nothing animkit shows (metadata, or alternatives to data the

@@ -181,6 +181,15 @@ class Material:
         A scales the specular factor, linear.
     specular_color_texture : TextureRef or None
         sRGB; RGB scales the specular colour.
+    thickness_factor : float
+        KHR_materials_volume thickness in the node's space (0 by default: a thin surface).
+    thickness_texture : TextureRef or None
+        G scales the thickness, linear.
+    attenuation_distance : float
+        KHR_materials_volume distance light travels in the medium before it is tinted to
+        ``attenuation_color`` (infinite by default: no absorption).
+    attenuation_color : ndarray, shape (3,)
+        Linear (1 by default).
     """
 
     name: str
@@ -213,6 +222,10 @@ class Material:
     specular_color_factor: np.ndarray = field(default_factory=lambda: np.ones(3))
     specular_texture: TextureRef | None = None
     specular_color_texture: TextureRef | None = None
+    thickness_factor: float = 0.0
+    thickness_texture: TextureRef | None = None
+    attenuation_distance: float = math.inf
+    attenuation_color: np.ndarray = field(default_factory=lambda: np.ones(3))
 
 
 #: The spec's default material, for primitives without one.
@@ -460,7 +473,8 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
     KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
-    KHR_materials_specular; KHR_texture_transform on every texture reference.  ``warn(message,
+    KHR_materials_specular, KHR_materials_volume; KHR_texture_transform on every texture
+    reference.  ``warn(message,
     code, pointer)`` is told of a clear-coat normal map (not shaded)."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
@@ -480,6 +494,8 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
         tptr = child(eptr, "KHR_materials_transmission")
         specular = get_obj(extensions, "KHR_materials_specular", eptr, {})
         spptr = child(eptr, "KHR_materials_specular")
+        volume = get_obj(extensions, "KHR_materials_volume", eptr, {})
+        vptr = child(eptr, "KHR_materials_volume")
         iptr = child(eptr, "KHR_materials_ior")
         ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
@@ -524,5 +540,11 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
             specular_color_factor=get_numbers(specular, "specularColorFactor", spptr, 3, (1.0, 1.0, 1.0), minimum=0.0),
             specular_texture=_optional_ref(specular, "specularTexture", spptr, n_textures),
             specular_color_texture=_optional_ref(specular, "specularColorTexture", spptr, n_textures),
+            thickness_factor=float(get_number(volume, "thicknessFactor", vptr, 0.0, minimum=0.0)),
+            thickness_texture=_optional_ref(volume, "thicknessTexture", vptr, n_textures),
+            attenuation_distance=float(get_number(volume, "attenuationDistance", vptr, math.inf,
+                                                  exclusive_minimum=0.0)),
+            attenuation_color=get_numbers(volume, "attenuationColor", vptr, 3, (1.0, 1.0, 1.0), minimum=0.0,
+                                          maximum=1.0),
         ))
     return materials

@@ -6,7 +6,7 @@
 and ``KHR_node_visibility`` resolved over the hierarchy (a node is visible when its own flag
 and every ancestor's are true).
 
-Pointers of the object model that no renderer field stands for (e.g. volume thickness) stay in
+Pointers of the object model that no renderer field stands for (e.g. iridescence factors) stay in
 ``pose.properties`` only.
 """
 
@@ -40,6 +40,9 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_ior", "ior"): "ior",
     ("extensions", "KHR_materials_specular", "specularFactor"): "specular_factor",
     ("extensions", "KHR_materials_specular", "specularColorFactor"): "specular_color_factor",
+    ("extensions", "KHR_materials_volume", "thicknessFactor"): "thickness_factor",
+    ("extensions", "KHR_materials_volume", "attenuationDistance"): "attenuation_distance",
+    ("extensions", "KHR_materials_volume", "attenuationColor"): "attenuation_color",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -55,6 +58,7 @@ _TEXTURE_SLOTS = {
     ("extensions", "KHR_materials_transmission", "transmissionTexture"): "transmission_texture",
     ("extensions", "KHR_materials_specular", "specularTexture"): "specular_texture",
     ("extensions", "KHR_materials_specular", "specularColorTexture"): "specular_color_texture",
+    ("extensions", "KHR_materials_volume", "thicknessTexture"): "thickness_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

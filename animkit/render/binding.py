@@ -21,7 +21,8 @@ __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bin
 #: Texture slots in kernel order and the Material attribute of each.
 SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
          "emissive_texture", "sheen_color_texture", "sheen_roughness_texture", "clearcoat_texture",
-         "clearcoat_roughness_texture", "transmission_texture", "specular_texture", "specular_color_texture")
+         "clearcoat_roughness_texture", "transmission_texture", "specular_texture", "specular_color_texture",
+         "thickness_texture")
 #: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen and
 #: KHR_materials_specular).
 SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture", "specular_color_texture"})
@@ -38,7 +39,9 @@ class MAT:
     # KHR_materials_ior and KHR_materials_specular: the ior, the dielectric F0 it gives
     # (((ior - 1) / (ior + 1))^2), the specular factor and colour
     IOR, F0, SPECULAR, SPECULAR_COLOR = 22, 23, 24, 25
-    SIZE = 28
+    # KHR_materials_volume: thickness, attenuation distance (inf: none) and colour
+    THICKNESS, ATTENUATION_DISTANCE, ATTENUATION_COLOR = 28, 29, 30
+    SIZE = 33
 
 
 class TextureAtlas:
@@ -135,7 +138,8 @@ def _no_effect(slot: str, factors) -> bool:
     """Whether a slot's texels cannot change the shade: every factor that scales them is 0
     (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
     both sheen textures, the clear coat for both clear-coat textures, the transmission, the
-    specular factor for both specular textures and the specular colour for its texture)."""
+    specular factor for both specular textures and the specular colour for its texture, the
+    thickness)."""
     if slot == "metallic_roughness_texture":
         return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
     if slot == "occlusion_texture":
@@ -152,6 +156,8 @@ def _no_effect(slot: str, factors) -> bool:
         return factors[MAT.SPECULAR] == 0.0
     if slot == "specular_color_texture":
         return factors[MAT.SPECULAR] == 0.0 or not np.any(factors[MAT.SPECULAR_COLOR:MAT.SPECULAR_COLOR + 3])
+    if slot == "thickness_texture":
+        return factors[MAT.THICKNESS] == 0.0
     return False
 
 
@@ -190,6 +196,9 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.F0] = dielectric_f0(table[i, MAT.IOR])
         table[i, MAT.SPECULAR] = m.specular_factor
         table[i, MAT.SPECULAR_COLOR:MAT.SPECULAR_COLOR + 3] = m.specular_color_factor
+        table[i, MAT.THICKNESS] = m.thickness_factor
+        table[i, MAT.ATTENUATION_DISTANCE] = m.attenuation_distance
+        table[i, MAT.ATTENUATION_COLOR:MAT.ATTENUATION_COLOR + 3] = m.attenuation_color
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

@@ -45,21 +45,22 @@ from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lo
                    reflected, sheen_albedo, v_neubelt)
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
-from .transmission import behind_sample
+from .transmission import behind_sample, refracted_exit
 
 __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
            "edge_planes", "shade_pixels"]
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 12 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 13 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 40))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 42))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
-# then the clear-coat slots (7, 8), the transmission slot (9) and the specular slots (10, 11).
-_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT = 0, 6, 9, 10
+# then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11) and
+# the thickness slot (12).
+_BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT, _THICKNESS_SLOT = 0, 6, 9, 10, 12
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -554,12 +555,23 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
         if clear:
             tr = mat_f[mi, 21] * tex[_TRANSMISSION_SLOT, 0]
             kd = 1.0 - tr
+            ior = mat_f[mi, 22]
+            # a thin surface reads what lies behind its own pixel; a volume (KHR_materials_volume)
+            # where its refracted ray leaves, tinted by the distance it travelled
+            x, y = (px + 0.5) / W, (py + 0.5) / H
+            ar = ag = ab = 1.0
+            thick = mat_f[mi, 28] * tex[_THICKNESS_SLOT, 1]
+            if thick > 0.0:
+                x, y, dist = refracted_exit(behind[2], behind[3][d], env_rot, px_, py_, pz_, nx, ny, nz, vx, vy, vz,
+                                            ior, thick)
+                if not math.isinf(mat_f[mi, 29]):
+                    k = dist / mat_f[mi, 29]
+                    ar, ag, ab = mat_f[mi, 30] ** k, mat_f[mi, 31] ** k, mat_f[mi, 32] ** k
             # three's applyIorToRoughness: no blur at ior 1, the full roughness from 1.5 on
-            ior_rough = rough * min(max(2.0 * mat_f[mi, 22] - 2.0, 0.0), 1.0)
-            br, bg, bb = behind_sample(behind, (px + 0.5) / W, (py + 0.5) / H, ior_rough)
-            tlr = tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * br
-            tlg = tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * bg
-            tlb = tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * bb
+            br, bg, bb = behind_sample(behind, x, y, rough * min(max(2.0 * ior - 2.0, 0.0), 1.0))
+            tlr = tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * ar * br
+            tlg = tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * ag * bg
+            tlb = tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * ab * bb
     # -- material: sheen and clear coat (:func:`_layers`) --
     scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
     if layers is not None:
@@ -881,8 +893,9 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
         background.
     out : ndarray, shape (H, W, 4), uint8
     behind : tuple of ndarray, optional
-        :func:`~.transmission.behind_image` of the opaque pass, for a layer with transmissive
-        materials (KHR_materials_transmission); None: transmission is not shaded.
+        For a layer with transmissive materials (KHR_materials_transmission, _volume):
+        :func:`~.transmission.behind_image` of the opaque pass, the projection (4, 4) and the
+        world scale of every draw (D, 3); None: transmission is not shaded.
     """
     # Bands of _BAND rows (one set of scratch arrays each), pulled by the threads as they
     # finish (plain threads over a nogil kernel, :mod:`.runs`: a numba parallel region costs

@@ -4,7 +4,11 @@ three draws the opaque objects a second time into a transmission target (linear,
 mapping, mip-mapped) before the transmissive ones, and a transmissive fragment reads that
 target where its refracted ray leaves the volume (``transmission_pars_fragment.glsl.js``,
 ``getIBLVolumeRefraction``).  Without KHR_materials_volume the thickness is 0, so the ray
-leaves where it enters: the fragment reads the target at its own pixel, with three's mipped
+leaves where it enters: the fragment reads the target at its own pixel.  With a thickness t
+(:func:`refracted_exit`) the ray is ``normalize(refract(-v, n, 1 / ior)) t s`` (s the node's
+world scale per world axis, three's ``modelScale``), its exit point is projected to the window,
+and the colour read there is tinted by Beer's law, ``c^(length / d)`` for the attenuation
+colour c and distance d (``volumeAttenuation``).  The read uses three's mipped
 bicubic filter (a cubic B-spline, four bilinear taps per level, N8's construction) at
 ``lod = log2(width) roughness clamp(2 ior - 2, 0, 1)`` (``applyIorToRoughness``).  The diffuse
 layer then becomes ``mix(diffuse, (1 - F) c_diff T, transmission)``, ``F`` the split-sum
@@ -25,7 +29,7 @@ import numpy as np
 from .._jit import helper, kernel
 from .texture import srgb_to_linear
 
-__all__ = ["behind_image", "behind_sample"]
+__all__ = ["behind_image", "behind_sample", "refracted_exit"]
 
 # NumPy integers: a Python-int constant argument is typed as a literal, one compile per value.
 _R, _G, _B = (np.int64(c) for c in range(3))
@@ -128,7 +132,7 @@ def behind_sample(behind, x, y, roughness):
     (``(px + 0.5) / W``, GL rows), blurred for its roughness (already scaled for the ior, three's
     ``applyIorToRoughness``): three's ``getTransmissionSample`` (levels floor(lod) and ceil(lod),
     each clamped to the last, mixed by fract(lod))."""
-    texels, levels = behind
+    texels, levels = behind[0], behind[1]
     top = levels.shape[0] - 1
     lod = math.log2(levels[0, 1]) * roughness
     l0 = math.floor(lod)
@@ -138,3 +142,48 @@ def behind_sample(behind, x, y, roughness):
         r1, g1, b1 = _bicubic(texels, levels, l0 + 1, x, y)
         r, g, b = r + f * (r1 - r), g + f * (g1 - g), b + f * (b1 - b)
     return r, g, b
+
+
+@kernel(_nrt=False)
+def refracted_exit(proj, scale, rot, x, y, z, nx, ny, nz, vx, vy, vz, ior, thickness):
+    """Where three's volume ray leaves (``getVolumeTransmissionRay``), seen through ``proj``.
+
+    Parameters
+    ----------
+    proj : ndarray, shape (4, 4)
+        The frame's projection (column vectors).
+    scale : ndarray, shape (3,)
+        The node's world scale per world axis (:attr:`~.scene_renderer.Draw.scale`).
+    rot : ndarray, shape (3, 3)
+        View -> world rotation.
+    x, y, z, nx, ny, nz, vx, vy, vz : float
+        View-space position, unit normal and unit vector towards the eye.
+    ior, thickness : float
+
+    Returns
+    -------
+    (float, float, float)
+        Normalized window coordinates of the exit point (GL rows) and the ray's length (world
+        units).  Total internal reflection (no refracted ray) gives a ray of length 0.
+    """
+    eta = 1.0 / ior
+    ni = -(nx * vx + ny * vy + nz * vz)  # dot(N, I), I = -v
+    k = 1.0 - eta * eta * (1.0 - ni * ni)
+    length = 0.0
+    if k >= 0.0:
+        a = eta * ni + math.sqrt(k)
+        rx, ry, rz = -eta * vx - a * nx, -eta * vy - a * ny, -eta * vz - a * nz
+        # to world axes, unit length, thickness x world scale per axis, back to view space
+        wx = rot[0, 0] * rx + rot[0, 1] * ry + rot[0, 2] * rz
+        wy = rot[1, 0] * rx + rot[1, 1] * ry + rot[1, 2] * rz
+        wz = rot[2, 0] * rx + rot[2, 1] * ry + rot[2, 2] * rz
+        unit = 1.0 / math.sqrt(wx * wx + wy * wy + wz * wz)
+        wx, wy, wz = wx * unit * thickness * scale[0], wy * unit * thickness * scale[1], wz * unit * thickness * scale[2]
+        length = math.sqrt(wx * wx + wy * wy + wz * wz)
+        x += rot[0, 0] * wx + rot[1, 0] * wy + rot[2, 0] * wz
+        y += rot[0, 1] * wx + rot[1, 1] * wy + rot[2, 1] * wz
+        z += rot[0, 2] * wx + rot[1, 2] * wy + rot[2, 2] * wz
+    cx = proj[0, 0] * x + proj[0, 1] * y + proj[0, 2] * z + proj[0, 3]
+    cy = proj[1, 0] * x + proj[1, 1] * y + proj[1, 2] * z + proj[1, 3]
+    cw = proj[3, 0] * x + proj[3, 1] * y + proj[3, 2] * z + proj[3, 3]
+    return (cx / cw + 1.0) * 0.5, (cy / cw + 1.0) * 0.5, length

@@ -136,14 +136,14 @@ def test_bad_lights(tmp_path, edit, code, pointer):
 
 def test_unimplemented_appearance_extension_warns(tmp_path):
     doc = embedded("Box")
-    doc["extensionsUsed"] = ["KHR_materials_volume", "KHR_xmp_json_ld"]
-    doc["materials"][0]["extensions"] = {"KHR_materials_volume": {"thicknessFactor": 1.0}}
-    with pytest.warns(AnimkitWarning, match="KHR_materials_volume") as caught:
+    doc["extensionsUsed"] = ["KHR_materials_iridescence", "KHR_xmp_json_ld"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_iridescence": {"iridescenceFactor": 1.0}}
+    with pytest.warns(AnimkitWarning, match="KHR_materials_iridescence") as caught:
         asset = animkit.load(write_gltf(tmp_path, doc))
     codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
     assert codes == [("EXTENSION_NOT_IMPLEMENTED", "/extensionsUsed/0")]  # metadata changes nothing shown
-    assert asset.extensions_ignored == ["KHR_materials_volume", "KHR_xmp_json_ld"]
-    with pytest.warns(AnimkitWarning, match="KHR_materials_volume"):
+    assert asset.extensions_ignored == ["KHR_materials_iridescence", "KHR_xmp_json_ld"]
+    with pytest.warns(AnimkitWarning, match="KHR_materials_iridescence"):
         animkit.load(write_gltf(tmp_path, doc), strict=True)  # an ignored extension is no repair
 
 
@@ -198,6 +198,23 @@ def test_ior_and_specular_are_read(tmp_path):
         assert (err.value.code, err.value.pointer) == ("VALUE_NOT_IN_RANGE", f"/materials/0/extensions/{ext}/{field}")
     doc["materials"][0]["extensions"]["KHR_materials_ior"]["ior"] = 0  # the spec's special value
     assert quiet_load(write_gltf(tmp_path, doc, "zero.gltf")).materials[0].ior == 0.0
+
+
+def test_volume_is_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_volume"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_volume": {
+        "thicknessFactor": 0.25, "thicknessTexture": {"index": 0}, "attenuationDistance": 2.0,
+        "attenuationColor": [0.5, 0.25, 1.0]}}
+    m = quiet_load(write_gltf(tmp_path, doc)).materials[0]
+    assert (m.thickness_factor, m.thickness_texture.index, m.attenuation_distance) == (0.25, 0, 2.0)
+    assert m.attenuation_color.tolist() == [0.5, 0.25, 1.0]
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.thickness_factor, plain.thickness_texture, plain.attenuation_distance) == (0.0, None, math.inf)
+    doc["materials"][0]["extensions"]["KHR_materials_volume"]["attenuationDistance"] = 0.0  # must be > 0
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc, "bad.gltf"))
+    assert err.value.pointer == "/materials/0/extensions/KHR_materials_volume/attenuationDistance"
 
 
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):

@@ -80,17 +80,21 @@ def add_clearcoat(doc):
 
 
 def add_glass(doc):
-    """The truck's windows as light, slightly rough glass (KHR_materials_transmission 0.9,
-    roughness 0.3, KHR_materials_ior 1.25: the cab is seen through them, blurred by half the
-    roughness, as three scales it for the ior).  Shaded opaque, these windows put animkit's
-    frame at MAE 21.3 levels from three's."""
+    """The truck's windows as light, slightly rough, thick orange glass
+    (KHR_materials_transmission 0.9, roughness 0.3, KHR_materials_ior 1.25, KHR_materials_volume
+    thickness 0.5 with attenuation to (0.9, 0.5, 0.2) over 0.5): the cab is seen through them
+    displaced by the refraction, tinted, blurred by half the roughness (as three scales it for
+    the ior).  animkit's frame is at MAE 2.12 from three's without the volume, 22.1 with the
+    windows shaded opaque."""
     for mat in doc["materials"]:
         if mat["name"] == "glass":
             mat["pbrMetallicRoughness"].update(baseColorFactor=[0.7, 0.9, 0.8, 1.0], roughnessFactor=0.3)
             mat["extensions"] = {"KHR_materials_transmission": {"transmissionFactor": 0.9},
-                                 "KHR_materials_ior": {"ior": 1.25}}
-    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {"KHR_materials_transmission",
-                                                                        "KHR_materials_ior"})
+                                 "KHR_materials_ior": {"ior": 1.25},
+                                 "KHR_materials_volume": {"thicknessFactor": 0.5, "attenuationDistance": 0.5,
+                                                          "attenuationColor": [0.9, 0.5, 0.2]}}
+    doc["extensionsUsed"] = sorted(set(doc.get("extensionsUsed", [])) | {
+        "KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume"})
 
 
 def add_specular(doc):

@@ -115,3 +115,31 @@ def test_glass_shows_what_lies_behind_it_and_hides_behind_opaque_surfaces(tmp_pa
                                       glass_z=-5.0))
     hidden = _frame_of(_glass_scene(tmp_path, "h.gltf", _GLASS, glass_z=-0.5))
     assert np.array_equal(hidden, red_only)
+
+
+def _refract(i, n, eta):
+    """GLSL refract(), written out (OpenGL Shading Language 4.60, 8.5)."""
+    k = 1 - eta ** 2 * (1 - np.dot(n, i) ** 2)
+    return np.zeros(3) if k < 0 else eta * i - (eta * np.dot(n, i) + np.sqrt(k)) * n
+
+
+def test_refracted_exit_is_three_s_volume_ray():
+    from animkit.render.transmission import refracted_exit
+    from animkit.spatial import quat
+    rng = np.random.default_rng(3)
+    proj = np.array([[1.2, 0, 0.1, 0], [0, 1.8, -0.05, 0], [0, 0, -1.02, -0.2], [0, 0, -1, 0]])
+    for _ in range(30):
+        rot = quat.to_matrix(quat.normalize(rng.normal(size=4)))  # view -> world
+        p = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-6, -2)])
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        v = -p / np.linalg.norm(p)
+        n = n if n @ v > 0 else -n
+        scale, ior, thickness = rng.uniform(0.5, 2, 3), rng.uniform(1, 2.5), rng.uniform(0.05, 0.5)
+        # three: in world space, ray = normalize(refract(-v, n, 1 / ior)) * thickness * modelScale
+        r = _refract(-(rot @ v), rot @ n, 1 / ior)
+        ray = r / np.linalg.norm(r) * thickness * scale
+        clip = proj @ np.append(p + rot.T @ ray, 1.0)
+        want = (clip[0] / clip[3] + 1) / 2, (clip[1] / clip[3] + 1) / 2, np.linalg.norm(ray)
+        got = refracted_exit(proj, scale, rot, *p, *n, *v, ior, thickness)
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
