@@ -241,7 +241,7 @@ def _load(path: str, max_bytes: int, scene_index: int | None, warn) -> Asset:
     acc = Accessors(container, budget, warn)
     images = read_images(doc, acc, container, budget, warn)  # base_dir resolved only if needed
     textures = read_textures(doc, images, warn)
-    materials = read_materials(doc, len(textures), warn)
+    materials = read_materials(doc, len(textures))
     meshes = read_meshes(doc, acc, len(materials), "KHR_mesh_quantization" in used, warn)
     cameras = read_cameras(doc, warn)
     n_skins = len(get_list(doc, "skins", ""))

@@ -164,8 +164,10 @@ class Material:
     clearcoat_factor, clearcoat_roughness_factor : float
         KHR_materials_clearcoat (0 and 0 by default: no clear coat).
     clearcoat_texture, clearcoat_roughness_texture : TextureRef or None
-        R scales the clear coat, G its roughness; linear.  (``clearcoatNormalTexture`` is not
-        shaded: the coat takes the surface's normal before its normal map.)
+        R scales the clear coat, G its roughness; linear.
+    clearcoat_normal_texture : TextureRef or None
+        The coat's tangent-space normal map (``scale`` in ``clearcoat_normal_texture.scale``);
+        without one the coat takes the surface's normal before its normal map.
     transmission_factor : float
         KHR_materials_transmission (0 by default: an opaque surface).
     transmission_texture : TextureRef or None
@@ -215,6 +217,7 @@ class Material:
     clearcoat_roughness_factor: float = 0.0
     clearcoat_texture: TextureRef | None = None
     clearcoat_roughness_texture: TextureRef | None = None
+    clearcoat_normal_texture: TextureRef | None = None
     transmission_factor: float = 0.0
     transmission_texture: TextureRef | None = None
     ior: float = 1.5
@@ -469,13 +472,12 @@ def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str
     return None if info is None else _texture_ref(info, child(ptr, key), n_textures, scale_key)
 
 
-def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
+def read_materials(doc: dict, n_textures: int) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
     KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
     KHR_materials_specular, KHR_materials_volume; KHR_texture_transform on every texture
-    reference.  ``warn(message,
-    code, pointer)`` is told of a clear-coat normal map (not shaded)."""
+    reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -500,9 +502,6 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
         ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
             raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
-        if "clearcoatNormalTexture" in coat and warn is not None:
-            warn("the clear coat's normal map is not shaded: the coat takes the surface normal before the normal map",
-                 "FEATURE_NOT_IMPLEMENTED", child(cptr, "clearcoatNormalTexture"), repair=False)
         materials.append(Material(
             name=get_str(mat, "name", ptr, ""),
             base_color_factor=get_numbers(pbr, "baseColorFactor", pptr, 4, (1.0, 1.0, 1.0, 1.0), minimum=0.0,
@@ -532,6 +531,7 @@ def read_materials(doc: dict, n_textures: int, warn=None) -> list[Material]:
                                                         maximum=1.0)),
             clearcoat_texture=_optional_ref(coat, "clearcoatTexture", cptr, n_textures),
             clearcoat_roughness_texture=_optional_ref(coat, "clearcoatRoughnessTexture", cptr, n_textures),
+            clearcoat_normal_texture=_optional_ref(coat, "clearcoatNormalTexture", cptr, n_textures, "scale"),
             transmission_factor=float(get_number(transmission, "transmissionFactor", tptr, 0.0, minimum=0.0,
                                                  maximum=1.0)),
             transmission_texture=_optional_ref(transmission, "transmissionTexture", tptr, n_textures),

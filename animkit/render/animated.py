@@ -55,6 +55,7 @@ _TEXTURE_SLOTS = {
     ("extensions", "KHR_materials_sheen", "sheenRoughnessTexture"): "sheen_roughness_texture",
     ("extensions", "KHR_materials_clearcoat", "clearcoatTexture"): "clearcoat_texture",
     ("extensions", "KHR_materials_clearcoat", "clearcoatRoughnessTexture"): "clearcoat_roughness_texture",
+    ("extensions", "KHR_materials_clearcoat", "clearcoatNormalTexture"): "clearcoat_normal_texture",
     ("extensions", "KHR_materials_transmission", "transmissionTexture"): "transmission_texture",
     ("extensions", "KHR_materials_specular", "specularTexture"): "specular_texture",
     ("extensions", "KHR_materials_specular", "specularColorTexture"): "specular_color_texture",

@@ -22,7 +22,7 @@ __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bin
 SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
          "emissive_texture", "sheen_color_texture", "sheen_roughness_texture", "clearcoat_texture",
          "clearcoat_roughness_texture", "transmission_texture", "specular_texture", "specular_color_texture",
-         "thickness_texture")
+         "thickness_texture", "clearcoat_normal_texture")
 #: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen and
 #: KHR_materials_specular).
 SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture", "specular_color_texture"})
@@ -41,7 +41,8 @@ class MAT:
     IOR, F0, SPECULAR, SPECULAR_COLOR = 22, 23, 24, 25
     # KHR_materials_volume: thickness, attenuation distance (inf: none) and colour
     THICKNESS, ATTENUATION_DISTANCE, ATTENUATION_COLOR = 28, 29, 30
-    SIZE = 33
+    CLEARCOAT_NORMAL_SCALE = 33
+    SIZE = 34
 
 
 class TextureAtlas:
@@ -137,7 +138,7 @@ def _same_coords(a, b) -> bool:
 def _no_effect(slot: str, factors) -> bool:
     """Whether a slot's texels cannot change the shade: every factor that scales them is 0
     (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
-    both sheen textures, the clear coat for both clear-coat textures, the transmission, the
+    both sheen textures, the clear coat for the three clear-coat textures, the transmission, the
     specular factor for both specular textures and the specular colour for its texture, the
     thickness)."""
     if slot == "metallic_roughness_texture":
@@ -148,7 +149,7 @@ def _no_effect(slot: str, factors) -> bool:
         return not np.any(factors[MAT.EMISSIVE:MAT.EMISSIVE + 3])
     if slot in ("sheen_color_texture", "sheen_roughness_texture"):
         return not np.any(factors[MAT.SHEEN_COLOR:MAT.SHEEN_COLOR + 3])
-    if slot in ("clearcoat_texture", "clearcoat_roughness_texture"):
+    if slot in ("clearcoat_texture", "clearcoat_roughness_texture", "clearcoat_normal_texture"):
         return factors[MAT.CLEARCOAT] == 0.0
     if slot == "transmission_texture":
         return factors[MAT.TRANSMISSION] == 0.0
@@ -190,6 +191,8 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.SHEEN_ROUGHNESS] = m.sheen_roughness_factor
         table[i, MAT.CLEARCOAT] = m.clearcoat_factor
         table[i, MAT.CLEARCOAT_ROUGHNESS] = m.clearcoat_roughness_factor
+        ref = m.clearcoat_normal_texture
+        table[i, MAT.CLEARCOAT_NORMAL_SCALE] = ref.scale if ref is not None else 1.0
         table[i, MAT.TRANSMISSION] = m.transmission_factor
         # an ior of 0 (the spec's "infinite") is 1000, as three.js reads it
         table[i, MAT.IOR] = 1000.0 if m.ior == 0.0 else m.ior

@@ -52,15 +52,16 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 13 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 14 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 42))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 44))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
 # then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11) and
-# the thickness slot (12).
+# the thickness slot (12) and the clear coat's normal map (13).
 _BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT, _THICKNESS_SLOT = 0, 6, 9, 10, 12
+_NORMAL_SLOT, _COAT_NORMAL_SLOT = np.int64(2), np.int64(13)
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -334,12 +335,12 @@ def _sh_irradiance(sh, x, y, z):
 
 
 @helper(_nrt=False)
-def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz):
+def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, k):
     """three r187's getTangentFrame: tangent and bitangent from the quad derivatives of the
-    view-space position (q0, q1) and of the normal map's UV (st0, st1), around normal n."""
+    view-space position (q0, q1) and of the normal map's UV (st0, st1; attribute columns k and
+    k + 1), around normal n."""
     q0x, q0y, q0z = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
     q1x, q1y, q1z = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
-    k = _UV + 4
     s0, t0 = _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k), _lerp(attrs, v0, v1, v2, dx0, dx1, dx2, k + 1)
     s1, t1 = _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k), _lerp(attrs, v0, v1, v2, dy0, dy1, dy2, k + 1)
     # q1perp = cross(q1, n), q0perp = cross(n, q0)
@@ -350,6 +351,25 @@ def _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, n
     det = max(tx * tx + ty * ty + tz * tz, ux * ux + uy * uy + uz * uz)
     scale = 0.0 if det == 0.0 else 1.0 / math.sqrt(det)
     return tx * scale, ty * scale, tz * scale, ux * scale, uy * scale, uz * scale
+
+
+@helper(_nrt=False)
+def _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd, r, g, b, scale,
+                   derivative_frame, uv):
+    """The normal n perturbed by a tangent-space normal map's texel (r, g, b) with its scale:
+    ``normalize(fd (T m.x + B m.y) + n m.z)``, ``m = (2 rgb - 1) (scale, scale, 1)``, the frame
+    (T, B) the file's (or generated) tangents, or with ``derivative_frame`` three's
+    getTangentFrame on the map's UV columns ``uv`` (GLTFLoader then negates the scale's y)."""
+    mx, my, mz = (2.0 * r - 1.0) * scale, (2.0 * g - 1.0) * scale, 2.0 * b - 1.0
+    if derivative_frame:
+        ttx, tty, ttz, bbx, bby, bbz = _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz,
+                                                         uv)
+        my = -my
+    else:
+        ttx, tty, ttz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
+        bbx, bby, bbz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
+    return _normalize(fd * (ttx * mx + bbx * my) + nx * mz, fd * (tty * mx + bby * my) + ny * mz,
+                      fd * (ttz * mx + bbz * my) + nz * mz)
 
 
 @helper(_nrt=False)
@@ -509,26 +529,25 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
         hx, hy, hz = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
         nx, ny, nz = _normalize(gy * hz - gz * hy, gz * hx - gx * hz, gx * hy - gy * hx)
     # The clear coat lies over the surface as it is before its normal map (three's
-    # nonPerturbedNormal).
+    # nonPerturbedNormal), perturbed by its own normal map if it has one.
     ccx, ccy, ccz = nx, ny, nz
-    # -- material: metallic-roughness, normal map, occlusion, emission --
+    # -- material: metallic-roughness, normal maps, occlusion, emission --
     metal = mat_f[mi, 4] * tex[1, 2]
     rough = mat_f[mi, 5] * tex[1, 1]
+    # Without the file's TANGENT, three (key mode) builds the frame from screen-space
+    # derivatives (normal_pars_fragment getTangentFrame).
     derivative_frame = mode == 1 and (flags & _HAS_TANGENTS == 0 or flags & _GENERATED != 0)
-    if mat_tex[mi, 2] != -1 and (flags & _HAS_TANGENTS or derivative_frame):
-        scale = mat_f[mi, 6]
-        mx, my, mz = (2.0 * tex[2, 0] - 1.0) * scale, (2.0 * tex[2, 1] - 1.0) * scale, 2.0 * tex[2, 2] - 1.0
-        if derivative_frame:
-            # Without the file's TANGENT, three (key mode) builds the frame from screen-space
-            # derivatives (normal_pars_fragment getTangentFrame) and GLTFLoader negates
-            # normalScale.y for it.
-            ttx, tty, ttz, bbx, bby, bbz = _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz)
-            my = -my
-        else:
-            ttx, tty, ttz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
-            bbx, bby, bbz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
-        nx, ny, nz = _normalize(fd * (ttx * mx + bbx * my) + nx * mz, fd * (tty * mx + bby * my) + ny * mz,
-                                fd * (ttz * mx + bbz * my) + nz * mz)
+    mapped = flags & _HAS_TANGENTS != 0 or derivative_frame
+    if mat_tex[mi, _NORMAL_SLOT] != -1 and mapped:
+        nx, ny, nz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd,
+                                    tex[_NORMAL_SLOT, 0], tex[_NORMAL_SLOT, 1], tex[_NORMAL_SLOT, 2], mat_f[mi, 6],
+                                    derivative_frame, _UV + 2 * _NORMAL_SLOT)
+    if layers is not None:
+        if coat and mat_tex[mi, _COAT_NORMAL_SLOT] != -1 and mapped:
+            ccx, ccy, ccz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, ccx, ccy, ccz,
+                                           fd, tex[_COAT_NORMAL_SLOT, 0], tex[_COAT_NORMAL_SLOT, 1],
+                                           tex[_COAT_NORMAL_SLOT, 2], layers[mi, 33], derivative_frame,
+                                           _UV + 2 * _COAT_NORMAL_SLOT)
     ao = 1.0 + mat_f[mi, 7] * (tex[3, 0] - 1.0)
     er, eg, eb = tex[4, 0] * mat_f[mi, 8], tex[4, 1] * mat_f[mi, 9], tex[4, 2] * mat_f[mi, 10]
     # -- lighting --

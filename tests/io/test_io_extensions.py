@@ -147,20 +147,21 @@ def test_unimplemented_appearance_extension_warns(tmp_path):
         animkit.load(write_gltf(tmp_path, doc), strict=True)  # an ignored extension is no repair
 
 
-def test_clear_coat_normal_map_warns(tmp_path):
+def test_clear_coat_is_read(tmp_path):
     doc = embedded("BoxTextured")
     doc["extensionsUsed"] = ["KHR_materials_clearcoat"]
     doc["materials"][0]["extensions"] = {"KHR_materials_clearcoat": {
         "clearcoatFactor": 0.5, "clearcoatRoughnessFactor": 0.25, "clearcoatTexture": {"index": 0},
-        "clearcoatRoughnessTexture": {"index": 0, "texCoord": 1}, "clearcoatNormalTexture": {"index": 0}}}
-    with pytest.warns(AnimkitWarning, match="normal map is not shaded") as caught:
+        "clearcoatRoughnessTexture": {"index": 0, "texCoord": 1}, "clearcoatNormalTexture": {"index": 0, "scale": 0.5}}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AnimkitWarning)  # every part of it is shaded: no warning
         m = animkit.load(write_gltf(tmp_path, doc)).materials[0]
-    codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
-    assert codes == [("FEATURE_NOT_IMPLEMENTED", "/materials/0/extensions/KHR_materials_clearcoat/clearcoatNormalTexture")]
     assert (m.clearcoat_factor, m.clearcoat_roughness_factor) == (0.5, 0.25)
     assert (m.clearcoat_texture.index, m.clearcoat_roughness_texture.texcoord) == (0, 1)
+    assert (m.clearcoat_normal_texture.index, m.clearcoat_normal_texture.scale) == (0, 0.5)
     plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
-    assert (plain.clearcoat_factor, plain.clearcoat_texture, plain.clearcoat_roughness_texture) == (0.0, None, None)
+    assert (plain.clearcoat_factor, plain.clearcoat_texture, plain.clearcoat_roughness_texture,
+            plain.clearcoat_normal_texture) == (0.0, None, None, None)
 
 
 def test_transmission_is_read(tmp_path):

@@ -133,13 +133,16 @@ def test_the_shading_pass_agrees_with_the_slot_order():
     assert SLOTS[sp._SHEEN_ROUGHNESS_SLOT] == "sheen_roughness_texture"
     assert SLOTS[sp._CORE_SLOTS:sp._SHEEN_SLOTS] == ("sheen_color_texture", "sheen_roughness_texture")
     assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture", "transmission_texture",
-                                       "specular_texture", "specular_color_texture", "thickness_texture")
+                                       "specular_texture", "specular_color_texture", "thickness_texture",
+                                       "clearcoat_normal_texture")
     assert SLOTS[sp._TRANSMISSION_SLOT] == "transmission_texture"
     assert SLOTS[sp._SPECULAR_SLOT] == "specular_texture"
     assert SLOTS[sp._THICKNESS_SLOT] == "thickness_texture"
+    assert (SLOTS[sp._NORMAL_SLOT], SLOTS[sp._COAT_NORMAL_SLOT]) == ("normal_texture", "clearcoat_normal_texture")
     # ... and material columns by number: these are the ones its shade reads for the layers.
     from animkit.render.binding import MAT
     assert (MAT.SHEEN_COLOR, MAT.SHEEN_ROUGHNESS, MAT.CLEARCOAT, MAT.CLEARCOAT_ROUGHNESS, MAT.TRANSMISSION) == \
         (15, 18, 19, 20, 21)
     assert (MAT.IOR, MAT.F0, MAT.SPECULAR, MAT.SPECULAR_COLOR) == (22, 23, 24, 25)
-    assert (MAT.THICKNESS, MAT.ATTENUATION_DISTANCE, MAT.ATTENUATION_COLOR, MAT.SIZE) == (28, 29, 30, 33)
+    assert (MAT.THICKNESS, MAT.ATTENUATION_DISTANCE, MAT.ATTENUATION_COLOR) == (28, 29, 30)
+    assert (MAT.CLEARCOAT_NORMAL_SCALE, MAT.SIZE) == (33, 34)

@@ -57,7 +57,7 @@ CASES = [
     # beyond the list: an NPOT texture's mipmaps, and point and line primitives
     Case("BoxTexturedNonPowerOfTwo", SAMPLES / "BoxTexturedNonPowerOfTwo/glTF/BoxTexturedNonPowerOfTwo.gltf"),
     Case("MeshPrimitiveModes", SAMPLES / "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf"),
-    # clear coats with texture transforms and texCoord 1 (its clear-coat normal maps are not shaded)
+    # clear coats (and their normal maps) with texture transforms and texCoord 1
     Case("TextureTransformMultiTest", PBR / "TextureTransformMultiTest/glTF-Binary/TextureTransformMultiTest.glb"),
     # sheen cloth, a clear-coated body and transmissive glass in one real file
     Case("ToyCar", PBR / "ToyCar/glTF/ToyCar.gltf"),
