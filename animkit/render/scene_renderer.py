@@ -122,9 +122,8 @@ class Draw:
         NDC z of the node's origin (BLEND draws are drawn far to near by it).
     uv_base : ndarray, shape (N, 2), or None
         Base-colour texture coordinates (the MASK test samples them).
-    scale : ndarray, shape (3,)
-        Lengths of the node's world matrix columns (what a KHR_materials_volume thickness is
-        scaled by, per world axis, as three.js does).
+    node : int
+        The glTF node drawn (its world matrix scales a KHR_materials_volume thickness).
     """
 
     clip: np.ndarray
@@ -136,7 +135,7 @@ class Draw:
     double_sided: bool
     depth_key: float
     uv_base: np.ndarray | None
-    scale: np.ndarray
+    node: int
 
 
 def deformed(asset, node, prim, pose, world, tangents=None):
@@ -312,8 +311,7 @@ def scene_draws(asset, state, pose, world, view, proj, binding, cache):
             if k > 1:
                 tris = (tris[None] + (np.arange(k) * n)[:, None, None]).reshape(-1, 3)
             draws.append(Draw(clip, attrs, tris, row, flags, material.alpha_mode, bool(material.double_sided),
-                              float(origin[2] / origin[3]) if origin[3] != 0 else 0.0, uv_base,
-                              np.linalg.norm(world[node, :3, :3], axis=0)))
+                              float(origin[2] / origin[3]) if origin[3] != 0 else 0.0, uv_base, node))
     return draws
 
 
@@ -473,7 +471,10 @@ def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples
         draw_lines(lines, vis.depth, out)
         behind, front = None, vis
         if any(clear):
-            behind = (*behind_image(out), np.ascontiguousarray(proj, np.float64), np.array([d.scale for d in draws]))
+            # what the transmissive surfaces see, the projection, and every draw's world scale
+            # per axis (the lengths of its node's world matrix columns: three's modelScale)
+            scales = np.linalg.norm(world[[d.node for d in draws], :3, :3], axis=1)
+            behind = (*behind_image(out), np.ascontiguousarray(proj, np.float64), scales)
         if any(see_through):
             front = vis.layer()
             for i in np.flatnonzero(see_through):

@@ -58,8 +58,8 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 _POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 44))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
-# then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11) and
-# the thickness slot (12) and the clear coat's normal map (13).
+# then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11), the
+# thickness slot (12) and the clear coat's normal map (13).
 _BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT, _THICKNESS_SLOT = 0, 6, 9, 10, 12
 _NORMAL_SLOT, _COAT_NORMAL_SLOT = np.int64(2), np.int64(13)
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
@@ -406,7 +406,8 @@ def _specular(layers, mat_tex, mi, tex):
         strength *= tex[_SPECULAR_SLOT, 3]
     f0r, f0g, f0b = layers[mi, 23] * layers[mi, 25], layers[mi, 23] * layers[mi, 26], layers[mi, 23] * layers[mi, 27]
     if mat_tex[mi, _SPECULAR_SLOT + 1] != -1:
-        f0r, f0g, f0b = f0r * tex[_SPECULAR_SLOT + 1, 0], f0g * tex[_SPECULAR_SLOT + 1, 1], f0b * tex[_SPECULAR_SLOT + 1, 2]
+        c = _SPECULAR_SLOT + 1
+        f0r, f0g, f0b = f0r * tex[c, 0], f0g * tex[c, 1], f0b * tex[c, 2]
     return min(f0r, 1.0) * strength, min(f0g, 1.0) * strength, min(f0b, 1.0) * strength, strength
 
 
@@ -438,9 +439,9 @@ def _coat_split_sum(cc_rough, cc_nv):
 
 
 @helper(_nrt=False)
-def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex,
-                     tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps,
-                     weights, irr, tex, rgba):
+def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind,
+                     mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
+                     coord, taps, weights, irr, tex, rgba):
     """Linear RGBA (into rgba[f]) of fragment f = triangle frag_tri[f] at pixel (frag_px[f], py)
     (GL window, row 0 at the bottom), for the n_frags fragments of one row; with n texture
     slots, tex (n, 4), coord (n, 10), taps (n, 10) and weights (n, 5) are scratch for the
@@ -452,13 +453,13 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
     for f in range(n_frags):
         t, px = frag_tri[f], frag_px[f]
         rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
-            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
-            luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
+            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
+            levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
 
 
 @helper(inline="always")
-def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
-               luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
+def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
+               levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
     """Linear RGBA of triangle t at pixel (px, py)."""
     v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
     d = tri_draw[t]
@@ -780,8 +781,8 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 
 
 @kernel(nogil=True)
-def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
-                luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
+def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
+                levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
     (one thread per call)."""
     S, H, W = ids.shape
@@ -796,14 +797,14 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, la
     frag_n = np.empty(S * W, np.int64)
     rgba = np.empty((S * W, 4))
     for row in range(first, end):
-        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
-                   luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord,
-                   taps, weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
+        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
+                   levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32,
+                   coord, taps, weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
 
 
 @helper
-def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels, luts,
-               lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
+def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
+               luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
                weights, irr, tex, frag_tri, frag_px, frag_n, rgba):
     """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
     stored."""
@@ -814,9 +815,9 @@ def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, be
     bg32 = _pack_rgba(bg_bytes)
     inv_s = 1.0 / S
     n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
-    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind,
-                     mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot,
-                     coord, taps, weights, irr, tex, rgba)
+    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers,
+                     behind, mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse,
+                     env_rot, coord, taps, weights, irr, tex, rgba)
     f = 0
     gap = 0  # the first pixel after the last one with fragments
     while True:
@@ -926,7 +927,7 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     # (:func:`_layered`), else None: a frame without them runs the shade compiled without the
     # layers' code (faster).
     layers = mat_f if _layered(mat_f, mat_tex) else None
-    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind,
-                                               mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode,
+    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers,
+                                               behind, mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode,
                                                env_spec, env_diffuse, env_rot, background, blend, out, out32),
                 H, run_count(H, _BAND), _BAND)

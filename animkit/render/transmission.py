@@ -153,7 +153,7 @@ def refracted_exit(proj, scale, rot, x, y, z, nx, ny, nz, vx, vy, vz, ior, thick
     proj : ndarray, shape (4, 4)
         The frame's projection (column vectors).
     scale : ndarray, shape (3,)
-        The node's world scale per world axis (:attr:`~.scene_renderer.Draw.scale`).
+        The node's world scale per world axis (the lengths of its world matrix columns).
     rot : ndarray, shape (3, 3)
         View -> world rotation.
     x, y, z, nx, ny, nz, vx, vy, vz : float
@@ -178,7 +178,8 @@ def refracted_exit(proj, scale, rot, x, y, z, nx, ny, nz, vx, vy, vz, ior, thick
         wy = rot[1, 0] * rx + rot[1, 1] * ry + rot[1, 2] * rz
         wz = rot[2, 0] * rx + rot[2, 1] * ry + rot[2, 2] * rz
         unit = 1.0 / math.sqrt(wx * wx + wy * wy + wz * wz)
-        wx, wy, wz = wx * unit * thickness * scale[0], wy * unit * thickness * scale[1], wz * unit * thickness * scale[2]
+        unit *= thickness
+        wx, wy, wz = wx * unit * scale[0], wy * unit * scale[1], wz * unit * scale[2]
         length = math.sqrt(wx * wx + wy * wy + wz * wz)
         x += rot[0, 0] * wx + rot[1, 0] * wy + rot[2, 0] * wz
         y += rot[0, 1] * wx + rot[1, 1] * wy + rot[2, 1] * wz
