@@ -411,6 +411,30 @@ def _specular(layers, mat_tex, mi, tex):
     return min(f0r, 1.0) * strength, min(f0g, 1.0) * strength, min(f0b, 1.0) * strength, strength
 
 
+@helper(_nrt=False)
+def _transmitted(behind, mat_f, mi, tex, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz, rot, rough, cr, cg, cb, metal,
+                 f0r, f0g, f0b, f90, fa, fb):
+    """The diffuse layer's share ``1 - t`` and the light transmitted through material mi at
+    view-space point p (window coordinates (x, y)), ``t (1 - F) c_diff A T`` per channel: T
+    what lies behind (:mod:`.transmission`), read where the refracted ray leaves a volume
+    (KHR_materials_volume) and tinted by Beer's law A along it, or behind the pixel itself for a
+    thin surface; F the split-sum Fresnel (three's transmission_fragment)."""
+    tr = mat_f[mi, 21] * tex[_TRANSMISSION_SLOT, 0]
+    ior = mat_f[mi, 22]
+    ar = ag = ab = 1.0
+    thick = mat_f[mi, 28] * tex[_THICKNESS_SLOT, 1]
+    if thick > 0.0:
+        x, y, dist = refracted_exit(behind[2], behind[3][d], rot, px, py, pz, nx, ny, nz, vx, vy, vz, ior, thick)
+        if not math.isinf(mat_f[mi, 29]):
+            k = dist / mat_f[mi, 29]
+            ar, ag, ab = mat_f[mi, 30] ** k, mat_f[mi, 31] ** k, mat_f[mi, 32] ** k
+    # three's applyIorToRoughness: no blur at ior 1, the full roughness from 1.5 on
+    br, bg, bb = behind_sample(behind, x, y, rough * min(max(2.0 * ior - 2.0, 0.0), 1.0))
+    return (1.0 - tr, tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * ar * br,
+            tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * ag * bg,
+            tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * ab * bb)
+
+
 @helper
 def _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx, hy, hz, vh, cc_rough, three):
     """The coat's reflection of a light of unit irradiance along its normal: F(0.04, 1, v.h) V D
@@ -562,7 +586,7 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     f90 = 1.0
     if layers is not None:
         sdr, sdg, sdb, f90 = _specular(layers, mat_tex, mi, tex)
-    f90 = f90 + (1.0 - f90) * metal
+        f90 = f90 + (1.0 - f90) * metal
     f0r, f0g, f0b = sdr + (cr - sdr) * metal, sdg + (cg - sdg) * metal, sdb + (cb - sdb) * metal
     dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
     inv_ess = 1.0 / (fa + fb) - 1.0
@@ -573,25 +597,9 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
     tlr = tlg = tlb = 0.0
     if behind is not None:
         if clear:
-            tr = mat_f[mi, 21] * tex[_TRANSMISSION_SLOT, 0]
-            kd = 1.0 - tr
-            ior = mat_f[mi, 22]
-            # a thin surface reads what lies behind its own pixel; a volume (KHR_materials_volume)
-            # where its refracted ray leaves, tinted by the distance it travelled
-            x, y = (px + 0.5) / W, (py + 0.5) / H
-            ar = ag = ab = 1.0
-            thick = mat_f[mi, 28] * tex[_THICKNESS_SLOT, 1]
-            if thick > 0.0:
-                x, y, dist = refracted_exit(behind[2], behind[3][d], env_rot, px_, py_, pz_, nx, ny, nz, vx, vy, vz,
-                                            ior, thick)
-                if not math.isinf(mat_f[mi, 29]):
-                    k = dist / mat_f[mi, 29]
-                    ar, ag, ab = mat_f[mi, 30] ** k, mat_f[mi, 31] ** k, mat_f[mi, 32] ** k
-            # three's applyIorToRoughness: no blur at ior 1, the full roughness from 1.5 on
-            br, bg, bb = behind_sample(behind, x, y, rough * min(max(2.0 * ior - 2.0, 0.0), 1.0))
-            tlr = tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * ar * br
-            tlg = tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * ag * bg
-            tlb = tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * ab * bb
+            kd, tlr, tlg, tlb = _transmitted(behind, mat_f, mi, tex, d, (px + 0.5) / W, (py + 0.5) / H, px_, py_, pz_,
+                                             nx, ny, nz, vx, vy, vz, env_rot, rough, cr, cg, cb, metal, f0r, f0g, f0b,
+                                             f90, fa, fb)
     # -- material: sheen and clear coat (:func:`_layers`) --
     scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
     if layers is not None:
