@@ -135,7 +135,7 @@ def direct_terms(nl, nv, nh, vh, roughness, three):
 
 
 @kernel
-def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f90):
+def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f0m, f90):
     """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
 
     Parameters
@@ -152,6 +152,8 @@ def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f90):
     f0d : float
         The dielectric's reflectance at normal incidence: 0.04, or its KHR_materials_ior and
         KHR_materials_specular value (three's ``specularColor``).
+    f0m : float
+        The layer's: ``mix(f0d, c, metallic)`` (the shade computes it once for all terms).
     f90 : float
         Reflectance at grazing incidence, ``mix(specular, 1, metallic)`` (1 without
         KHR_materials_specular; three's ``specularF90``).
@@ -159,11 +161,9 @@ def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f90):
     Returns
     -------
     float
-        ``F(F0m, f90, s) V D k_ms + kd c (1 - metallic) / pi (1 - F(f0d, f90, s))``,
-        ``F0m = mix(f0d, c, metallic)``.
+        ``F(f0m, f90, s) V D k_ms + kd c (1 - metallic) / pi (1 - F(f0d, f90, s))``.
     """
-    f0 = f0d + (c - f0d) * metallic
-    specular = (f0 * (1.0 - s) + f90 * s) * vd * (1.0 + f0 * inv_ess)
+    specular = (f0m * (1.0 - s) + f90 * s) * vd * (1.0 + f0m * inv_ess)
     return specular + kd * c * (1.0 - metallic) * _INV_PI * (1.0 - (f0d * (1.0 - s) + f90 * s))
 
 

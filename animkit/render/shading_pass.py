@@ -649,9 +649,9 @@ def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, lay
             shr += es * lights[j, _L_COLOR] * scr
             shg += es * lights[j, _L_COLOR + 1] * scg
             shb += es * lights[j, _L_COLOR + 2] * scb
-        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f90)
-        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f90)
-        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f90)
+        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90)
+        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90)
+        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90)
     base_ao = ao * comp_v  # exactly ao without sheen
     wr = ambient_diffuse_weight(sdr, f90, fa, fb) * base_ao * kd
     wg = ambient_diffuse_weight(sdg, f90, fa, fb) * base_ao * kd

@@ -45,7 +45,7 @@ def test_reflected_is_the_spec_brdf_without_multiscattering():
     c = RNG.uniform(0, 1, 400)
     for i in range(400):
         vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough[i], False)
-        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0, 0.04, 1.0)
+        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0, 0.04, 0.04 + (c[i] - 0.04) * metal[i], 1.0)
         want = spec_brdf(c[i], metal[i], rough[i], nl[i], nv[i], nh[i], vh[i])
         assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
 
@@ -81,7 +81,7 @@ def test_multiscattering_and_ambient_weight_follow_three(extensions):
         f0m = f0d + (c - f0d) * metal
         fresnel = f0m * (1 - s) + f90 * s
         want = fresnel * vd * (1 + f0m * inv_ess) + c * (1 - metal) / np.pi * (1 - (f0d * (1 - s) + f90 * s))
-        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0, f0d, f90) == pytest.approx(want, rel=1e-9)
+        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0, f0d, f0m, f90) == pytest.approx(want, rel=1e-9)
         fss_ess = f0d * fa + f90 * fb
         ems = 1 - (fa + fb)
         favg = f0d + (1 - f0d) / 21
