@@ -22,11 +22,12 @@ with ``src * a + dst * (1 - a)``, as three.js blends (on encoded values).
 Compile time: no helper is inlined by numba (``inline="always"``), each is compiled once (LLVM
 still inlines the small ones).  numba's IR inlining re-types the caller at every call site:
 inlining them all cost 5x the cold compile time and was slower at run time too (register
-pressure).  The exceptions are the shade itself (:func:`_shade_one`), inlined at its single
-call site in the loop over a row's fragments, so the row makes one call with the frame arrays
-instead of one per fragment, and the texture slots (:func:`_sample_slots`), inlined at their
-one site in the shade: an out-of-line call passing the atlas and attribute arrays cost more
-than a nearest texel fetch.  The sampler they call (:func:`~.texture.footprint_gl`, where to
+pressure).  The shade itself is the body of the loop over a row's fragments
+(:func:`_shade_fragments`), so a row makes one call with the frame arrays instead of one per
+fragment; as a function of its own inlined there, it cost a fifth more cold compilation (numba
+copies the inlined IR and runs the untyped passes on it again).  The one helper inlined is the
+texture slots' loop (:func:`_sample_slots`), at its one site in the shade: an out-of-line call
+passing the atlas and attribute arrays cost more than a nearest texel fetch.  The sampler they call (:func:`~.texture.footprint_gl`, where to
 read, and :func:`~.texture.fetch_gl`, reading) is compiled once on its own (inlining it too
 cost 1.2 s of cold compilation for 2-3% of WaterBottle's frame).  The helpers
 that read arrays are compiled without numba's reference counting (``_nrt=False``: they never
@@ -471,247 +472,239 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
     slots, tex (n, 4), coord (n, 10), taps (n, 10) and weights (n, 5) are scratch for the
     texture samples, their coordinates and where they read (:func:`_sample_slots`), irr (6,)
     the last world normal and its irradiance (studio; NaN at first, so the first normal
-    misses).  One
-    call per row, not per fragment: an out-of-line call with this many array arguments costs
-    more than an unlit shade."""
-    for f in range(n_frags):
-        t, px = frag_tri[f], frag_px[f]
-        rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3] = _shade_one(
-            t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
-            levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex)
-
-
-@helper(inline="always")
-def _shade_one(t, px, py, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
-               levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, coord, taps, weights, irr, tex):
-    """Linear RGBA of triangle t at pixel (px, py)."""
-    v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
-    d = tri_draw[t]
-    mi, flags = draws[d, 0], draws[d, 1]
-    # -- barycentrics at the pixel and at its partners in the 2x2 quad (x and y) --
-    # The quad difference is the one between the quad's two columns (rows): the pixel itself
-    # is one of them, so 3 evaluations give the value and both derivatives.
-    sx, sy = 2.0 / W, 2.0 / H
-    xn, yn = (px + 0.5) * sx - 1.0, (py + 0.5) * sy - 1.0
-    b0, b1, b2, det = _bary(planes, t, xn, yn)
-    xp0, xp1, xp2, _ = _bary(planes, t, ((px ^ 1) + 0.5) * sx - 1.0, yn)
-    yp0, yp1, yp2, _ = _bary(planes, t, xn, ((py ^ 1) + 0.5) * sy - 1.0)
-    ox, oy = 1.0 - 2.0 * (px & 1), 1.0 - 2.0 * (py & 1)  # +1: the partner is right of (above) the pixel
-    dx0, dx1, dx2 = ox * (xp0 - b0), ox * (xp1 - b1), ox * (xp2 - b2)
-    dy0, dy1, dy2 = oy * (yp0 - b0), oy * (yp1 - b1), oy * (yp2 - b2)
-    front = (det > 0.0) != ((flags & _MIRRORED) != 0)
-    double = mat_f[mi, 14] != 0.0
-    fd = 1.0 if (front or not double) else -1.0
-    # -- material: texture slots, base colour --
-    lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
-    # The sheen, clear-coat and specular slots are sampled (and read) only for materials with a
-    # sheen colour, a clear coat or specular textures.  A frame without sheen, coat, ior or
-    # specular passes layers=None: numba then prunes every `layers is not None` block while
-    # compiling, so its shade carries (and compiles) none of the layers' code.
-    sheen = coat = every_slot = False
-    if layers is not None:
-        sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
-        coat = layers[mi, 19] > 0.0
-        every_slot = coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
-    # Transmission is shaded in the passes after the opaque one (behind: what they see
-    # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
-    clear = False
-    if behind is not None:
-        clear = mat_f[mi, 21] > 0.0
-    n_sampled = tex.shape[0] if (every_slot or clear) else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
-    _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
-                  dx2, dy0, dy1, dy2, coord, taps, weights, tex)
-    cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
-    cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
-    cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
-    ca = mat_f[mi, 3] * tex[0, 3] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 3)
-    # The visibility pass has done the MASK test; only BLEND keeps its alpha.
-    if mat_f[mi, 12] != 2.0:
-        ca = 1.0
-    if not lit:
-        return cr, cg, cb, ca
-    # -- surface: view vector, normal, geometric roughness --
-    px_, py_, pz_ = _lerp3(attrs, v0, v1, v2, b0, b1, b2, _POS)
-    if flags & _ORTHO:
-        vx, vy, vz = 0.0, 0.0, 1.0
-    else:
-        vx, vy, vz = _normalize(-px_, -py_, -pz_)
-    geo = 0.0
-    if flags & _HAS_NORMALS and _same_normal(attrs, v0, v1, v2):
-        # A flat triangle (its three normals equal) has that normal everywhere: no geometric
-        # roughness to measure, and the same bits at every pixel, so the studio irradiance
-        # of the last fragment serves (interpolating would wobble the last bits).
-        nx, ny, nz = _normalize(attrs[v0, _NORMAL] * fd, attrs[v0, _NORMAL + 1] * fd, attrs[v0, _NORMAL + 2] * fd)
-    elif flags & _HAS_NORMALS:
-        nx, ny, nz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _NORMAL)
-        ax, ay, az = _unit_lerp3(attrs, v0, v1, v2, xp0, xp1, xp2, _NORMAL)
-        ex, ey, ez = _unit_lerp3(attrs, v0, v1, v2, yp0, yp1, yp2, _NORMAL)
-        geo = max(max(abs(nx - ax), abs(nx - ex)), max(abs(ny - ay), abs(ny - ey)), max(abs(nz - az), abs(nz - ez)))
-        nx, ny, nz = nx * fd, ny * fd, nz * fd
-    else:
-        # Flat shading (no NORMAL): the face normal from the position derivatives, as three does.
-        gx, gy, gz = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
-        hx, hy, hz = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
-        nx, ny, nz = _normalize(gy * hz - gz * hy, gz * hx - gx * hz, gx * hy - gy * hx)
-    # The clear coat lies over the surface as it is before its normal map (three's
-    # nonPerturbedNormal), perturbed by its own normal map if it has one.
-    ccx, ccy, ccz = nx, ny, nz
-    # -- material: metallic-roughness, normal maps, occlusion, emission --
-    metal = mat_f[mi, 4] * tex[1, 2]
-    rough = mat_f[mi, 5] * tex[1, 1]
-    # Without the file's TANGENT, three (key mode) builds the frame from screen-space
-    # derivatives (normal_pars_fragment getTangentFrame).
-    derivative_frame = mode == 1 and (flags & _HAS_TANGENTS == 0 or flags & _GENERATED != 0)
-    mapped = flags & _HAS_TANGENTS != 0 or derivative_frame
-    if mat_tex[mi, _NORMAL_SLOT] != -1 and mapped:
-        nx, ny, nz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd,
-                                    tex[_NORMAL_SLOT, 0], tex[_NORMAL_SLOT, 1], tex[_NORMAL_SLOT, 2], mat_f[mi, 6],
-                                    derivative_frame, _UV + 2 * _NORMAL_SLOT)
-    if layers is not None:
-        if coat and mat_tex[mi, _COAT_NORMAL_SLOT] != -1 and mapped:
-            ccx, ccy, ccz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, ccx, ccy, ccz,
-                                           fd, tex[_COAT_NORMAL_SLOT, 0], tex[_COAT_NORMAL_SLOT, 1],
-                                           tex[_COAT_NORMAL_SLOT, 2], layers[mi, 33], derivative_frame,
-                                           _UV + 2 * _COAT_NORMAL_SLOT)
-    ao = 1.0 + mat_f[mi, 7] * (tex[3, 0] - 1.0)
-    er, eg, eb = tex[4, 0] * mat_f[mi, 8], tex[4, 1] * mat_f[mi, 9], tex[4, 2] * mat_f[mi, 10]
-    # -- lighting --
-    rough = min(max(rough, 0.045) + geo, 1.0)
-    nv = _sat(nx * vx + ny * vy + nz * vz)
-    fa, fb = dfg_lookup(DFG, rough, nv)
-    # the dielectric's reflectance at normal and grazing incidence (KHR_materials_ior and
-    # KHR_materials_specular, :func:`_specular`; glTF's 0.04 and 1 without them), and the
-    # layer's mixed with the metal's
-    sdr = sdg = sdb = DIELECTRIC_F0
-    f90 = 1.0
-    if layers is not None:
-        sdr, sdg, sdb, f90 = _specular(layers, mat_tex, mi, tex)
-        f90 = f90 + (1.0 - f90) * metal
-    f0r, f0g, f0b = sdr + (cr - sdr) * metal, sdg + (cg - sdg) * metal, sdb + (cb - sdb) * metal
-    dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
-    inv_ess = 1.0 / (fa + fb) - 1.0
-    three = mode == 1
-    # -- material: transmission: the diffuse layer becomes mix(diffuse, (1 - F) c_diff T, t)
-    # (three's transmission_fragment; F the split-sum Fresnel, T what lies behind) --
-    kd = 1.0  # the diffuse layer's share
-    tlr = tlg = tlb = 0.0
-    if behind is not None:
-        if clear:
-            kd, tlr, tlg, tlb = _transmitted(behind, mat_f, mi, tex, d, (px + 0.5) / W, (py + 0.5) / H, px_, py_, pz_,
-                                             nx, ny, nz, vx, vy, vz, env_rot, rough, cr, cg, cb, metal, f0r, f0g, f0b,
-                                             f90, fa, fb)
-    # -- material: sheen and clear coat (:func:`_layers`) --
-    scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
-    if layers is not None:
-        sheen, scr, scg, scb, s_max, s_rough, albedo_v, clearcoat, cc_rough, cc_nv = _layers(
-            layers, mi, tex, sheen, coat, nv, geo, ccx, ccy, ccz, vx, vy, vz)
-    comp_v = 1.0 - s_max * albedo_v  # the base layer's share of ambient and environment light
-    ccr = ccg = ccb = 0.0  # the coat's reflection
-    lr = lg = lb = 0.0
-    shr = shg = shb = 0.0  # the sheen layer's reflection
-    for j in range(lights.shape[0]):
-        kind = lights[j, _L_TYPE]
-        if kind == 0.0:
-            lx, ly, lz = lights[j, _L_DIR], lights[j, _L_DIR + 1], lights[j, _L_DIR + 2]
-            att = 1.0
+    misses).  One call per row, not per fragment: an out-of-line call with this many array
+    arguments costs more than an unlit shade.  The loop's body is one shade, in stages."""
+    for k in range(n_frags):
+        t, px = frag_tri[k], frag_px[k]
+        v0, v1, v2 = tris[t, 0], tris[t, 1], tris[t, 2]
+        d = tri_draw[t]
+        mi, flags = draws[d, 0], draws[d, 1]
+        # -- barycentrics at the pixel and at its partners in the 2x2 quad (x and y) --
+        # The quad difference is the one between the quad's two columns (rows): the pixel itself
+        # is one of them, so 3 evaluations give the value and both derivatives.
+        sx, sy = 2.0 / W, 2.0 / H
+        xn, yn = (px + 0.5) * sx - 1.0, (py + 0.5) * sy - 1.0
+        b0, b1, b2, det = _bary(planes, t, xn, yn)
+        xp0, xp1, xp2, _ = _bary(planes, t, ((px ^ 1) + 0.5) * sx - 1.0, yn)
+        yp0, yp1, yp2, _ = _bary(planes, t, xn, ((py ^ 1) + 0.5) * sy - 1.0)
+        ox, oy = 1.0 - 2.0 * (px & 1), 1.0 - 2.0 * (py & 1)  # +1: the partner is right of (above) the pixel
+        dx0, dx1, dx2 = ox * (xp0 - b0), ox * (xp1 - b1), ox * (xp2 - b2)
+        dy0, dy1, dy2 = oy * (yp0 - b0), oy * (yp1 - b1), oy * (yp2 - b2)
+        front = (det > 0.0) != ((flags & _MIRRORED) != 0)
+        double = mat_f[mi, 14] != 0.0
+        fd = 1.0 if (front or not double) else -1.0
+        # -- material: texture slots, base colour --
+        lit = not (mode == 0 or mat_f[mi, 13] != 0.0)
+        # The sheen, clear-coat and specular slots are sampled (and read) only for materials with a
+        # sheen colour, a clear coat or specular textures.  A frame without sheen, coat, ior or
+        # specular passes layers=None: numba then prunes every `layers is not None` block while
+        # compiling, so its shade carries (and compiles) none of the layers' code.
+        sheen = coat = every_slot = False
+        if layers is not None:
+            sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
+            coat = layers[mi, 19] > 0.0
+            every_slot = coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
+        # Transmission is shaded in the passes after the opaque one (behind: what they see
+        # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
+        clear = False
+        if behind is not None:
+            clear = mat_f[mi, 21] > 0.0
+        n_sampled = tex.shape[0] if (every_slot or clear) else (_SHEEN_SLOTS if sheen else _CORE_SLOTS)
+        _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1,
+                      dx2, dy0, dy1, dy2, coord, taps, weights, tex)
+        cr = mat_f[mi, 0] * tex[0, 0] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR)
+        cg = mat_f[mi, 1] * tex[0, 1] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 1)
+        cb = mat_f[mi, 2] * tex[0, 2] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 2)
+        ca = mat_f[mi, 3] * tex[0, 3] * _lerp(attrs, v0, v1, v2, b0, b1, b2, _COLOR + 3)
+        # The visibility pass has done the MASK test; only BLEND keeps its alpha.
+        if mat_f[mi, 12] != 2.0:
+            ca = 1.0
+        if not lit:
+            rgba[k, 0], rgba[k, 1], rgba[k, 2], rgba[k, 3] = cr, cg, cb, ca
+            continue
+        # -- surface: view vector, normal, geometric roughness --
+        px_, py_, pz_ = _lerp3(attrs, v0, v1, v2, b0, b1, b2, _POS)
+        if flags & _ORTHO:
+            vx, vy, vz = 0.0, 0.0, 1.0
         else:
-            qx_, qy_, qz_ = lights[j, _L_POS] - px_, lights[j, _L_POS + 1] - py_, lights[j, _L_POS + 2] - pz_
-            dist2 = qx_ * qx_ + qy_ * qy_ + qz_ * qz_
-            lx, ly, lz = _normalize(qx_, qy_, qz_)
-            att = 1.0 / max(dist2, 1e-4)
-            rng = lights[j, _L_RANGE]
-            if rng > 0.0:
-                att *= _sat(1.0 - (dist2 / (rng * rng)) ** 2) ** 2
-            if kind == 2.0:
-                cd = -(lx * lights[j, _L_DIR] + ly * lights[j, _L_DIR + 1] + lz * lights[j, _L_DIR + 2])
-                s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
-                att *= s * s
-        nl = _sat(nx * lx + ny * ly + nz * lz)
-        cc_nl = 0.0
+            vx, vy, vz = _normalize(-px_, -py_, -pz_)
+        geo = 0.0
+        if flags & _HAS_NORMALS and _same_normal(attrs, v0, v1, v2):
+            # A flat triangle (its three normals equal) has that normal everywhere: no geometric
+            # roughness to measure, and the same bits at every pixel, so the studio irradiance
+            # of the last fragment serves (interpolating would wobble the last bits).
+            nx, ny, nz = _normalize(attrs[v0, _NORMAL] * fd, attrs[v0, _NORMAL + 1] * fd, attrs[v0, _NORMAL + 2] * fd)
+        elif flags & _HAS_NORMALS:
+            nx, ny, nz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _NORMAL)
+            ax, ay, az = _unit_lerp3(attrs, v0, v1, v2, xp0, xp1, xp2, _NORMAL)
+            ex, ey, ez = _unit_lerp3(attrs, v0, v1, v2, yp0, yp1, yp2, _NORMAL)
+            geo = max(max(abs(nx - ax), abs(nx - ex)), max(abs(ny - ay), abs(ny - ey)), max(abs(nz - az), abs(nz - ez)))
+            nx, ny, nz = nx * fd, ny * fd, nz * fd
+        else:
+            # Flat shading (no NORMAL): the face normal from the position derivatives, as three does.
+            gx, gy, gz = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
+            hx, hy, hz = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
+            nx, ny, nz = _normalize(gy * hz - gz * hy, gz * hx - gx * hz, gx * hy - gy * hx)
+        # The clear coat lies over the surface as it is before its normal map (three's
+        # nonPerturbedNormal), perturbed by its own normal map if it has one.
+        ccx, ccy, ccz = nx, ny, nz
+        # -- material: metallic-roughness, normal maps, occlusion, emission --
+        metal = mat_f[mi, 4] * tex[1, 2]
+        rough = mat_f[mi, 5] * tex[1, 1]
+        # Without the file's TANGENT, three (key mode) builds the frame from screen-space
+        # derivatives (normal_pars_fragment getTangentFrame).
+        derivative_frame = mode == 1 and (flags & _HAS_TANGENTS == 0 or flags & _GENERATED != 0)
+        mapped = flags & _HAS_TANGENTS != 0 or derivative_frame
+        if mat_tex[mi, _NORMAL_SLOT] != -1 and mapped:
+            nx, ny, nz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd,
+                                        tex[_NORMAL_SLOT, 0], tex[_NORMAL_SLOT, 1], tex[_NORMAL_SLOT, 2], mat_f[mi, 6],
+                                        derivative_frame, _UV + 2 * _NORMAL_SLOT)
         if layers is not None:
-            cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) * coat
-        if (nl <= 0.0 and cc_nl <= 0.0) or att <= 0.0:
-            continue
-        hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
-        vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
+            if coat and mat_tex[mi, _COAT_NORMAL_SLOT] != -1 and mapped:
+                ccx, ccy, ccz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, ccx, ccy, ccz,
+                                               fd, tex[_COAT_NORMAL_SLOT, 0], tex[_COAT_NORMAL_SLOT, 1],
+                                               tex[_COAT_NORMAL_SLOT, 2], layers[mi, 33], derivative_frame,
+                                               _UV + 2 * _COAT_NORMAL_SLOT)
+        ao = 1.0 + mat_f[mi, 7] * (tex[3, 0] - 1.0)
+        er, eg, eb = tex[4, 0] * mat_f[mi, 8], tex[4, 1] * mat_f[mi, 9], tex[4, 2] * mat_f[mi, 10]
+        # -- lighting --
+        rough = min(max(rough, 0.045) + geo, 1.0)
+        nv = _sat(nx * vx + ny * vy + nz * vz)
+        fa, fb = dfg_lookup(DFG, rough, nv)
+        # the dielectric's reflectance at normal and grazing incidence (KHR_materials_ior and
+        # KHR_materials_specular, :func:`_specular`; glTF's 0.04 and 1 without them), and the
+        # layer's mixed with the metal's
+        sdr = sdg = sdb = DIELECTRIC_F0
+        f90 = 1.0
         if layers is not None:
-            ec = _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx_, hy_, hz_, vh, cc_rough, three) * att
-            ccr += ec * lights[j, _L_COLOR]
-            ccg += ec * lights[j, _L_COLOR + 1]
-            ccb += ec * lights[j, _L_COLOR + 2]
-        if nl <= 0.0:
-            continue
-        nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
-        vd, s = direct_terms(nl, nv, nh, vh, rough, three)
-        e = nl * att
+            sdr, sdg, sdb, f90 = _specular(layers, mat_tex, mi, tex)
+            f90 = f90 + (1.0 - f90) * metal
+        f0r, f0g, f0b = sdr + (cr - sdr) * metal, sdg + (cg - sdg) * metal, sdb + (cb - sdb) * metal
+        dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
+        inv_ess = 1.0 / (fa + fb) - 1.0
+        three = mode == 1
+        # -- material: transmission: the diffuse layer becomes mix(diffuse, (1 - F) c_diff T, t)
+        # (three's transmission_fragment; F the split-sum Fresnel, T what lies behind) --
+        kd = 1.0  # the diffuse layer's share
+        tlr = tlg = tlb = 0.0
+        if behind is not None:
+            if clear:
+                kd, tlr, tlg, tlb = _transmitted(behind, mat_f, mi, tex, d, (px + 0.5) / W, (py + 0.5) / H, px_, py_, pz_,
+                                                 nx, ny, nz, vx, vy, vz, env_rot, rough, cr, cg, cb, metal, f0r, f0g, f0b,
+                                                 f90, fa, fb)
+        # -- material: sheen and clear coat (:func:`_layers`) --
+        scr = scg = scb = s_max = s_rough = albedo_v = clearcoat = cc_rough = cc_nv = 0.0
         if layers is not None:
-            es, e = _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh)
-            shr += es * lights[j, _L_COLOR] * scr
-            shg += es * lights[j, _L_COLOR + 1] * scg
-            shb += es * lights[j, _L_COLOR + 2] * scb
-        lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90)
-        lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90)
-        lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90)
-    base_ao = ao * comp_v  # exactly ao without sheen
-    wr = ambient_diffuse_weight(sdr, f90, fa, fb) * base_ao * kd
-    wg = ambient_diffuse_weight(sdg, f90, fa, fb) * base_ao * kd
-    wb = ambient_diffuse_weight(sdb, f90, fa, fb) * base_ao * kd
-    ir, ig, ib = ambient[0], ambient[1], ambient[2]
-    if mode == 3:
-        # Image-based lighting: irradiance along the normal, prefiltered radiance along the
-        # reflection (split sum with the DFG table), both in world space.
-        wx = env_rot[0, 0] * nx + env_rot[0, 1] * ny + env_rot[0, 2] * nz
-        wy = env_rot[1, 0] * nx + env_rot[1, 1] * ny + env_rot[1, 2] * nz
-        wz = env_rot[2, 0] * nx + env_rot[2, 1] * ny + env_rot[2, 2] * nz
-        if wx != irr[0] or wy != irr[1] or wz != irr[2]:
-            # A flat surface repeats its normal bit for bit: keep the last irradiance.
-            irr[0], irr[1], irr[2] = wx, wy, wz
-            irr[3], irr[4], irr[5] = _sh_irradiance(env_diffuse, wx, wy, wz)
-        er0, eg0, eb0 = irr[3], irr[4], irr[5]
-        ir, ig, ib = ir + er0, ig + eg0, ib + eb0
-        # Prefiltered radiance along the reflection: the surface's, then the clear coat's (its
-        # own normal and roughness), one loop so the lookup exists once.
-        for layer in range(2 if coat else 1):
-            if layer == 0:
-                qx, qy, qz, q_rough = nx, ny, nz, rough
+            sheen, scr, scg, scb, s_max, s_rough, albedo_v, clearcoat, cc_rough, cc_nv = _layers(
+                layers, mi, tex, sheen, coat, nv, geo, ccx, ccy, ccz, vx, vy, vz)
+        comp_v = 1.0 - s_max * albedo_v  # the base layer's share of ambient and environment light
+        ccr = ccg = ccb = 0.0  # the coat's reflection
+        lr = lg = lb = 0.0
+        shr = shg = shb = 0.0  # the sheen layer's reflection
+        for j in range(lights.shape[0]):
+            kind = lights[j, _L_TYPE]
+            if kind == 0.0:
+                lx, ly, lz = lights[j, _L_DIR], lights[j, _L_DIR + 1], lights[j, _L_DIR + 2]
+                att = 1.0
             else:
-                qx, qy, qz, q_rough = ccx, ccy, ccz, cc_rough
-            rdot = 2.0 * (qx * vx + qy * vy + qz * vz)
-            rx, ry, rz = rdot * qx - vx, rdot * qy - vy, rdot * qz - vz
-            wx = env_rot[0, 0] * rx + env_rot[0, 1] * ry + env_rot[0, 2] * rz
-            wy = env_rot[1, 0] * rx + env_rot[1, 1] * ry + env_rot[1, 2] * rz
-            wz = env_rot[2, 0] * rx + env_rot[2, 1] * ry + env_rot[2, 2] * rz
-            lvl = q_rough * (env_spec.shape[0] - 1)
-            l0 = min(int(lvl), env_spec.shape[0] - 2)
-            f = lvl - l0
-            # Every level has the same size: one set of texels and weights serves both.
-            i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env_spec.shape[1], wx, wy, wz)
-            sr0, sg0, sb0 = _env_texels(env_spec[l0], i0, i1, j0, j1, w00, w10, w01, w11)
-            sr1, sg1, sb1 = _env_texels(env_spec[l0 + 1], i0, i1, j0, j1, w00, w10, w01, w11)
-            sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
-            if layer == 0:
-                # split sum with the DFG table
-                lr += sr * (f0r * fa + f90 * fb) * base_ao
-                lg += sg * (f0g * fa + f90 * fb) * base_ao
-                lb += sb * (f0b * fa + f90 * fb) * base_ao
-            elif layers is not None:
-                kc = _coat_split_sum(cc_rough, cc_nv) * ao
-                ccr, ccg, ccb = ccr + sr * kc, ccg + sg * kc, ccb + sb * kc
-    if layers is not None:
-        # ambient and environment light on the sheen (0 without a sheen colour)
-        ks = albedo_v * _INV_PI * ao
-        shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
-    lr += ir * dr * wr + tlr + er + shr
-    lg += ig * dg * wg + tlg + eg + shg
-    lb += ib * db * wb + tlb + eb + shb
-    if layers is not None:
-        # The coat reflects F(0.04, 1, n.v) of the light and passes the rest (three's
-        # meshphysical composition, after emission and sheen; 1 without a coat).
-        keep = 1.0 - clearcoat * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * fresnel_weight(cc_nv, three))
-        lr, lg, lb = lr * keep + ccr * clearcoat, lg * keep + ccg * clearcoat, lb * keep + ccb * clearcoat
-    if mode == 3:
-        lr, lg, lb = _tonemap_neutral(lr, lg, lb)
-    return lr, lg, lb, ca
+                qx_, qy_, qz_ = lights[j, _L_POS] - px_, lights[j, _L_POS + 1] - py_, lights[j, _L_POS + 2] - pz_
+                dist2 = qx_ * qx_ + qy_ * qy_ + qz_ * qz_
+                lx, ly, lz = _normalize(qx_, qy_, qz_)
+                att = 1.0 / max(dist2, 1e-4)
+                rng = lights[j, _L_RANGE]
+                if rng > 0.0:
+                    att *= _sat(1.0 - (dist2 / (rng * rng)) ** 2) ** 2
+                if kind == 2.0:
+                    cd = -(lx * lights[j, _L_DIR] + ly * lights[j, _L_DIR + 1] + lz * lights[j, _L_DIR + 2])
+                    s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
+                    att *= s * s
+            nl = _sat(nx * lx + ny * ly + nz * lz)
+            cc_nl = 0.0
+            if layers is not None:
+                cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) * coat
+            if (nl <= 0.0 and cc_nl <= 0.0) or att <= 0.0:
+                continue
+            hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
+            vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
+            if layers is not None:
+                ec = _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx_, hy_, hz_, vh, cc_rough, three) * att
+                ccr += ec * lights[j, _L_COLOR]
+                ccg += ec * lights[j, _L_COLOR + 1]
+                ccb += ec * lights[j, _L_COLOR + 2]
+            if nl <= 0.0:
+                continue
+            nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
+            vd, s = direct_terms(nl, nv, nh, vh, rough, three)
+            e = nl * att
+            if layers is not None:
+                es, e = _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh)
+                shr += es * lights[j, _L_COLOR] * scr
+                shg += es * lights[j, _L_COLOR + 1] * scg
+                shb += es * lights[j, _L_COLOR + 2] * scb
+            lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90)
+            lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90)
+            lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90)
+        base_ao = ao * comp_v  # exactly ao without sheen
+        wr = ambient_diffuse_weight(sdr, f90, fa, fb) * base_ao * kd
+        wg = ambient_diffuse_weight(sdg, f90, fa, fb) * base_ao * kd
+        wb = ambient_diffuse_weight(sdb, f90, fa, fb) * base_ao * kd
+        ir, ig, ib = ambient[0], ambient[1], ambient[2]
+        if mode == 3:
+            # Image-based lighting: irradiance along the normal, prefiltered radiance along the
+            # reflection (split sum with the DFG table), both in world space.
+            wx = env_rot[0, 0] * nx + env_rot[0, 1] * ny + env_rot[0, 2] * nz
+            wy = env_rot[1, 0] * nx + env_rot[1, 1] * ny + env_rot[1, 2] * nz
+            wz = env_rot[2, 0] * nx + env_rot[2, 1] * ny + env_rot[2, 2] * nz
+            if wx != irr[0] or wy != irr[1] or wz != irr[2]:
+                # A flat surface repeats its normal bit for bit: keep the last irradiance.
+                irr[0], irr[1], irr[2] = wx, wy, wz
+                irr[3], irr[4], irr[5] = _sh_irradiance(env_diffuse, wx, wy, wz)
+            er0, eg0, eb0 = irr[3], irr[4], irr[5]
+            ir, ig, ib = ir + er0, ig + eg0, ib + eb0
+            # Prefiltered radiance along the reflection: the surface's, then the clear coat's (its
+            # own normal and roughness), one loop so the lookup exists once.
+            for layer in range(2 if coat else 1):
+                if layer == 0:
+                    qx, qy, qz, q_rough = nx, ny, nz, rough
+                else:
+                    qx, qy, qz, q_rough = ccx, ccy, ccz, cc_rough
+                rdot = 2.0 * (qx * vx + qy * vy + qz * vz)
+                rx, ry, rz = rdot * qx - vx, rdot * qy - vy, rdot * qz - vz
+                wx = env_rot[0, 0] * rx + env_rot[0, 1] * ry + env_rot[0, 2] * rz
+                wy = env_rot[1, 0] * rx + env_rot[1, 1] * ry + env_rot[1, 2] * rz
+                wz = env_rot[2, 0] * rx + env_rot[2, 1] * ry + env_rot[2, 2] * rz
+                lvl = q_rough * (env_spec.shape[0] - 1)
+                l0 = min(int(lvl), env_spec.shape[0] - 2)
+                f = lvl - l0
+                # Every level has the same size: one set of texels and weights serves both.
+                i0, i1, j0, j1, w00, w10, w01, w11 = _oct_texels(env_spec.shape[1], wx, wy, wz)
+                sr0, sg0, sb0 = _env_texels(env_spec[l0], i0, i1, j0, j1, w00, w10, w01, w11)
+                sr1, sg1, sb1 = _env_texels(env_spec[l0 + 1], i0, i1, j0, j1, w00, w10, w01, w11)
+                sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
+                if layer == 0:
+                    # split sum with the DFG table
+                    lr += sr * (f0r * fa + f90 * fb) * base_ao
+                    lg += sg * (f0g * fa + f90 * fb) * base_ao
+                    lb += sb * (f0b * fa + f90 * fb) * base_ao
+                elif layers is not None:
+                    kc = _coat_split_sum(cc_rough, cc_nv) * ao
+                    ccr, ccg, ccb = ccr + sr * kc, ccg + sg * kc, ccb + sb * kc
+        if layers is not None:
+            # ambient and environment light on the sheen (0 without a sheen colour)
+            ks = albedo_v * _INV_PI * ao
+            shr, shg, shb = shr + ir * scr * ks, shg + ig * scg * ks, shb + ib * scb * ks
+        lr += ir * dr * wr + tlr + er + shr
+        lg += ig * dg * wg + tlg + eg + shg
+        lb += ib * db * wb + tlb + eb + shb
+        if layers is not None:
+            # The coat reflects F(0.04, 1, n.v) of the light and passes the rest (three's
+            # meshphysical composition, after emission and sheen; 1 without a coat).
+            keep = 1.0 - clearcoat * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * fresnel_weight(cc_nv, three))
+            lr, lg, lb = lr * keep + ccr * clearcoat, lg * keep + ccg * clearcoat, lb * keep + ccb * clearcoat
+        if mode == 3:
+            lr, lg, lb = _tonemap_neutral(lr, lg, lb)
+        rgba[k, 0], rgba[k, 1], rgba[k, 2], rgba[k, 3] = lr, lg, lb, ca
+        continue
 
 
 def _srgb_thresholds():
