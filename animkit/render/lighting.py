@@ -47,13 +47,14 @@ class Lighting:
     ----------
     mode : int
         :data:`~animkit.render.shading_pass.MODE` code.
-    lights : ndarray, shape (L, LIGHT.SIZE)
-        View-space punctual lights.
+    lights : ndarray, shape (L, LIGHT.SIZE), or None
+        View-space punctual lights; None in studio mode, which has none.
     ambient : ndarray, shape (3,)
         Uniform ambient irradiance (linear RGB, no pi).
-    env_spec, env_diffuse : ndarray
-        Prefiltered environment levels and irradiance coefficients (studio; zero placeholders
-        otherwise).
+    env_spec, env_diffuse : ndarray or None
+        Prefiltered environment levels and irradiance coefficients (studio; None otherwise).
+        numba compiles the shade once for frames with lights and once for frames with the
+        environment, each without the other's code.
     env_rot : ndarray, shape (3, 3)
         View -> world rotation (for the environment lookups).
     """
@@ -126,20 +127,19 @@ def lighting(mode, asset, state, nodes, world, view):
     world : ndarray, shape (n_nodes, 4, 4)
     view : ndarray, shape (4, 4)
     """
-    none = np.zeros((1, 1, 3))
-    no_sh = np.zeros((9, 3))
     rot = view[:3, :3].T.copy()
     if mode == "key":
         rows = np.zeros((1, LIGHT.SIZE))
         rows[0, LIGHT.DIR:LIGHT.DIR + 3] = KEY_DIRECTION
         rows[0, LIGHT.COLOR:LIGHT.COLOR + 3] = KEY_INTENSITY
-        return Lighting(MODE["key"], rows, np.full(3, KEY_AMBIENT), none[None], no_sh, rot)
+        return Lighting(MODE["key"], rows, np.full(3, KEY_AMBIENT), None, None, rot)
     if mode == "file":
         rows = _light_rows(scene_lights(asset, state, nodes), world, view)
-        return Lighting(MODE["file"], rows, np.full(3, FILE_AMBIENT), none[None], no_sh, rot)
+        return Lighting(MODE["file"], rows, np.full(3, FILE_AMBIENT), None, None, rot)
     if mode == "studio":
         from .environment import studio_environment
 
         spec, diffuse = studio_environment()
-        return Lighting(MODE["studio"], np.zeros((0, LIGHT.SIZE)), np.zeros(3), spec, diffuse, rot)
-    return Lighting(MODE["unlit"], np.zeros((0, LIGHT.SIZE)), np.zeros(3), none[None], no_sh, rot)
+        return Lighting(MODE["studio"], None, np.zeros(3), spec, diffuse, rot)
+    # unlit: no light is read, but the shade with a lights table is the one key frames use
+    return Lighting(MODE["unlit"], np.zeros((0, LIGHT.SIZE)), np.zeros(3), None, None, rot)

@@ -601,55 +601,58 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
         ccr = ccg = ccb = 0.0  # the coat's reflection
         lr = lg = lb = 0.0
         shr = shg = shb = 0.0  # the sheen layer's reflection
-        for j in range(lights.shape[0]):
-            kind = lights[j, _L_TYPE]
-            if kind == 0.0:
-                lx, ly, lz = lights[j, _L_DIR], lights[j, _L_DIR + 1], lights[j, _L_DIR + 2]
-                att = 1.0
-            else:
-                qx_, qy_, qz_ = lights[j, _L_POS] - px_, lights[j, _L_POS + 1] - py_, lights[j, _L_POS + 2] - pz_
-                dist2 = qx_ * qx_ + qy_ * qy_ + qz_ * qz_
-                lx, ly, lz = _normalize(qx_, qy_, qz_)
-                att = 1.0 / max(dist2, 1e-4)
-                rng = lights[j, _L_RANGE]
-                if rng > 0.0:
-                    att *= _sat(1.0 - (dist2 / (rng * rng)) ** 2) ** 2
-                if kind == 2.0:
-                    cd = -(lx * lights[j, _L_DIR] + ly * lights[j, _L_DIR + 1] + lz * lights[j, _L_DIR + 2])
-                    s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
-                    att *= s * s
-            nl = _sat(nx * lx + ny * ly + nz * lz)
-            cc_nl = 0.0
-            if layers is not None:
-                cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) * coat
-            if (nl <= 0.0 and cc_nl <= 0.0) or att <= 0.0:
-                continue
-            hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
-            vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
-            if layers is not None:
-                ec = _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx_, hy_, hz_, vh, cc_rough, three) * att
-                ccr += ec * lights[j, _L_COLOR]
-                ccg += ec * lights[j, _L_COLOR + 1]
-                ccb += ec * lights[j, _L_COLOR + 2]
-            if nl <= 0.0:
-                continue
-            nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
-            vd, s = direct_terms(nl, nv, nh, vh, rough, three)
-            e = nl * att
-            if layers is not None:
-                es, e = _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh)
-                shr += es * lights[j, _L_COLOR] * scr
-                shg += es * lights[j, _L_COLOR + 1] * scg
-                shb += es * lights[j, _L_COLOR + 2] * scb
-            lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90)
-            lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90)
-            lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90)
+        # The punctual lights (key and file modes; studio frames pass lights=None and compile
+        # without this loop, as frames outside studio compile without the environment's code)
+        if lights is not None:
+            for j in range(lights.shape[0]):
+                kind = lights[j, _L_TYPE]
+                if kind == 0.0:
+                    lx, ly, lz = lights[j, _L_DIR], lights[j, _L_DIR + 1], lights[j, _L_DIR + 2]
+                    att = 1.0
+                else:
+                    qx_, qy_, qz_ = lights[j, _L_POS] - px_, lights[j, _L_POS + 1] - py_, lights[j, _L_POS + 2] - pz_
+                    dist2 = qx_ * qx_ + qy_ * qy_ + qz_ * qz_
+                    lx, ly, lz = _normalize(qx_, qy_, qz_)
+                    att = 1.0 / max(dist2, 1e-4)
+                    rng = lights[j, _L_RANGE]
+                    if rng > 0.0:
+                        att *= _sat(1.0 - (dist2 / (rng * rng)) ** 2) ** 2
+                    if kind == 2.0:
+                        cd = -(lx * lights[j, _L_DIR] + ly * lights[j, _L_DIR + 1] + lz * lights[j, _L_DIR + 2])
+                        s = _sat(cd * lights[j, _L_SCALE] + lights[j, _L_OFFSET])
+                        att *= s * s
+                nl = _sat(nx * lx + ny * ly + nz * lz)
+                cc_nl = 0.0
+                if layers is not None:
+                    cc_nl = _sat(ccx * lx + ccy * ly + ccz * lz) * coat
+                if (nl <= 0.0 and cc_nl <= 0.0) or att <= 0.0:
+                    continue
+                hx_, hy_, hz_ = _normalize(lx + vx, ly + vy, lz + vz)
+                vh = _sat(vx * hx_ + vy * hy_ + vz * hz_)
+                if layers is not None:
+                    ec = _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx_, hy_, hz_, vh, cc_rough, three) * att
+                    ccr += ec * lights[j, _L_COLOR]
+                    ccg += ec * lights[j, _L_COLOR + 1]
+                    ccb += ec * lights[j, _L_COLOR + 2]
+                if nl <= 0.0:
+                    continue
+                nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
+                vd, s = direct_terms(nl, nv, nh, vh, rough, three)
+                e = nl * att
+                if layers is not None:
+                    es, e = _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh)
+                    shr += es * lights[j, _L_COLOR] * scr
+                    shg += es * lights[j, _L_COLOR + 1] * scg
+                    shb += es * lights[j, _L_COLOR + 2] * scb
+                lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90)
+                lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90)
+                lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90)
         base_ao = ao * comp_v  # exactly ao without sheen
         wr = ambient_diffuse_weight(sdr, f90, fa, fb) * base_ao * kd
         wg = ambient_diffuse_weight(sdg, f90, fa, fb) * base_ao * kd
         wb = ambient_diffuse_weight(sdb, f90, fa, fb) * base_ao * kd
         ir, ig, ib = ambient[0], ambient[1], ambient[2]
-        if mode == 3:
+        if env_spec is not None:
             # Image-based lighting: irradiance along the normal, prefiltered radiance along the
             # reflection (split sum with the DFG table), both in world space.
             wx = env_rot[0, 0] * nx + env_rot[0, 1] * ny + env_rot[0, 2] * nz
@@ -701,10 +704,9 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
             # meshphysical composition, after emission and sheen; 1 without a coat).
             keep = 1.0 - clearcoat * (DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * fresnel_weight(cc_nv, three))
             lr, lg, lb = lr * keep + ccr * clearcoat, lg * keep + ccg * clearcoat, lb * keep + ccb * clearcoat
-        if mode == 3:
+        if env_spec is not None:
             lr, lg, lb = _tonemap_neutral(lr, lg, lb)
         rgba[k, 0], rgba[k, 1], rgba[k, 2], rgba[k, 3] = lr, lg, lb, ca
-        continue
 
 
 def _srgb_thresholds():
@@ -899,12 +901,15 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
         Material row and flags per draw.
     mat_f, mat_tex, tex_rec, texels, levels, luts
         The material table and texture atlas (:mod:`animkit.render.binding`).
-    lights : ndarray, shape (L, LIGHT.SIZE); ambient : ndarray, shape (3,)
+    lights : ndarray, shape (L, LIGHT.SIZE), or None; ambient : ndarray, shape (3,)
+        The punctual lights; None for the environment's light alone (studio), which runs
+        the shade compiled without the lights' loop.
     mode : int
         :data:`MODE`.
-    env_spec : ndarray, shape (R, n, n, 3); env_diffuse : ndarray, shape (9, 3)
+    env_spec : ndarray, shape (R, n, n, 3), or None; env_diffuse : ndarray, shape (9, 3), or None
         Prefiltered radiance levels (roughness 0..1, octahedral) and the irradiance's
-        spherical-harmonic coefficients (:mod:`animkit.render.environment`).
+        spherical-harmonic coefficients (:mod:`animkit.render.environment`); None without
+        an environment (every mode but studio), which runs the shade compiled without its code.
     env_rot : ndarray, shape (3, 3)
         View -> world rotation.
     background : ndarray, shape (4,)
