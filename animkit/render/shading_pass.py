@@ -787,7 +787,8 @@ def _row_fragments(ids, row, frag_tri, frag_px, frag_n):
 def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
                 levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32):
     """Image rows first .. end - 1 of :func:`shade_pixels`, with one set of scratch arrays
-    (one thread per call)."""
+    (one thread per call).  Per row: its fragments gathered, shaded (one call), then resolved
+    per pixel and stored."""
     S, H, W = ids.shape
     n_slots = mat_tex.shape[1] // 3
     tex = np.empty((n_slots, 4))
@@ -799,79 +800,68 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, la
     frag_px = np.empty(S * W, np.int64)
     frag_n = np.empty(S * W, np.int64)
     rgba = np.empty((S * W, 4))
-    for row in range(first, end):
-        _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels,
-                   levels, luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32,
-                   coord, taps, weights, irr, tex, frag_tri, frag_px, frag_n, rgba)
-
-
-@helper
-def _shade_row(row, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels,
-               luts, lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32, coord, taps,
-               weights, irr, tex, frag_tri, frag_px, frag_n, rgba):
-    """One image row: its fragments gathered, shaded (one call), then resolved per pixel and
-    stored."""
-    S, H, W = ids.shape
     steps, buckets = _SRGB_STEPS, _SRGB_BUCKETS
     bg_bytes = (_encode_byte(background[0], steps, buckets), _encode_byte(background[1], steps, buckets),
                 _encode_byte(background[2], steps, buckets), np.uint8(min(max(background[3], 0.0), 1.0) * 255.0 + 0.5))
     bg32 = _pack_rgba(bg_bytes)
     inv_s = 1.0 / S
-    n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
-    _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f, layers,
-                     behind, mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec, env_diffuse,
-                     env_rot, coord, taps, weights, irr, tex, rgba)
-    f = 0
-    gap = 0  # the first pixel after the last one with fragments
-    while True:
-        px = frag_px[f] if f < n_frags else W
-        if not blend:
-            # The pixels without fragments up to the next one with some: the background, in a
-            # tight run of stores (most of a frame is background).
-            for q in range(gap, px):
-                out32[row, q] = bg32
-        if px == W:
-            return
-        gap = px + 1
-        r = g = b = a = 0.0
-        wsum = 0.0
-        while f < n_frags and frag_px[f] == px:
-            n = frag_n[f]
-            cr, cg, cb, ca = rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3]
-            f += 1
+    for row in range(first, end):
+        n_frags = _row_fragments(ids, row, frag_tri, frag_px, frag_n)
+        _shade_fragments(n_frags, frag_tri, frag_px, H - 1 - row, W, H, tris, tri_draw, planes, attrs, draws, mat_f,
+                         layers, behind, mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode, env_spec,
+                         env_diffuse, env_rot, coord, taps, weights, irr, tex, rgba)
+        # -- resolve and store, pixel by pixel --
+        f = 0
+        gap = 0  # the first pixel after the last one with fragments
+        while True:
+            px = frag_px[f] if f < n_frags else W
+            if not blend:
+                # The pixels without fragments up to the next one with some: the background, in a
+                # tight run of stores (most of a frame is background).
+                for q in range(gap, px):
+                    out32[row, q] = bg32
+            if px == W:
+                break
+            gap = px + 1
+            r = g = b = a = 0.0
+            wsum = 0.0
+            while f < n_frags and frag_px[f] == px:
+                n = frag_n[f]
+                cr, cg, cb, ca = rgba[f, 0], rgba[f, 1], rgba[f, 2], rgba[f, 3]
+                f += 1
+                if blend:
+                    # three blends encoded values: weight each sample's encoded colour by its alpha.
+                    wgt = n * ca
+                    r += wgt * _encode_byte(cr, steps, buckets)
+                    g += wgt * _encode_byte(cg, steps, buckets)
+                    b += wgt * _encode_byte(cb, steps, buckets)
+                    a += wgt
+                else:
+                    r += n * min(max(cr, 0.0), 1.0)
+                    g += n * min(max(cg, 0.0), 1.0)
+                    b += n * min(max(cb, 0.0), 1.0)
+                    a += n * ca
+                    wsum += n
             if blend:
-                # three blends encoded values: weight each sample's encoded colour by its alpha.
-                wgt = n * ca
-                r += wgt * _encode_byte(cr, steps, buckets)
-                g += wgt * _encode_byte(cg, steps, buckets)
-                b += wgt * _encode_byte(cb, steps, buckets)
-                a += wgt
-            else:
-                r += n * min(max(cr, 0.0), 1.0)
-                g += n * min(max(cg, 0.0), 1.0)
-                b += n * min(max(cb, 0.0), 1.0)
-                a += n * ca
-                wsum += n
-        if blend:
-            if a == 0.0:
+                if a == 0.0:
+                    continue
+                k = a / S
+                o = out[row, px]
+                out[row, px, 0] = np.uint8(min(max((r / a) * k + o[0] * (1.0 - k), 0.0), 255.0) + 0.5)
+                out[row, px, 1] = np.uint8(min(max((g / a) * k + o[1] * (1.0 - k), 0.0), 255.0) + 0.5)
+                out[row, px, 2] = np.uint8(min(max((b / a) * k + o[2] * (1.0 - k), 0.0), 255.0) + 0.5)
+                out[row, px, 3] = np.uint8(min(max(k * 255.0 + o[3] * (1.0 - k), 0.0), 255.0) + 0.5)
                 continue
-            k = a / S
-            o = out[row, px]
-            out[row, px, 0] = np.uint8(min(max((r / a) * k + o[0] * (1.0 - k), 0.0), 255.0) + 0.5)
-            out[row, px, 1] = np.uint8(min(max((g / a) * k + o[1] * (1.0 - k), 0.0), 255.0) + 0.5)
-            out[row, px, 2] = np.uint8(min(max((b / a) * k + o[2] * (1.0 - k), 0.0), 255.0) + 0.5)
-            out[row, px, 3] = np.uint8(min(max(k * 255.0 + o[3] * (1.0 - k), 0.0), 255.0) + 0.5)
-            continue
-        # Samples no fragment covers show the background, resolved in linear light.
-        empty = S - wsum
-        r = (r + empty * background[0]) * inv_s  # S is a power of two: the product is the quotient
-        g = (g + empty * background[1]) * inv_s
-        b = (b + empty * background[2]) * inv_s
-        a = (a + empty * background[3]) * inv_s
-        out[row, px, 0] = _encode_byte(r, steps, buckets)
-        out[row, px, 1] = _encode_byte(g, steps, buckets)
-        out[row, px, 2] = _encode_byte(b, steps, buckets)
-        out[row, px, 3] = np.uint8(min(max(a, 0.0), 1.0) * 255.0 + 0.5)
+            # Samples no fragment covers show the background, resolved in linear light.
+            empty = S - wsum
+            r = (r + empty * background[0]) * inv_s  # S is a power of two: the product is the quotient
+            g = (g + empty * background[1]) * inv_s
+            b = (b + empty * background[2]) * inv_s
+            a = (a + empty * background[3]) * inv_s
+            out[row, px, 0] = _encode_byte(r, steps, buckets)
+            out[row, px, 1] = _encode_byte(g, steps, buckets)
+            out[row, px, 2] = _encode_byte(b, steps, buckets)
+            out[row, px, 3] = np.uint8(min(max(a, 0.0), 1.0) * 255.0 + 0.5)
 
 
 def _layered(mat_f, mat_tex):
