@@ -192,6 +192,9 @@ class Material:
         ``attenuation_color`` (infinite by default: no absorption).
     attenuation_color : ndarray, shape (3,)
         Linear (1 by default).
+    dispersion : float
+        KHR_materials_dispersion: 20 over the Abbe number of the volume (0 by default: every
+        wavelength refracts alike).
     """
 
     name: str
@@ -229,6 +232,7 @@ class Material:
     thickness_texture: TextureRef | None = None
     attenuation_distance: float = math.inf
     attenuation_color: np.ndarray = field(default_factory=lambda: np.ones(3))
+    dispersion: float = 0.0
 
 
 #: The spec's default material, for primitives without one.
@@ -476,8 +480,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
     KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
-    KHR_materials_specular, KHR_materials_volume; KHR_texture_transform on every texture
-    reference."""
+    KHR_materials_specular, KHR_materials_volume, KHR_materials_dispersion; KHR_texture_transform
+    on every texture reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -499,6 +503,7 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         volume = get_obj(extensions, "KHR_materials_volume", eptr, {})
         vptr = child(eptr, "KHR_materials_volume")
         iptr = child(eptr, "KHR_materials_ior")
+        dptr = child(eptr, "KHR_materials_dispersion")
         ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
             raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
@@ -546,5 +551,7 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
                                                   exclusive_minimum=0.0)),
             attenuation_color=get_numbers(volume, "attenuationColor", vptr, 3, (1.0, 1.0, 1.0), minimum=0.0,
                                           maximum=1.0),
+            dispersion=float(get_number(get_obj(extensions, "KHR_materials_dispersion", eptr, {}), "dispersion", dptr,
+                                        0.0, minimum=0.0)),
         ))
     return materials

@@ -43,6 +43,7 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_volume", "thicknessFactor"): "thickness_factor",
     ("extensions", "KHR_materials_volume", "attenuationDistance"): "attenuation_distance",
     ("extensions", "KHR_materials_volume", "attenuationColor"): "attenuation_color",
+    ("extensions", "KHR_materials_dispersion", "dispersion"): "dispersion",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {

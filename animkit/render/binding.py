@@ -42,7 +42,9 @@ class MAT:
     # KHR_materials_volume: thickness, attenuation distance (inf: none) and colour
     THICKNESS, ATTENUATION_DISTANCE, ATTENUATION_COLOR = 28, 29, 30
     CLEARCOAT_NORMAL_SCALE = 33
-    SIZE = 34
+    # KHR_materials_dispersion
+    DISPERSION = 34
+    SIZE = 35
 
 
 class TextureAtlas:
@@ -202,6 +204,7 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.THICKNESS] = m.thickness_factor
         table[i, MAT.ATTENUATION_DISTANCE] = m.attenuation_distance
         table[i, MAT.ATTENUATION_COLOR:MAT.ATTENUATION_COLOR + 3] = m.attenuation_color
+        table[i, MAT.DISPERSION] = m.dispersion
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

@@ -417,23 +417,47 @@ def _transmitted(behind, mat_f, mi, tex, d, x, y, px, py, pz, nx, ny, nz, vx, vy
                  f0r, f0g, f0b, f90, fa, fb):
     """The diffuse layer's share ``1 - t`` and the light transmitted through material mi at
     view-space point p (window coordinates (x, y)), ``t (1 - F) c_diff A T`` per channel: T
-    what lies behind (:mod:`.transmission`), read where the refracted ray leaves a volume
-    (KHR_materials_volume) and tinted by Beer's law A along it, or behind the pixel itself for a
-    thin surface; F the split-sum Fresnel (three's transmission_fragment)."""
+    what lies behind and A its tint (:func:`_seen_through`), F the split-sum Fresnel (three's
+    transmission_fragment).  With KHR_materials_dispersion each channel is refracted with
+    an ior of its own, ``ior + (k - 1) (ior - 1) dispersion / 40`` for channel k, as three
+    r187 spreads them (transmission_pars_fragment)."""
     tr = mat_f[mi, 21] * tex[_TRANSMISSION_SLOT, 0]
     ior = mat_f[mi, 22]
-    ar = ag = ab = 1.0
     thick = mat_f[mi, 28] * tex[_THICKNESS_SLOT, 1]
+    spread = (ior - 1.0) * 0.025 * mat_f[mi, 34]
+    if spread == 0.0:
+        ar, ag, ab, br, bg, bb = _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz, rot,
+                                               rough, ior, thick)
+    else:
+        seen = _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz, rot, rough,
+                             ior - spread, thick)
+        ar, br = seen[0], seen[3]
+        seen = _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz, rot, rough, ior, thick)
+        ag, bg = seen[1], seen[4]
+        seen = _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz, rot, rough,
+                             ior + spread, thick)
+        ab, bb = seen[2], seen[5]
+    return (1.0 - tr, tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * ar * br,
+            tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * ag * bg,
+            tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * ab * bb)
+
+
+@helper(_nrt=False)
+def _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz, rot, rough, ior, thick):
+    """What lies behind (:mod:`.transmission`) material mi at view-space point p, refracted
+    with ``ior``: read where the refracted ray leaves a volume of thickness ``thick``
+    (KHR_materials_volume) and tinted by Beer's law along it, or behind the pixel itself (x, y)
+    for a thin surface, blurred by the roughness as three scales it for the ior
+    (applyIorToRoughness: none at ior 1, all of it from 1.5 on).  Returns the tint, then what
+    is behind, linear RGB each."""
+    ar = ag = ab = 1.0
     if thick > 0.0:
         x, y, dist = refracted_exit(behind[2], behind[3][d], rot, px, py, pz, nx, ny, nz, vx, vy, vz, ior, thick)
         if not math.isinf(mat_f[mi, 29]):
             k = dist / mat_f[mi, 29]
             ar, ag, ab = mat_f[mi, 30] ** k, mat_f[mi, 31] ** k, mat_f[mi, 32] ** k
-    # three's applyIorToRoughness: no blur at ior 1, the full roughness from 1.5 on
     br, bg, bb = behind_sample(behind, x, y, rough * min(max(2.0 * ior - 2.0, 0.0), 1.0))
-    return (1.0 - tr, tr * (1.0 - (f0r * fa + f90 * fb)) * cr * (1.0 - metal) * ar * br,
-            tr * (1.0 - (f0g * fa + f90 * fb)) * cg * (1.0 - metal) * ag * bg,
-            tr * (1.0 - (f0b * fa + f90 * fb)) * cb * (1.0 - metal) * ab * bb)
+    return ar, ag, ab, br, bg, bb
 
 
 @helper

@@ -218,6 +218,22 @@ def test_volume_is_read(tmp_path):
     assert err.value.pointer == "/materials/0/extensions/KHR_materials_volume/attenuationDistance"
 
 
+def test_dispersion_is_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_volume", "KHR_materials_dispersion"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_volume": {"thicknessFactor": 0.25},
+                                         "KHR_materials_dispersion": {"dispersion": 0.4}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AnimkitWarning)  # shaded: no warning
+        assert animkit.load(write_gltf(tmp_path, doc)).materials[0].dispersion == 0.4
+    assert quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0].dispersion == 0.0
+    doc["materials"][0]["extensions"]["KHR_materials_dispersion"]["dispersion"] = -1.0
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc, "bad.gltf"))
+    assert (err.value.code, err.value.pointer) == (
+        "VALUE_NOT_IN_RANGE", "/materials/0/extensions/KHR_materials_dispersion/dispersion")
+
+
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):
     """EXT_texture_webp's source is the one shown; KHR_texture_basisu (not required) shows its
     PNG fallback ``source`` and never reads the KTX2 image."""

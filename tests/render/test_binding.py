@@ -145,4 +145,4 @@ def test_the_shading_pass_agrees_with_the_slot_order():
         (15, 18, 19, 20, 21)
     assert (MAT.IOR, MAT.F0, MAT.SPECULAR, MAT.SPECULAR_COLOR) == (22, 23, 24, 25)
     assert (MAT.THICKNESS, MAT.ATTENUATION_DISTANCE, MAT.ATTENUATION_COLOR) == (28, 29, 30)
-    assert (MAT.CLEARCOAT_NORMAL_SCALE, MAT.SIZE) == (33, 34)
+    assert (MAT.CLEARCOAT_NORMAL_SCALE, MAT.DISPERSION, MAT.SIZE) == (33, 34, 35)

@@ -97,6 +97,18 @@ def add_glass(doc):
         "KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume"})
 
 
+def add_dispersion(doc):
+    """:func:`add_glass` with KHR_materials_dispersion 20 at ior 1.5 (each channel refracted
+    with an ior of its own: 1.25, 1.5 and 1.75): the cab behind the windows splits into
+    colour fringes."""
+    add_glass(doc)
+    for mat in doc["materials"]:
+        if mat["name"] == "glass":
+            mat["extensions"]["KHR_materials_ior"]["ior"] = 1.5
+            mat["extensions"]["KHR_materials_dispersion"] = {"dispersion": 20.0}
+    doc["extensionsUsed"] = sorted(set(doc["extensionsUsed"]) | {"KHR_materials_dispersion"})
+
+
 def add_specular(doc):
     """KHR_materials_ior 2.2 and KHR_materials_specular (factor 0.7, an orange colour scaled by
     the base colour image, sRGB, and the factor by its alpha) on a smoother (0.35) Duck: the
@@ -126,6 +138,8 @@ def cases(tmp_path_factory):
                     variant(duck, tmp_path_factory.mktemp("sheen") / "Duck", "sheen", add_sheen),
                     variant(duck, tmp_path_factory.mktemp("clearcoat") / "Duck", "clearcoat", add_clearcoat),
                     variant(truck, tmp_path_factory.mktemp("glass") / "CesiumMilkTruck", "glass", add_glass),
+                    variant(truck, tmp_path_factory.mktemp("dispersion") / "CesiumMilkTruck", "dispersion",
+                            add_dispersion),
                     variant(duck, tmp_path_factory.mktemp("specular") / "Duck", "specular", add_specular)]
 
 

@@ -69,9 +69,9 @@ def test_a_pixel_centre_reads_the_1_4_1_blur():
                                rtol=1e-5)
 
 
-def _glass_scene(tmp_path, name, glass, *, red=True, glass_z=0.5):
-    """A red quad at z = 0 (optional) and a smaller quad at glass_z (camera at z = 2) whose
-    material is updated by ``glass``."""
+def _glass_scene(tmp_path, name, glass, *, red=True, glass_z=0.5, glass_scale=0.5):
+    """A red quad at z = 0 (optional) and a quad glass_scale its size at glass_z (camera at
+    z = 2) whose material is updated by ``glass``."""
     import json
 
     from test_frame import quad_gltf
@@ -80,9 +80,9 @@ def _glass_scene(tmp_path, name, glass, *, red=True, glass_z=0.5):
     doc["materials"].append({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.9, 0.7, 1.0], "metallicFactor": 0.0,
                                                       "roughnessFactor": 0.2}, **glass})
     doc["meshes"].append({"primitives": [dict(doc["meshes"][0]["primitives"][0], material=1)]})
-    doc["nodes"].append({"mesh": 1, "translation": [0, 0, glass_z], "scale": [0.5, 0.5, 1.0]})
+    doc["nodes"].append({"mesh": 1, "translation": [0, 0, glass_z], "scale": [glass_scale, glass_scale, 1.0]})
     doc["scenes"][0]["nodes"] = ([0] if red else []) + [1, len(doc["nodes"]) - 1]
-    doc["extensionsUsed"] = ["KHR_materials_transmission"]
+    doc["extensionsUsed"] = sorted({"KHR_materials_transmission", *glass.get("extensions", {})})
     path.write_text(json.dumps(doc))
     return path
 
@@ -115,6 +115,20 @@ def test_glass_shows_what_lies_behind_it_and_hides_behind_opaque_surfaces(tmp_pa
                                       glass_z=-5.0))
     hidden = _frame_of(_glass_scene(tmp_path, "h.gltf", _GLASS, glass_z=-0.5))
     assert np.array_equal(hidden, red_only)
+
+
+def test_dispersion_refracts_each_channel_with_an_ior_of_its_own(tmp_path):
+    # KHR_materials_dispersion: red and blue are refracted with iors (ior - 1) dispersion / 40
+    # below and above the material's (three's halfSpread), green with the material's own, so
+    # through a thick pane larger than the red quad behind it the green channel stays as it
+    # was, bit for bit, and the red and blue channels move apart at the quad's edges.
+    volume = {"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_ior": {"ior": 1.5},
+              "KHR_materials_volume": {"thicknessFactor": 1.0}}
+    plain = _frame_of(_glass_scene(tmp_path, "p.gltf", {"extensions": volume}, glass_scale=1.5))
+    spread = {**volume, "KHR_materials_dispersion": {"dispersion": 20.0}}
+    apart = _frame_of(_glass_scene(tmp_path, "d.gltf", {"extensions": spread}, glass_scale=1.5))
+    assert np.array_equal(apart[..., 1], plain[..., 1])
+    assert (apart[..., 0] != plain[..., 0]).sum() >= 10 and (apart[..., 2] != plain[..., 2]).sum() >= 10
 
 
 def _refract(i, n, eta):
