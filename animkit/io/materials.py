@@ -195,6 +195,12 @@ class Material:
     dispersion : float
         KHR_materials_dispersion: 20 over the Abbe number of the volume (0 by default: every
         wavelength refracts alike).
+    anisotropy_strength : float
+        KHR_materials_anisotropy strength in [0, 1] (0 by default: an isotropic highlight).
+    anisotropy_rotation : float
+        Radians, counter-clockwise from the tangent towards the bitangent.
+    anisotropy_texture : TextureRef or None
+        Linear: RG the direction in tangent space (``2 rg - 1``), B scales the strength.
     """
 
     name: str
@@ -233,6 +239,9 @@ class Material:
     attenuation_distance: float = math.inf
     attenuation_color: np.ndarray = field(default_factory=lambda: np.ones(3))
     dispersion: float = 0.0
+    anisotropy_strength: float = 0.0
+    anisotropy_rotation: float = 0.0
+    anisotropy_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -480,8 +489,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
     """Decode ``doc["materials"]``: metallic-roughness, normal, occlusion, emissive (with
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
     KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
-    KHR_materials_specular, KHR_materials_volume, KHR_materials_dispersion; KHR_texture_transform
-    on every texture reference."""
+    KHR_materials_specular, KHR_materials_volume, KHR_materials_dispersion,
+    KHR_materials_anisotropy; KHR_texture_transform on every texture reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -504,6 +513,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         vptr = child(eptr, "KHR_materials_volume")
         iptr = child(eptr, "KHR_materials_ior")
         dptr = child(eptr, "KHR_materials_dispersion")
+        anisotropy = get_obj(extensions, "KHR_materials_anisotropy", eptr, {})
+        aptr = child(eptr, "KHR_materials_anisotropy")
         ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
             raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
@@ -553,5 +564,9 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
                                           maximum=1.0),
             dispersion=float(get_number(get_obj(extensions, "KHR_materials_dispersion", eptr, {}), "dispersion", dptr,
                                         0.0, minimum=0.0)),
+            anisotropy_strength=float(get_number(anisotropy, "anisotropyStrength", aptr, 0.0, minimum=0.0,
+                                                 maximum=1.0)),
+            anisotropy_rotation=float(get_number(anisotropy, "anisotropyRotation", aptr, 0.0)),
+            anisotropy_texture=_optional_ref(anisotropy, "anisotropyTexture", aptr, n_textures),
         ))
     return materials

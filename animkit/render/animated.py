@@ -44,6 +44,8 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_volume", "attenuationDistance"): "attenuation_distance",
     ("extensions", "KHR_materials_volume", "attenuationColor"): "attenuation_color",
     ("extensions", "KHR_materials_dispersion", "dispersion"): "dispersion",
+    ("extensions", "KHR_materials_anisotropy", "anisotropyStrength"): "anisotropy_strength",
+    ("extensions", "KHR_materials_anisotropy", "anisotropyRotation"): "anisotropy_rotation",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -61,6 +63,7 @@ _TEXTURE_SLOTS = {
     ("extensions", "KHR_materials_specular", "specularTexture"): "specular_texture",
     ("extensions", "KHR_materials_specular", "specularColorTexture"): "specular_color_texture",
     ("extensions", "KHR_materials_volume", "thicknessTexture"): "thickness_texture",
+    ("extensions", "KHR_materials_anisotropy", "anisotropyTexture"): "anisotropy_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

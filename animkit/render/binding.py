@@ -22,7 +22,7 @@ __all__ = ["SLOTS", "SRGB_SLOTS", "MAT", "TextureAtlas", "MaterialBinding", "bin
 SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
          "emissive_texture", "sheen_color_texture", "sheen_roughness_texture", "clearcoat_texture",
          "clearcoat_roughness_texture", "transmission_texture", "specular_texture", "specular_color_texture",
-         "thickness_texture", "clearcoat_normal_texture")
+         "thickness_texture", "clearcoat_normal_texture", "anisotropy_texture")
 #: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen and
 #: KHR_materials_specular).
 SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture", "specular_color_texture"})
@@ -44,7 +44,9 @@ class MAT:
     CLEARCOAT_NORMAL_SCALE = 33
     # KHR_materials_dispersion
     DISPERSION = 34
-    SIZE = 35
+    # KHR_materials_anisotropy: strength x (cos, sin) of the rotation (three's anisotropyVector)
+    ANISOTROPY = 35
+    SIZE = 37
 
 
 class TextureAtlas:
@@ -142,7 +144,7 @@ def _no_effect(slot: str, factors) -> bool:
     (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
     both sheen textures, the clear coat for the three clear-coat textures, the transmission, the
     specular factor for both specular textures and the specular colour for its texture, the
-    thickness)."""
+    thickness, the anisotropy strength)."""
     if slot == "metallic_roughness_texture":
         return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
     if slot == "occlusion_texture":
@@ -161,6 +163,8 @@ def _no_effect(slot: str, factors) -> bool:
         return factors[MAT.SPECULAR] == 0.0 or not np.any(factors[MAT.SPECULAR_COLOR:MAT.SPECULAR_COLOR + 3])
     if slot == "thickness_texture":
         return factors[MAT.THICKNESS] == 0.0
+    if slot == "anisotropy_texture":
+        return not np.any(factors[MAT.ANISOTROPY:MAT.ANISOTROPY + 2])
     return False
 
 
@@ -205,6 +209,8 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.ATTENUATION_DISTANCE] = m.attenuation_distance
         table[i, MAT.ATTENUATION_COLOR:MAT.ATTENUATION_COLOR + 3] = m.attenuation_color
         table[i, MAT.DISPERSION] = m.dispersion
+        table[i, MAT.ANISOTROPY:MAT.ANISOTROPY + 2] = m.anisotropy_strength * np.array(
+            [np.cos(m.anisotropy_rotation), np.sin(m.anisotropy_rotation)])
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

@@ -36,7 +36,8 @@ import numpy as np
 from .._jit import kernel
 
 __all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "dielectric_f0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
-           "direct_terms", "reflected", "ambient_diffuse_weight", "d_charlie", "v_neubelt", "sheen_albedo"]
+           "direct_terms", "vd_anisotropic", "reflected", "ambient_diffuse_weight", "d_charlie", "v_neubelt",
+           "sheen_albedo"]
 
 #: Smallest perceptual roughness (three's, after Filament): punctual highlights stay finite.
 MIN_ROUGHNESS = 0.045
@@ -107,6 +108,20 @@ def v_smith(alpha, nl, nv):
     gv = nl * math.sqrt(a2 + (1.0 - a2) * nv * nv)
     gl = nv * math.sqrt(a2 + (1.0 - a2) * nl * nl)
     return 0.5 / max(gv + gl, 1e-6)
+
+
+@kernel
+def vd_anisotropic(alpha_t, alpha_b, nl, nv, nh, tl, tv, th, bl, bv, bh):
+    """``V D`` of the anisotropic GGX lobe (KHR_materials_anisotropy; Filament's, as three r187
+    writes it): ``V = 0.5 / (n.l |(a_t t.v, a_b b.v, n.v)| + n.v |(a_t t.l, a_b b.l, n.l)|)``,
+    ``D = a_t a_b w^2 / pi``, ``w = a_t a_b / |(a_b t.h, a_t b.h, a_t a_b n.h)|^2``, with t and b
+    the anisotropy's tangent and bitangent.  Equal alphas give :func:`v_smith` x :func:`d_ggx`."""
+    gv = nl * math.sqrt((alpha_t * tv) ** 2 + (alpha_b * bv) ** 2 + nv * nv)
+    gl = nv * math.sqrt((alpha_t * tl) ** 2 + (alpha_b * bl) ** 2 + nl * nl)
+    a2 = alpha_t * alpha_b
+    x, y, z = alpha_b * th, alpha_t * bh, a2 * nh
+    w2 = a2 / (x * x + y * y + z * z)
+    return 0.5 / max(gv + gl, 1e-6) * (a2 * w2 * w2 / math.pi)
 
 
 @kernel

@@ -230,15 +230,22 @@ def _rows(a, width):
 
 
 def _prim_tangents(cache, key, prim, material):
-    """The file's TANGENT, or generated ones when the material has a normal map, else None."""
+    """The file's TANGENT, or generated ones when the material has a normal map (on its UV set)
+    or an anisotropy (KHR_materials_anisotropy: on its texture's set, or TEXCOORD_0), else None."""
     if prim.tangents is not None:
         return prim.tangents
     ref = material.normal_texture
-    if ref is None or prim.normals is None or ref.texcoord >= len(prim.texcoords):
+    if ref is None and material.anisotropy_strength > 0.0:
+        ref = material.anisotropy_texture
+        texcoord = 0 if ref is None else ref.texcoord
+    elif ref is None:
+        return None
+    else:
+        texcoord = ref.texcoord
+    if prim.normals is None or texcoord >= len(prim.texcoords):
         return None
     if key not in cache.tangents:
-        cache.tangents[key] = generate_tangents(prim.positions, prim.normals, prim.texcoords[ref.texcoord],
-                                                prim.indices)
+        cache.tangents[key] = generate_tangents(prim.positions, prim.normals, prim.texcoords[texcoord], prim.indices)
     return cache.tangents[key]
 
 

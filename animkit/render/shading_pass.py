@@ -42,8 +42,8 @@ import math
 import numpy as np
 
 from .._jit import helper, kernel
-from .brdf import (DFG, DIELECTRIC_F0, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms, fresnel_weight,
-                   reflected, sheen_albedo, v_neubelt)
+from .brdf import (DFG, DIELECTRIC_F0, MIN_ROUGHNESS, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms,
+                   fresnel_weight, reflected, sheen_albedo, v_neubelt, vd_anisotropic)
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
 from .transmission import behind_sample, refracted_exit
@@ -53,16 +53,16 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 14 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 15 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 44))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 46))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
 # then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11), the
-# thickness slot (12) and the clear coat's normal map (13).
+# thickness slot (12), the clear coat's normal map (13) and the anisotropy slot (14).
 _BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT, _THICKNESS_SLOT = 0, 6, 9, 10, 12
-_NORMAL_SLOT, _COAT_NORMAL_SLOT = np.int64(2), np.int64(13)
+_NORMAL_SLOT, _COAT_NORMAL_SLOT, _ANISOTROPY_SLOT = np.int64(2), np.int64(13), np.int64(14)
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -460,6 +460,62 @@ def _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz
     return ar, ag, ab, br, bg, bb
 
 
+@helper(_nrt=False)
+def _anisotropy(layers, mat_tex, mi, tex, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd,
+                rough, derivative_frame, flags):
+    """KHR_materials_anisotropy as three r187 sets it up (lights_physical_fragment): the
+    strength ``a``, the roughness along the anisotropy ``alpha_T = mix(rough^2, 1, a^2)``, and
+    its tangent and bitangent in view space, ``T' = T d.x + B d.y``, ``B' = B d.x - T d.y``.
+
+    The direction d is the factor's, strength x (cos, sin) of the rotation, turned and scaled
+    by the texture's ``normalize(2 rg - 1) b``.  (T, B) is three's tbn around the unperturbed
+    normal n: the file's (or generated) tangents, or where key mode or a missing TANGENT asks
+    for it the derivative frame (:func:`_derivative_frame`) of the normal map's UV (else the
+    clear coat's normal map's, the anisotropy texture's or the base colour's, for three's
+    vUv), each times the face direction fd.
+    """
+    ax, ay = layers[mi, 35], layers[mi, 36]
+    if mat_tex[mi, _ANISOTROPY_SLOT] != -1:
+        px, py = 2.0 * tex[_ANISOTROPY_SLOT, 0] - 1.0, 2.0 * tex[_ANISOTROPY_SLOT, 1] - 1.0
+        k = px * px + py * py
+        k = 0.0 if k == 0.0 else tex[_ANISOTROPY_SLOT, 2] / math.sqrt(k)
+        px, py = px * k, py * k
+        ax, ay = ax * px - ay * py, ay * px + ax * py
+    a = math.sqrt(ax * ax + ay * ay)
+    if a == 0.0:
+        ax, ay = 1.0, 0.0
+    else:
+        ax, ay = ax / a, ay / a
+        a = min(a, 1.0)
+    r2 = rough * rough
+    alpha_t = r2 + (1.0 - r2) * a * a
+    if derivative_frame or flags & _HAS_TANGENTS == 0:
+        uv = _UV + 2 * _BASE_SLOT
+        for slot in (_NORMAL_SLOT, _COAT_NORMAL_SLOT, _ANISOTROPY_SLOT):
+            if mat_tex[mi, slot] != -1:
+                uv = _UV + 2 * slot
+                break
+        tx, ty, tz, bx, by, bz = _derivative_frame(attrs, v0, v1, v2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, uv)
+    else:
+        tx, ty, tz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _TANGENT)
+        bx, by, bz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
+    tx, ty, tz, bx, by, bz = tx * fd, ty * fd, tz * fd, bx * fd, by * fd, bz * fd
+    return (a, alpha_t, tx * ax + bx * ay, ty * ax + by * ay, tz * ax + bz * ay, bx * ax - tx * ay, by * ax - ty * ay,
+            bz * ax - tz * ay)
+
+
+@helper
+def _bent_normal(nx, ny, nz, vx, vy, vz, bx, by, bz, aniso, rough):
+    """The normal the environment is read along for an anisotropic surface (three's
+    getIBLAnisotropyRadiance, after Filament): the normal of the plane of the anisotropy's
+    bitangent b and the view, ``normalize(cross(cross(b, v), b))``, mixed back towards n by
+    ``(1 - a (1 - rough))^4``."""
+    cx, cy, cz = by * vz - bz * vy, bz * vx - bx * vz, bx * vy - by * vx
+    ex, ey, ez = _normalize(cy * bz - cz * by, cz * bx - cx * bz, cx * by - cy * bx)
+    w = (1.0 - aniso * (1.0 - rough)) ** 4
+    return _normalize(ex + (nx - ex) * w, ey + (ny - ey) * w, ez + (nz - ez) * w)
+
+
 @helper
 def _coat_direct(cc_nl, cc_nv, ccx, ccy, ccz, hx, hy, hz, vh, cc_rough, three):
     """The coat's reflection of a light of unit irradiance along its normal: F(0.04, 1, v.h) V D
@@ -527,7 +583,8 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
         if layers is not None:
             sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
             coat = layers[mi, 19] > 0.0
-            every_slot = coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
+            every_slot = (coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
+                          or mat_tex[mi, _ANISOTROPY_SLOT] != -1)
         # Transmission is shaded in the passes after the opaque one (behind: what they see
         # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
         clear = False
@@ -593,6 +650,16 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
         er, eg, eb = tex[4, 0] * mat_f[mi, 8], tex[4, 1] * mat_f[mi, 9], tex[4, 2] * mat_f[mi, 10]
         # -- lighting --
         rough = min(max(rough, 0.045) + geo, 1.0)
+        # KHR_materials_anisotropy: its strength, the roughness along its direction and its
+        # tangent and bitangent (:func:`_anisotropy`)
+        aniso = alpha_t = atx = aty = atz = abx = aby = abz = 0.0
+        anisotropic = False
+        if layers is not None:
+            anisotropic = layers[mi, 35] != 0.0 or layers[mi, 36] != 0.0
+            if anisotropic:
+                aniso, alpha_t, atx, aty, atz, abx, aby, abz = _anisotropy(
+                    layers, mat_tex, mi, tex, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, ccx, ccy,
+                    ccz, fd, rough, derivative_frame, flags)
         nv = _sat(nx * vx + ny * vy + nz * vz)
         fa, fb = dfg_lookup(DFG, rough, nv)
         # the dielectric's reflectance at normal and grazing incidence (KHR_materials_ior and
@@ -662,6 +729,13 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
                     continue
                 nh = _sat(nx * hx_ + ny * hy_ + nz * hz_)
                 vd, s = direct_terms(nl, nv, nh, vh, rough, three)
+                if layers is not None:
+                    if anisotropic:
+                        alpha = max(rough, MIN_ROUGHNESS) ** 2
+                        vd = vd_anisotropic(max(alpha_t, alpha), alpha, nl, nv, nh,
+                                            atx * lx + aty * ly + atz * lz, atx * vx + aty * vy + atz * vz,
+                                            atx * hx_ + aty * hy_ + atz * hz_, abx * lx + aby * ly + abz * lz,
+                                            abx * vx + aby * vy + abz * vz, abx * hx_ + aby * hy_ + abz * hz_)
                 e = nl * att
                 if layers is not None:
                     es, e = _sheen_direct(sheen, e, s_rough, s_max, albedo_v, nl, nv, nh)
@@ -693,6 +767,9 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
             for layer in range(2 if coat else 1):
                 if layer == 0:
                     qx, qy, qz, q_rough = nx, ny, nz, rough
+                    if layers is not None:
+                        if anisotropic:
+                            qx, qy, qz = _bent_normal(nx, ny, nz, vx, vy, vz, abx, aby, abz, aniso, rough)
                 else:
                     qx, qy, qz, q_rough = ccx, ccy, ccz, cc_rough
                 rdot = 2.0 * (qx * vx + qy * vy + qz * vz)
@@ -889,11 +966,12 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, la
 
 
 def _layered(mat_f, mat_tex):
-    """Whether a material of the table has a sheen colour, a clear coat, or an ior or
-    specular other than glTF's defaults (or a specular texture)."""
+    """Whether a material of the table has a sheen colour, a clear coat, an ior or specular
+    other than glTF's defaults (or a specular texture) or an anisotropy."""
     n = mat_tex.shape[1] // 3
     return bool((mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() or (mat_f[:, 23] != DIELECTRIC_F0).any()
-                or (mat_f[:, 24:28] != 1.0).any() or (mat_tex[:, _SPECULAR_SLOT:n] != -1).any())
+                or (mat_f[:, 24:28] != 1.0).any() or (mat_f[:, 35:37] != 0.0).any()
+                or (mat_tex[:, _SPECULAR_SLOT:n] != -1).any())
 
 
 def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,

@@ -234,6 +234,24 @@ def test_dispersion_is_read(tmp_path):
         "VALUE_NOT_IN_RANGE", "/materials/0/extensions/KHR_materials_dispersion/dispersion")
 
 
+def test_anisotropy_is_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_anisotropy"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_anisotropy": {
+        "anisotropyStrength": 0.6, "anisotropyRotation": -1.25, "anisotropyTexture": {"index": 0, "texCoord": 1}}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AnimkitWarning)  # shaded: no warning
+        m = animkit.load(write_gltf(tmp_path, doc)).materials[0]
+    assert (m.anisotropy_strength, m.anisotropy_rotation, m.anisotropy_texture.texcoord) == (0.6, -1.25, 1)
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.anisotropy_strength, plain.anisotropy_rotation, plain.anisotropy_texture) == (0.0, 0.0, None)
+    doc["materials"][0]["extensions"]["KHR_materials_anisotropy"]["anisotropyStrength"] = 1.5
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc, "bad.gltf"))
+    assert (err.value.code, err.value.pointer) == (
+        "VALUE_NOT_IN_RANGE", "/materials/0/extensions/KHR_materials_anisotropy/anisotropyStrength")
+
+
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):
     """EXT_texture_webp's source is the one shown; KHR_texture_basisu (not required) shows its
     PNG fallback ``source`` and never reads the KTX2 image."""

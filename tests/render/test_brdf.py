@@ -135,3 +135,34 @@ def test_sheen_terms_match_three_formulas():
         a = -1.9362 + 1.0678 * r + 0.4573 * r * r - 0.8469 / (r + 0.1)
         b = -0.6014 + 0.5538 * r - 0.4670 * r * r - 0.1255 / (r + 0.1)
         assert brdf.sheen_albedo(nv[i], r) == pytest.approx(np.clip(np.exp(a * nv[i] + b), 0, 1), rel=1e-12)
+
+
+def test_anisotropic_lobe_is_the_anisotropic_ggx_and_reduces_to_the_isotropic_one():
+    # KHR_materials_anisotropy's lobe in its textbook form: D = 1 / (pi a_t a_b ((t.h / a_t)^2 +
+    # (b.h / a_b)^2 + (n.h)^2)^2), V the height-correlated Smith term with a_t t.x and a_b b.x
+    # (three writes D through a_t a_b w^2 instead), in random orthonormal frames (t, b, n).
+    def unit(x):
+        return x / np.linalg.norm(x, axis=-1, keepdims=True)
+
+    n_cases = 300
+    nrm = unit(RNG.normal(size=(n_cases, 3)))
+    t = unit(np.cross(nrm, RNG.normal(size=(n_cases, 3))))
+    b = np.cross(nrm, t)
+    def above(x):
+        x = unit(x)
+        return np.where((np.einsum("ij,ij->i", x, nrm) < 0)[:, None], -x, x)
+    l, v = above(RNG.normal(size=(n_cases, 3))), above(RNG.normal(size=(n_cases, 3)))
+    h = unit(l + v)
+    dot = lambda x, y: np.einsum("ij,ij->i", x, y)  # noqa: E731
+    a_b = RNG.uniform(0.05, 1.0, n_cases)
+    a_t = np.minimum(a_b + RNG.uniform(0, 1, n_cases), 1.0)
+    nl, nv, nh = dot(nrm, l), dot(nrm, v), dot(nrm, h)
+    D = 1 / (np.pi * a_t * a_b * ((dot(t, h) / a_t) ** 2 + (dot(b, h) / a_b) ** 2 + nh ** 2) ** 2)
+    V = 0.5 / (nl * np.sqrt((a_t * dot(t, v)) ** 2 + (a_b * dot(b, v)) ** 2 + nv ** 2)
+               + nv * np.sqrt((a_t * dot(t, l)) ** 2 + (a_b * dot(b, l)) ** 2 + nl ** 2))
+    for i in range(n_cases):
+        args = (nl[i], nv[i], nh[i], dot(t, l)[i], dot(t, v)[i], dot(t, h)[i], dot(b, l)[i], dot(b, v)[i],
+                dot(b, h)[i])
+        assert brdf.vd_anisotropic(a_t[i], a_b[i], *args) == pytest.approx(V[i] * D[i], rel=1e-9)
+        iso = brdf.v_smith(a_b[i], nl[i], nv[i]) * brdf.d_ggx(a_b[i], nh[i])
+        assert brdf.vd_anisotropic(a_b[i], a_b[i], *args) == pytest.approx(iso, rel=1e-9)

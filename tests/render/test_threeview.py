@@ -1,8 +1,9 @@
 """render_frame against three.js r187 (threeview) on real glTF samples, ``key`` and ``unlit``.
 
-Each case (and WaterBottle without its TANGENTs, for three's derivative tangent frame, and the
-Duck with a KHR_materials_sheen layer, then a KHR_materials_clearcoat one, added: factors and
-textures) is
+Each case (and variants of some: WaterBottle without its TANGENTs, for three's derivative
+tangent frame; the Duck with a KHR_materials_sheen layer, a KHR_materials_clearcoat one,
+KHR_materials_ior and _specular, or KHR_materials_anisotropy added; the CesiumMilkTruck's
+windows as glass, with and without KHR_materials_dispersion: factors and textures) is
 rendered by threeview once per lighting mode (all its times in one call, two calls
 at a time) and by animkit with the camera matrices threeview reports, at aa=1 (three without
 MSAA samples pixel centres too).  The figures are issue 10's: SSIM mean and minimum, the
@@ -10,12 +11,15 @@ foreground mean absolute difference per channel in every frame, and the share of
 pixels within 4 levels over all frames.
 """
 
+import base64
+import io
 import json
 import shutil
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from PIL import Image
 
 import animkit
 
@@ -109,6 +113,29 @@ def add_dispersion(doc):
     doc["extensionsUsed"] = sorted(set(doc["extensionsUsed"]) | {"KHR_materials_dispersion"})
 
 
+def _png_uri(rgb):
+    """A 2x2 PNG of one colour, as a data URI."""
+    out = io.BytesIO()
+    Image.new("RGB", (2, 2), rgb).save(out, format="PNG")
+    return "data:image/png;base64," + base64.b64encode(out.getvalue()).decode()
+
+
+def add_anisotropy(doc):
+    """KHR_materials_anisotropy (strength 0.8, rotated 0.6 rad, turned and scaled by a texture
+    of direction (200, 100) and strength 230/255) on a metallic, smoother (0.35) Duck: without
+    TANGENT, three (and animkit's key mode) builds the tangent frame from the derivatives of the
+    base colour's UV, and the highlight stretches along the rotated direction.  Without the
+    anisotropy, animkit's frame is 36 levels off three's."""
+    doc["images"].append({"uri": _png_uri((200, 100, 230))})
+    doc["samplers"].append({})
+    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": len(doc["images"]) - 1})
+    direction = len(doc["textures"]) - 1
+    for mat in doc["materials"]:
+        mat["pbrMetallicRoughness"].update(metallicFactor=1.0, roughnessFactor=0.35)
+    _use_extension(doc, "KHR_materials_anisotropy", lambda mat: {
+        "anisotropyStrength": 0.8, "anisotropyRotation": 0.6, "anisotropyTexture": {"index": direction}})
+
+
 def add_specular(doc):
     """KHR_materials_ior 2.2 and KHR_materials_specular (factor 0.7, an orange colour scaled by
     the base colour image, sRGB, and the factor by its alpha) on a smoother (0.35) Duck: the
@@ -140,7 +167,8 @@ def cases(tmp_path_factory):
                     variant(truck, tmp_path_factory.mktemp("glass") / "CesiumMilkTruck", "glass", add_glass),
                     variant(truck, tmp_path_factory.mktemp("dispersion") / "CesiumMilkTruck", "dispersion",
                             add_dispersion),
-                    variant(duck, tmp_path_factory.mktemp("specular") / "Duck", "specular", add_specular)]
+                    variant(duck, tmp_path_factory.mktemp("specular") / "Duck", "specular", add_specular),
+                    variant(duck, tmp_path_factory.mktemp("anisotropy") / "Duck", "anisotropy", add_anisotropy)]
 
 
 @pytest.fixture(scope="module")
