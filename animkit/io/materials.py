@@ -201,6 +201,17 @@ class Material:
         Radians, counter-clockwise from the tangent towards the bitangent.
     anisotropy_texture : TextureRef or None
         Linear: RG the direction in tangent space (``2 rg - 1``), B scales the strength.
+    iridescence_factor : float
+        KHR_materials_iridescence share of the thin film in [0, 1] (0 by default: none).
+    iridescence_texture : TextureRef or None
+        R scales the factor, linear.
+    iridescence_ior : float
+        The film's index of refraction (1.3 by default).
+    iridescence_thickness_minimum, iridescence_thickness_maximum : float
+        The film's thickness in nanometres where its texture's G is 0 and 1 (100 and 400 by
+        default; the maximum everywhere without the texture).
+    iridescence_thickness_texture : TextureRef or None
+        G picks the thickness between the two, linear.
     """
 
     name: str
@@ -242,6 +253,12 @@ class Material:
     anisotropy_strength: float = 0.0
     anisotropy_rotation: float = 0.0
     anisotropy_texture: TextureRef | None = None
+    iridescence_factor: float = 0.0
+    iridescence_texture: TextureRef | None = None
+    iridescence_ior: float = 1.3
+    iridescence_thickness_minimum: float = 100.0
+    iridescence_thickness_maximum: float = 400.0
+    iridescence_thickness_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -490,7 +507,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
     KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
     KHR_materials_specular, KHR_materials_volume, KHR_materials_dispersion,
-    KHR_materials_anisotropy; KHR_texture_transform on every texture reference."""
+    KHR_materials_anisotropy, KHR_materials_iridescence; KHR_texture_transform on every texture
+    reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
         ptr = f"/materials/{i}"
@@ -515,6 +533,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         dptr = child(eptr, "KHR_materials_dispersion")
         anisotropy = get_obj(extensions, "KHR_materials_anisotropy", eptr, {})
         aptr = child(eptr, "KHR_materials_anisotropy")
+        film = get_obj(extensions, "KHR_materials_iridescence", eptr, {})
+        fptr = child(eptr, "KHR_materials_iridescence")
         ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
             raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
@@ -568,5 +588,13 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
                                                  maximum=1.0)),
             anisotropy_rotation=float(get_number(anisotropy, "anisotropyRotation", aptr, 0.0)),
             anisotropy_texture=_optional_ref(anisotropy, "anisotropyTexture", aptr, n_textures),
+            iridescence_factor=float(get_number(film, "iridescenceFactor", fptr, 0.0, minimum=0.0, maximum=1.0)),
+            iridescence_texture=_optional_ref(film, "iridescenceTexture", fptr, n_textures),
+            iridescence_ior=float(get_number(film, "iridescenceIor", fptr, 1.3, minimum=1.0)),
+            iridescence_thickness_minimum=float(get_number(film, "iridescenceThicknessMinimum", fptr, 100.0,
+                                                           minimum=0.0)),
+            iridescence_thickness_maximum=float(get_number(film, "iridescenceThicknessMaximum", fptr, 400.0,
+                                                           minimum=0.0)),
+            iridescence_thickness_texture=_optional_ref(film, "iridescenceThicknessTexture", fptr, n_textures),
         ))
     return materials

@@ -46,6 +46,10 @@ _MATERIAL_FIELDS = {
     ("extensions", "KHR_materials_dispersion", "dispersion"): "dispersion",
     ("extensions", "KHR_materials_anisotropy", "anisotropyStrength"): "anisotropy_strength",
     ("extensions", "KHR_materials_anisotropy", "anisotropyRotation"): "anisotropy_rotation",
+    ("extensions", "KHR_materials_iridescence", "iridescenceFactor"): "iridescence_factor",
+    ("extensions", "KHR_materials_iridescence", "iridescenceIor"): "iridescence_ior",
+    ("extensions", "KHR_materials_iridescence", "iridescenceThicknessMinimum"): "iridescence_thickness_minimum",
+    ("extensions", "KHR_materials_iridescence", "iridescenceThicknessMaximum"): "iridescence_thickness_maximum",
 }
 #: Texture slots of a material -> Material field holding its TextureRef.
 _TEXTURE_SLOTS = {
@@ -64,6 +68,8 @@ _TEXTURE_SLOTS = {
     ("extensions", "KHR_materials_specular", "specularColorTexture"): "specular_color_texture",
     ("extensions", "KHR_materials_volume", "thicknessTexture"): "thickness_texture",
     ("extensions", "KHR_materials_anisotropy", "anisotropyTexture"): "anisotropy_texture",
+    ("extensions", "KHR_materials_iridescence", "iridescenceTexture"): "iridescence_texture",
+    ("extensions", "KHR_materials_iridescence", "iridescenceThicknessTexture"): "iridescence_thickness_texture",
 }
 #: Camera pointer tails (after ``/cameras/{i}``) -> Camera field.
 _CAMERA_FIELDS = {

@@ -36,8 +36,8 @@ import numpy as np
 from .._jit import kernel
 
 __all__ = ["DFG", "MIN_ROUGHNESS", "DIELECTRIC_F0", "dielectric_f0", "fresnel_weight", "d_ggx", "v_smith", "dfg_lookup",
-           "direct_terms", "vd_anisotropic", "reflected", "ambient_diffuse_weight", "d_charlie", "v_neubelt",
-           "sheen_albedo"]
+           "direct_terms", "vd_anisotropic", "reflected", "ambient_diffuse_weight", "iridescence_fresnel",
+           "schlick_to_f0", "d_charlie", "v_neubelt", "sheen_albedo"]
 
 #: Smallest perceptual roughness (three's, after Filament): punctual highlights stay finite.
 MIN_ROUGHNESS = 0.045
@@ -150,7 +150,7 @@ def direct_terms(nl, nv, nh, vh, roughness, three):
 
 
 @kernel
-def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f0m, f90):
+def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f0m, f90, irid, irf):
     """BRDF of one colour channel for one light (multiply by the irradiance ``E n.l``).
 
     Parameters
@@ -172,13 +172,18 @@ def reflected(c, metallic, vd, s, inv_ess, kd, f0d, f0m, f90):
     f90 : float
         Reflectance at grazing incidence, ``mix(specular, 1, metallic)`` (1 without
         KHR_materials_specular; three's ``specularF90``).
+    irid, irf : float
+        KHR_materials_iridescence: the thin film's share and its Fresnel
+        (:func:`iridescence_fresnel`); the specular Fresnel is ``mix(F, irf, irid)`` (0 and 0
+        without a film).
 
     Returns
     -------
     float
-        ``F(f0m, f90, s) V D k_ms + kd c (1 - metallic) / pi (1 - F(f0d, f90, s))``.
+        ``mix(F(f0m, f90, s), irf, irid) V D k_ms + kd c (1 - metallic) / pi (1 - F(f0d, f90, s))``.
     """
-    specular = (f0m * (1.0 - s) + f90 * s) * vd * (1.0 + f0m * inv_ess)
+    f = f0m * (1.0 - s) + f90 * s
+    specular = (f + (irf - f) * irid) * vd * (1.0 + f0m * inv_ess)
     return specular + kd * c * (1.0 - metallic) * _INV_PI * (1.0 - (f0d * (1.0 - s) + f90 * s))
 
 
@@ -192,6 +197,79 @@ def ambient_diffuse_weight(f0, f90, fa, fb):
     favg = f0 + (1.0 - f0) * (1.0 / 21.0)
     fms = fss_ess * favg / (1.0 - ems * favg)
     return 1.0 - fss_ess - fms * ems
+
+
+@kernel
+def _sensitivity(phase, p2, scale, pos, var, shift):
+    """One Gaussian of the sensitivity curves' Fourier transform at ``phase``."""
+    return scale * math.sqrt(2.0 * math.pi * var) * math.cos(pos * phase + shift) * math.exp(-p2 * var)
+
+
+@kernel
+def _spectral(opd, sx, sy, sz):
+    """The XYZ sensitivity curves' Fourier transform at optical path difference ``opd`` (nm),
+    as linear sRGB (three r187's evalSensitivity, after Belcour and Barla 2017: X, Y and Z
+    shifted by the red, green and blue channels' phases sx, sy, sz, as three pairs them)."""
+    phase = 2.0 * math.pi * opd * 1.0e-9
+    p2 = phase * phase
+    x = _sensitivity(phase, p2, 5.4856e-13, 1.6810e+06, 4.3278e+09, sx) + _sensitivity(
+        phase, p2, 9.7470e-14, 2.2399e+06, 4.5282e+09, sx)
+    y = _sensitivity(phase, p2, 4.4201e-13, 1.7953e+06, 9.3046e+09, sy)
+    z = _sensitivity(phase, p2, 5.2481e-13, 2.2084e+06, 6.6121e+09, sz)
+    x, y, z = x / 1.0685e-7, y / 1.0685e-7, z / 1.0685e-7
+    return (3.2404542 * x - 1.5371385 * y - 0.4985314 * z, -0.9692660 * x + 1.8760108 * y + 0.0415560 * z,
+            0.0556434 * x - 0.2040259 * y + 1.0572252 * z)
+
+
+@kernel
+def _base_interface(eta, cos2, r12, t121, base_f0, three):
+    """The film's lower interface in one channel: its phase change (0 or pi), the clamped
+    product ``R123`` of both interfaces' reflectances and the Airy sum's ``Rs``."""
+    sq = math.sqrt(min(max(base_f0, 0.0), 0.9999))
+    base_ior = (1.0 + sq) / (1.0 - sq)  # the base's index from its reflectance (from air)
+    r1 = ((base_ior - eta) / (base_ior + eta)) ** 2
+    r23 = r1 + (1.0 - r1) * fresnel_weight(cos2, three)
+    r123 = min(max(r12 * r23, 1e-5), 0.9999)
+    return (math.pi if base_ior < eta else 0.0), r123, t121 * t121 * r23 / (1.0 - r123)
+
+
+@kernel
+def iridescence_fresnel(film_ior, cos1, thickness, f0r, f0g, f0b, three):
+    """Reflectance (linear RGB) of a thin film of index ``film_ior`` and ``thickness`` (nm)
+    over a base of reflectance (f0r, f0g, f0b), seen at ``cos1 = n.v`` from air
+    (KHR_materials_iridescence; three r187's evalIridescence, after Belcour and Barla 2017:
+    the Airy sum's order 0 and orders 1 and 2 in Fourier space).  Schlick's weight is three's
+    with ``three``, else the spec's."""
+    u = min(max(thickness / 0.03, 0.0), 1.0)
+    eta = 1.0 + (film_ior - 1.0) * u * u * (3.0 - 2.0 * u)  # the film fades into air as it thins
+    cos2_sq = 1.0 - (1.0 / eta) ** 2 * (1.0 - cos1 * cos1)
+    if cos2_sq < 0.0:  # total internal reflection
+        return 1.0, 1.0, 1.0
+    cos2 = math.sqrt(cos2_sq)
+    r0 = ((eta - 1.0) / (eta + 1.0)) ** 2
+    r12 = r0 + (1.0 - r0) * fresnel_weight(cos1, three)  # the film's top interface
+    t121 = 1.0 - r12
+    phi21 = math.pi - (math.pi if eta < 1.0 else 0.0)
+    opd = 2.0 * eta * thickness * cos2  # optical path difference
+    pr, r123r, rsr = _base_interface(eta, cos2, r12, t121, f0r, three)
+    pg, r123g, rsg = _base_interface(eta, cos2, r12, t121, f0g, three)
+    pb, r123b, rsb = _base_interface(eta, cos2, r12, t121, f0b, three)
+    ir, ig, ib = r12 + rsr, r12 + rsg, r12 + rsb
+    cr, cg, cb = rsr - t121, rsg - t121, rsb - t121
+    for m in range(1, 3):
+        cr, cg, cb = cr * math.sqrt(r123r), cg * math.sqrt(r123g), cb * math.sqrt(r123b)
+        sr, sg, sb = _spectral(m * opd, m * (phi21 + pr), m * (phi21 + pg), m * (phi21 + pb))
+        ir, ig, ib = ir + 2.0 * cr * sr, ig + 2.0 * cg * sg, ib + 2.0 * cb * sb
+    return max(ir, 0.0), max(ig, 0.0), max(ib, 0.0)
+
+
+@kernel
+def schlick_to_f0(f, f90, x):
+    """The F0 whose Schlick Fresnel at ``x = n.v`` is ``f`` (three's Schlick_to_F0: the
+    iridescent film's reflectance as an F0 for the split-sum terms)."""
+    m = min(max(1.0 - x, 0.0), 1.0)
+    m5 = min(m * m * m * m * m, 0.9999)
+    return (f - f90 * m5) / (1.0 - m5)
 
 
 @kernel

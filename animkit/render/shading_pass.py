@@ -43,7 +43,8 @@ import numpy as np
 
 from .._jit import helper, kernel
 from .brdf import (DFG, DIELECTRIC_F0, MIN_ROUGHNESS, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms,
-                   fresnel_weight, reflected, sheen_albedo, v_neubelt, vd_anisotropic)
+                   fresnel_weight, iridescence_fresnel, reflected, schlick_to_f0, sheen_albedo, v_neubelt,
+                   vd_anisotropic)
 from .runs import over_chunks, run_count
 from .texture import fetch_gl, footprint_gl
 from .transmission import behind_sample, refracted_exit
@@ -53,16 +54,18 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 15 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 17 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 46))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 50))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
 # then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11), the
-# thickness slot (12), the clear coat's normal map (13) and the anisotropy slot (14).
+# thickness slot (12), the clear coat's normal map (13), the anisotropy slot (14) and the
+# iridescence slots (15, 16).
 _BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT, _THICKNESS_SLOT = 0, 6, 9, 10, 12
 _NORMAL_SLOT, _COAT_NORMAL_SLOT, _ANISOTROPY_SLOT = np.int64(2), np.int64(13), np.int64(14)
+_IRIDESCENCE_SLOT = 15
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -461,6 +464,37 @@ def _seen_through(behind, mat_f, mi, d, x, y, px, py, pz, nx, ny, nz, vx, vy, vz
 
 
 @helper(_nrt=False)
+def _iridescence(layers, mat_tex, mi, tex, nv, sdr, sdg, sdb, cr, cg, cb, metal, f0r, f0g, f0b, three):
+    """KHR_materials_iridescence as three r187 sets it up (lights_fragment_begin): the film's
+    share ``t`` (factor x texture R; 0 where the thickness is 0), its Fresnel
+    ``mix(F_d, F_m, metallic)`` for the lights, with F_d and F_m the film over the dielectric's
+    F0 and over the base colour (:func:`~.brdf.iridescence_fresnel` at n.v), and the F0s it
+    gives the split-sum terms, ``mix(F0, schlick_to_f0(F_film), t)``: the dielectric's (for
+    the ambient light's diffuse share) and the layer's (for the environment).  The thickness is
+    the maximum, or between minimum and maximum by the thickness texture's G."""
+    t = layers[mi, 37]
+    if mat_tex[mi, _IRIDESCENCE_SLOT] != -1:
+        t *= tex[_IRIDESCENCE_SLOT, 0]
+    lo, hi = layers[mi, 39], layers[mi, 40]
+    thickness = hi
+    if mat_tex[mi, _IRIDESCENCE_SLOT + 1] != -1:
+        thickness = (hi - lo) * tex[_IRIDESCENCE_SLOT + 1, 1] + lo
+    t = 0.0 if thickness == 0.0 else min(max(t, 0.0), 1.0)
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, sdr, sdg, sdb, f0r, f0g, f0b
+    ior = layers[mi, 38]
+    dr, dg, db = iridescence_fresnel(ior, nv, thickness, sdr, sdg, sdb, three)
+    mr, mg, mb = iridescence_fresnel(ior, nv, thickness, cr, cg, cb, three)
+    # the F0s: the dielectric's, then the layer's (the dielectric's and the metal's mixed)
+    edr, edg, edb = schlick_to_f0(dr, 1.0, nv), schlick_to_f0(dg, 1.0, nv), schlick_to_f0(db, 1.0, nv)
+    emr, emg, emb = schlick_to_f0(mr, 1.0, nv), schlick_to_f0(mg, 1.0, nv), schlick_to_f0(mb, 1.0, nv)
+    elr, elg, elb = edr + (emr - edr) * metal, edg + (emg - edg) * metal, edb + (emb - edb) * metal
+    return (t, dr + (mr - dr) * metal, dg + (mg - dg) * metal, db + (mb - db) * metal,
+            sdr + (edr - sdr) * t, sdg + (edg - sdg) * t, sdb + (edb - sdb) * t,
+            f0r + (elr - f0r) * t, f0g + (elg - f0g) * t, f0b + (elb - f0b) * t)
+
+
+@helper(_nrt=False)
 def _anisotropy(layers, mat_tex, mi, tex, attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd,
                 rough, derivative_frame, flags):
     """KHR_materials_anisotropy as three r187 sets it up (lights_physical_fragment): the
@@ -584,7 +618,8 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
             sheen = layers[mi, 15] > 0.0 or layers[mi, 16] > 0.0 or layers[mi, 17] > 0.0
             coat = layers[mi, 19] > 0.0
             every_slot = (coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
-                          or mat_tex[mi, _ANISOTROPY_SLOT] != -1)
+                          or mat_tex[mi, _ANISOTROPY_SLOT] != -1 or mat_tex[mi, _IRIDESCENCE_SLOT] != -1
+                          or mat_tex[mi, _IRIDESCENCE_SLOT + 1] != -1)
         # Transmission is shaded in the passes after the opaque one (behind: what they see
         # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
         clear = False
@@ -671,9 +706,17 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
             sdr, sdg, sdb, f90 = _specular(layers, mat_tex, mi, tex)
             f90 = f90 + (1.0 - f90) * metal
         f0r, f0g, f0b = sdr + (cr - sdr) * metal, sdg + (cg - sdg) * metal, sdb + (cb - sdb) * metal
+        three = mode == 1
+        # KHR_materials_iridescence (:func:`_iridescence`): the film's share and Fresnel for the
+        # lights, and the F0s it gives the dielectric (ambient) and the layer (environment)
+        irid = irf_r = irf_g = irf_b = 0.0
+        ard, agd, abd, irr_, irg_, irb_ = sdr, sdg, sdb, f0r, f0g, f0b
+        if layers is not None:
+            if layers[mi, 37] > 0.0:
+                irid, irf_r, irf_g, irf_b, ard, agd, abd, irr_, irg_, irb_ = _iridescence(
+                    layers, mat_tex, mi, tex, nv, sdr, sdg, sdb, cr, cg, cb, metal, f0r, f0g, f0b, three)
         dr, dg, db = cr * (1.0 - metal) * _INV_PI, cg * (1.0 - metal) * _INV_PI, cb * (1.0 - metal) * _INV_PI
         inv_ess = 1.0 / (fa + fb) - 1.0
-        three = mode == 1
         # -- material: transmission: the diffuse layer becomes mix(diffuse, (1 - F) c_diff T, t)
         # (three's transmission_fragment; F the split-sum Fresnel, T what lies behind) --
         kd = 1.0  # the diffuse layer's share
@@ -742,13 +785,13 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
                     shr += es * lights[j, _L_COLOR] * scr
                     shg += es * lights[j, _L_COLOR + 1] * scg
                     shb += es * lights[j, _L_COLOR + 2] * scb
-                lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90)
-                lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90)
-                lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90)
+                lr += e * lights[j, _L_COLOR] * reflected(cr, metal, vd, s, inv_ess, kd, sdr, f0r, f90, irid, irf_r)
+                lg += e * lights[j, _L_COLOR + 1] * reflected(cg, metal, vd, s, inv_ess, kd, sdg, f0g, f90, irid, irf_g)
+                lb += e * lights[j, _L_COLOR + 2] * reflected(cb, metal, vd, s, inv_ess, kd, sdb, f0b, f90, irid, irf_b)
         base_ao = ao * comp_v  # exactly ao without sheen
-        wr = ambient_diffuse_weight(sdr, f90, fa, fb) * base_ao * kd
-        wg = ambient_diffuse_weight(sdg, f90, fa, fb) * base_ao * kd
-        wb = ambient_diffuse_weight(sdb, f90, fa, fb) * base_ao * kd
+        wr = ambient_diffuse_weight(ard, f90, fa, fb) * base_ao * kd
+        wg = ambient_diffuse_weight(agd, f90, fa, fb) * base_ao * kd
+        wb = ambient_diffuse_weight(abd, f90, fa, fb) * base_ao * kd
         ir, ig, ib = ambient[0], ambient[1], ambient[2]
         if env_spec is not None:
             # Image-based lighting: irradiance along the normal, prefiltered radiance along the
@@ -787,9 +830,9 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
                 sr, sg, sb = sr0 + f * (sr1 - sr0), sg0 + f * (sg1 - sg0), sb0 + f * (sb1 - sb0)
                 if layer == 0:
                     # split sum with the DFG table
-                    lr += sr * (f0r * fa + f90 * fb) * base_ao
-                    lg += sg * (f0g * fa + f90 * fb) * base_ao
-                    lb += sb * (f0b * fa + f90 * fb) * base_ao
+                    lr += sr * (irr_ * fa + f90 * fb) * base_ao
+                    lg += sg * (irg_ * fa + f90 * fb) * base_ao
+                    lb += sb * (irb_ * fa + f90 * fb) * base_ao
                 elif layers is not None:
                     kc = _coat_split_sum(cc_rough, cc_nv) * ao
                     ccr, ccg, ccb = ccr + sr * kc, ccg + sg * kc, ccb + sb * kc
@@ -967,10 +1010,10 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, la
 
 def _layered(mat_f, mat_tex):
     """Whether a material of the table has a sheen colour, a clear coat, an ior or specular
-    other than glTF's defaults (or a specular texture) or an anisotropy."""
+    other than glTF's defaults (or a specular texture), an anisotropy or an iridescent film."""
     n = mat_tex.shape[1] // 3
     return bool((mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() or (mat_f[:, 23] != DIELECTRIC_F0).any()
-                or (mat_f[:, 24:28] != 1.0).any() or (mat_f[:, 35:37] != 0.0).any()
+                or (mat_f[:, 24:28] != 1.0).any() or (mat_f[:, 35:37] != 0.0).any() or (mat_f[:, 37] > 0.0).any()
                 or (mat_tex[:, _SPECULAR_SLOT:n] != -1).any())
 
 

@@ -136,14 +136,14 @@ def test_bad_lights(tmp_path, edit, code, pointer):
 
 def test_unimplemented_appearance_extension_warns(tmp_path):
     doc = embedded("Box")
-    doc["extensionsUsed"] = ["KHR_materials_iridescence", "KHR_xmp_json_ld"]
-    doc["materials"][0]["extensions"] = {"KHR_materials_iridescence": {"iridescenceFactor": 1.0}}
-    with pytest.warns(AnimkitWarning, match="KHR_materials_iridescence") as caught:
+    doc["extensionsUsed"] = ["KHR_materials_diffuse_transmission", "KHR_xmp_json_ld"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 1.0}}
+    with pytest.warns(AnimkitWarning, match="KHR_materials_diffuse_transmission") as caught:
         asset = animkit.load(write_gltf(tmp_path, doc))
     codes = [(w.message.code, w.message.pointer) for w in caught if isinstance(w.message, AnimkitWarning)]
     assert codes == [("EXTENSION_NOT_IMPLEMENTED", "/extensionsUsed/0")]  # metadata changes nothing shown
-    assert asset.extensions_ignored == ["KHR_materials_iridescence", "KHR_xmp_json_ld"]
-    with pytest.warns(AnimkitWarning, match="KHR_materials_iridescence"):
+    assert asset.extensions_ignored == ["KHR_materials_diffuse_transmission", "KHR_xmp_json_ld"]
+    with pytest.warns(AnimkitWarning, match="KHR_materials_diffuse_transmission"):
         animkit.load(write_gltf(tmp_path, doc), strict=True)  # an ignored extension is no repair
 
 
@@ -273,3 +273,28 @@ def test_texture_sources_webp_and_basisu_fallback(tmp_path):
     assert [t.source for t in asset.textures] == [1, 0]
     np.testing.assert_array_equal(asset.textures[0].image, pixels)
     assert asset.textures[1].image.shape[:2] == (256, 256)  # BoxTextured's PNG
+
+
+def test_iridescence_is_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["KHR_materials_iridescence"]
+    doc["materials"][0]["extensions"] = {"KHR_materials_iridescence": {
+        "iridescenceFactor": 0.7, "iridescenceIor": 1.8, "iridescenceThicknessMinimum": 50.0,
+        "iridescenceThicknessMaximum": 800.0, "iridescenceTexture": {"index": 0},
+        "iridescenceThicknessTexture": {"index": 0, "texCoord": 1}}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AnimkitWarning)  # shaded: no warning
+        m = animkit.load(write_gltf(tmp_path, doc)).materials[0]
+    assert (m.iridescence_factor, m.iridescence_ior, m.iridescence_thickness_minimum,
+            m.iridescence_thickness_maximum) == (0.7, 1.8, 50.0, 800.0)
+    assert (m.iridescence_texture.index, m.iridescence_thickness_texture.texcoord) == (0, 1)
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.iridescence_factor, plain.iridescence_ior, plain.iridescence_thickness_minimum,
+            plain.iridescence_thickness_maximum, plain.iridescence_texture) == (0.0, 1.3, 100.0, 400.0, None)
+    for field, value in (("iridescenceFactor", 1.5), ("iridescenceIor", 0.9), ("iridescenceThicknessMaximum", -1.0)):
+        bad = copy.deepcopy(doc)
+        bad["materials"][0]["extensions"]["KHR_materials_iridescence"][field] = value
+        with pytest.raises(GltfError) as err:
+            animkit.load(write_gltf(tmp_path, bad, "bad.gltf"))
+        assert (err.value.code, err.value.pointer) == (
+            "VALUE_NOT_IN_RANGE", f"/materials/0/extensions/KHR_materials_iridescence/{field}")

@@ -45,7 +45,7 @@ def test_reflected_is_the_spec_brdf_without_multiscattering():
     c = RNG.uniform(0, 1, 400)
     for i in range(400):
         vd, s = brdf.direct_terms(nl[i], nv[i], nh[i], vh[i], rough[i], False)
-        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0, 0.04, 0.04 + (c[i] - 0.04) * metal[i], 1.0)
+        got = brdf.reflected(c[i], metal[i], vd, s, 0.0, 1.0, 0.04, 0.04 + (c[i] - 0.04) * metal[i], 1.0, 0.0, 0.0)
         want = spec_brdf(c[i], metal[i], rough[i], nl[i], nv[i], nh[i], vh[i])
         assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
 
@@ -81,7 +81,7 @@ def test_multiscattering_and_ambient_weight_follow_three(extensions):
         f0m = f0d + (c - f0d) * metal
         fresnel = f0m * (1 - s) + f90 * s
         want = fresnel * vd * (1 + f0m * inv_ess) + c * (1 - metal) / np.pi * (1 - (f0d * (1 - s) + f90 * s))
-        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0, f0d, f0m, f90) == pytest.approx(want, rel=1e-9)
+        assert brdf.reflected(c, metal, vd, s, inv_ess, 1.0, f0d, f0m, f90, 0.0, 0.0) == pytest.approx(want, rel=1e-9)
         fss_ess = f0d * fa + f90 * fb
         ems = 1 - (fa + fb)
         favg = f0d + (1 - f0d) / 21
@@ -166,3 +166,68 @@ def test_anisotropic_lobe_is_the_anisotropic_ggx_and_reduces_to_the_isotropic_on
         assert brdf.vd_anisotropic(a_t[i], a_b[i], *args) == pytest.approx(V[i] * D[i], rel=1e-9)
         iso = brdf.v_smith(a_b[i], nl[i], nv[i]) * brdf.d_ggx(a_b[i], nh[i])
         assert brdf.vd_anisotropic(a_b[i], a_b[i], *args) == pytest.approx(iso, rel=1e-9)
+
+
+def _eval_iridescence(eta2, cos1, thickness, base_f0, three):
+    """three r187's evalIridescence (iridescence_fragment.glsl.js) transcribed with its vec3
+    arithmetic: NumPy arrays of 3 for the vec3s, the XYZ -> sRGB matrix column-major as GLSL
+    builds it."""
+    def schlick(f0, x):
+        w = np.exp2((-5.55473 * x - 6.98316) * x) if three else (1 - x) ** 5
+        return f0 * (1 - w) + w
+
+    xyz_to_rec709 = np.array([3.2404542, -0.9692660, 0.0556434, -1.5371385, 1.8760108, -0.2040259,
+                              -0.4985314, 0.0415560, 1.0572252]).reshape(3, 3).T
+
+    def sensitivity(opd, shift):
+        phase = 2 * np.pi * opd * 1e-9
+        val = np.array([5.4856e-13, 4.4201e-13, 5.2481e-13])
+        pos = np.array([1.6810e+06, 1.7953e+06, 2.2084e+06])
+        var = np.array([4.3278e+09, 9.3046e+09, 6.6121e+09])
+        xyz = val * np.sqrt(2 * np.pi * var) * np.cos(pos * phase + shift) * np.exp(-phase ** 2 * var)
+        xyz[0] += 9.7470e-14 * np.sqrt(2 * np.pi * 4.5282e+09) * np.cos(2.2399e+06 * phase + shift[0]) * np.exp(
+            -4.5282e+09 * phase ** 2)
+        return xyz_to_rec709 @ (xyz / 1.0685e-7)
+
+    t = np.clip(thickness / 0.03, 0, 1)
+    ior = 1.0 + (eta2 - 1.0) * t * t * (3 - 2 * t)
+    cos2_sq = 1 - (1 / ior) ** 2 * (1 - cos1 ** 2)
+    if cos2_sq < 0:
+        return np.ones(3)
+    cos2 = np.sqrt(cos2_sq)
+    r12 = schlick(((ior - 1) / (ior + 1)) ** 2, cos1)
+    t121 = 1 - r12
+    phi21 = np.pi - (np.pi if ior < 1 else 0.0)
+    sq = np.sqrt(np.clip(base_f0, 0, 0.9999))
+    base_ior = (1 + sq) / (1 - sq)
+    r23 = schlick(((base_ior - ior) / (base_ior + ior)) ** 2, cos2)
+    phi = phi21 + np.where(base_ior < ior, np.pi, 0.0)
+    opd = 2 * ior * thickness * cos2
+    r123 = np.clip(r12 * r23, 1e-5, 0.9999)
+    rs = t121 ** 2 * r23 / (1 - r123)
+    out, cm = r12 + rs, rs - t121
+    for m in (1, 2):
+        cm = cm * np.sqrt(r123)
+        out = out + cm * 2 * sensitivity(m * opd, m * phi)
+    return np.maximum(out, 0)
+
+
+@pytest.mark.parametrize("three", [True, False])
+def test_iridescence_is_three_s_thin_film(three):
+    # Bases with channels on both sides of the film's index (so the channels' phase shifts
+    # differ, which three pairs with X, Y and Z), thin and thick films, grazing to normal views.
+    for _ in range(300):
+        eta = RNG.uniform(1.0, 2.3)
+        f0 = RNG.choice([RNG.uniform(0, 0.02), RNG.uniform(0.02, 0.2), RNG.uniform(0.2, 1.0)], size=3)
+        cos1, thickness = RNG.uniform(0, 1), RNG.choice([RNG.uniform(0, 0.05), RNG.uniform(0, 1200)])
+        got = brdf.iridescence_fresnel(eta, cos1, thickness, f0[0], f0[1], f0[2], three)
+        assert np.allclose(got, _eval_iridescence(eta, cos1, thickness, f0, three), rtol=1e-9, atol=1e-12)
+    f = np.array(brdf.iridescence_fresnel(1.3, 0.7, 300.0, 0.04, 0.04, 0.04, True))
+    assert f.max() - f.min() > 0.01  # a film of 300 nm over glass has a colour
+
+
+def test_schlick_to_f0_inverts_schlick():
+    for _ in range(200):
+        f0, x = RNG.uniform(0, 1), RNG.uniform(0.01, 1)
+        f = f0 + (1 - f0) * (1 - x) ** 5
+        assert brdf.schlick_to_f0(f, 1.0, x) == pytest.approx(f0, rel=1e-9, abs=1e-12)

@@ -2,7 +2,8 @@
 
 Each case (and variants of some: WaterBottle without its TANGENTs, for three's derivative
 tangent frame; the Duck with a KHR_materials_sheen layer, a KHR_materials_clearcoat one,
-KHR_materials_ior and _specular, or KHR_materials_anisotropy added; the CesiumMilkTruck's
+KHR_materials_ior and _specular, KHR_materials_anisotropy or KHR_materials_iridescence added;
+the CesiumMilkTruck's
 windows as glass, with and without KHR_materials_dispersion: factors and textures) is
 rendered by threeview once per lighting mode (all its times in one call, two calls
 at a time) and by animkit with the camera matrices threeview reports, at aa=1 (three without
@@ -136,6 +137,21 @@ def add_anisotropy(doc):
         "anisotropyStrength": 0.8, "anisotropyRotation": 0.6, "anisotropyTexture": {"index": direction}})
 
 
+def add_iridescence(doc):
+    """KHR_materials_iridescence (factor 1, film ior 1.3) on a smoother (0.3) Duck, the film's
+    thickness between 100 and 500 nm by the base colour image's G (read through a texture and
+    sampler of its own, linear: see :func:`add_clearcoat`): colours that change with n.v and
+    the thickness.  Without the film, animkit's frame is 3.97 levels off three's."""
+    doc["samplers"].append(dict(doc["samplers"][doc["textures"][0].get("sampler", 0)]))
+    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": doc["textures"][0]["source"]})
+    film = len(doc["textures"]) - 1
+    for mat in doc["materials"]:
+        mat["pbrMetallicRoughness"]["roughnessFactor"] = 0.3
+    _use_extension(doc, "KHR_materials_iridescence", lambda mat: {
+        "iridescenceFactor": 1.0, "iridescenceIor": 1.3, "iridescenceThicknessMinimum": 100.0,
+        "iridescenceThicknessMaximum": 500.0, "iridescenceThicknessTexture": {"index": film}})
+
+
 def add_specular(doc):
     """KHR_materials_ior 2.2 and KHR_materials_specular (factor 0.7, an orange colour scaled by
     the base colour image, sRGB, and the factor by its alpha) on a smoother (0.35) Duck: the
@@ -168,7 +184,8 @@ def cases(tmp_path_factory):
                     variant(truck, tmp_path_factory.mktemp("dispersion") / "CesiumMilkTruck", "dispersion",
                             add_dispersion),
                     variant(duck, tmp_path_factory.mktemp("specular") / "Duck", "specular", add_specular),
-                    variant(duck, tmp_path_factory.mktemp("anisotropy") / "Duck", "anisotropy", add_anisotropy)]
+                    variant(duck, tmp_path_factory.mktemp("anisotropy") / "Duck", "anisotropy", add_anisotropy),
+                    variant(duck, tmp_path_factory.mktemp("iridescence") / "Duck", "iridescence", add_iridescence)]
 
 
 @pytest.fixture(scope="module")
