@@ -235,13 +235,12 @@ def _prim_tangents(cache, key, prim, material):
     if prim.tangents is not None:
         return prim.tangents
     ref = material.normal_texture
-    if ref is None and material.anisotropy_strength > 0.0:
-        ref = material.anisotropy_texture
-        texcoord = 0 if ref is None else ref.texcoord
-    elif ref is None:
-        return None
-    else:
+    if ref is not None:
         texcoord = ref.texcoord
+    elif material.anisotropy_strength > 0.0:
+        texcoord = 0 if material.anisotropy_texture is None else material.anisotropy_texture.texcoord
+    else:
+        return None
     if prim.normals is None or texcoord >= len(prim.texcoords):
         return None
     if key not in cache.tangents:

@@ -19,6 +19,12 @@ small helper named after it:
 A BLEND layer (``blend=True``) is shaded the same way and blended onto the stored sRGB bytes
 with ``src * a + dst * (1 - a)``, as three.js blends (on encoded values).
 
+The material's layers beyond metallic-roughness (sheen, clear coat, ior and specular,
+anisotropy, iridescence; transmission, volume and dispersion in the passes after the opaque
+one) are helpers called in blocks that numba prunes while compiling for frames without them
+(``layers`` or ``behind`` None), as it prunes the punctual lights' loop for studio frames
+(``lights`` None) and the environment's code for the others (``env_spec`` None).
+
 Compile time: no helper is inlined by numba (``inline="always"``), each is compiled once (LLVM
 still inlines the small ones).  numba's IR inlining re-types the caller at every call site:
 inlining them all cost 5x the cold compile time and was slower at run time too (register

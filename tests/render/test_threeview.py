@@ -67,6 +67,13 @@ def add_sheen(doc):
     _use_extension(doc, "KHR_materials_sheen", params)
 
 
+def _own_texture(doc):
+    """A new texture (and sampler, a copy of its) of the first texture's image; its index."""
+    doc["samplers"].append(dict(doc["samplers"][doc["textures"][0].get("sampler", 0)]))
+    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": doc["textures"][0]["source"]})
+    return len(doc["textures"]) - 1
+
+
 def add_clearcoat(doc):
     """A KHR_materials_clearcoat layer over a rough (0.9) surface: the coat's factor 1 scaled by
     the base colour image's R, roughness 0.35 by its G (without the coat, animkit's frame is 9
@@ -74,9 +81,7 @@ def add_clearcoat(doc):
     with a sampler of its own: three shares one Texture object per (image, sampler) and the
     last colour space set wins, so with the base colour's texture it would decode the coat's
     texels as sRGB."""
-    doc["samplers"].append(dict(doc["samplers"][doc["textures"][0].get("sampler", 0)]))
-    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": doc["textures"][0]["source"]})
-    coat = len(doc["textures"]) - 1
+    coat = _own_texture(doc)
     for mat in doc["materials"]:
         mat["pbrMetallicRoughness"]["roughnessFactor"] = 0.9
     _use_extension(doc, "KHR_materials_clearcoat", lambda mat: {
@@ -142,9 +147,7 @@ def add_iridescence(doc):
     thickness between 100 and 500 nm by the base colour image's G (read through a texture and
     sampler of its own, linear: see :func:`add_clearcoat`): colours that change with n.v and
     the thickness.  Without the film, animkit's frame is 3.97 levels off three's."""
-    doc["samplers"].append(dict(doc["samplers"][doc["textures"][0].get("sampler", 0)]))
-    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": doc["textures"][0]["source"]})
-    film = len(doc["textures"]) - 1
+    film = _own_texture(doc)
     for mat in doc["materials"]:
         mat["pbrMetallicRoughness"]["roughnessFactor"] = 0.3
     _use_extension(doc, "KHR_materials_iridescence", lambda mat: {
