@@ -59,6 +59,27 @@ __all__ = ["Frame", "Framebuffer"]
 _CULL = {None: CULL_NONE, "none": CULL_NONE, "back": CULL_BACK, "front": CULL_FRONT}
 
 
+
+def _buffers(specs):
+    """Uninitialized arrays of the given (shape, dtype)s, carved out of one allocation.
+
+    One block instead of one per buffer, because of glibc's malloc: two freed buffers of a
+    1280x720 frame together reach its adaptive trim threshold (twice the largest freed
+    mapping), so the heap was handed back to the kernel after every frame and the next one
+    page-faulted its 7 MB in again (1768 faults, about 3 ms, a sixth of the lit quad).  One
+    block of the total size stays below it and is reused.  The arrays are views of the block,
+    which lives as long as any of them does.
+    """
+    align = 64
+    sizes = [-(-int(np.prod(shape)) * np.dtype(dtype).itemsize // align) * align for shape, dtype in specs]
+    block = np.empty(sum(sizes), np.uint8)
+    out, at = [], 0
+    for (shape, dtype), n in zip(specs, sizes):
+        count = int(np.prod(shape))
+        out.append(block[at:at + count * np.dtype(dtype).itemsize].view(dtype).reshape(shape))
+        at += n
+    return out
+
 @dataclass
 class Frame:
     """A resolved image, top row first.
@@ -210,18 +231,21 @@ class Framebuffer:
             raise RenderError(f"background must have 4 components, got {bg.shape}")
         self.srgb_output = bool(srgb_output)
         bg_enc = np.concatenate([linear_to_srgb(bg[:3]), bg[3:]]) if self.srgb_output else bg
-        self.color = np.empty((height, width, 4), np.uint8)
+        hw = (height, width)
+        self.color, self.depth, self.zbuf, self.uv, self.ids, self.count = _buffers([
+            ((height, width, 4), np.uint8), (hw, np.float32), (hw if self.depth_mode else (1, 1), np.float32),
+            ((height, width, 2) if return_uv else (1, 1, 2), np.float32),
+            (hw if return_ids else (1, 1), np.uint32), (hw if count else (1, 1), np.int32)])
         # Filling 32-bit words is much faster than broadcasting a 4-byte pattern.
         pattern = np.floor(np.clip(bg_enc, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
         self.color.view(np.uint32).fill(pattern.view(np.uint32)[0])
         levels = np.arange(256) / 255.0
         self.out_lut = (srgb_to_linear(levels) if self.srgb_output else levels).astype(np.float32)
-        clear = {0: 1.0, 1: np.inf, 2: 0.0}[self.depth_mode]
-        self.depth = np.full((height, width), clear, np.float32)
-        self.zbuf = np.full((height, width) if self.depth_mode else (1, 1), 1.0, np.float32)
-        self.uv = np.full((height, width, 2) if return_uv else (1, 1, 2), np.nan, np.float32)
-        self.ids = np.zeros((height, width) if return_ids else (1, 1), np.uint32)
-        self.count = np.zeros((height, width) if count else (1, 1), np.int32)
+        self.depth.fill({0: 1.0, 1: np.inf, 2: 0.0}[self.depth_mode])
+        self.zbuf.fill(1.0)
+        self.uv.fill(np.nan)
+        self.ids.fill(0)
+        self.count.fill(0)
         self.want_uv, self.want_ids, self.want_count = bool(return_uv), bool(return_ids), bool(count)
         self.threads = threads
         self._blend_queue = []
