@@ -4,10 +4,13 @@
 
 Each row is a new Python process with ``NUMBA_CACHE_DIR`` set to an empty temporary folder, so
 every kernel the frame uses is compiled (as after a fresh install).  It imports animkit, loads
-the model and renders one 640x360 frame; printed: wall and CPU seconds of that first frame,
-and the compile time of each top-level kernel (numba's compile events; a kernel's time includes
-the callees it compiled).  Then the same process layout with the cache the first run wrote:
-the cost of loading cached kernels.  The CPU time is the figure to compare on a shared machine.
+the model and renders one 640x360 frame; printed: wall and CPU seconds of that first frame
+(the CPU of the process and of its children: the shading pass's kernel compiles in a child
+while the process compiles the rest, ``animkit._jit.compile_ahead``), and the compile time of
+each top-level kernel the process compiled itself (numba's compile events; a kernel's time
+includes the callees it compiled).  Then the same with ``ANIMKIT_COMPILE_AHEAD=0`` (everything
+compiled in the process, one after the other), and with the cache the first run wrote: the
+cost of loading cached kernels.  The CPU time is the figure to compare on a shared machine.
 """
 
 from __future__ import annotations
@@ -23,8 +26,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 _CHILD = r"""
-import json, sys, time, warnings
+import json, resource, sys, time, warnings
 wall0, cpu0 = time.perf_counter(), time.process_time()
+
+def children_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
 from numba.core import event
 compiles, stack = {}, []
 
@@ -43,15 +51,15 @@ event.register("numba:compile", Timer())
 import animkit
 warnings.simplefilter("ignore", animkit.AnimkitWarning)
 asset = animkit.load(sys.argv[1])
-wall1, cpu1 = time.perf_counter(), time.process_time()
+wall1, cpu1, child1 = time.perf_counter(), time.process_time(), children_cpu()
 animkit.render_frame(asset, 0.0, size=(640, 360), lighting=sys.argv[2], aa=int(sys.argv[3]))
 print(json.dumps({"import_load": wall1 - wall0, "wall": time.perf_counter() - wall1,
-                  "cpu": time.process_time() - cpu1, "compiles": compiles}))
+                  "cpu": time.process_time() - cpu1, "child_cpu": children_cpu() - child1, "compiles": compiles}))
 """
 
 
-def first_frame(model, lighting, aa, cache):
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+def first_frame(model, lighting, aa, cache, ahead=True):
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, ANIMKIT_COMPILE_AHEAD="1" if ahead else "0")
     run = subprocess.run([sys.executable, "-c", _CHILD, model, lighting, str(aa)], capture_output=True, text=True,
                          env=env, check=True, cwd=ROOT)
     return json.loads(run.stdout.strip().splitlines()[-1])
@@ -68,12 +76,19 @@ def main():
     with tempfile.TemporaryDirectory(prefix="animkit-numba-cache-") as cache:
         cold = first_frame(a.model, a.lighting, a.aa, cache)
         warm = first_frame(a.model, a.lighting, a.aa, cache)
-    print(f"cold first frame (empty cache): {cold['wall']:.2f} s wall, {cold['cpu']:.2f} s CPU "
-          f"(import and load before it {cold['import_load']:.2f} s)")
+    with tempfile.TemporaryDirectory(prefix="animkit-numba-cache-") as cache:
+        serial = first_frame(a.model, a.lighting, a.aa, cache, ahead=False)
+    print(f"cold first frame (empty cache): {cold['wall']:.2f} s wall, {cold['cpu'] + cold['child_cpu']:.2f} s CPU "
+          f"({cold['cpu']:.2f} s in the process, {cold['child_cpu']:.2f} s in the child compiling the shade ahead; "
+          f"import and load before it {cold['import_load']:.2f} s)")
     for name, seconds in sorted(cold["compiles"].items(), key=lambda kv: -kv[1]):
         if seconds >= 0.05:
             print(f"    {seconds:6.2f} s  {name}")
-    print(f"first frame with the cache written above: {warm['wall']:.2f} s wall, {warm['cpu']:.2f} s CPU")
+    print(f"cold first frame, ANIMKIT_COMPILE_AHEAD=0 (all compiled in the process): {serial['wall']:.2f} s wall, "
+          f"{serial['cpu'] + serial['child_cpu']:.2f} s CPU; {serial['wall'] / cold['wall']:.2f}x the wall time above")
+    for name, seconds in sorted(serial["compiles"].items(), key=lambda kv: -kv[1])[:3]:
+        print(f"    {seconds:6.2f} s  {name}")
+    print(f"first frame with the cache written above: {warm['wall']:.2f} s wall, {warm['cpu'] + warm['child_cpu']:.2f} s CPU")
     return 0
 
 

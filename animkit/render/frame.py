@@ -25,7 +25,7 @@ from ..spatial import mat4
 from .animated import animated_state
 from .framing import auto_camera, scene_bounds
 from .lighting import resolve_mode
-from .scene_renderer import deformed, render_scene
+from .scene_renderer import compile_shade_ahead, deformed, render_scene
 from .texture import srgb_to_linear
 from .visibility import SAMPLE_PATTERNS
 
@@ -276,6 +276,7 @@ def render_frame(asset, t, size=(640, 360), camera=None, method="slerp", *, anim
     if isinstance(aa, (bool, np.bool_)) or aa not in AA_SAMPLES:
         raise RenderError(f"aa must be one of {AA_SAMPLES} samples per pixel, got {aa!r}")
     clip = select_clip(asset, animation)
+    compile_shade_ahead(asset, lighting)  # (a cold cache: the shade compiles meanwhile, elsewhere)
     pose = asset.scene.rest_pose() if clip is None else clip.sample(t, method=method)
     state = animated_state(asset, pose)
     mode = resolve_mode(lighting, asset, state, asset.scene_nodes())

@@ -35,7 +35,7 @@ from .framebuffer import _threads
 from .lighting import lighting as frame_lighting
 from .lines import LineDraw, draw_lines
 from .shading_pass import (GENERATED_TANGENTS, HAS_NORMALS, HAS_TANGENTS, MIRRORED, MODE, ORTHO, A, _normalize,
-                           edge_planes, shade_pixels)
+                           edge_planes, shade_ahead, shade_pixels)
 from .tangents import generate_tangents
 from .texture import prepare_texture
 from .transmission import behind_image
@@ -413,6 +413,35 @@ def _frame_arrays(draws):
     tri_draw = np.repeat(np.arange(len(draws)), [len(d.tris) for d in draws])
     table = np.array([[d.material, d.flags] for d in draws], np.int64)
     return clip, np.ascontiguousarray(attrs), tris, tri_draw, table, v_off
+
+
+def compile_shade_ahead(asset, lighting) -> None:
+    """With a cold numba cache, start compiling the opaque pass's shade for ``asset`` in
+    ``lighting`` (as :func:`~.lighting.resolve_mode` takes it) in a child process
+    (:func:`~.shading_pass.shade_ahead`), to compile while this process samples the clip and
+    compiles the passes before the shade: on two cores a cold first frame takes about half as
+    long.  A warm call costs a dictionary test."""
+    shade_ahead(lambda: _shade_placeholders(asset, lighting))
+
+
+def _shade_placeholders(asset, lighting) -> tuple:
+    """:func:`shade_pixels`' arguments in :func:`render_scene`'s opaque pass, or placeholders
+    of the same types: the rest pose's materials and lights stand in for the frame's, and the
+    frame's draws are empty."""
+    from .animated import animated_state
+    from .lighting import resolve_mode
+
+    cache, nodes = _cache(asset), asset.scene_nodes()
+    state = animated_state(asset, asset.scene.rest_pose())
+    mode = resolve_mode(lighting, asset, state, nodes)
+    binding = cache.binding(state.materials, state.default_material)
+    light = frame_lighting(mode, asset, state, nodes, np.tile(np.eye(4), (asset.scene.n_nodes, 1, 1)), np.eye(4))
+    texels, levels, luts, records = cache.atlas.arrays()
+    tris = np.zeros((0, 3), np.int64)
+    return (VisibilityBuffer(1, 1, barycentrics=False).tri, tris, np.zeros(0, np.int64),
+            edge_planes(tris, np.zeros((0, 4))), np.zeros((0, A.SIZE)), np.zeros((0, 2), np.int64), binding.table,
+            binding.textures, records, texels, levels, luts, light.lights, light.ambient, light.mode, light.env_spec,
+            light.env_diffuse, light.env_rot, np.zeros(4), False, np.empty((1, 1, 4), np.uint8))
 
 
 def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples=1, background=(0, 0, 0, 1),

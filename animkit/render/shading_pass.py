@@ -47,7 +47,7 @@ import math
 
 import numpy as np
 
-from .._jit import helper, kernel
+from .._jit import await_ahead, compile_ahead, helper, kernel
 from .brdf import (DFG, DIELECTRIC_F0, MIN_ROUGHNESS, ambient_diffuse_weight, d_charlie, dfg_lookup, direct_terms,
                    fresnel_weight, iridescence_fresnel, reflected, schlick_to_f0, sheen_albedo, v_neubelt,
                    vd_anisotropic)
@@ -56,7 +56,7 @@ from .texture import fetch_gl, footprint_gl
 from .transmission import behind_sample, refracted_exit
 
 __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORTHO", "GENERATED_TANGENTS",
-           "edge_planes", "shade_pixels"]
+           "edge_planes", "shade_ahead", "shade_pixels"]
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
@@ -1069,12 +1069,27 @@ def shade_pixels(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_
     # seconds of compilation).  out32 is out with each pixel's 4 bytes as one word: the
     # background is stored with one store a pixel, not four.
     H = ids.shape[1]
+    await_ahead(_shade_rows)  # a child compiling it (shade_ahead): load what it compiled
+    args = _shade_arguments(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts,
+                            lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, behind)
+    over_chunks(lambda first, end: _shade_rows(first, end, *args), H, run_count(H, _BAND), _BAND)
+
+
+def shade_ahead(make_args) -> None:
+    """Start compiling the shade that :func:`shade_pixels` will run in a child process
+    (:func:`animkit._jit.compile_ahead`), to compile while this process compiles the passes
+    before it.  ``make_args()`` gives :func:`shade_pixels`' arguments, or placeholders of the
+    same types (only the types count); it is not called once the shade is compiled here."""
+    compile_ahead(_shade_rows, lambda: (0, 0) + _shade_arguments(*make_args()))
+
+
+def _shade_arguments(ids, tris, tri_draw, planes, attrs, draws, mat_f, mat_tex, tex_rec, texels, levels, luts, lights,
+                     ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, behind=None):
+    """:func:`_shade_rows`' arguments after its row range, from :func:`shade_pixels`' (the same order)."""
     out32 = out.view(np.uint32).reshape(out.shape[:2])
     # The material table again when a material has a sheen, a clear coat, an ior or a specular
     # (:func:`_layered`), else None: a frame without them runs the shade compiled without the
     # layers' code (faster).
     layers = mat_f if _layered(mat_f, mat_tex) else None
-    over_chunks(lambda first, end: _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, layers,
-                                               behind, mat_tex, tex_rec, texels, levels, luts, lights, ambient, mode,
-                                               env_spec, env_diffuse, env_rot, background, blend, out, out32),
-                H, run_count(H, _BAND), _BAND)
+    return (ids, tris, tri_draw, planes, attrs, draws, mat_f, layers, behind, mat_tex, tex_rec, texels, levels, luts,
+            lights, ambient, mode, env_spec, env_diffuse, env_rot, background, blend, out, out32)
