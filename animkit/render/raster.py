@@ -365,7 +365,7 @@ def _texture_span(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p,
     raise NotImplementedError  # only called from compiled code
 
 
-@overload(_texture_span)
+@overload(_texture_span, jit_options={"_nrt": False})
 def _texture_span_impl(texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba):
     if isinstance(texs, types.NoneType):
         return lambda texs, m, s_q1, s_q2, uv0, uv1, uv2, s_i, s_j, s_wa, s_wb, s_p, s_rgba: None
@@ -452,33 +452,25 @@ def _corner_attrs(attrs, off, width, v0, v1, v2):
             (a2[0] - a0[0], a2[1] - a0[1], a2[2] - a0[2], a2[3] - a0[3]))
 
 
-@helper
+@helper(_nrt=False)
 def _draw_tile_hoisted(k, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
-                       texs, iopt, fopt, color32, depth):
+                       texs, iopt, fopt, color32, depth, base, s_px, s_q1, s_q2, s_rgba, s_i, s_j, s_wa, s_wb, s_p,
+                       s_word):
     """:func:`_draw_tile` for the case :func:`_hoisted` accepts: each row span runs in stages
     (coverage and depth, perspective division, base colour, texture, light, store), each a
     loop over the span's visible pixels with the mode branches outside it; short spans take
     one fused loop.  The arithmetic is the general kernel's, operation for operation.
     ``texs`` is None (untextured: one specialization without the sampler) or the prepared
-    texture (see :func:`raster_tiles`)."""
+    texture (see :func:`raster_tiles`); ``base`` the base colour (4,) and ``s_*`` the per-span
+    scratch (:func:`_raster_hoisted`).  Compiled without reference counting (it allocates
+    nothing): the span stages, inlined with their array arguments, otherwise incremented and
+    decremented each array's count atomically on every span, 13% of the lit quad's time."""
     shading, amode = iopt[I_SHADING], iopt[I_ALPHA]
     oc, ou, on = iopt[I_OFF_COLOR], iopt[I_OFF_UV], iopt[I_OFF_NORMAL]
     tiles_x, tile, srgb_out = iopt[I_TILES_X], iopt[I_TILE], iopt[I_SRGB_OUT] != 0
     height, width = color32.shape
-    base = fopt[F_BASE:F_BASE + 4].copy()
     lx, ly, lz = fopt[F_LIGHT], fopt[F_LIGHT + 1], fopt[F_LIGHT + 2]
     ambient, diffuse = fopt[F_AMBIENT], fopt[F_DIFFUSE]
-    # Per-span scratch (a span lies within one tile row).
-    s_px = np.empty(tile, np.int64)
-    s_q1 = np.empty(tile, np.float64)
-    s_q2 = np.empty(tile, np.float64)
-    s_rgba = np.empty((4, tile), np.float64)
-    s_i = np.empty((2, tile), np.int64)
-    s_j = np.empty((2, tile), np.int64)
-    s_wa = np.empty(tile, np.float64)
-    s_wb = np.empty(tile, np.float64)
-    s_p = np.empty((4, tile), np.int32)
-    s_word = np.empty(tile, np.uint32)
     tx0, ty0, tx1, ty1 = _tile_box(k, tiles_x, tile, width, height)
     for s in range(tile_start[k], tile_start[k + 1]):
         t = tile_tris[s]
@@ -713,9 +705,23 @@ def _raster_general(lo, hi, order, tile_start, tile_tris, tris, parent, swap, bb
 @kernel(nogil=True)
 def _raster_hoisted(lo, hi, order, tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w, dval, attrs,
                     texs, iopt, fopt, color32, depth):
+    tile = iopt[I_TILE]
+    base = fopt[F_BASE:F_BASE + 4].copy()
+    # Per-span scratch (a span lies within one tile row), one set for the run's tiles.
+    s_px = np.empty(tile, np.int64)
+    s_q1 = np.empty(tile, np.float64)
+    s_q2 = np.empty(tile, np.float64)
+    s_rgba = np.empty((4, tile), np.float64)
+    s_i = np.empty((2, tile), np.int64)
+    s_j = np.empty((2, tile), np.int64)
+    s_wa = np.empty(tile, np.float64)
+    s_wb = np.empty(tile, np.float64)
+    s_p = np.empty((4, tile), np.int32)
+    s_word = np.empty(tile, np.uint32)
     for k in range(lo, hi):
         _draw_tile_hoisted(order[k], tile_start, tile_tris, tris, swap, bbox, fx, fy, wx, wy, inv_w,
-                           dval, attrs, texs, iopt, fopt, color32, depth)
+                           dval, attrs, texs, iopt, fopt, color32, depth, base, s_px, s_q1, s_q2, s_rgba, s_i, s_j,
+                           s_wa, s_wb, s_p, s_word)
 
 
 def raster_tiles(tile_start, tile_tris, tris, parent, swap, bbox,
