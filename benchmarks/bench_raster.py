@@ -1,6 +1,6 @@
 """Benchmark animkit's rasterizer on glref's three scenes, against Mesa llvmpipe when present.
 
-    python benchmarks/bench_raster.py [--scenes DIR] [--frames 10] [--no-glref]
+    python benchmarks/bench_raster.py [--scenes DIR] [--frames 10] [--rounds 3] [--no-glref]
 
 Scenes (``../shared/tools/glref/scenes.py`` beside the repository, or $GLREF_DIR/scenes.py): a full-screen
 bilinear-textured quad at 1280x720, unlit ("quad") and lit by per-pixel Lambert ("quad_lit": the
@@ -12,7 +12,8 @@ process with numba's on-disk cache, warm ms/frame (median) with 1 thread
 and with all threads, peak Python-heap memory of one frame (tracemalloc, NumPy buffers
 included), pixel agreement with llvmpipe (identical coverage and colour within 1/255), and
 llvmpipe's draw+read colour+depth time with LP_NUM_THREADS=0 (one core) and default threads,
-measured in the same run, with ratios.  Then ``render_frame`` rows (``--no-frames`` skips them):
+measured in the same run, with ratios: ``--rounds`` rounds of ours then llvmpipe's per scene,
+each figure the fastest round's median.  Then ``render_frame`` rows (``--no-frames`` skips them):
 CesiumMan, CesiumMilkTruck and WaterBottle from ../shared at 640x360, ``lighting="key"``, one
 thread, warm, at aa=1 and aa=4 with the aa=4/aa=1 ratio.
 """
@@ -173,6 +174,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenes", default=None, help="folder with quad/sphere/sheet .npz (made if absent)")
     ap.add_argument("--frames", type=int, default=10)
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of ours and llvmpipe's timings per scene")
     ap.add_argument("--no-glref", action="store_true")
     ap.add_argument("--no-frames", action="store_true", help="skip the render_frame rows")
     ap.add_argument("--only", default="quad,quad_lit,sphere,sheet")
@@ -199,14 +201,23 @@ def main():
         path, settings, flags = scene_path(scenes, name)
         kw = scene_kwargs(load_scene(path, settings))
         jit_warm = compile_time(path, settings, fresh_cache=False)
-        t1, c1 = time_frames(kw, a.frames, 1)
-        tn, _ = time_frames(kw, a.frames, nt)
+        # Rounds of ours then llvmpipe's, each figure the fastest round's median: a slow phase
+        # of the shared host (they come and go for tens of seconds) then slows a round of
+        # both, not one side of the ratio.
+        t1 = c1 = tn = np.inf
+        g = {} if have_glref else None
+        for _ in range(a.rounds):
+            r1, rc = time_frames(kw, a.frames, 1)
+            t1, c1 = min(t1, r1), min(c1, rc)
+            tn = min(tn, time_frames(kw, a.frames, nt)[0])
+            if have_glref:
+                for threads, ms in (glref_bench(path, a.frames, flags) or {}).items():
+                    g[threads] = min(g.get(threads, np.inf), ms)
         mem = peak_memory(kw)
         line = (f"{name:8s} {kw['shading']:7s} {len(kw['indices']):8d} tris {kw['width']}x{kw['height']}: "
                 f"1 thread {t1:8.2f} ms (CPU {c1:7.2f} ms) | {nt} threads {tn:8.2f} ms | first frame (cached JIT, with imports) "
                 f"{jit_warm:5.2f} s | peak {mem:6.1f} MiB")
         if have_glref:
-            g = glref_bench(path, a.frames, flags)
             ref = glref_render(path, flags)
             if g:
                 g0, gd = g.get("0"), g.get("default")
@@ -220,7 +231,7 @@ def main():
         print(line, flush=True)
     # render_frame rows (R1): measured after the rasterizer rows, printed in the same style.
     if not a.no_frames:
-        frame_rows(a.frames)
+        frame_rows(a.frames, a.rounds)
     return 0
 
 
@@ -230,8 +241,9 @@ FRAME_MODELS = {"CesiumMan": ("gltf-samples/CesiumMan/glTF/CesiumMan.gltf", 0.5)
                 "WaterBottle": ("gltf-samples-pbr-draco/WaterBottle/glTF/WaterBottle.gltf", 0.0)}
 
 
-def frame_rows(frames):
-    """``render_frame`` at 640x360, lighting="key", one thread, warm: aa=1 and aa=4 (its peer)."""
+def frame_rows(frames, rounds):
+    """``render_frame`` at 640x360, lighting="key", one thread, warm: aa=1 and aa=4 (its peer),
+    ``rounds`` rounds of both."""
     import animkit
 
     shared = os.path.join(os.path.dirname(HERE), "..", "shared")
@@ -241,16 +253,18 @@ def frame_rows(frames):
             print(f"render_frame {name}: {path} missing, skipped")
             continue
         asset = animkit.load(path)
-        ms = {}
+        ms = {1: (np.inf, np.inf), 4: (np.inf, np.inf)}
         for aa in (1, 4):
             animkit.render_frame(asset, t, size=(640, 360), lighting="key", aa=aa, threads=1)
-            ts, cs = [], []
-            for k in range(frames):
-                t0, c0 = time.perf_counter(), time.process_time()
-                animkit.render_frame(asset, t + 1e-3 * k, size=(640, 360), lighting="key", aa=aa, threads=1)
-                ts.append(time.perf_counter() - t0)
-                cs.append(time.process_time() - c0)
-            ms[aa] = 1e3 * float(np.median(ts)), 1e3 * float(np.median(cs))
+        for _ in range(rounds):  # aa=1 and aa=4 in turn, each the fastest round's median
+            for aa in (1, 4):
+                ts, cs = [], []
+                for k in range(frames):
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    animkit.render_frame(asset, t + 1e-3 * k, size=(640, 360), lighting="key", aa=aa, threads=1)
+                    ts.append(time.perf_counter() - t0)
+                    cs.append(time.process_time() - c0)
+                ms[aa] = tuple(min(old, 1e3 * float(np.median(new))) for old, new in zip(ms[aa], (ts, cs)))
         print(f"render_frame {name:16s} 640x360 key 1 thread: aa=1 {ms[1][0]:7.2f} ms (CPU {ms[1][1]:7.2f} ms) | "
               f"aa=4 {ms[4][0]:7.2f} ms (CPU {ms[4][1]:7.2f} ms, aa4/aa1 {ms[4][0] / ms[1][0]:4.2f}x)", flush=True)
 
