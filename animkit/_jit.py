@@ -87,8 +87,9 @@ def compile_ahead(dispatcher, make_args) -> None:
         Returns arguments like the ones the kernel will be called with (only their numba types
         count); called only when a child may be needed, so a warm call costs a dictionary test.
     """
-    if (os.environ.get("ANIMKIT_COMPILE_AHEAD", "1") == "0" or (os.cpu_count() or 1) < 2 or dispatcher.overloads
-            or dispatcher in _ahead):
+    if dispatcher.overloads or dispatcher in _ahead:  # (the test a warm call makes: 0.1 us)
+        return
+    if os.environ.get("ANIMKIT_COMPILE_AHEAD", "1") == "0" or (os.cpu_count() or 1) < 2:
         return
     signature = tuple(dispatcher.typeof_pyval(a) for a in make_args())
     if _on_disk(dispatcher, signature):
