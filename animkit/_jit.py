@@ -21,6 +21,7 @@ on two cores the cold first frame takes about half as long.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import pickle
 import subprocess
@@ -76,8 +77,9 @@ def compile_ahead(dispatcher, make_args) -> None:
     :func:`await_ahead` loads it from there instead of compiling it.  For a kernel with a long
     first compilation that this process needs only after compiling others of its own.
     Nothing is started when this process has compiled (or loaded) the kernel for any types
-    already, when it is cached for these, when numba's cache is off, on one CPU, or with
-    ``ANIMKIT_COMPILE_AHEAD=0``.
+    already, when it is cached for these, when numba's cache is off, on one CPU, in a worker
+    of a process pool (multiprocessing's, as export and Dask use: the workers compile side by
+    side already), or with ``ANIMKIT_COMPILE_AHEAD=0``.
 
     Parameters
     ----------
@@ -89,7 +91,10 @@ def compile_ahead(dispatcher, make_args) -> None:
     """
     if dispatcher.overloads or dispatcher in _ahead:  # (the test a warm call makes: 0.1 us)
         return
-    if os.environ.get("ANIMKIT_COMPILE_AHEAD", "1") == "0" or (os.cpu_count() or 1) < 2:
+    if (os.environ.get("ANIMKIT_COMPILE_AHEAD", "1") == "0" or (os.cpu_count() or 1) < 2
+            or multiprocessing.parent_process() is not None):
+        # (a pool's worker: its siblings compile beside it already; a child each oversubscribed
+        # the cores: a cold 2-worker export on 2 cores took 37.7 s of CPU instead of 31.0)
         return
     signature = tuple(dispatcher.typeof_pyval(a) for a in make_args())
     if _on_disk(dispatcher, signature):

@@ -55,6 +55,33 @@ def test_switched_off_it_starts_nothing(tmp_path):
     assert not off["started"] and off["misses"] == 1 and off["hits"] == 0
 
 
+_POOL_PROBE = r"""
+import multiprocessing
+
+
+def started():
+    from animkit import _jit
+    from animkit.anim.tables import _hermite
+    _jit.compile_ahead(_hermite, lambda: (0.25,))
+    return _hermite in _jit._ahead
+
+
+if __name__ == "__main__":
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        print(pool.apply(started))
+"""
+
+
+def test_a_pool_worker_starts_nothing(tmp_path):
+    # Its siblings compile beside it (a parallel export): a child each would oversubscribe the cores.
+    script = tmp_path / "pool_probe.py"
+    script.write_text(_POOL_PROBE)
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=ROOT, check=True,
+                         env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
+                                  PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])))
+    assert run.stdout.strip().splitlines()[-1] == "False"
+
+
 def _material_box(tmp_path, extension, body):
     doc = json.loads((DATA / "BoxTextured" / "glTF-Embedded" / "BoxTextured.gltf").read_text())
     doc["materials"][0].setdefault("extensions", {})[extension] = body
