@@ -6,6 +6,10 @@ of consecutive indices, and every result carries its frame index, so the output 
 on the number of workers or on the order in which chunks finish: one worker and sixteen write
 the same bytes.
 
+On a cold numba cache (:func:`~animkit.export.warmup.kernels_cold`) the first frame is rendered
+in this process before the pool starts, so that the workers load the compiled kernels instead
+of each compiling all of them.
+
 Workers are started with the ``spawn`` method: forking a process that already runs threads
 (numba, tqdm, a Dask client) can deadlock, and spawn behaves the same on every platform.
 Spawned workers normally run the parent's ``__main__`` script again; they skip it when the
@@ -40,6 +44,7 @@ import numpy as np
 
 from ..errors import AnimkitWarning, ExportError
 from . import png
+from .warmup import kernels_cold
 
 __all__ = ["KINDS", "check_workers", "render_chunk", "render_frames"]
 
@@ -146,6 +151,12 @@ def render_frames(
         for item in items:
             yield from render_chunk(source, [item], kind)
     else:
+        if kernels_cold():
+            # numba's cache is cold: every worker would compile every kernel, side by side.  The
+            # first frame here instead (which compiles the shade in a child beside this process,
+            # animkit._jit.compile_ahead), then the workers load them from the cache.
+            yield from render_chunk(source, items[:1], kind)
+            items = items[1:]
         yield from _render_pool(source, items, kind, workers)
 
 

@@ -9,9 +9,10 @@ import pytest
 
 from animkit.errors import ExportError
 from animkit.export import export, frame_times
+from animkit.export import parallel
 from animkit.export.parallel import render_frames
 
-from export_fakes import MovingRect
+from export_fakes import MovingRect, rendered_times
 
 TIMES = frame_times(0.0, 11 / 30, 30)
 
@@ -57,3 +58,17 @@ def test_dask_missing_gives_install_hint(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(ExportError, match=r"pip install 'animkit\[distributed\]'"):
         export(MovingRect(), tmp_path / "out", times=TIMES, fps=30, dask="tcp://127.0.0.1:1", progress=False)
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_a_cold_cache_renders_the_first_frame_here_then_the_pool(tmp_path, monkeypatch, cold):
+    # With numba's cache cold the first frame compiles in this process, so the workers find the
+    # kernels cached instead of each compiling them.
+    monkeypatch.setattr(parallel, "kernels_cold", lambda: cold)
+    log = tmp_path / "log"
+    log.mkdir()
+    got = dict(render_frames(MovingRect(log_dir=str(log)), TIMES, range(6), kind="rgba", workers=2))
+    assert sorted(got) == list(range(6))
+    here = sorted(float(name.split("-")[0]) for name in os.listdir(log) if name.split("-")[1] == str(os.getpid()))
+    assert here == ([TIMES[0]] if cold else [])
+    assert rendered_times(log) == sorted(TIMES[:6])
