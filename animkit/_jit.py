@@ -99,12 +99,14 @@ def compile_ahead(dispatcher, make_args) -> None:
     signature = tuple(dispatcher.typeof_pyval(a) for a in make_args())
     if _on_disk(dispatcher, signature):
         return
+    # The child imports this animkit: its folder first on the path, and as the working folder
+    # (which ``-c`` puts before it: an animkit in this process's working folder is not ours).
     path = os.environ.get("PYTHONPATH")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(_ROOT)] + ([path] if path else [])))
     try:
         child = subprocess.Popen([sys.executable, "-c", _CHILD, dispatcher.py_func.__module__,
                                   dispatcher.py_func.__qualname__], stdin=subprocess.PIPE,
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=_ROOT)
         with child.stdin:
             child.stdin.write(pickle.dumps(signature))
     except (OSError, pickle.PicklingError):
