@@ -426,22 +426,38 @@ def compile_shade_ahead(asset, lighting) -> None:
 
 def _shade_placeholders(asset, lighting) -> tuple:
     """:func:`shade_pixels`' arguments in :func:`render_scene`'s opaque pass, or placeholders
-    of the same types: the rest pose's materials and lights stand in for the frame's, and the
-    frame's draws are empty."""
+    of the same types, made without compiling or decoding anything (they are what the child
+    waits for): the rest pose's materials and lights stand in for the frame's, bound to
+    :class:`_UndecodedAtlas`, and the frame's draws, triangles and texture atlas are empty."""
     from .animated import animated_state
     from .lighting import resolve_mode
 
-    cache, nodes = _cache(asset), asset.scene_nodes()
+    nodes = asset.scene_nodes()
     state = animated_state(asset, asset.scene.rest_pose())
     mode = resolve_mode(lighting, asset, state, nodes)
-    binding = cache.binding(state.materials, state.default_material)
+    binding = bind_materials(state.materials, state.default_material, _UndecodedAtlas(asset.textures))
     light = frame_lighting(mode, asset, state, nodes, np.tile(np.eye(4), (asset.scene.n_nodes, 1, 1)), np.eye(4))
-    texels, levels, luts, records = cache.atlas.arrays()
-    tris = np.zeros((0, 3), np.int64)
-    return (VisibilityBuffer(1, 1, barycentrics=False).tri, tris, np.zeros(0, np.int64),
-            edge_planes(tris, np.zeros((0, 4))), np.zeros((0, A.SIZE)), np.zeros((0, 2), np.int64), binding.table,
-            binding.textures, records, texels, levels, luts, light.lights, light.ambient, light.mode, light.env_spec,
-            light.env_diffuse, light.env_rot, np.zeros(4), False, np.empty((1, 1, 4), np.uint8))
+    texels, levels, luts, records = TextureAtlas([]).arrays()
+    return (VisibilityBuffer(1, 1, barycentrics=False).tri, np.zeros((0, 3), np.int64), np.zeros(0, np.int64),
+            np.zeros((0, 10)), np.zeros((0, A.SIZE)), np.zeros((0, 2), np.int64), binding.table, binding.textures,
+            records, texels, levels, luts, light.lights, light.ambient, light.mode, light.env_spec, light.env_diffuse,
+            light.env_rot, np.zeros(4), False, np.empty((1, 1, 4), np.uint8))
+
+
+class _UndecodedAtlas:
+    """A :class:`TextureAtlas` for :func:`bind_materials` that decodes no image: a record per
+    (texture, colour space) as the atlas numbers them, so the binding's tables have the frame's
+    types and empty slots (what decides the shade's variant), without the frame's texels."""
+
+    def __init__(self, textures):
+        self._textures = textures
+        self._records = {}
+
+    def record(self, texture: int, srgb: bool) -> int:
+        return self._records.setdefault((int(texture), bool(srgb)), len(self._records))
+
+    def footprint_key(self, record: int) -> tuple:
+        return (record,)
 
 
 def render_scene(asset, state, pose, view, proj, width, height, *, mode, samples=1, background=(0, 0, 0, 1),
