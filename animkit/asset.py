@@ -54,6 +54,7 @@ SUPPORTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transfor
                                   "KHR_materials_sheen", "KHR_materials_clearcoat", "KHR_materials_transmission",
                                   "KHR_materials_ior", "KHR_materials_specular", "KHR_materials_volume",
                                   "KHR_materials_dispersion", "KHR_materials_anisotropy", "KHR_materials_iridescence",
+                                  "EXT_materials_bump",
                                   "KHR_animation_pointer",
                                   "KHR_node_visibility"})
 

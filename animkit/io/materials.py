@@ -212,6 +212,10 @@ class Material:
         default; the maximum everywhere without the texture).
     iridescence_thickness_texture : TextureRef or None
         G picks the thickness between the two, linear.
+    bump_factor : float
+        EXT_materials_bump: the height the bump texture's R = 1 stands for (1 by default).
+    bump_texture : TextureRef or None
+        R the height, linear; shaded where the material has no normal texture (as three.js).
     """
 
     name: str
@@ -259,6 +263,8 @@ class Material:
     iridescence_thickness_minimum: float = 100.0
     iridescence_thickness_maximum: float = 400.0
     iridescence_thickness_texture: TextureRef | None = None
+    bump_factor: float = 1.0
+    bump_texture: TextureRef | None = None
 
 
 #: The spec's default material, for primitives without one.
@@ -507,7 +513,7 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
     KHR_materials_emissive_strength), alpha, double-sided, unlit, KHR_materials_sheen,
     KHR_materials_clearcoat, KHR_materials_transmission, KHR_materials_ior,
     KHR_materials_specular, KHR_materials_volume, KHR_materials_dispersion,
-    KHR_materials_anisotropy, KHR_materials_iridescence; KHR_texture_transform on every texture
+    KHR_materials_anisotropy, KHR_materials_iridescence, EXT_materials_bump; KHR_texture_transform on every texture
     reference."""
     materials = []
     for i, mat in enumerate(get_list(doc, "materials", "")):
@@ -535,6 +541,8 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         aptr = child(eptr, "KHR_materials_anisotropy")
         film = get_obj(extensions, "KHR_materials_iridescence", eptr, {})
         fptr = child(eptr, "KHR_materials_iridescence")
+        bump = get_obj(extensions, "EXT_materials_bump", eptr, {})
+        bptr = child(eptr, "EXT_materials_bump")
         ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
             raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
@@ -596,5 +604,7 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
             iridescence_thickness_maximum=float(get_number(film, "iridescenceThicknessMaximum", fptr, 400.0,
                                                            minimum=0.0)),
             iridescence_thickness_texture=_optional_ref(film, "iridescenceThicknessTexture", fptr, n_textures),
+            bump_factor=float(get_number(bump, "bumpFactor", bptr, 1.0)),
+            bump_texture=_optional_ref(bump, "bumpTexture", bptr, n_textures),
         ))
     return materials

@@ -23,7 +23,7 @@ SLOTS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "
          "emissive_texture", "sheen_color_texture", "sheen_roughness_texture", "clearcoat_texture",
          "clearcoat_roughness_texture", "transmission_texture", "specular_texture", "specular_color_texture",
          "thickness_texture", "clearcoat_normal_texture", "anisotropy_texture", "iridescence_texture",
-         "iridescence_thickness_texture")
+         "iridescence_thickness_texture", "bump_texture")
 #: Slots whose texels are sRGB-encoded colours (glTF 2.0, 3.9.2 and 3.9.5; KHR_materials_sheen and
 #: KHR_materials_specular).
 SRGB_SLOTS = frozenset({"base_color_texture", "emissive_texture", "sheen_color_texture", "specular_color_texture"})
@@ -49,7 +49,9 @@ class MAT:
     ANISOTROPY = 35
     # KHR_materials_iridescence: the film's share, its ior and its thickness range (nm)
     IRIDESCENCE, IRIDESCENCE_IOR, IRIDESCENCE_THICKNESS = 37, 38, 39
-    SIZE = 41
+    # EXT_materials_bump: the height of the bump texture's R = 1
+    BUMP = 41
+    SIZE = 42
 
 
 class TextureAtlas:
@@ -147,7 +149,7 @@ def _no_effect(slot: str, factors) -> bool:
     (metallic and roughness, occlusion strength, emissive colour x strength, sheen colour for
     both sheen textures, the clear coat for the three clear-coat textures, the transmission, the
     specular factor for both specular textures and the specular colour for its texture, the
-    thickness, the anisotropy strength, the iridescence)."""
+    thickness, the anisotropy strength, the iridescence, the bump factor)."""
     if slot == "metallic_roughness_texture":
         return factors[MAT.METALLIC] == 0.0 and factors[MAT.ROUGHNESS] == 0.0
     if slot == "occlusion_texture":
@@ -170,6 +172,8 @@ def _no_effect(slot: str, factors) -> bool:
         return not np.any(factors[MAT.ANISOTROPY:MAT.ANISOTROPY + 2])
     if slot in ("iridescence_texture", "iridescence_thickness_texture"):
         return factors[MAT.IRIDESCENCE] == 0.0
+    if slot == "bump_texture":
+        return factors[MAT.BUMP] == 0.0
     return False
 
 
@@ -220,6 +224,7 @@ def bind_materials(materials, default_material, atlas: TextureAtlas) -> Material
         table[i, MAT.IRIDESCENCE_IOR] = m.iridescence_ior
         table[i, MAT.IRIDESCENCE_THICKNESS:MAT.IRIDESCENCE_THICKNESS + 2] = (m.iridescence_thickness_minimum,
                                                                            m.iridescence_thickness_maximum)
+        table[i, MAT.BUMP] = m.bump_factor
         slots = tuple(ref if ref is not None and 0 <= ref.index < n_tex else None for ref in slots)
         for k, ref in enumerate(slots):
             if ref is not None and not _no_effect(SLOTS[k], table[i]):

@@ -60,18 +60,18 @@ __all__ = ["A", "LIGHT", "MODE", "HAS_NORMALS", "HAS_TANGENTS", "MIRRORED", "ORT
 
 
 # Columns of the per-vertex attribute array (class A below names them for Python callers): one
-# UV pair per texture slot (binding.SLOTS, 17 slots) at the end.
+# UV pair per texture slot (binding.SLOTS, 18 slots) at the end.
 # NumPy integers, not Python ints: numba types a helper's Python-int constant argument as a
 # literal and compiles the helper once per distinct constant (_lerp was compiled 6 times).
-_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 50))
+_POS, _NORMAL, _TANGENT, _BITANGENT, _COLOR, _UV, _A_SIZE = (np.int64(c) for c in (0, 3, 6, 9, 12, 16, 52))
 # Texture slots (binding.SLOTS) read with their alpha: base colour and sheen roughness.  How
 # many slots a material samples: the 5 every lit material reads, then the sheen slots (5, 6),
 # then the clear-coat slots (7, 8), the transmission slot (9), the specular slots (10, 11), the
-# thickness slot (12), the clear coat's normal map (13), the anisotropy slot (14) and the
-# iridescence slots (15, 16).
+# thickness slot (12), the clear coat's normal map (13), the anisotropy slot (14), the
+# iridescence slots (15, 16) and the bump slot (17).
 _BASE_SLOT, _SHEEN_ROUGHNESS_SLOT, _TRANSMISSION_SLOT, _SPECULAR_SLOT, _THICKNESS_SLOT = 0, 6, 9, 10, 12
 _NORMAL_SLOT, _COAT_NORMAL_SLOT, _ANISOTROPY_SLOT = np.int64(2), np.int64(13), np.int64(14)
-_IRIDESCENCE_SLOT = 15
+_IRIDESCENCE_SLOT, _BUMP_SLOT = 15, 17
 _CORE_SLOTS, _SHEEN_SLOTS = 5, 7
 # Columns of the light table.
 _L_TYPE, _L_POS, _L_DIR, _L_COLOR, _L_RANGE, _L_SCALE, _L_OFFSET, _L_SIZE = 0, 1, 4, 7, 10, 11, 12, 13
@@ -222,6 +222,14 @@ def _slot_lod(coord, c, w, h):
     return lod
 
 
+@helper(_nrt=False)
+def _needs_lod(tex_rec, r):
+    """Whether record r's sampler picks a level or a filter by LOD (several levels, or
+    different min and mag filters): with one level and one filter the derivatives and log2 are
+    skipped."""
+    return tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]
+
+
 @helper(_nrt=False, inline="always")
 def _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, attrs, v0, v1, v2, b0, b1, b2, dx0,
                   dx1, dx2, dy0, dy1, dy2, coord, taps, weights, out):
@@ -252,9 +260,7 @@ def _sample_slots(mi, lit, n_sampled, mat_tex, tex_rec, texels, levels, luts, at
         f = mat_tex[mi, 2 * n + slot]
         if f == slot:
             c = mat_tex[mi, n + slot]
-            # The LOD picks a level or the min vs mag filter; with one level and one filter it
-            # picks nothing, and the derivatives and log2 are skipped.
-            needs_lod = tex_rec[r, 7] != 0 or tex_rec[r, 5] != tex_rec[r, 6]
+            needs_lod = _needs_lod(tex_rec, r)
             _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, c, needs_lod, coord)
             lod = _slot_lod(coord, c, levels[lv0, 1], levels[lv0, 2]) if needs_lod else -1.0
             footprint_gl(levels, lv0, tex_rec[r, 1], coord[c, 0], coord[c, 1], lod, tex_rec[r, 5] != 0,
@@ -380,6 +386,51 @@ def _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, 
         bbx, bby, bbz = _unit_lerp3(attrs, v0, v1, v2, b0, b1, b2, _BITANGENT)
     return _normalize(fd * (ttx * mx + bbx * my) + nx * mz, fd * (tty * mx + bby * my) + ny * mz,
                       fd * (ttz * mx + bbz * my) + nz * mz)
+
+
+@helper(_nrt=False)
+def _bump_height(texels, levels, luts, tex_rec, r, u, v, lod, taps, weights):
+    """R of atlas record r at (u, v) with the given LOD (taps and weights: scratch rows)."""
+    lv0 = tex_rec[r, 0]
+    footprint_gl(levels, lv0, tex_rec[r, 1], u, v, lod, tex_rec[r, 5] != 0, tex_rec[r, 6] != 0, tex_rec[r, 7],
+                 tex_rec[r, 3], tex_rec[r, 4], taps, weights)
+    return fetch_gl(texels, levels[lv0, 0], luts[tex_rec[r, 2]], taps, weights, False)[0]
+
+
+@helper(_nrt=False)
+def _bumped(layers, mat_tex, mi, tex, tex_rec, texels, levels, luts, coord, taps, weights, attrs, v0, v1, v2, b0, b1,
+            b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd):
+    """EXT_materials_bump as three r187 bumps a normal (bumpmap_pars_fragment): the height
+    (the bump texture's R x the factor) at the pixel and at its UV plus each quad derivative
+    of the UV, at the pixel's LOD (dHdxy_fwd); the normal n tilted against the gradient in
+    the frame of the view-space position's quad derivatives (perturbNormalArb, fd the face
+    direction)."""
+    n = mat_tex.shape[1] // 3
+    c = mat_tex[mi, n + _BUMP_SLOT]
+    r = mat_tex[mi, _BUMP_SLOT]
+    if r < -1:
+        r = mat_tex[mi, -r - 2]  # the record of the slot whose sample it shares
+    _slot_coords(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, c, True, coord)
+    lv0 = tex_rec[r, 0]
+    lod = _slot_lod(coord, c, levels[lv0, 1], levels[lv0, 2]) if _needs_lod(tex_rec, r) else -1.0
+    scale = layers[mi, 41]
+    u, v = coord[c, 0], coord[c, 1]
+    h = scale * tex[_BUMP_SLOT, 0]
+    hx = scale * _bump_height(texels, levels, luts, tex_rec, r, u + coord[c, 2], v + coord[c, 3], lod,
+                              taps[_BUMP_SLOT], weights[_BUMP_SLOT]) - h
+    hy = scale * _bump_height(texels, levels, luts, tex_rec, r, u + coord[c, 4], v + coord[c, 5], lod,
+                              taps[_BUMP_SLOT], weights[_BUMP_SLOT]) - h
+    qx, qy, qz = _lerp3(attrs, v0, v1, v2, dx0, dx1, dx2, _POS)
+    sxx, sxy, sxz = _normalize(qx, qy, qz)
+    qx, qy, qz = _lerp3(attrs, v0, v1, v2, dy0, dy1, dy2, _POS)
+    syx, syy, syz = _normalize(qx, qy, qz)
+    r1x, r1y, r1z = syy * nz - syz * ny, syz * nx - syx * nz, syx * ny - syy * nx  # cross(sigma_y, n)
+    r2x, r2y, r2z = ny * sxz - nz * sxy, nz * sxx - nx * sxz, nx * sxy - ny * sxx  # cross(n, sigma_x)
+    det = (sxx * r1x + sxy * r1y + sxz * r1z) * fd
+    sign = 1.0 if det > 0.0 else (-1.0 if det < 0.0 else 0.0)
+    a = abs(det)
+    return _normalize(a * nx - sign * (hx * r1x + hy * r2x), a * ny - sign * (hx * r1y + hy * r2y),
+                      a * nz - sign * (hx * r1z + hy * r2z))
 
 
 @helper(_nrt=False)
@@ -625,7 +676,7 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
             coat = layers[mi, 19] > 0.0
             every_slot = (coat or mat_tex[mi, _SPECULAR_SLOT] != -1 or mat_tex[mi, _SPECULAR_SLOT + 1] != -1
                           or mat_tex[mi, _ANISOTROPY_SLOT] != -1 or mat_tex[mi, _IRIDESCENCE_SLOT] != -1
-                          or mat_tex[mi, _IRIDESCENCE_SLOT + 1] != -1)
+                          or mat_tex[mi, _IRIDESCENCE_SLOT + 1] != -1 or mat_tex[mi, _BUMP_SLOT] != -1)
         # Transmission is shaded in the passes after the opaque one (behind: what they see
         # through, :mod:`.transmission`); the opaque pass passes behind=None and prunes it.
         clear = False
@@ -682,6 +733,10 @@ def _shade_fragments(n_frags, frag_tri, frag_px, py, W, H, tris, tri_draw, plane
                                         tex[_NORMAL_SLOT, 0], tex[_NORMAL_SLOT, 1], tex[_NORMAL_SLOT, 2], mat_f[mi, 6],
                                         derivative_frame, _UV + 2 * _NORMAL_SLOT)
         if layers is not None:
+            # EXT_materials_bump, where there is no normal map (three's normal_fragment_maps)
+            if mat_tex[mi, _BUMP_SLOT] != -1 and mat_tex[mi, _NORMAL_SLOT] == -1:
+                nx, ny, nz = _bumped(layers, mat_tex, mi, tex, tex_rec, texels, levels, luts, coord, taps, weights,
+                                     attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, nx, ny, nz, fd)
             if coat and mat_tex[mi, _COAT_NORMAL_SLOT] != -1 and mapped:
                 ccx, ccy, ccz = _normal_mapped(attrs, v0, v1, v2, b0, b1, b2, dx0, dx1, dx2, dy0, dy1, dy2, ccx, ccy, ccz,
                                                fd, tex[_COAT_NORMAL_SLOT, 0], tex[_COAT_NORMAL_SLOT, 1],
@@ -1016,7 +1071,8 @@ def _shade_rows(first, end, ids, tris, tri_draw, planes, attrs, draws, mat_f, la
 
 def _layered(mat_f, mat_tex):
     """Whether a material of the table has a sheen colour, a clear coat, an ior or specular
-    other than glTF's defaults (or a specular texture), an anisotropy or an iridescent film."""
+    other than glTF's defaults, an anisotropy, an iridescent film, or a texture in a slot from
+    the specular one on (specular, thickness, coat normal, anisotropy, iridescence, bump)."""
     n = mat_tex.shape[1] // 3
     return bool((mat_f[:, 15:18] > 0.0).any() or (mat_f[:, 19] > 0.0).any() or (mat_f[:, 23] != DIELECTRIC_F0).any()
                 or (mat_f[:, 24:28] != 1.0).any() or (mat_f[:, 35:37] != 0.0).any() or (mat_f[:, 37] > 0.0).any()

@@ -252,6 +252,23 @@ def test_anisotropy_is_read(tmp_path):
         "VALUE_NOT_IN_RANGE", "/materials/0/extensions/KHR_materials_anisotropy/anisotropyStrength")
 
 
+def test_bump_is_read(tmp_path):
+    doc = embedded("BoxTextured")
+    doc["extensionsUsed"] = ["EXT_materials_bump"]
+    doc["materials"][0]["extensions"] = {"EXT_materials_bump": {"bumpFactor": 2.5,
+                                                                "bumpTexture": {"index": 0, "texCoord": 1}}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AnimkitWarning)  # shaded: no warning
+        m = animkit.load(write_gltf(tmp_path, doc)).materials[0]
+    assert (m.bump_factor, m.bump_texture.index, m.bump_texture.texcoord) == (2.5, 0, 1)
+    plain = quiet_load(write_gltf(tmp_path, embedded("BoxTextured"), "plain.gltf")).materials[0]
+    assert (plain.bump_factor, plain.bump_texture) == (1.0, None)  # the extension's default factor
+    doc["materials"][0]["extensions"]["EXT_materials_bump"]["bumpTexture"]["index"] = 7
+    with pytest.raises(GltfError) as err:
+        animkit.load(write_gltf(tmp_path, doc, "bad.gltf"))
+    assert err.value.pointer.startswith("/materials/0/extensions/EXT_materials_bump/bumpTexture")
+
+
 def test_texture_sources_webp_and_basisu_fallback(tmp_path):
     """EXT_texture_webp's source is the one shown; KHR_texture_basisu (not required) shows its
     PNG fallback ``source`` and never reads the KTX2 image."""

@@ -135,18 +135,19 @@ def test_the_shading_pass_agrees_with_the_slot_order():
     assert SLOTS[sp._SHEEN_SLOTS:] == ("clearcoat_texture", "clearcoat_roughness_texture", "transmission_texture",
                                        "specular_texture", "specular_color_texture", "thickness_texture",
                                        "clearcoat_normal_texture", "anisotropy_texture", "iridescence_texture",
-                                       "iridescence_thickness_texture")
+                                       "iridescence_thickness_texture", "bump_texture")
     assert SLOTS[sp._TRANSMISSION_SLOT] == "transmission_texture"
     assert SLOTS[sp._SPECULAR_SLOT] == "specular_texture"
     assert SLOTS[sp._THICKNESS_SLOT] == "thickness_texture"
     assert (SLOTS[sp._NORMAL_SLOT], SLOTS[sp._COAT_NORMAL_SLOT]) == ("normal_texture", "clearcoat_normal_texture")
+    assert SLOTS[sp._BUMP_SLOT] == "bump_texture"
     # ... and material columns by number: these are the ones its shade reads for the layers.
     from animkit.render.binding import MAT
     assert (MAT.SHEEN_COLOR, MAT.SHEEN_ROUGHNESS, MAT.CLEARCOAT, MAT.CLEARCOAT_ROUGHNESS, MAT.TRANSMISSION) == \
         (15, 18, 19, 20, 21)
     assert (MAT.IOR, MAT.F0, MAT.SPECULAR, MAT.SPECULAR_COLOR) == (22, 23, 24, 25)
     assert (MAT.THICKNESS, MAT.ATTENUATION_DISTANCE, MAT.ATTENUATION_COLOR) == (28, 29, 30)
-    assert (MAT.CLEARCOAT_NORMAL_SCALE, MAT.DISPERSION, MAT.ANISOTROPY, MAT.SIZE) == (33, 34, 35, 41)
+    assert (MAT.CLEARCOAT_NORMAL_SCALE, MAT.DISPERSION, MAT.ANISOTROPY, MAT.BUMP, MAT.SIZE) == (33, 34, 35, 41, 42)
     assert (MAT.IRIDESCENCE, MAT.IRIDESCENCE_IOR, MAT.IRIDESCENCE_THICKNESS) == (37, 38, 39)
     assert SLOTS[sp._IRIDESCENCE_SLOT:sp._IRIDESCENCE_SLOT + 2] == ("iridescence_texture",
                                                                    "iridescence_thickness_texture")

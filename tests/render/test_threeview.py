@@ -142,6 +142,29 @@ def add_anisotropy(doc):
         "anisotropyStrength": 0.8, "anisotropyRotation": 0.6, "anisotropyTexture": {"index": direction}})
 
 
+def _bumps_uri(size=128, periods=8):
+    """A grey PNG of smooth bumps, ``0.5 + 0.5 sin(2 pi k x) sin(2 pi k y)`` for k periods, as a
+    data URI."""
+    x = (np.arange(size) + 0.5) / size
+    height = 0.5 + 0.5 * np.outer(np.sin(2 * np.pi * periods * x), np.sin(2 * np.pi * periods * x))
+    out = io.BytesIO()
+    Image.fromarray(np.repeat(np.round(255 * height).astype(np.uint8)[..., None], 3, axis=-1), "RGB").save(
+        out, format="PNG")
+    return "data:image/png;base64," + base64.b64encode(out.getvalue()).decode()
+
+
+def add_bump(doc):
+    """EXT_materials_bump (factor 3) with a texture of smooth bumps on the Duck, which has no
+    normal map: three tilts the normal against the height's screen-space gradient in the frame
+    of the position's derivatives.  Without the bumps, animkit's frame is 5.6 levels off
+    three's (MAE)."""
+    doc["images"].append({"uri": _bumps_uri()})
+    doc["samplers"].append({})
+    doc["textures"].append({"sampler": len(doc["samplers"]) - 1, "source": len(doc["images"]) - 1})
+    heights = len(doc["textures"]) - 1
+    _use_extension(doc, "EXT_materials_bump", lambda mat: {"bumpFactor": 3.0, "bumpTexture": {"index": heights}})
+
+
 def add_iridescence(doc):
     """KHR_materials_iridescence (factor 1, film ior 1.3) on a smoother (0.3) Duck, the film's
     thickness between 100 and 500 nm by the base colour image's G (read through a texture and
@@ -188,7 +211,8 @@ def cases(tmp_path_factory):
                             add_dispersion),
                     variant(duck, tmp_path_factory.mktemp("specular") / "Duck", "specular", add_specular),
                     variant(duck, tmp_path_factory.mktemp("anisotropy") / "Duck", "anisotropy", add_anisotropy),
-                    variant(duck, tmp_path_factory.mktemp("iridescence") / "Duck", "iridescence", add_iridescence)]
+                    variant(duck, tmp_path_factory.mktemp("iridescence") / "Duck", "iridescence", add_iridescence),
+                    variant(duck, tmp_path_factory.mktemp("bump") / "Duck", "bump", add_bump)]
 
 
 @pytest.fixture(scope="module")
