@@ -503,6 +503,11 @@ def _texture_ref(info, ptr: str, n_textures: int, scale_key: str | None = None) 
     return TextureRef(index, texcoord, transform, float(scale))
 
 
+def _extension(extensions: dict, eptr: str, name: str) -> tuple[dict, str]:
+    """A material extension's object ({} when absent) and its JSON pointer."""
+    return get_obj(extensions, name, eptr, {}), child(eptr, name)
+
+
 def _optional_ref(obj: dict, key: str, ptr: str, n_textures: int, scale_key: str | None = None):
     info = obj.get(key)
     return None if info is None else _texture_ref(info, child(ptr, key), n_textures, scale_key)
@@ -525,25 +530,17 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
         extensions = get_obj(mat, "extensions", ptr, {})
         eptr = child(ptr, "extensions")
         strength = get_obj(extensions, "KHR_materials_emissive_strength", eptr, {})
-        sheen = get_obj(extensions, "KHR_materials_sheen", eptr, {})
-        sptr = child(eptr, "KHR_materials_sheen")
-        coat = get_obj(extensions, "KHR_materials_clearcoat", eptr, {})
-        cptr = child(eptr, "KHR_materials_clearcoat")
-        transmission = get_obj(extensions, "KHR_materials_transmission", eptr, {})
-        tptr = child(eptr, "KHR_materials_transmission")
-        specular = get_obj(extensions, "KHR_materials_specular", eptr, {})
-        spptr = child(eptr, "KHR_materials_specular")
-        volume = get_obj(extensions, "KHR_materials_volume", eptr, {})
-        vptr = child(eptr, "KHR_materials_volume")
-        iptr = child(eptr, "KHR_materials_ior")
-        dptr = child(eptr, "KHR_materials_dispersion")
-        anisotropy = get_obj(extensions, "KHR_materials_anisotropy", eptr, {})
-        aptr = child(eptr, "KHR_materials_anisotropy")
-        film = get_obj(extensions, "KHR_materials_iridescence", eptr, {})
-        fptr = child(eptr, "KHR_materials_iridescence")
-        bump = get_obj(extensions, "EXT_materials_bump", eptr, {})
-        bptr = child(eptr, "EXT_materials_bump")
-        ior = float(get_number(get_obj(extensions, "KHR_materials_ior", eptr, {}), "ior", iptr, 1.5, minimum=0.0))
+        sheen, sptr = _extension(extensions, eptr, "KHR_materials_sheen")
+        coat, cptr = _extension(extensions, eptr, "KHR_materials_clearcoat")
+        transmission, tptr = _extension(extensions, eptr, "KHR_materials_transmission")
+        specular, spptr = _extension(extensions, eptr, "KHR_materials_specular")
+        volume, vptr = _extension(extensions, eptr, "KHR_materials_volume")
+        ior_ext, iptr = _extension(extensions, eptr, "KHR_materials_ior")
+        dispersion, dptr = _extension(extensions, eptr, "KHR_materials_dispersion")
+        anisotropy, aptr = _extension(extensions, eptr, "KHR_materials_anisotropy")
+        film, fptr = _extension(extensions, eptr, "KHR_materials_iridescence")
+        bump, bptr = _extension(extensions, eptr, "EXT_materials_bump")
+        ior = float(get_number(ior_ext, "ior", iptr, 1.5, minimum=0.0))
         if 0.0 < ior < 1.0:
             raise GltfError("VALUE_NOT_IN_RANGE", child(iptr, "ior"), f"expected 0 or at least 1, found {ior}")
         materials.append(Material(
@@ -590,7 +587,7 @@ def read_materials(doc: dict, n_textures: int) -> list[Material]:
                                                   exclusive_minimum=0.0)),
             attenuation_color=get_numbers(volume, "attenuationColor", vptr, 3, (1.0, 1.0, 1.0), minimum=0.0,
                                           maximum=1.0),
-            dispersion=float(get_number(get_obj(extensions, "KHR_materials_dispersion", eptr, {}), "dispersion", dptr,
+            dispersion=float(get_number(dispersion, "dispersion", dptr,
                                         0.0, minimum=0.0)),
             anisotropy_strength=float(get_number(anisotropy, "anisotropyStrength", aptr, 0.0, minimum=0.0,
                                                  maximum=1.0)),
